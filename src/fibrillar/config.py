@@ -158,12 +158,58 @@ class EffectsConfig(FrozenModel):
     reattachment: bool = Field(True, description="a detached tip may re-engage during swing-back")
 
 
+#: what ``[output] kinds`` may name: a cause (see :class:`fibrillar.modes.Cause`) or a transition "1->2"
+EVENT_KINDS = (
+    "tip_touched",
+    "friction_limit",
+    "adhesion_limit",
+    "shaft_touched",
+    "reengaged",
+    "surface_left",
+    "limit_holds",
+    "swung_back",
+    "buckling_onset",
+    "buckling_release",
+    "step_limit",
+)
+
+
+class OutputConfig(FrozenModel):
+    """What a run keeps of its events. Counts of every kind are always kept (``summary.json``)."""
+
+    events: Literal["all", "none"] = Field(
+        "all", description="'all': keep the events that pass the filters below; 'none': counts only"
+    )
+    fibres: list[Annotated[int, Field(ge=0)]] = Field(
+        default_factory=list, description="keep only events of these fibre indices (empty: every fibre)"
+    )
+    kinds: list[str] = Field(
+        default_factory=list,
+        description="keep only these kinds: cause names (tip_touched, adhesion_limit, ...) "
+        "or transitions like '1->2' (empty: every kind)",
+    )
+    columnar: bool = Field(False, description="also write the kept events as columns to events.npz")
+
+    @model_validator(mode="after")
+    def _kinds_exist(self) -> OutputConfig:
+        transitions = {f"{a}->{b}" for a in range(5) for b in range(5) if a != b}
+        for k in self.kinds:
+            if k not in EVENT_KINDS and k not in transitions:
+                raise conflict(
+                    self,
+                    ("kinds",),
+                    f"unknown event kind {k!r}: must be one of {', '.join(EVENT_KINDS)} or a transition like '1->3'",
+                )
+        return self
+
+
 #: the core tables, by name
 CORE_TABLES: dict[str, type[FrozenModel]] = {
     "array": ArrayConfig,
     "fibre": FibreConfig,
     "numerics": NumericsConfig,
     "effects": EffectsConfig,
+    "output": OutputConfig,
 }
 
 
@@ -223,9 +269,18 @@ class Scene(FrozenModel):
     path: KindParams = Field(description="the load path")
     numerics: NumericsConfig = Field(default_factory=NumericsConfig, description="integration")
     effects: EffectsConfig = Field(default_factory=EffectsConfig, description="physical effects switched on")
+    output: OutputConfig = Field(default_factory=OutputConfig, description="what a run keeps of its events")
 
     @model_validator(mode="after")
     def _pluggables_fit_the_scene(self) -> Scene:
+        beyond = [i for i in self.output.fibres if i >= self.array.count]
+        if beyond:
+            raise PydanticCustomError(
+                "conflict",
+                f"fibre index {beyond[0]} does not exist: the array has {self.array.count} fibres (0 to "
+                f"{self.array.count - 1})",
+                {"key": "output.fibres", "value": self.output.fibres},
+            )
         for table in PLUGGABLE:
             params = getattr(self, table)
             try:

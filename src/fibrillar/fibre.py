@@ -174,6 +174,11 @@ class Fibre(ABC):
     def tip_stiffness(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
         """Hessian of U in the tip position, (k_xx, k_xy, k_yy), N/m."""
 
+    def tip_state(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
+        """(f_x, f_y, theta_current): :meth:`tip_force` and :meth:`angle` together, for the simulator."""
+        fx, fy = self.tip_force(tip_x, tip_y, idx)
+        return fx, fy, self.angle(tip_x, tip_y, idx)
+
     def buckled(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> NDArray[np.bool_]:
         """True where the axial compression sits at a buckling limit; never, by default."""
         return np.zeros(np.shape(np.asarray(tip_x)), dtype=bool)
@@ -222,7 +227,7 @@ class PseudoRigidFibre(Fibre):
         dx = self.root_x[idx] - np.asarray(tip_x, dtype=float)
         dy = self.root_y[idx] - np.asarray(tip_y, dtype=float)
         length = np.hypot(dx, dy)
-        if np.any(length == 0):
+        if not length.all():
             bad = np.flatnonzero(np.atleast_1d(length == 0))
             raise ValueError(f"tip coincides with the root for fibre(s) {bad.tolist()} of the selection")
         return length, dx / length, dy / length
@@ -262,6 +267,13 @@ class PseudoRigidFibre(Fibre):
         f_axial = self.axial.force(length, idx)
         f_tor = self.torsional_stiffness[idx] * turn / length
         return f_axial * c - f_tor * s, f_axial * s + f_tor * c
+
+    def tip_state(self, tip_x, tip_y, idx=slice(None)):
+        length, c, s = self.shaft(tip_x, tip_y, idx)
+        turn = self._turn(c, s, idx)
+        f_axial = self.axial.force(length, idx)
+        f_tor = self.torsional_stiffness[idx] * turn / length
+        return f_axial * c - f_tor * s, f_axial * s + f_tor * c, self.rest_angle[idx] + turn
 
     def tip_stiffness(self, tip_x, tip_y, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
         """Hessian of U in the tip position, (k_xx, k_xy, k_yy), N/m; ``d f / d tip = -H``.

@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
 from matplotlib.figure import Figure
 
 if TYPE_CHECKING:
@@ -77,3 +78,58 @@ def save(fig: Figure, path: str | Path) -> Path:
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def ldp_figure(result) -> Figure:
+    """A load-drag-pull trace in force space and in time space, maximum adhesion starred (cf. Fig. 5).
+
+    Normal force is plotted compressive > 0, tensile < 0, as in the paper; the
+    star is at (shear at maximum adhesion, -maximum adhesion).
+    """
+    from .path import Phase
+
+    t = result.trace
+    summary = result.summary
+    micro = 1e6
+    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    force_ax, time_ax = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    colours = {Phase.LOAD: "tab:blue", Phase.DRAG: "tab:green", Phase.UNLOAD: "tab:red"}
+    for phase, colour in colours.items():
+        rows = t.phase == phase
+        if phase != Phase.LOAD:  # join each phase to the sample before it
+            first = int(np.argmax(rows)) if rows.any() else None
+            if first:
+                rows[first - 1] = True
+        force_ax.plot(t.shear_force[rows] * micro, t.normal_force[rows] * micro, color=colour, lw=1, label=str(phase))
+    star_t, star_n = summary["shear_at_max_adhesion"] * micro, -summary["max_adhesion"] * micro
+    star = dict(marker="*", ms=15, color="gold", mec="k", ls="none")
+    force_ax.plot(star_t, star_n, **star, label=f"max adhesion {summary['max_adhesion'] * micro:.3g} uN")
+    force_ax.set_xlabel("shear force (uN), > 0 resists the drag")
+    force_ax.set_ylabel("normal force (uN), compressive > 0")
+    force_ax.set_title("force space")
+    force_ax.axhline(0, color="0.6", lw=0.8)
+    force_ax.axvline(0, color="0.6", lw=0.8)
+    force_ax.legend(fontsize=8)
+    force_ax.grid(alpha=0.3)
+
+    s = t.path_position * micro
+    time_ax.plot(s, t.normal_force * micro, color="tab:blue", lw=1, label="normal")
+    time_ax.plot(s, t.shear_force * micro, color="tab:orange", lw=1, label="shear")
+    time_ax.plot(s, -t.peak_tension_in_step * micro, color="tab:blue", lw=0.5, alpha=0.4, label="peak tension in step")
+    time_ax.plot(summary["path_position_at_max_adhesion"] * micro, star_n, **star)
+    ends = t.path_position[np.flatnonzero(np.diff(t.phase))] * micro
+    for x in ends:
+        time_ax.axvline(x, color="0.5", ls="--", lw=0.8)
+    time_ax.set_xlabel("path position (um): load | drag | unload")
+    time_ax.set_ylabel("force (uN)")
+    time_ax.set_title("time space")
+    time_ax.axhline(0, color="0.6", lw=0.8)
+    time_ax.legend(fontsize=8)
+    time_ax.grid(alpha=0.3)
+    sc = summary["scene"]
+    numerics = sc["numerics"]
+    fig.suptitle(
+        f"{sc['array']['count']} fibres, {sc['tip']['law']} tips, theta0 = {sc['array']['angle_deg']:g} deg, "
+        f"{sc['surface']['kind']} surface, step {numerics['step'] * 1e9:g} nm ({numerics['scheme']} scheme)"
+    )
+    return fig

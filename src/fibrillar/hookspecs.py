@@ -39,3 +39,26 @@ def fibrillar_load_paths() -> list[type]:
 
     Each is chosen in a scene by ``[path] kind = name``.
     """
+
+
+# -- observers of a run (called by fibrillar.simulator.Simulator) -------------
+
+
+@hookspec
+def fibrillar_run_started(scene, fibres) -> None:
+    """A run of ``scene`` (validated :class:`fibrillar.config.Scene`) on ``fibres`` begins."""
+
+
+@hookspec
+def fibrillar_events(step: int, events) -> None:
+    """The events of one step, a numpy structured array of :data:`fibrillar.events.EVENT_DTYPE`.
+
+    Called once per step (also when there are none), rows ordered by path
+    position and then by the ``order`` counter. Step 0 holds contacts present
+    at the start. Use :func:`fibrillar.events.iter_events` for Python objects.
+    """
+
+
+@hookspec
+def fibrillar_run_finished(result) -> None:
+    """The run ended; ``result`` is the :class:`fibrillar.result.Result` (without the event log attached)."""

@@ -52,7 +52,8 @@ class Surface(ABC):
     def require(self, x: ArrayLike) -> NDArray:
         """``x`` as an array, or :class:`SurfaceDomainError` if any point lies outside :attr:`domain`."""
         x = np.asarray(x, dtype=float)
-        if not np.all(self.contains(x)):
+        lo, hi = self.domain
+        if x.size and not (x.min() > lo and x.max() < hi):
             lo, hi = self.domain
             raise SurfaceDomainError(f"x outside the {self.name} surface's domain ({lo:g}, {hi:g}) m")
         return x
@@ -68,6 +69,19 @@ class Surface(ABC):
     def curvature(self, x: ArrayLike) -> NDArray:
         """d^2h/dx^2, 1/m: for Newton steps along the surface. Zero unless a kind says otherwise."""
         return np.zeros(np.shape(x))
+
+    @property
+    def concave(self) -> bool:
+        """True if h'' <= 0 everywhere: a straight shaft above the tangent at its tip then clears it (side contact)."""
+        return False
+
+    @property
+    def feature_length(self) -> float | None:
+        """Shortest length over which the profile changes shape (m), or None if smooth at the fibre scale.
+
+        Side-contact checks sample a shaft at a fraction of this.
+        """
+        return None
 
     def local_angle(self, x: ArrayLike) -> NDArray:
         """theta_local = atan(dh/dx), rad (section 4.2)."""
@@ -106,6 +120,10 @@ class SampledSurface(Surface):
     def domain(self):
         # closed at the sample ends: nudge outwards so that contains() admits them
         return (float(np.nextafter(self.x[0], -np.inf)), float(np.nextafter(self.x[-1], np.inf)))
+
+    @property
+    def feature_length(self):
+        return self.spacing
 
     def index_of(self, x: ArrayLike) -> NDArray[np.intp]:
         """Index of the nearest sample."""
@@ -157,8 +175,11 @@ class Sphere(Surface):
         return (-self.radius, self.radius)
 
     def _root(self, x) -> NDArray:
-        x = self.require(x)
-        return np.sqrt((self.radius - x) * (self.radius + x))
+        x = np.asarray(x, dtype=float)
+        q = (self.radius - x) * (self.radius + x)
+        if q.size and not q.min() > 0:  # outside the domain (or NaN): refuse, as require() does
+            self.require(x)
+        return np.sqrt(q)
 
     def height(self, x):
         x = np.asarray(x, dtype=float)
@@ -169,6 +190,10 @@ class Sphere(Surface):
 
     def curvature(self, x):
         return -(self.radius**2) / self._root(x) ** 3
+
+    @property
+    def concave(self):
+        return True
 
 
 class SinusoidParams(KindParams):
@@ -220,6 +245,14 @@ class Sinusoid(Surface):
     def curvature(self, x):
         return -self.half_amplitude * (2 * math.pi / self.wavelength) ** 2 * np.sin(self._angle(x))
 
+    @property
+    def concave(self):
+        return self.half_amplitude == 0
+
+    @property
+    def feature_length(self):
+        return None if self.half_amplitude == 0 else self.wavelength
+
 
 class FlatParams(KindParams):
     pass
@@ -236,3 +269,7 @@ class Flat(Surface):
 
     def slope(self, x):
         return np.zeros(np.shape(x))
+
+    @property
+    def concave(self):
+        return True

@@ -69,7 +69,8 @@ class JKR(TipContactLaw):
     def shear_limits(self, normal, peel_angle):
         normal = np.maximum(np.asarray(normal, dtype=float), -self.pull_off)
         limit = self.mu * (self.adhesive_offset + normal)
-        limit = np.broadcast_to(limit, np.broadcast_shapes(np.shape(limit), np.shape(peel_angle)))
+        if np.shape(limit) != np.shape(peel_angle):
+            limit = np.broadcast_to(limit, np.broadcast_shapes(np.shape(limit), np.shape(peel_angle)))
         return -limit, limit.copy()
 
     def boundary(self, peel_angle=0.0, max_compression=None, points=400):

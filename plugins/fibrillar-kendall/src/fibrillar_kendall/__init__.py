@@ -135,7 +135,8 @@ class Kendall(TipContactLaw):
 
     def shear_limits(self, normal, peel_angle):
         compression = np.maximum(np.asarray(normal, dtype=float), 0.0)
-        compression = np.broadcast_to(compression, np.broadcast_shapes(compression.shape, np.shape(peel_angle)))
+        if compression.shape != np.shape(peel_angle):
+            compression = np.broadcast_to(compression, np.broadcast_shapes(compression.shape, np.shape(peel_angle)))
         return -(self._reverse_limit + self.mu_c * compression), self.f_max + self.mu_c * compression
 
     def boundary(self, peel_angle=0.0, max_compression=None, points=400):

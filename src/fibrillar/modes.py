@@ -1,0 +1,38 @@
+"""The five contact modes of section 5 and the causes of a transition between them."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class Mode(IntEnum):
+    """A fibre's contact mode (section 5). The values are the paper's mode numbers."""
+
+    NONE = 0  #: no contact: the fibre rests at (L0, theta0)
+    STABLE = 1  #: stable tip contact: the tip is held where it touched
+    SLIDING = 2  #: the tip slides along the surface at the friction limit
+    DETACHING = 3  #: pulled off or peeled: retracting to L0, swinging back towards theta0
+    SIDE = 4  #: the shaft rests on the surface (side contact)
+
+
+class Cause(IntEnum):
+    """Why an event happened. ``str(cause)`` is the name written to the event log."""
+
+    TIP_TOUCHED = 0  #: a free tip, or the contact point of a shaft in side contact, reached the surface
+    FRICTION_LIMIT = 1  #: a held tip's force reached the friction (shear) limit: it slides
+    ADHESION_LIMIT = 2  #: the force reached the pull-off or peel limit: the tip detaches
+    SHAFT_TOUCHED = 3  #: the shaft (not the tip) touched the surface
+    REENGAGED = 4  #: a detaching fibre's tip touched the surface during swing-back
+    SURFACE_LEFT = 5  #: a shaft in side contact came free
+    LIMIT_HOLDS = 6  #: a sliding tip's force is back inside the envelope: it holds again
+    SWUNG_BACK = 7  #: a detaching fibre swung back to theta0 without touching anything
+    BUCKLING_ONSET = 8  #: the axial compression reached the Euler load
+    BUCKLING_RELEASE = 9  #: the axial compression fell below the Euler load
+    STEP_LIMIT = 10  #: the per-step event budget ran out (reported; see docs/model.md)
+
+    def __str__(self) -> str:
+        return self.name.lower()
+
+
+#: causes that change no mode
+MARKERS = frozenset({Cause.BUCKLING_ONSET, Cause.BUCKLING_RELEASE, Cause.STEP_LIMIT})

@@ -1,0 +1,811 @@
+"""The event-driven load-drag-pull simulator of section 5: the continuous scheme.
+
+The surface moves along the load path; the array is fixed. Every fibre is in
+one of the five modes of :class:`fibrillar.modes.Mode`. The path is sampled
+every ``[numerics] step``, but the step is only the sampling interval: each
+fibre is advanced from event to event through it (model-notes 2),
+
+* a free fibre (mode 0) until its rest tip or its shaft meets the surface;
+* a held tip (mode 1) until its force leaves the tip law's hold region; the
+  first boundary crossed decides whether it slides or detaches;
+* a sliding tip (mode 2), kept on the surface where its force is on the
+  envelope boundary, until it detaches or its force is back inside;
+* a shaft in side contact (mode 4) until it comes free or its tip touches.
+
+A detaching fibre (mode 3) retracts to L0 along its current angle and swings
+back towards theta0 at once (eq. 5.2), and may re-engage on the way. Each
+event's path position is found by root finding (:mod:`fibrillar.solve`).
+Every rule and choice is stated in ``docs/model.md``, "The simulator".
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pluggy
+
+from . import hookspecs
+from .assembly import SceneParts, assemble
+from .effects import assemble_effects
+from .events import EVENT_DTYPE
+from .laws import local_components
+from .modes import Cause, Mode
+from .profile import step_profile
+from .solve import bracketed_root, expand_bracket
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from .config import Scene
+    from .result import Result
+
+logger = logging.getLogger("fibrillar.simulator")
+
+# plain ints in the hot loops (an IntEnum attribute lookup costs more than the arithmetic)
+NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
+(
+    TIP_TOUCHED,
+    FRICTION_LIMIT,
+    ADHESION_LIMIT,
+    SHAFT_TOUCHED,
+    REENGAGED,
+    SURFACE_LEFT,
+    LIMIT_HOLDS,
+    SWUNG_BACK,
+    BUCKLING_ONSET,
+    BUCKLING_RELEASE,
+    STEP_LIMIT,
+) = (int(c) for c in Cause)
+
+#: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
+EVENT_BUDGET = 500
+#: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
+SWEEP_SPACING = 20e-9
+#: a positive stand-in for a margin of exactly zero at a bracket's start
+TINY = 1e-300
+#: force tolerance of located events and sliding tips, N (1e-4 nN)
+FORCE_TOL = 1e-13
+
+
+class SimulationError(RuntimeError):
+    """The simulation cannot go on: the message names the step, the fibre and its mode."""
+
+
+def _column(value, n: int, dtype) -> NDArray:
+    return np.full(n, value, dtype=dtype) if np.ndim(value) == 0 else np.asarray(value, dtype=dtype)
+
+
+class _EventBuffer:
+    """The events of one step, collected as columns, with the post-event force for the step profile."""
+
+    def __init__(self) -> None:
+        self.parts: list[tuple] = []
+        self.order = 0
+
+    def add(self, fibre, s, before, after, cause, tip_x, tip_y, force_x, force_y, post_x, post_y) -> None:
+        fibre = np.atleast_1d(np.asarray(fibre, dtype=np.int64))
+        n = fibre.size
+        if n == 0:
+            return
+        cols = [_column(v, n, float) for v in (s, tip_x, tip_y, force_x, force_y)]
+        post = [_column(v, n, float) for v in (post_x, post_y)]
+        codes = [_column(v, n, np.int8) for v in (before, after, cause)]
+        self.parts.append((fibre, np.arange(self.order, self.order + n), cols, codes, post))
+        self.order += n
+
+    def take(self, step: int) -> tuple[NDArray, NDArray]:
+        """(events sorted by (path position, order), post-event forces as complex), and empty the buffer."""
+        if not self.parts:
+            return np.empty(0, dtype=EVENT_DTYPE), np.empty(0, dtype=complex)
+        rows = np.empty(sum(p[0].size for p in self.parts), dtype=EVENT_DTYPE)
+        post = np.empty(rows.size, dtype=complex)
+        at = 0
+        for fibre, order, cols, codes, (px, py) in self.parts:
+            n = fibre.size
+            sl = slice(at, at + n)
+            rows["fibre"][sl], rows["order"][sl] = fibre, order
+            for name, col in zip(("path_position", "tip_x", "tip_y", "force_x", "force_y"), cols, strict=True):
+                rows[name][sl] = col
+            for name, col in zip(("before", "after", "cause"), codes, strict=True):
+                rows[name][sl] = col
+            post[sl] = px + 1j * py
+            at += n
+        rows["step"] = step
+        self.parts.clear()
+        key = np.lexsort((rows["order"], rows["path_position"]))
+        return rows[key], post[key]
+
+
+class Simulator:
+    """Runs one scene along its load path. Assembled once, from the scene's enabled effects.
+
+    ``observers`` are objects implementing the observer hooks of
+    :mod:`fibrillar.hookspecs` (``fibrillar_run_started``, ``fibrillar_events``,
+    ``fibrillar_run_finished``); installed plugins that implement them are
+    called too.
+    """
+
+    def __init__(self, parts: SceneParts, observers: Iterable[object] = ()) -> None:
+        scene = parts.scene
+        self.parts = parts
+        self.scene = scene
+        self.fibres = parts.fibres
+        self.law = parts.law
+        self.surface = parts.surface
+        self.path = parts.path
+        self.effects = assemble_effects(scene.effects, self.fibres, self.law, self.surface)
+        self.step = scene.numerics.step
+        self.count = self.fibres.count
+        self.s_tol = self.step * 1e-6  # path-position tolerance of located events
+        self.u_tol = 1e-13  # tip-position tolerance of a sliding tip, m (K_a u_tol ~ 1e-12 N)
+        # laws are written for fibres whose tips lean towards -x (theta0 < 90 deg); mirror the others
+        self.lean = 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0
+        self.rest_x, self.rest_y = self.fibres.rest_tips()
+        feature = self.surface.feature_length
+        self.sweep_spacing = SWEEP_SPACING if feature is None else min(SWEEP_SPACING, feature / 64)
+        # observers: a manager of its own per run, so one run's log never sees another's events
+        self.hooks = pluggy.PluginManager(hookspecs.PROJECT)
+        self.hooks.add_hookspecs(hookspecs)
+        for plugin in _installed_observers():
+            self.hooks.register(plugin)
+        for observer in observers:
+            self.hooks.register(observer)
+        self._reset()
+
+    # -- state ----------------------------------------------------------------
+
+    def _reset(self) -> None:
+        n = self.count
+        self.mode = np.zeros(n, dtype=np.int8)
+        self.u = np.zeros(n)  # tip position in the surface frame (modes 1, 2), m
+        self.theta = self.fibres.rest_angle.copy()  # shaft angle in side contact (mode 4), rad
+        self.r_contact = self.fibres.rest_length.copy()  # distance of the side-contact point from the root, m
+        self.away = np.where(np.cos(self.fibres.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
+        self.slide_dir = np.zeros(n)  # +-1: direction of a sliding tip in u
+        self.buckled = np.zeros(n, dtype=bool)
+        self.embedded = np.zeros(n, dtype=bool)  # free, but the rest tip lies inside the surface
+        self.passive = np.zeros(n, dtype=bool)  # detached with re-attachment off: the tip no longer adheres
+        self.events = _EventBuffer()
+        self.budget_hits = 0
+        self.unrelieved = 0
+
+    # -- geometry -------------------------------------------------------------
+
+    def _enter_step(self, sa: float, sb: float) -> None:
+        """Take the path inside [sa, sb] as the straight segment between its ends.
+
+        Exact for the load-drag-pull path, whose phases are straight and whose
+        breakpoints are sample positions (:meth:`LoadPath.positions`); a curved
+        path is followed by its chords, one per step.
+        """
+        (xa, xb), (ya, yb) = self.path.offset(np.array([sa, sb]))
+        width = sb - sa if sb > sa else 1.0
+        self._seg = (sa, float(xa), float(ya), float(xb - xa) / width, float(yb - ya) / width)
+
+    def offset(self, s):
+        """World position of the surface origin at s inside the current step, m."""
+        sa, xa, ya, vx, vy = self._seg
+        d = np.asarray(s, dtype=float) - sa
+        return xa + vx * d, ya + vy * d
+
+    def height(self, x, s):
+        """World height of the surface at world x, path position s (inside the current step), m."""
+        ox, oy = self.offset(s)
+        return oy + self.surface.height(np.asarray(x) - ox)
+
+    def world_angle(self, x, s):
+        ox, _ = self.offset(s)
+        return self.surface.local_angle(np.asarray(x) - ox)
+
+    def pinned_tip(self, u, s):
+        ox, oy = self.offset(s)
+        return ox + u, oy + self.surface.height(u)
+
+    def law_frame(self, fx, fy, surface_angle, theta):
+        """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way)."""
+        n, t = local_components(fx, fy, surface_angle)
+        if self.lean > 0:
+            return n, t, theta - surface_angle
+        return n, -t, math.pi - theta + surface_angle
+
+    def held(self, u, s, sel):
+        """Everything about tips held at surface position ``u`` at path position ``s``."""
+        x, y = self.pinned_tip(u, s)
+        fx, fy, theta = self.fibres.tip_state(x, y, sel)
+        n, t, peel = self.law_frame(fx, fy, self.surface.local_angle(u), theta)
+        return x, y, fx, fy, n, t, peel
+
+    def margin(self, u, s, sel):
+        *_, n, t, peel = self.held(u, s, sel)
+        return self.effects.sliding.margin(n, t, peel)
+
+    # -- running --------------------------------------------------------------
+
+    def run(self, progress: Callable[[float], None] | None = None) -> Result:
+        """Simulate the whole path; returns a :class:`fibrillar.result.Result`."""
+        from .result import Result, TraceBuilder
+
+        self._reset()
+        started = time.perf_counter()
+        positions = self.path.positions(self.step)
+        trace = TraceBuilder(len(positions))
+        self.hooks.hook.fibrillar_run_started(scene=self.scene, fibres=self.fibres)
+        counts: dict[tuple[int, int, int], int] = {}
+
+        self._enter_step(positions[0], positions[min(1, len(positions) - 1)])
+        self._initial_contact(positions[0])
+        rows, post = self.events.take(0)
+        forces = self._forces(positions[0])
+        self._deliver(0, rows, counts)
+        trace.add(0, positions[0], self.path, forces, None, self.mode, rows.size)
+
+        report_every = max(1, (len(positions) - 1) // 100)
+        for k in range(1, len(positions)):
+            sa, sb = positions[k - 1], positions[k]
+            self._enter_step(sa, sb)
+            self._advance(sa, sb)
+            rows, post = self.events.take(k)
+            new = self._forces(sb)
+            self._check_finite(k, sb, new)
+            moves = rows["cause"] < BUCKLING_ONSET
+            profile = step_profile(
+                sa,
+                sb,
+                forces,
+                new,
+                rows["path_position"][moves],
+                rows["fibre"][moves],
+                rows["force_x"][moves] + 1j * rows["force_y"][moves],
+                post[moves],
+            )
+            trace.add(k, sb, self.path, new, profile, self.mode, rows.size)
+            self._deliver(k, rows, counts)
+            forces = new
+            if progress is not None and k % report_every == 0:
+                progress(k / (len(positions) - 1))
+        if progress is not None:
+            progress(1.0)
+        result = Result.build(
+            self.scene,
+            trace.finish(),
+            counts,
+            initial_modes=np.zeros(self.count, dtype=np.int8),
+            final_modes=self.mode.copy(),
+            wall_time=time.perf_counter() - started,
+            drag_sign=self.path.drag_direction,
+            diagnostics={"event_budget_hits": self.budget_hits, "unrelieved_slides": self.unrelieved},
+        )
+        self.hooks.hook.fibrillar_run_finished(result=result)
+        return result
+
+    def _deliver(self, step: int, rows: NDArray, counts: dict) -> None:
+        if rows.size:
+            keys, n = np.unique(
+                rows["before"].astype(np.int64) * 10_000 + rows["after"].astype(np.int64) * 100 + rows["cause"],
+                return_counts=True,
+            )
+            for key, c in zip(keys.tolist(), n.tolist(), strict=True):
+                trio = (key // 10_000, (key // 100) % 100, key % 100)
+                counts[trio] = counts.get(trio, 0) + c
+        self.hooks.hook.fibrillar_events(step=step, events=rows)
+
+    def _check_finite(self, k: int, s: float, forces: NDArray) -> None:
+        bad = np.flatnonzero(~np.isfinite(forces))
+        if bad.size:
+            i = int(bad[0])
+            raise SimulationError(
+                f"step {k} (path position {s:.6g} m): fibre {i} in mode {int(self.mode[i])} "
+                f"({Mode(int(self.mode[i])).name.lower()}) has a non-finite force"
+            )
+
+    def _forces(self, s: float) -> NDArray[np.complex128]:
+        """Every fibre's force on the surface at ``s`` (f_x + 1j f_y, N)."""
+        out = np.zeros(self.count, dtype=complex)
+        sel = np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING))
+        if sel.size:
+            x, y = self.pinned_tip(self.u[sel], s)
+            fx, fy = self.fibres.tip_force(x, y, sel)
+            out[sel] = fx + 1j * fy
+        side = np.flatnonzero(self.mode == SIDE)
+        if side.size:
+            fx, fy = self._side_force(side, s)
+            out[side] = fx + 1j * fy
+        return out
+
+    def _side_force(self, sel, s):
+        th, r_c = self.theta[sel], self.r_contact[sel]
+        x = self.fibres.root_x[sel] - r_c * np.cos(th)
+        return self.effects.side.side_force(th, r_c, sel, self.world_angle(x, s))
+
+    # -- one step -------------------------------------------------------------
+
+    def _initial_contact(self, s0: float) -> None:
+        """Fibres whose rest tips already touch the surface at the start are in contact from s = 0."""
+        gap = self.rest_y - self.height(self.rest_x, s0)
+        touch = np.flatnonzero(gap <= 0)
+        if touch.size:
+            self._attach(touch, np.full(touch.size, s0), NONE, TIP_TOUCHED)
+
+    def _advance(self, sa: float, sb: float) -> None:
+        t = np.full(self.count, sa)
+        todo = np.arange(self.count)
+        used = np.zeros(self.count, dtype=np.int64)
+        handlers = {
+            NONE: self._free,
+            STABLE: self._hold,
+            SLIDING: self._slide,
+            SIDE: self._side,
+        }
+        while todo.size:
+            again = []
+            modes = self.mode[todo]
+            for mode, handler in handlers.items():
+                sel = todo[modes == mode]
+                if sel.size:
+                    again.append(handler(sel, t, sb))
+            todo = np.unique(np.concatenate(again)) if again else todo[:0]
+            used[todo] += 1
+            spent = todo[used[todo] >= EVENT_BUDGET]
+            if spent.size:
+                self.budget_hits += spent.size
+                m = self.mode[spent]
+                self.events.add(spent, t[spent], m, m, STEP_LIMIT, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0)
+                todo = np.setdiff1d(todo, spent)
+
+    # mode 0 ------------------------------------------------------------------
+
+    def _free(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
+        sel = sel[~self.passive[sel]]
+        if sel.size == 0:
+            return sel
+        x0, y0 = self.rest_x[sel], self.rest_y[sel]
+        gap_end = y0 - self.height(x0, sb)
+        embedded = self.embedded[sel]
+        self.embedded[sel[embedded & (gap_end > 0)]] = False  # the rest tip has come out of the surface
+        touch = ~embedded & (gap_end <= 0)
+        s_touch = np.full(sel.size, np.inf)
+        if touch.any():
+            i = np.flatnonzero(touch)
+            t0 = t[sel[i]]
+            g0 = y0[i] - self.height(x0[i], t0)
+            _, hi, _, _ = bracketed_root(
+                lambda s, j: y0[i][j] - self.height(x0[i][j], s),
+                t0,
+                np.full(i.size, sb),
+                np.maximum(g0, TINY),
+                gap_end[i],
+                self.s_tol,
+            )
+            s_touch[i] = hi
+        s_side = self._free_side(sel, t, sb)
+        tip_first = np.isfinite(s_touch) & (s_touch <= s_side)
+        side_first = np.isfinite(s_side) & ~tip_first
+        hit = sel[tip_first]
+        if hit.size:
+            self._attach(hit, s_touch[tip_first], NONE, TIP_TOUCHED)
+            t[hit] = s_touch[tip_first]
+        side = sel[side_first]
+        if side.size:
+            self._enter_side(side, s_side[side_first], self.fibres.rest_angle[side], NONE, 0.0)
+            t[side] = s_side[side_first]
+        return np.concatenate([hit, side])
+
+    def _attach(self, sel, s, before, cause) -> None:
+        """Rest tips touch the surface: held there (mode 1)."""
+        ox, _ = self.offset(s)
+        self.u[sel] = self.rest_x[sel] - ox
+        x, y, fx, fy, *_ = self.held(self.u[sel], s, sel)
+        self.mode[sel] = STABLE
+        self.events.add(sel, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
+
+    # mode 1 ------------------------------------------------------------------
+
+    def _hold(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
+        t0, u = t[sel], self.u[sel]
+        mid = 0.5 * (t0 + sb)
+        m_mid = self.margin(u, mid, sel)
+        m_end = self.margin(u, sb, sel)
+        first_half = m_mid < 0
+        cross = first_half | (m_end < 0)
+        stay = ~cross
+        self._buckling(sel[stay], t0[stay], np.full(stay.sum(), sb), u[stay], u[stay])
+        moved = [self._shaft_check(sel[stay], t0[stay], sb)]
+        if cross.any():
+            i = np.flatnonzero(cross)
+            c = sel[i]
+            a = np.where(first_half[i], t0[i], mid[i])
+            b = np.where(first_half[i], mid[i], sb)
+            fa = np.where(first_half[i], TINY, np.maximum(m_mid[i], TINY))
+            fb = np.where(first_half[i], m_mid[i], m_end[i])
+            uc = u[i]
+            lo, hi, _, _ = bracketed_root(
+                lambda s, j: self.margin(uc[j], s, c[j]), a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
+            )
+            self._buckling(c, t0[i], lo, uc, uc)
+            x_lo, y_lo, fx_lo, fy_lo, *_ = self.held(uc, lo, c)
+            x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
+            detach = n_hi < self.law.slide_floor(peel_hi)
+            if not self.effects.sliding.sliding:
+                detach[:] = True
+            slide = ~detach
+            if slide.any():
+                j = np.flatnonzero(slide)
+                lower, upper = self.law.shear_limits(n_hi[j], peel_hi[j])
+                law_dir = np.where(t_hi[j] > 0.5 * (lower + upper), 1.0, -1.0)
+                self.slide_dir[c[j]] = law_dir * self.lean
+                self.mode[c[j]] = SLIDING
+                self.events.add(
+                    c[j], hi[j], STABLE, SLIDING, FRICTION_LIMIT,
+                    x_lo[j], y_lo[j], fx_lo[j], fy_lo[j], fx_hi[j], fy_hi[j],
+                )  # fmt: skip
+            if detach.any():
+                j = np.flatnonzero(detach)
+                self._detach(c[j], hi[j], STABLE, x_lo[j], y_lo[j], fx_lo[j], fy_lo[j])
+            t[c] = hi
+            moved.append(c)
+        return np.concatenate(moved)
+
+    # mode 2 ------------------------------------------------------------------
+
+    def _slide(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
+        t0, u0 = t[sel], self.u[sel]
+        mid = 0.5 * (t0 + sb)
+        m_mid = self.margin(u0, mid, sel)
+        x_end, y_end, fx_end, fy_end, n_end, tt_end, peel_end = self.held(u0, sb, sel)
+        m_end = self.effects.sliding.margin(n_end, tt_end, peel_end)
+        stick = (m_mid >= 0) & (m_end >= 0)
+        moved = []
+        if stick.any():
+            i = sel[stick]
+            x, y, fx, fy, *_ = self.held(u0[stick], t0[stick], i)
+            self.mode[i] = STABLE
+            self.events.add(i, t0[stick], SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
+            moved.append(i)
+        go = ~stick
+        if go.any():
+            j = np.flatnonzero(go)
+            c = sel[j]
+            # which limit does the held force pass at the step's end? slide that way
+            lower, upper = self.law.shear_limits(n_end[j], peel_end[j])
+            law_dir = np.where(tt_end[j] > upper, 1.0, np.where(tt_end[j] < lower, -1.0, self.slide_dir[c] * self.lean))
+            self.slide_dir[c] = law_dir * self.lean
+            u_end = self.slide_to(u0[j], np.full(j.size, sb), c)
+            _, _, _, _, n_b, _, peel_b = self.held(u_end, sb, c)
+            detach = n_b < self.law.slide_floor(peel_b)
+            keep = ~detach
+            self._buckling(c[keep], t0[j][keep], np.full(keep.sum(), sb), u0[j][keep], u_end[keep])
+            self.u[c[keep]] = u_end[keep]
+            moved.append(self._shaft_check(c[keep], t0[j][keep], sb))
+            if detach.any():
+                k = np.flatnonzero(detach)
+                d = c[k]
+                ud = u0[j][k]
+
+                def below_floor(s, m):
+                    uu = self.slide_to(ud[m], s, d[m])
+                    *_, n, _, peel = self.held(uu, s, d[m])
+                    return n - self.law.slide_floor(peel)
+
+                *_, n_0, _, peel_0 = self.held(ud, t0[j][k], d)
+                g0 = np.maximum(n_0 - self.law.slide_floor(peel_0), TINY)
+                lo, hi, _, g_hi = bracketed_root(
+                    below_floor,
+                    t0[j][k],
+                    np.full(k.size, sb),
+                    g0,
+                    n_b[k] - self.law.slide_floor(peel_b[k]),
+                    self.s_tol,
+                    ftol=FORCE_TOL,
+                )
+                u_lo = self.slide_to(ud, lo, d)
+                x_lo, y_lo, fx_lo, fy_lo, *_ = self.held(u_lo, lo, d)
+                self._buckling(d, t0[j][k], lo, ud, u_lo)
+                self.u[d] = u_lo
+                self._detach(d, hi, SLIDING, x_lo, y_lo, fx_lo, fy_lo)
+                t[d] = hi
+                moved.append(d)
+        return np.concatenate(moved) if moved else sel[:0]
+
+    def slide_to(self, u0: NDArray, s: NDArray, sel: NDArray) -> NDArray:
+        """Where a tip sliding from ``u0`` is at ``s``: its force on the limit it pushes against (root finding)."""
+        direction = self.slide_dir[sel]
+        law_dir = direction * self.lean
+
+        def excess(u, j):
+            *_, n, t, peel = self.held(u, s[j], sel[j])
+            lower, upper = self.law.shear_limits(n, peel)
+            return np.where(law_dir[j] > 0, t - upper, lower - t)
+
+        e0 = excess(u0, np.arange(u0.size))
+        out = np.array(u0, dtype=float)
+        need = np.flatnonzero(e0 > 0)
+        if need.size == 0:
+            return out
+
+        def f(u, j):
+            return excess(u, need[j])
+
+        # a secant from a first trial step of e0 / K_a predicts the root; bracket it from there
+        d = direction[need]
+        trial = e0[need] / self.fibres.axial_stiffness[sel[need]]
+        u1 = u0[need] + d * trial
+        e1 = f(u1, np.arange(need.size))
+        a, fa = u0[need].copy(), e0[need].copy()
+        b, fb = u1, e1
+        found = e1 <= 0
+        ahead = np.flatnonzero(~found)
+        if ahead.size:
+            drop = (e0[need][ahead] - e1[ahead]) / trial[ahead]  # excess lost per metre of slide
+            guess = np.where(drop > 0, 1.2 * e1[ahead] / np.where(drop > 0, drop, 1.0), 4 * trial[ahead])
+            a[ahead], fa[ahead] = u1[ahead], e1[ahead]
+            bb, fbb, ok = expand_bracket(
+                lambda u, j: f(u, ahead[j]), u1[ahead], e1[ahead], d[ahead], guess,
+                limit=float(np.max(self.fibres.rest_length)),
+            )  # fmt: skip
+            b[ahead], fb[ahead], found[ahead] = bb, fbb, ok
+        if not found.all():
+            self.unrelieved += int((~found).sum())
+        ok = np.flatnonzero(found)
+        if ok.size:
+            _, hi, _, _ = bracketed_root(
+                lambda u, j: f(u, ok[j]), a[ok], b[ok], fa[ok], fb[ok], self.u_tol, ftol=FORCE_TOL
+            )
+            out[need[ok]] = hi
+        out[need[~found]] = b[~found]
+        return out
+
+    # mode 3 ------------------------------------------------------------------
+
+    def _detach(self, sel, s, before, x, y, fx, fy) -> None:
+        """Tips pull off or peel at ``s``: retract to L0 along the current angle, swing back towards theta0."""
+        self.events.add(sel, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
+        self.mode[sel] = DETACHING
+        theta_c = self.fibres.angle(x, y, sel)
+        self._swing(sel, s, theta_c)
+
+    def _swing(self, sel, s, theta_c) -> None:
+        f = self.fibres
+        theta0, length = f.rest_angle[sel], f.rest_length[sel]
+        rx, ry = f.root_x[sel], f.root_y[sel]
+        if not self.effects.reattachment:
+            self.passive[sel] = True
+            self._swung_back(sel, s)
+            return
+        sweep = np.abs(theta0 - theta_c) * length
+        m = int(np.clip(np.ceil(np.max(sweep) / self.sweep_spacing), 2, 4096))
+        frac = np.linspace(0.0, 1.0, m + 1)
+        th = theta_c[:, None] + (theta0 - theta_c)[:, None] * frac[None, :]
+        tx = rx[:, None] - length[:, None] * np.cos(th)
+        ty = ry[:, None] - length[:, None] * np.sin(th)
+        gap = ty - self.height(tx, s[:, None])
+        enters = (gap[:, 1:] <= 0) & (gap[:, :-1] > 0)
+        k_tip = np.where(enters.any(axis=1), np.argmax(enters, axis=1), m)
+        k_side = self._sweep_side(sel, s, th)
+        side_first = k_side < k_tip
+        rows = np.arange(sel.size)
+        # re-engagement: refine the angle where the tip meets the surface
+        tip = np.flatnonzero(~side_first & (k_tip < m))
+        if tip.size:
+            k = k_tip[tip]
+
+            def tip_gap(angle, j):
+                i = tip[j]
+                return ry[i] - length[i] * np.sin(angle) - self.height(rx[i] - length[i] * np.cos(angle), s[i])
+
+            _, th_hit, _, _ = bracketed_root(tip_gap, th[tip, k], th[tip, k + 1], gap[tip, k], gap[tip, k + 1], 1e-13)
+            self._reengage(sel[tip], s[tip], rx[tip] - length[tip] * np.cos(th_hit))
+        side = np.flatnonzero(side_first)
+        if side.size:
+            self._enter_side(sel[side], s[side], th[side, k_side[side]], DETACHING, None)
+        rest = np.flatnonzero(~side_first & (k_tip >= m))
+        if rest.size:
+            self.embedded[sel[rest]] = gap[rows[rest], -1] <= 0
+            self._swung_back(sel[rest], s[rest])
+
+    def _swung_back(self, sel, s) -> None:
+        self.mode[sel] = NONE
+        self.events.add(sel, s, DETACHING, NONE, SWUNG_BACK, self.rest_x[sel], self.rest_y[sel], 0.0, 0.0, 0.0, 0.0)
+
+    def _reengage(self, sel, s, x_hit) -> None:
+        ox, _ = self.offset(s)
+        u = x_hit - ox
+        x, y, fx, fy, n, t, peel = self.held(u, s, sel)
+        verdict = self.law.classify(n, t, peel)
+        if not self.effects.sliding.sliding:
+            verdict = np.where(self.effects.sliding.margin(n, t, peel) >= 0, 0, 2)
+        holds = verdict != 2  # a tip that would detach at once does not stick: it swings on to rest
+        ok = sel[holds]
+        self.u[ok] = u[holds]
+        self.mode[ok] = STABLE
+        self.events.add(ok, s[holds], DETACHING, STABLE, REENGAGED, x[holds], y[holds], 0, 0, fx[holds], fy[holds])
+        slides = np.flatnonzero(verdict == 1)
+        if slides.size:
+            i = sel[slides]
+            lower, upper = self.law.shear_limits(n[slides], peel[slides])
+            law_dir = np.where(t[slides] > upper, 1.0, -1.0)
+            self.slide_dir[i] = law_dir * self.lean
+            self.mode[i] = SLIDING
+            f_x, f_y = fx[slides], fy[slides]
+            self.events.add(i, s[slides], STABLE, SLIDING, FRICTION_LIMIT, x[slides], y[slides], f_x, f_y, f_x, f_y)
+        if (~holds).any():
+            lost = sel[~holds]
+            self.embedded[lost] = self.rest_y[lost] - self.height(self.rest_x[lost], s[~holds]) <= 0
+            self._swung_back(lost, s[~holds])
+
+    # buckling ----------------------------------------------------------------
+
+    def _buckling(self, sel, s0, s1, u0, u1) -> None:
+        """Raise buckling onset/release events for held or sliding tips that crossed the Euler load in [s0, s1].
+
+        The crossing is placed by linear interpolation of the axial excess between the segment's ends.
+        """
+        b = self.effects.buckling
+        if not b.enabled or sel.size == 0:
+            return
+        x1, y1 = self.pinned_tip(u1, s1)
+        e1 = b.excess(self.fibres.length(x1, y1, sel), sel)
+        now = e1 < 0
+        changed = np.flatnonzero(now != self.buckled[sel])
+        if changed.size == 0:
+            return
+        c = sel[changed]
+        x0, y0 = self.pinned_tip(u0[changed], s0[changed])
+        e0 = b.excess(self.fibres.length(x0, y0, c), c)
+        w = np.clip(e0 / np.where(e0 != e1[changed], e0 - e1[changed], 1.0), 0.0, 1.0)
+        s = s0[changed] + w * (s1[changed] - s0[changed])
+        fx, fy = self.fibres.tip_force(x1[changed], y1[changed], c)
+        cause = np.where(now[changed], BUCKLING_ONSET, BUCKLING_RELEASE)
+        m = self.mode[c]
+        self.events.add(c, s, m, m, cause, x1[changed], y1[changed], fx, fy, fx, fy)
+        self.buckled[c] = now[changed]
+
+    # side contact (mode 4) -----------------------------------------------------
+
+    def _free_side(self, sel, t, sb) -> NDArray:
+        """Path position where the rest shafts of free fibres ``sel`` first touch the surface (inf: not this step)."""
+        out = np.full(sel.size, np.inf)
+        side = self.effects.side
+        if not side.enabled:
+            return out
+        theta0 = self.fibres.rest_angle[sel]
+        x0 = self.rest_x[sel]
+        tip_gap = self.rest_y[sel] - self.height(x0, sb)
+        maybe = np.flatnonzero(side.candidates(theta0, tip_gap, self.world_angle(x0, sb)) & ~self.embedded[sel])
+        if maybe.size == 0:
+            return out
+        c = sel[maybe]
+        gap_end, _ = side.clearance(theta0[maybe], self.fibres.rest_length[c], sb, c, self.height)
+        hit = np.flatnonzero(gap_end <= 0)
+        if hit.size == 0:
+            return out
+        i = c[hit]
+        t0 = t[i]
+        g0, _ = side.clearance(self.fibres.rest_angle[i], self.fibres.rest_length[i], t0, i, self.height)
+        start_inside = g0 <= 0
+        _, hi, _, _ = bracketed_root(
+            lambda s, j: side.clearance(
+                self.fibres.rest_angle[i[j]], self.fibres.rest_length[i[j]], s, i[j], self.height
+            )[0],
+            t0,
+            np.full(i.size, sb),
+            np.maximum(g0, TINY),
+            gap_end[hit],
+            self.s_tol,
+        )
+        out[maybe[hit]] = np.where(start_inside, t0, hi)
+        return out
+
+    def _shaft_check(self, sel, t0, sb) -> NDArray:
+        """Held or sliding tips whose shafts touch the surface by ``sb`` go into side contact (located)."""
+        side = self.effects.side
+        if not side.enabled or sel.size == 0:
+            return sel[:0]
+        x, y = self.pinned_tip(self.u[sel], sb)
+        length, theta = self.fibres.length(x, y, sel), self.fibres.angle(x, y, sel)
+        maybe = np.flatnonzero(side.candidates(theta, np.zeros(sel.size), self.world_angle(x, sb)))
+        if maybe.size == 0:
+            return sel[:0]
+        c = sel[maybe]
+        gap, _ = side.clearance(theta[maybe], length[maybe], sb, c, self.height)
+        hit = np.flatnonzero(gap < 0)
+        if hit.size == 0:
+            return sel[:0]
+        i = c[hit]
+        s = np.full(i.size, sb)  # taken at the step's end: the tip is released there
+        xi, yi = x[maybe][hit], y[maybe][hit]
+        fx, fy = self.fibres.tip_force(xi, yi, i)
+        self._enter_side(i, s, theta[maybe][hit], self.mode[i].copy(), (xi, yi, fx, fy))
+        return i
+
+    def _enter_side(self, sel, s, theta_from, before, pre) -> None:
+        side = self.effects.side
+        theta, r_c, free = side.solve_angle(theta_from, self.away[sel], s, sel, self.height)
+        self.theta[sel], self.r_contact[sel] = theta, r_c
+        if isinstance(pre, tuple):
+            x, y, fx, fy = pre
+        else:
+            x, y = self.fibres.root_x[sel] - r_c * np.cos(theta), self.fibres.root_y[sel] - r_c * np.sin(theta)
+            fx = fy = np.zeros(sel.size)
+        self.mode[sel] = SIDE
+        px, py = self._side_force(sel, s)
+        self.events.add(sel, s, before, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
+
+    def _side(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
+        side = self.effects.side
+        theta, r_c, free = side.solve_angle(self.theta[sel], self.away[sel], np.full(sel.size, sb), sel, self.height)
+        fx0, fy0 = self._side_force(sel, t[sel])
+        out = []
+        left = np.flatnonzero(free)
+        if left.size:
+            i = sel[left]
+            self.theta[i] = self.fibres.rest_angle[i]
+            self.mode[i] = NONE
+            x = self.fibres.root_x[i] - self.r_contact[i] * np.cos(self.theta[i])
+            y = self.fibres.root_y[i] - self.r_contact[i] * np.sin(self.theta[i])
+            self.events.add(i, sb, SIDE, NONE, SURFACE_LEFT, x, y, fx0[left], fy0[left], 0.0, 0.0)
+            self.embedded[i] = self.rest_y[i] - self.height(self.rest_x[i], sb) <= 0
+            t[i] = sb
+        stays = np.flatnonzero(~free)
+        self.theta[sel[stays]] = theta[stays]
+        self.r_contact[sel[stays]] = r_c[stays]
+        # the contact point has reached the tip: tip contact
+        length = self.fibres.rest_length[sel[stays]]
+        at_tip = stays[r_c[stays] >= length * (1 - 1.0 / side.samples)]
+        if at_tip.size:
+            i = sel[at_tip]
+            x = self.fibres.root_x[i] - self.fibres.rest_length[i] * np.cos(theta[at_tip])
+            fxs, fys = self._side_force(i, sb)
+            ox, _ = self.offset(sb)
+            self.u[i] = x - ox
+            xx, yy, fx, fy, *_ = self.held(self.u[i], sb, i)
+            self.mode[i] = STABLE
+            self.events.add(i, sb, SIDE, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+            t[i] = sb
+            out.append(i)
+        return np.concatenate(out) if out else sel[:0]
+
+    def _sweep_side(self, sel, s, th) -> NDArray:
+        """Index along each swing-back sweep where the shaft first touches the surface (the sweep's length if never)."""
+        m = th.shape[1] - 1
+        side = self.effects.side
+        out = np.full(sel.size, m + 1)
+        if not side.enabled or side.concave:
+            # on a concave surface a shaft swinging down meets it with its tip first
+            return out
+        length = self.fibres.rest_length[sel]
+        stride = max(1, m // 64)
+        for k in range(1, m + 1, stride):
+            todo = np.flatnonzero(out > m)
+            if todo.size == 0:
+                break
+            gap, _ = side.clearance(th[todo, k], length[todo], s[todo], sel[todo], self.height)
+            out[todo[gap < 0]] = k
+        return out
+
+
+def _installed_observers() -> list[object]:
+    """Installed plugins that implement an observer hook (found through the registry's entry points)."""
+    from .plugins import get_registry
+
+    manager = get_registry().manager
+    wanted = ("fibrillar_run_started", "fibrillar_events", "fibrillar_run_finished")
+    found = []
+    for plugin in manager.get_plugins():
+        if any(getattr(plugin, name, None) is not None for name in wanted):
+            found.append(plugin)
+    return found
+
+
+def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[[float], None] | None = None) -> Result:
+    """Assemble ``scene`` and run it: the Python API of ``fibrillar run``."""
+    from .observers import default_observers
+
+    parts = assemble(scene)
+    builtin = default_observers(scene)
+    result = Simulator(parts, observers=[*builtin, *observers]).run(progress)
+    return result.with_log(builtin[0])
