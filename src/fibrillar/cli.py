@@ -1,7 +1,8 @@
-"""The ``fibrillar`` command: ``laws``, ``validate`` and ``envelope``.
+"""The ``fibrillar`` command: ``run``, ``laws``, ``validate`` and ``envelope``.
 
 Exit status: 0 on success, 2 for a scene or usage error (one line per fault on
-stderr, never a traceback).
+stderr, never a traceback), 1 if a simulation had to stop (the message names
+the step, the fibre and its mode).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import argparse
 import logging
 import math
 import sys
+import time
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -114,11 +116,88 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress_bar(stream):
+    """A one-line progress bar on a terminal; nothing when output is redirected."""
+    if not stream.isatty():
+        return None
+    started = time.perf_counter()
+
+    def show(fraction: float) -> None:
+        width = 40
+        filled = int(round(width * fraction))
+        elapsed = time.perf_counter() - started
+        stream.write(f"\r  [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {elapsed:6.1f} s")
+        if fraction >= 1:
+            stream.write("\n")
+        stream.flush()
+
+    return show
+
+
+def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str:
+    """The one-screen summary ``fibrillar run`` prints."""
+    scene = summary["scene"]
+    nano = 1e9
+
+    def force(key):
+        v = summary[key]
+        return "n/a (no drag)" if v is None else f"{v * nano:10.1f} nN"
+
+    lines = [
+        f"{scene['array']['count']} fibres, {scene['tip']['law']} tips, {scene['surface']['kind']} surface, "
+        f"theta0 = {scene['array']['angle_deg']:g} deg, seed {scene['seed']}, "
+        f"{scene['numerics']['scheme']} scheme, step {scene['numerics']['step'] * nano:g} nm",
+        f"  max adhesion            {force('max_adhesion')}  (tensile), at s = "
+        f"{summary['path_position_at_max_adhesion'] * 1e6:.3f} um",
+        f"  shear at max adhesion   {force('shear_at_max_adhesion')}",
+        "  pull-off angle          "
+        + ("n/a" if summary["pulloff_angle_deg"] is None else f"{summary['pulloff_angle_deg']:10.1f} deg"),
+        f"  max shear               {force('max_shear')}",
+        f"  mean normal, drag       {force('mean_normal_drag')}  (> 0 compressive)",
+        f"  mean shear, drag        {force('mean_shear_drag')}  (> 0 resists the drag)",
+        f"  steps {summary['steps']}, events {sum(summary['transitions'].values())}, "
+        f"wall time {summary['wall_time_s']:.2f} s",
+        "  transitions: " + ", ".join(f"{k} {v}" for k, v in summary["transitions"].items()),
+    ]
+    problems = {k: v for k, v in summary.get("diagnostics", {}).items() if v}
+    if problems:
+        lines.append("  warning: " + ", ".join(f"{k} {v}" for k, v in problems.items()) + " (see docs/model.md)")
+    if written:
+        lines.append("  wrote " + ", ".join(str(p) for p in written.values()))
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .simulator import SimulationError, simulate
+
+    scene = load_scene(args.scene)
+    if args.output.exists() and not args.output.is_dir():
+        raise UsageError(f"cannot write results to {str(args.output)!r}: it exists and is not a folder")
+    try:
+        result = simulate(scene, progress=None if args.quiet else _progress_bar(sys.stderr))
+    except SimulationError as exc:
+        print(f"error: {args.scene}: {exc}", file=sys.stderr)
+        return 1
+    try:
+        written = result.write(args.output, columnar=scene.output.columnar, plot=not args.no_plot)
+    except OSError as exc:
+        raise UsageError(f"cannot write results to {str(args.output)!r}: {exc.strerror or exc}") from None
+    print(format_summary(result.summary, written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fibrillar", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fibrillar {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="simulate a scene along its load path and write the results")
+    p.add_argument("scene", type=Path, help="scene TOML file")
+    p.add_argument("-o", "--output", type=Path, default=Path("results"), help="results folder (default results)")
+    p.add_argument("--no-plot", action="store_true", help="skip ldp.png")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("laws", help="list every registered tip law with its parameters")
     p.set_defaults(func=cmd_laws)

@@ -105,8 +105,8 @@ class TraceBuilder:
         ox, oy = path.offset(s)
         c["step"][i], c["phase"][i], c["path_position"][i] = k, int(path.phase(s)), s
         c["surface_x"][i], c["surface_y"][i] = float(ox), float(oy)
-        c["normal_force"][i] = -total.imag
-        c["shear_force"][i] = -sign * total.real
+        c["normal_force"][i] = 0.0 - total.imag  # 0.0 - x: no -0.0 in the files
+        c["shear_force"][i] = 0.0 - sign * total.real
         if profile is None:
             c["peak_tension_in_step"][i] = total.imag
             c["shear_at_peak"][i] = -sign * total.real
@@ -256,11 +256,19 @@ class Result:
         return "\n".join(lines) + ("\n" if lines else "")
 
 
+def _public(tmp: str) -> None:
+    """mkstemp makes files private (0600); results are ordinary files (0666 less the umask)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o666 & ~mask)
+
+
 def _atomic_text(path: Path, text: str) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
+        _public(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -274,6 +282,7 @@ def _atomic_npz(path: Path, rows: NDArray) -> Path:
     try:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, **{name: rows[name] for name in rows.dtype.names})
+        _public(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
