@@ -130,6 +130,9 @@ class Simulator:
     called too.
     """
 
+    #: True: events are located inside a step and enter the step profile (peaks, means)
+    located = True
+
     def __init__(self, parts: SceneParts, observers: Iterable[object] = ()) -> None:
         scene = parts.scene
         self.parts = parts
@@ -253,6 +256,8 @@ class Simulator:
             new = self._forces(sb)
             self._check_finite(k, sb, new)
             moves = rows["cause"] < BUCKLING_ONSET
+            if not self.located:  # the paper's scheme sums forces at the step's end only
+                moves[:] = False
             profile = step_profile(
                 sa,
                 sb,
@@ -278,10 +283,14 @@ class Simulator:
             final_modes=self.mode.copy(),
             wall_time=time.perf_counter() - started,
             drag_sign=self.path.drag_direction,
-            diagnostics={"event_budget_hits": self.budget_hits, "unrelieved_slides": self.unrelieved},
+            diagnostics=self._diagnostics(),
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result
+
+    def _diagnostics(self) -> dict[str, int]:
+        """Counts of the places where a bound was hit (all zero in a clean run)."""
+        return {"event_budget_hits": self.budget_hits, "unrelieved_slides": self.unrelieved}
 
     def _deliver(self, step: int, rows: NDArray, counts: dict) -> None:
         if rows.size:
@@ -807,5 +816,9 @@ def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[
 
     parts = assemble(scene)
     builtin = default_observers(scene)
-    result = Simulator(parts, observers=[*builtin, *observers]).run(progress)
+    if scene.numerics.scheme == "paper":
+        from .paper_scheme import PaperScheme as scheme
+    else:
+        scheme = Simulator
+    result = scheme(parts, observers=[*builtin, *observers]).run(progress)
     return result.with_log(builtin[0])
