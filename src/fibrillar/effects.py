@@ -117,12 +117,18 @@ class SideContact:
         self.samples = 16 if feature is None else int(np.clip(math.ceil(16 * longest / feature), 16, 2048))
         self.concave = surface.concave
 
-    def clearance(self, theta, length, s, sel, height, slope_at=None):
-        """(min interior clearance, r at the minimum) of straight shafts; ``height(x, s)`` is the world surface."""
+    def clearance(self, theta, length, s, sel, height, tip: bool = False):
+        """(min clearance, r at the minimum) of straight shafts; ``height(x, s)`` is the world surface.
+
+        The tip (r = L) is left out unless ``tip``; with it, ``r == L`` at the
+        minimum means the tip is the shaft's lowest point against the surface.
+        """
         theta = np.asarray(theta, dtype=float)
         c, sn = np.cos(theta), np.sin(theta)
         rx, ry = self.fibres.root_x[sel], self.fibres.root_y[sel]
-        frac = np.linspace(0.02, 1.0, self.samples + 1)[:-1]  # tip excluded
+        frac = np.linspace(0.02, 1.0, self.samples + 1)
+        if not tip:
+            frac = frac[:-1]
         r = np.asarray(length)[:, None] * frac[None, :]
         x = rx[:, None] - r * c[:, None]
         y = ry[:, None] - r * sn[:, None]
@@ -131,14 +137,15 @@ class SideContact:
         rows = np.arange(len(k))
         best = gap[rows, k]
         # parabola through the minimum and its neighbours, for a smooth minimum
-        km, kp = np.clip(k - 1, 0, self.samples - 1), np.clip(k + 1, 0, self.samples - 1)
+        top = frac.size - 1
+        km, kp = np.clip(k - 1, 0, top), np.clip(k + 1, 0, top)
         g0, gm, gp = best, gap[rows, km], gap[rows, kp]
         curv = gm - 2 * g0 + gp
-        interior = (k > 0) & (k < self.samples - 1) & (curv > 0)
+        interior = (k > 0) & (k < top) & (curv > 0)
         safe = np.where(interior, curv, 1.0)
         shift = np.where(interior, 0.5 * (gm - gp) / safe, 0.0)
         best = np.where(interior, g0 - 0.25 * (gm - gp) * shift, g0)
-        r_best = r[rows, k] + shift * (r[rows, 1] - r[rows, 0])
+        r_best = np.where(k == top, r[rows, top], r[rows, k] + shift * (r[rows, 1] - r[rows, 0]))
         return best, r_best
 
     def candidates(self, theta, tip_gap, surface_angle_at_tip) -> NDArray[np.bool_]:
@@ -155,14 +162,16 @@ class SideContact:
         return f * np.sin(surface_angle), -f * np.cos(surface_angle)
 
     def solve_angle(self, theta_from, away, s, sel, height):
-        """The angle nearest ``theta_from`` at which the L0 shaft just clears the surface, turning away from theta0.
+        """The angle nearest ``theta_from`` at which the L0 shaft, tip included, just clears the surface,
+        turning away from theta0.
 
-        Returns ``(theta, r_contact, free)``: ``free`` is True where the shaft clears the surface at theta0.
+        Returns ``(theta, r_contact, free)``: ``free`` is True where the shaft clears the surface at theta0;
+        ``r_contact == L0`` where the tip is the point of contact (tip contact, not side contact).
         """
         f = self.fibres
         theta0, length = f.rest_angle[sel], f.rest_length[sel]
         s = np.broadcast_to(np.asarray(s, dtype=float), theta0.shape)
-        at_rest, _ = self.clearance(theta0, length, s, sel, height)
+        at_rest, _ = self.clearance(theta0, length, s, sel, height, tip=True)
         free = at_rest >= 0
         theta = np.array(theta0, dtype=float)
         r_c = np.array(length, dtype=float)
@@ -175,7 +184,7 @@ class SideContact:
 
         def gap(phi, i):
             th = theta0[todo][i] + away[todo][i] * phi
-            return self.clearance(th, length[todo][i], s[todo][i], sub[i], height)[0]
+            return self.clearance(th, length[todo][i], s[todo][i], sub[i], height, tip=True)[0]
 
         hi = np.maximum(phi_from, 1e-3)
         g_hi = gap(hi, np.arange(todo.size))
@@ -189,7 +198,7 @@ class SideContact:
                 break
         _, phi, _, _ = bracketed_root(gap, np.zeros(todo.size), hi, at_rest[todo], g_hi, xtol=1e-12)
         theta[todo] = theta0[todo] + away[todo] * phi
-        r_c[todo] = self.clearance(theta[todo], length[todo], s[todo], sub, height)[1]
+        r_c[todo] = self.clearance(theta[todo], length[todo], s[todo], sub, height, tip=True)[1]
         return theta, r_c, free
 
 

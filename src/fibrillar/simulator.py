@@ -414,11 +414,16 @@ class Simulator:
 
     # mode 1 ------------------------------------------------------------------
 
+    def _margin_mid_end(self, u, t0, sb, sel):
+        """The held margin at the start, middle and end of [t0, sb], in one evaluation."""
+        n = sel.size
+        mid = 0.5 * (t0 + sb)
+        m = self.margin(np.tile(u, 3), np.concatenate([t0, mid, np.full(n, sb)]), np.tile(sel, 3))
+        return mid, m[:n], m[n : 2 * n], m[2 * n :]
+
     def _hold(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         t0, u = t[sel], self.u[sel]
-        mid = 0.5 * (t0 + sb)
-        m_mid = self.margin(u, mid, sel)
-        m_end = self.margin(u, sb, sel)
+        mid, m0, m_mid, m_end = self._margin_mid_end(u, t0, sb, sel)
         first_half = m_mid < 0
         cross = first_half | (m_end < 0)
         stay = ~cross
@@ -429,15 +434,17 @@ class Simulator:
             c = sel[i]
             a = np.where(first_half[i], t0[i], mid[i])
             b = np.where(first_half[i], mid[i], sb)
-            fa = np.where(first_half[i], TINY, np.maximum(m_mid[i], TINY))
+            # a held tip starts inside or on the envelope: m0 >= 0 up to rounding
+            fa = np.maximum(np.where(first_half[i], m0[i], m_mid[i]), TINY)
             fb = np.where(first_half[i], m_mid[i], m_end[i])
             uc = u[i]
             lo, hi, _, _ = bracketed_root(
                 lambda s, j: self.margin(uc[j], s, c[j]), a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
             )
             self._buckling(c, t0[i], lo, uc, uc)
-            x_lo, y_lo, fx_lo, fy_lo, *_ = self.held(uc, lo, c)
+            # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
             x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
+            x_lo, y_lo, fx_lo, fy_lo = x_hi, y_hi, fx_hi, fy_hi
             detach = n_hi < self.law.slide_floor(peel_hi)
             if not self.effects.sliding.sliding:
                 detach[:] = True
@@ -463,10 +470,11 @@ class Simulator:
 
     def _slide(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         t0, u0 = t[sel], self.u[sel]
-        mid = 0.5 * (t0 + sb)
-        m_mid = self.margin(u0, mid, sel)
-        x_end, y_end, fx_end, fy_end, n_end, tt_end, peel_end = self.held(u0, sb, sel)
-        m_end = self.effects.sliding.margin(n_end, tt_end, peel_end)
+        n = sel.size
+        both = self.held(np.concatenate([u0, u0]), np.concatenate([0.5 * (t0 + sb), np.full(n, sb)]), np.tile(sel, 2))
+        m_both = self.effects.sliding.margin(*both[4:])
+        m_mid, m_end = m_both[:n], m_both[n:]
+        n_end, tt_end, peel_end = (v[n:] for v in both[4:])
         stick = (m_mid >= 0) & (m_end >= 0)
         moved = []
         if stick.any():
@@ -735,6 +743,16 @@ class Simulator:
         side = self.effects.side
         theta, r_c, free = side.solve_angle(theta_from, self.away[sel], s, sel, self.height)
         self.theta[sel], self.r_contact[sel] = theta, r_c
+        tip = (r_c >= self.fibres.rest_length[sel]) & ~free
+        if tip.any():  # turned clear, the shaft rests on its tip: tip contact after all
+            self._side_to_tip(sel[tip], s[tip], np.broadcast_to(before, sel.shape)[tip])
+            keep = ~tip
+            sel, s, theta, r_c = sel[keep], s[keep], theta[keep], r_c[keep]
+            before = before if np.ndim(before) == 0 else before[keep]
+            if isinstance(pre, tuple):
+                pre = tuple(v[keep] for v in pre)
+            if sel.size == 0:
+                return
         if isinstance(pre, tuple):
             x, y, fx, fy = pre
         else:
@@ -762,21 +780,27 @@ class Simulator:
         stays = np.flatnonzero(~free)
         self.theta[sel[stays]] = theta[stays]
         self.r_contact[sel[stays]] = r_c[stays]
-        # the contact point has reached the tip: tip contact
-        length = self.fibres.rest_length[sel[stays]]
-        at_tip = stays[r_c[stays] >= length * (1 - 1.0 / side.samples)]
+        # the point of contact has reached the tip: tip contact
+        at_tip = stays[r_c[stays] >= self.fibres.rest_length[sel[stays]]]
         if at_tip.size:
-            i = sel[at_tip]
-            x = self.fibres.root_x[i] - self.fibres.rest_length[i] * np.cos(theta[at_tip])
-            fxs, fys = self._side_force(i, sb)
-            ox, _ = self.offset(sb)
-            self.u[i] = x - ox
-            xx, yy, fx, fy, *_ = self.held(self.u[i], sb, i)
-            self.mode[i] = STABLE
-            self.events.add(i, sb, SIDE, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
-            t[i] = sb
-            out.append(i)
+            out.append(self._side_to_tip(sel[at_tip], np.full(at_tip.size, sb), SIDE))
         return np.concatenate(out) if out else sel[:0]
+
+    def _side_to_tip(self, sel, s, before) -> NDArray:
+        """Shafts whose lowest point against the surface is the tip: held there (mode 1)."""
+        th = self.theta[sel]
+        x = self.fibres.root_x[sel] - self.fibres.rest_length[sel] * np.cos(th)
+        before = np.broadcast_to(np.asarray(before, dtype=np.int8), sel.shape)
+        fxs, fys = np.zeros(sel.size), np.zeros(sel.size)
+        was_side = before == SIDE
+        if was_side.any():  # the force the shaft carried until now
+            fxs[was_side], fys[was_side] = self._side_force(sel[was_side], s[was_side])
+        ox, _ = self.offset(s)
+        self.u[sel] = x - ox
+        xx, yy, fx, fy, *_ = self.held(self.u[sel], s, sel)
+        self.mode[sel] = STABLE
+        self.events.add(sel, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+        return sel
 
     def _sweep_side(self, sel, s, th) -> NDArray:
         """Index along each swing-back sweep where the shaft first touches the surface (the sweep's length if never)."""
@@ -787,13 +811,15 @@ class Simulator:
             # on a concave surface a shaft swinging down meets it with its tip first
             return out
         length = self.fibres.rest_length[sel]
-        stride = max(1, m // 64)
-        for k in range(1, m + 1, stride):
-            todo = np.flatnonzero(out > m)
-            if todo.size == 0:
-                break
-            gap, _ = side.clearance(th[todo, k], length[todo], s[todo], sel[todo], self.height)
-            out[todo[gap < 0]] = k
+        # angles a sixteenth of the surface's feature length of tip travel apart, at most 32
+        travel = float(np.max(np.abs(th[:, -1] - th[:, 0]) * length))
+        count = int(np.clip(np.ceil(16 * travel / (self.surface.feature_length or travel or 1.0)), 1, min(m, 32)))
+        ks = np.unique(np.linspace(m, 1, count).round().astype(np.int64))
+        rows = np.repeat(np.arange(sel.size), ks.size)
+        gap, _ = side.clearance(th[:, ks].ravel(), length[rows], s[rows], sel[rows], self.height)
+        touching = gap.reshape(sel.size, ks.size) < 0
+        hit = touching.any(axis=1)
+        out[hit] = ks[np.argmax(touching[hit], axis=1)]
         return out
 
 
