@@ -472,10 +472,13 @@ class Simulator:
         t0, u0 = t[sel], self.u[sel]
         n = sel.size
         both = self.held(np.concatenate([u0, u0]), np.concatenate([0.5 * (t0 + sb), np.full(n, sb)]), np.tile(sel, 2))
-        m_both = self.effects.sliding.margin(*both[4:])
-        m_mid, m_end = m_both[:n], m_both[n:]
-        n_end, tt_end, peel_end = (v[n:] for v in both[4:])
-        stick = (m_mid >= 0) & (m_end >= 0)
+        # the slide goes on only while the held tip would still pass the limit it slides against,
+        # at the middle and at the end of the rest of the step; otherwise it holds (and a held
+        # tip's next crossing, on either side, is located by _hold)
+        law_dir = np.tile(self.slide_dir[sel] * self.lean, 2)
+        lower, upper = self.law.shear_limits(both[4], both[6])
+        excess = np.where(law_dir > 0, both[5] - upper, lower - both[5])
+        stick = ~((excess[:n] > 0) & (excess[n:] > 0))
         moved = []
         if stick.any():
             i = sel[stick]
@@ -487,10 +490,6 @@ class Simulator:
         if go.any():
             j = np.flatnonzero(go)
             c = sel[j]
-            # which limit does the held force pass at the step's end? slide that way
-            lower, upper = self.law.shear_limits(n_end[j], peel_end[j])
-            law_dir = np.where(tt_end[j] > upper, 1.0, np.where(tt_end[j] < lower, -1.0, self.slide_dir[c] * self.lean))
-            self.slide_dir[c] = law_dir * self.lean
             u_end = self.slide_to(u0[j], np.full(j.size, sb), c)
             _, _, _, _, n_b, _, peel_b = self.held(u_end, sb, c)
             detach = n_b < self.law.slide_floor(peel_b)
