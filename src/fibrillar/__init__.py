@@ -7,13 +7,20 @@ from .config import ArrayConfig, EffectsConfig, FibreConfig, KindParams, Numeric
 from .fibre import Fibre, PseudoRigidFibre
 from .hookspecs import hookimpl
 from .laws import Contact, TipContactLaw
+from .modes import Cause, Mode
 from .path import LoadDragPull, LoadPath, Phase
+from .simulator import SimulationError, Simulator, simulate
 from .surface import Flat, Sinusoid, Sphere, Surface
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ArrayConfig",
+    "Cause",
+    "Mode",
+    "SimulationError",
+    "Simulator",
+    "simulate",
     "Contact",
     "EffectsConfig",
     "Fibre",

@@ -16,6 +16,7 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -198,7 +199,7 @@ class Result:
         written = {
             "summary": _atomic_text(directory / "summary.json", json.dumps(self.summary, indent=2) + "\n"),
             "trace": _atomic_text(directory / "trace.csv", self.trace_csv()),
-            "events": _atomic_text(directory / "events.jsonl", self.events_jsonl()),
+            "events": _atomic_text(directory / "events.jsonl", self._jsonl_chunks()),
         }
         if columnar:
             written["columnar"] = _atomic_npz(directory / "events.npz", self.events)
@@ -232,28 +233,24 @@ class Result:
         return out.getvalue()
 
     def events_jsonl(self) -> str:
-        names = [str(c) for c in Cause]
-        lines = []
-        for r in self.events.tolist():
-            step, order, fibre, s, before, after, cause, tx, ty, fx, fy = r
-            lines.append(
-                json.dumps(
-                    {
-                        "step": step,
-                        "order": order,
-                        "fibre": fibre,
-                        "path_position": s,
-                        "before": before,
-                        "after": after,
-                        "cause": names[cause],
-                        "tip_x": tx if math.isfinite(tx) else None,
-                        "tip_y": ty if math.isfinite(ty) else None,
-                        "force_x": fx,
-                        "force_y": fy,
-                    }
-                )
-            )
-        return "\n".join(lines) + ("\n" if lines else "")
+        """The kept events as JSON lines (one object per event)."""
+        return "".join(self._jsonl_chunks())
+
+    def _jsonl_chunks(self, size: int = 20_000):
+        names = [json.dumps(str(c)) for c in Cause]
+        template = (
+            '{"step": %d, "order": %d, "fibre": %d, "path_position": %r, "before": %d, "after": %d, '
+            '"cause": %s, "tip_x": %s, "tip_y": %s, "force_x": %r, "force_y": %r}\n'
+        )
+        for start in range(0, self.events.size, size):
+            lines = []
+            for step, order, fibre, s, before, after, cause, tx, ty, fx, fy in self.events[
+                start : start + size
+            ].tolist():
+                tip_x = repr(tx) if math.isfinite(tx) else "null"
+                tip_y = repr(ty) if math.isfinite(ty) else "null"
+                lines.append(template % (step, order, fibre, s, before, after, names[cause], tip_x, tip_y, fx, fy))
+            yield "".join(lines)
 
 
 def _public(tmp: str) -> None:
@@ -263,11 +260,13 @@ def _public(tmp: str) -> None:
     os.chmod(tmp, 0o666 & ~mask)
 
 
-def _atomic_text(path: Path, text: str) -> Path:
+def _atomic_text(path: Path, text: str | Iterable[str]) -> Path:
+    """Write ``text`` (a string or an iterable of chunks) to a temporary file and rename it into place."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+            for chunk in [text] if isinstance(text, str) else text:
+                fh.write(chunk)
         _public(tmp)
         os.replace(tmp, path)
     finally:

@@ -70,6 +70,11 @@ SWEEP_SPACING = 20e-9
 TINY = 1e-300
 #: force tolerance of located events and sliding tips, N (1e-4 nN)
 FORCE_TOL = 1e-13
+#: a sliding tip holds again only once its held force is this far inside the envelope, N (0.01 nN):
+#: where the tip moves almost normal to its shaft (stiffness K_t / L^2 ~ 3e-3 N/m) its held force
+#: wanders in and out of the envelope by ~0.005 nN within a step, which would make it stick and slip
+#: at every round; sliding with no excess does not move the tip, so this changes modes, not forces
+STICK_TOL = 1e-11
 
 
 class SimulationError(RuntimeError):
@@ -171,6 +176,7 @@ class Simulator:
         self.away = np.where(np.cos(self.fibres.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
         self.slide_dir = np.zeros(n)  # +-1: direction of a sliding tip in u
         self.buckled = np.zeros(n, dtype=bool)
+        self.just_stuck = np.zeros(n, dtype=bool)  # held again after a slide: the next crossing needs -STICK_TOL
         self.embedded = np.zeros(n, dtype=bool)  # free, but the rest tip lies inside the surface
         self.passive = np.zeros(n, dtype=bool)  # detached with re-attachment off: the tip no longer adheres
         self.events = _EventBuffer()
@@ -424,6 +430,9 @@ class Simulator:
     def _hold(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         t0, u = t[sel], self.u[sel]
         mid, m0, m_mid, m_end = self._margin_mid_end(u, t0, sb, sel)
+        # a tip that has just stopped sliding sits on the boundary: it slides again once clearly outside
+        band = np.where(self.just_stuck[sel], STICK_TOL, 0.0)
+        m0, m_mid, m_end = m0 + band, m_mid + band, m_end + band
         first_half = m_mid < 0
         cross = first_half | (m_end < 0)
         stay = ~cross
@@ -438,9 +447,11 @@ class Simulator:
             fa = np.maximum(np.where(first_half[i], m0[i], m_mid[i]), TINY)
             fb = np.where(first_half[i], m_mid[i], m_end[i])
             uc = u[i]
+            bc = band[i]
             lo, hi, _, _ = bracketed_root(
-                lambda s, j: self.margin(uc[j], s, c[j]), a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
+                lambda s, j: self.margin(uc[j], s, c[j]) + bc[j], a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
             )
+            self.just_stuck[c] = False
             self._buckling(c, t0[i], lo, uc, uc)
             # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
             x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
@@ -472,18 +483,19 @@ class Simulator:
         t0, u0 = t[sel], self.u[sel]
         n = sel.size
         both = self.held(np.concatenate([u0, u0]), np.concatenate([0.5 * (t0 + sb), np.full(n, sb)]), np.tile(sel, 2))
-        # the slide goes on only while the held tip would still pass the limit it slides against,
-        # at the middle and at the end of the rest of the step; otherwise it holds (and a held
-        # tip's next crossing, on either side, is located by _hold)
+        # the slide goes on while the held tip would still pass the limit it slides against, at the
+        # middle and at the end of the rest of the step; it holds once clearly inside (hysteresis of
+        # STICK_TOL) or past the other limit, and a held tip's next crossing is located by _hold
         law_dir = np.tile(self.slide_dir[sel] * self.lean, 2)
         lower, upper = self.law.shear_limits(both[4], both[6])
         excess = np.where(law_dir > 0, both[5] - upper, lower - both[5])
-        stick = ~((excess[:n] > 0) & (excess[n:] > 0))
+        stick = ~((excess[:n] > -STICK_TOL) & (excess[n:] > -STICK_TOL))
         moved = []
         if stick.any():
             i = sel[stick]
             x, y, fx, fy, *_ = self.held(u0[stick], t0[stick], i)
             self.mode[i] = STABLE
+            self.just_stuck[i] = True
             self.events.add(i, t0[stick], SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
             moved.append(i)
         go = ~stick
