@@ -1,0 +1,95 @@
+"""The total force between samples, from the located events (peaks and means of the trace)."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from fibrillar.profile import step_profile
+from strategies.approx import approx
+
+
+def _brute(sa, sb, start, end, s, fibre, pre, post, points=20001):
+    """Each fibre's force piecewise linear between its own knots, summed on a fine grid."""
+    grid = np.linspace(sa, sb, points)
+    total = np.zeros(points, dtype=complex)
+    for j in range(len(start)):
+        mine = np.flatnonzero(fibre == j)
+        knots = [(sa, start[j])]
+        for k in mine:
+            knots += [(s[k], pre[k]), (s[k], post[k])]
+        knots.append((sb, end[j]))
+        # segments run from one knot's right side to the next knot's left side
+        vals = np.zeros(points, dtype=complex)
+        for (x0, v0), (x1, v1) in zip(knots[0::2], knots[1::2], strict=True):
+            inside = (grid >= x0) & (grid <= x1)
+            w = (grid[inside] - x0) / (x1 - x0) if x1 > x0 else 0.0
+            vals[inside] = v0 + w * (v1 - v0)
+        total += vals
+    integral = complex(np.trapezoid(total.real, grid) + 1j * np.trapezoid(total.imag, grid))
+    return total, integral
+
+
+# forces on a 1e-4 grid: no subnormals (every test runs with numpy underflow raised)
+part = st.integers(-(10**6), 10**6).map(lambda k: k * 1e-4)
+forces = st.builds(complex, part, part)
+
+
+@given(
+    st.integers(1, 4).flatmap(
+        lambda n: st.tuples(
+            st.lists(forces, min_size=n, max_size=n),
+            st.lists(forces, min_size=n, max_size=n),
+            st.lists(st.tuples(st.integers(0, n - 1), st.floats(0.01, 0.99), forces, forces), max_size=6),
+        )
+    )
+)
+def test_integral_and_peak_match_a_fine_sum(data):
+    start, end, events = data
+    start, end = np.array(start, dtype=complex), np.array(end, dtype=complex)
+    events = sorted(events, key=lambda e: e[1])
+    fibre = np.array([e[0] for e in events], dtype=np.int64)
+    s = np.array([e[1] for e in events])
+    pre = np.array([e[2] for e in events], dtype=complex)
+    post = np.array([e[3] for e in events], dtype=complex)
+    # as in a run: a fibre's events at one position chain (a peel and its re-engagement)
+    for k in range(1, len(events)):
+        same = np.flatnonzero((fibre[:k] == fibre[k]) & (s[:k] == s[k]))
+        if same.size:
+            pre[k] = post[same[-1]]
+    profile = step_profile(0.0, 1.0, start, end, s, fibre, pre, post)
+    total, integral = _brute(0.0, 1.0, start, end, s, fibre, pre, post)
+    # the fine sum smears each jump over one grid cell (1/20000 of the step)
+    smear = (np.abs(post - pre).sum() + np.abs(start).sum() + np.abs(end).sum()) / 20000
+    assert profile.integral == approx(integral, abs=2 * smear + 1e-12)
+    # the peak is at a knot, so it is at least as tensile as anything on the grid
+    assert profile.peak.imag >= total.imag.max() - 1e-9
+    assert profile.peak in set(profile.knots.tolist())
+
+
+def test_a_single_pull_off_peak_between_samples_is_kept():
+    """One fibre loads linearly to 21 nN of tension and lets go mid-step: the peak is 21 nN, not the samples'."""
+    f_jkr = 21.2e-9
+    start = np.array([1j * 0.8 * f_jkr])
+    end = np.array([0j])
+    profile = step_profile(
+        0.0, 1e-8, start, end, np.array([0.4e-8]), np.array([0]), np.array([1j * f_jkr]), np.array([0j])
+    )
+    assert profile.peak.imag == approx(f_jkr, rel=1e-12)
+    # mean over the step: (0.8 + 1)/2 * F over 40 % of it, 0 after
+    assert profile.integral.imag == approx(0.9 * f_jkr * 0.4e-8, rel=1e-12)
+
+
+def test_quiet_step_is_the_trapezoid():
+    start, end = np.array([1 + 2j, 3 - 1j]), np.array([2 + 0j, 0 + 0j])
+    profile = step_profile(
+        0.0,
+        2.0,
+        start,
+        end,
+        np.empty(0),
+        np.empty(0, dtype=np.int64),
+        np.empty(0, dtype=complex),
+        np.empty(0, dtype=complex),
+    )
+    assert profile.integral == approx((4 + 1j + 2) / 2 * 2.0)
+    assert profile.peak == approx(4 + 1j)
