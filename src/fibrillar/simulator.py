@@ -437,7 +437,9 @@ class Simulator:
         cross = first_half | (m_end < 0)
         stay = ~cross
         self._buckling(sel[stay], t0[stay], np.full(stay.sum(), sb), u[stay], u[stay])
-        moved = [self._shaft_check(sel[stay], t0[stay], sb)]
+        shaft = self._shaft_check(sel[stay], t0[stay], sb)
+        t[shaft] = sb
+        moved = [shaft]
         if cross.any():
             i = np.flatnonzero(cross)
             c = sel[i]
@@ -508,7 +510,9 @@ class Simulator:
             keep = ~detach
             self._buckling(c[keep], t0[j][keep], np.full(keep.sum(), sb), u0[j][keep], u_end[keep])
             self.u[c[keep]] = u_end[keep]
-            moved.append(self._shaft_check(c[keep], t0[j][keep], sb))
+            shaft = self._shaft_check(c[keep], t0[j][keep], sb)
+            t[shaft] = sb
+            moved.append(shaft)
             if detach.any():
                 k = np.flatnonzero(detach)
                 d = c[k]
@@ -795,6 +799,7 @@ class Simulator:
         at_tip = stays[r_c[stays] >= self.fibres.rest_length[sel[stays]]]
         if at_tip.size:
             out.append(self._side_to_tip(sel[at_tip], np.full(at_tip.size, sb), SIDE))
+            t[sel[at_tip]] = sb
         return np.concatenate(out) if out else sel[:0]
 
     def _side_to_tip(self, sel, s, before) -> NDArray:
