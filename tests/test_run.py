@@ -109,7 +109,7 @@ def test_pulloff_angle_is_that_of_the_force_at_max_adhesion(jkr_run):
 def test_no_drag_gives_null_drag_means():
     result = simulate(scene(path={"drag_distance": 0.0}))
     assert result.summary["mean_normal_drag"] is None and result.summary["mean_shear_drag"] is None
-    assert 2 not in set(result.trace.phase.tolist()) - {0, 2} | {0}  # only load and unload
+    assert not np.any(result.trace.phase == 1)  # no drag rows: load, then unload
 
 
 # -- the [output] table ----------------------------------------------------------
@@ -291,13 +291,12 @@ def test_shafts_touch_a_steep_sinusoid(steep_run):
     assert np.array_equal(replay(steep_run.initial_modes, ev), steep_run.final_modes)
 
 
-def test_side_contact_pushes_along_the_surface_normal(steep_run):
-    """The force of a shaft in side contact presses into the surface (compressive in the local frame)."""
+def test_side_contact_pushes_along_the_surface_normal():
+    """The force of a shaft in side contact presses into the surface along its normal (9.7)."""
     from fibrillar.assembly import assemble
     from fibrillar.laws import local_components
 
-    sim = Simulator(assemble(steep_run.summary and scene(count=8, array={"angle_deg": 35.0}, surface=STEEP,
-                                                          path={"drag_distance": 6e-6})))  # fmt: skip
+    sim = Simulator(assemble(scene(count=8, array={"angle_deg": 35.0}, surface=STEEP, path={"drag_distance": 6e-6})))
     checked = []
 
     class Check:
