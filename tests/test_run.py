@@ -324,3 +324,34 @@ def test_side_contact_off_means_no_mode_4():
     )  # fmt: skip
     assert result.trace.modes[:, Mode.SIDE].max() == 0
     assert not np.any(result.events["after"] == Mode.SIDE)
+
+
+def test_an_installed_plugin_observes_every_run(monkeypatch):
+    """A plugin module with an observer hook, loaded like any entry point, is called by every run."""
+    import types
+
+    import fibrillar.plugins as plugins
+
+    module = types.ModuleType("fibrillar_counter")
+    module.steps = 0
+
+    @hookimpl
+    def fibrillar_events(step, events):
+        module.steps += 1
+
+    module.fibrillar_events = fibrillar_events
+    registry = plugins.build_registry()
+    registry.manager.register(module, name="counter")
+    monkeypatch.setattr(plugins, "get_registry", lambda: registry)
+    result = simulate(scene(count=1))
+    assert module.steps == result.summary["steps"] + 1
+
+
+def test_debug_logging_reports_each_event(caplog):
+    import logging
+
+    with caplog.at_level(logging.DEBUG, logger="fibrillar.events"):
+        result = simulate(scene(count=2))
+    lines = [r.getMessage() for r in caplog.records if r.name == "fibrillar.events"]
+    assert len(lines) == result.events.size
+    assert any("tip_touched" in line for line in lines)
