@@ -457,10 +457,33 @@ class Simulator:
             self._buckling(c, t0[i], lo, uc, uc)
             # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
             x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
-            x_lo, y_lo, fx_lo, fy_lo = x_hi, y_hi, fx_hi, fy_hi
             detach = n_hi < self.law.slide_floor(peel_hi)
             if not self.effects.sliding.sliding:
                 detach[:] = True
+            # the stick band is for slide-after-stick only: a detachment is located on the envelope itself
+            late = np.flatnonzero(detach & (bc > 0))
+            if late.size:
+                k = late
+                m_start = self.margin(uc[k], t0[i][k], c[k])
+                inside = m_start > 0
+                k_in = k[inside]
+                if k_in.size:
+                    _, hi_k, _, _ = bracketed_root(
+                        lambda s, j: self.margin(uc[k_in][j], s, c[k_in][j]),
+                        t0[i][k_in],
+                        hi[k_in],
+                        m_start[inside],
+                        self.margin(uc[k_in], hi[k_in], c[k_in]),
+                        self.s_tol,
+                        ftol=FORCE_TOL,
+                    )
+                    hi[k_in] = hi_k
+                hi[k[~inside]] = t0[i][k[~inside]]  # already on or past the envelope when it stuck
+                state = self.held(uc[k], hi[k], c[k])
+                for full, part in zip((x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi), state, strict=True):
+                    full[k] = part
+            # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
+            x_lo, y_lo, fx_lo, fy_lo = x_hi, y_hi, fx_hi, fy_hi
             slide = ~detach
             if slide.any():
                 j = np.flatnonzero(slide)
@@ -534,11 +557,11 @@ class Simulator:
                     self.s_tol,
                     ftol=FORCE_TOL,
                 )
-                u_lo = self.slide_to(ud, lo, d)
-                x_lo, y_lo, fx_lo, fy_lo, *_ = self.held(u_lo, lo, d)
-                self._buckling(d, t0[j][k], lo, ud, u_lo)
-                self.u[d] = u_lo
-                self._detach(d, hi, SLIDING, x_lo, y_lo, fx_lo, fy_lo)
+                u_hi = self.slide_to(ud, hi, d)  # just past the floor, as for a held tip
+                x_hi, y_hi, fx_hi, fy_hi, *_ = self.held(u_hi, hi, d)
+                self._buckling(d, t0[j][k], hi, ud, u_hi)
+                self.u[d] = u_hi
+                self._detach(d, hi, SLIDING, x_hi, y_hi, fx_hi, fy_hi)
                 t[d] = hi
                 moved.append(d)
         return np.concatenate(moved) if moved else sel[:0]
@@ -690,10 +713,12 @@ class Simulator:
         e0 = b.excess(self.fibres.length(x0, y0, c), c)
         w = np.clip(e0 / np.where(e0 != e1[changed], e0 - e1[changed], 1.0), 0.0, 1.0)
         s = s0[changed] + w * (s1[changed] - s0[changed])
-        fx, fy = self.fibres.tip_force(x1[changed], y1[changed], c)
+        u = u0[changed] + w * (u1[changed] - u0[changed])
+        x, y = self.pinned_tip(u, s)
+        fx, fy = self.fibres.tip_force(x, y, c)
         cause = np.where(now[changed], BUCKLING_ONSET, BUCKLING_RELEASE)
         m = self.mode[c]
-        self.events.add(c, s, m, m, cause, x1[changed], y1[changed], fx, fy, fx, fy)
+        self.events.add(c, s, m, m, cause, x, y, fx, fy, fx, fy)
         self.buckled[c] = now[changed]
 
     # side contact (mode 4) -----------------------------------------------------
