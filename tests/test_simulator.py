@@ -816,3 +816,19 @@ def test_trace_has_one_row_per_step_plus_the_start(name):
         result.events["path_position"] <= positions[result.events["step"]] + 1e-15
     )
     assert within.all()  # each event lies inside the step it is filed under
+
+
+@pytest.mark.parametrize("name", list(SHARED))
+def test_every_detachment_is_below_the_slide_floor(name):
+    # A tip detaches only where the law says so: outside the envelope, below the slide floor
+    # (tension for both laws). A compressed tip that leaves the envelope slides. (Regression: a
+    # tip that had just stuck on the compressive friction edge at the load-to-drag corner was
+    # detached there, in compression, by the hysteresis band's re-location.)
+    run = shared_run(name)
+    ev = run.result.events
+    ev = ev[ev["cause"] == Cause.ADHESION_LIMIT]
+    assert ev.size > 0
+    angle = run.parts.surface_angle(ev["tip_x"], ev["path_position"])
+    normal = ev["force_x"] * np.sin(angle) - ev["force_y"] * np.cos(angle)  # compressive > 0
+    floor = run.parts.law.slide_floor(np.zeros(ev.size))
+    assert np.all(normal <= floor + ENVELOPE_TOL), normal[normal > floor + ENVELOPE_TOL]

@@ -70,6 +70,8 @@ SWEEP_SPACING = 20e-9
 TINY = 1e-300
 #: force tolerance of located events and sliding tips, N (1e-4 nN)
 FORCE_TOL = 1e-13
+#: distance tolerance of a tip meeting the surface, m (K_a GAP_TOL ~ 1.5e-14 N)
+GAP_TOL = 1e-15
 #: a sliding tip holds again only once its held force is this far inside the envelope, N (0.01 nN):
 #: where the tip moves almost normal to its shaft (stiffness K_t / L^2 ~ 3e-3 N/m) its held force
 #: wanders in and out of the envelope by ~0.005 nN within a step, which would make it stick and slip
@@ -176,7 +178,7 @@ class Simulator:
         self.away = np.where(np.cos(self.fibres.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
         self.slide_dir = np.zeros(n)  # +-1: direction of a sliding tip in u
         self.buckled = np.zeros(n, dtype=bool)
-        self.just_stuck = np.zeros(n, dtype=bool)  # held again after a slide: the next crossing needs -STICK_TOL
+        self.just_stuck = np.zeros(n, dtype=bool)  # held again after a slide: see hold_margin
         self.embedded = np.zeros(n, dtype=bool)  # free, but the rest tip lies inside the surface
         self.passive = np.zeros(n, dtype=bool)  # detached with re-attachment off: the tip no longer adheres
         self.events = _EventBuffer()
@@ -371,6 +373,9 @@ class Simulator:
                 m = self.mode[spent]
                 self.events.add(spent, t[spent], m, m, STEP_LIMIT, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0)
                 todo = np.setdiff1d(todo, spent)
+        # shafts of tips held or sliding at the step's end, once (9.3: side contact from a held tip is
+        # taken at the step's end)
+        self._shaft_check(np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING)), None, sb)
 
     # mode 0 ------------------------------------------------------------------
 
@@ -395,6 +400,7 @@ class Simulator:
                 np.maximum(g0, TINY),
                 gap_end[i],
                 self.s_tol,
+                ftol=GAP_TOL,
             )
             s_touch[i] = hi
         s_side = self._free_side(sel, t, sb)
@@ -420,26 +426,34 @@ class Simulator:
 
     # mode 1 ------------------------------------------------------------------
 
-    def _margin_mid_end(self, u, t0, sb, sel):
+    def hold_margin(self, u, s, sel, banded):
+        """The margin a held tip is judged by: the law's, plus STICK_TOL where ``banded`` and the
+        force is in the law's slide region (F_n >= floor), so that a tip that has just stopped
+        sliding slides again only once clearly outside, while detachment stays exact."""
+        *_, n, t, peel = self.held(u, s, sel)
+        m = self.effects.sliding.margin(n, t, peel)
+        if banded.any():
+            m = m + np.where(banded & (n >= self.law.slide_floor(peel)), STICK_TOL, 0.0)
+        return m
+
+    def _margin_mid_end(self, u, t0, sb, sel, banded):
         """The held margin at the start, middle and end of [t0, sb], in one evaluation."""
         n = sel.size
         mid = 0.5 * (t0 + sb)
-        m = self.margin(np.tile(u, 3), np.concatenate([t0, mid, np.full(n, sb)]), np.tile(sel, 3))
+        m = self.hold_margin(
+            np.tile(u, 3), np.concatenate([t0, mid, np.full(n, sb)]), np.tile(sel, 3), np.tile(banded, 3)
+        )
         return mid, m[:n], m[n : 2 * n], m[2 * n :]
 
     def _hold(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         t0, u = t[sel], self.u[sel]
-        mid, m0, m_mid, m_end = self._margin_mid_end(u, t0, sb, sel)
-        # a tip that has just stopped sliding sits on the boundary: it slides again once clearly outside
-        band = np.where(self.just_stuck[sel], STICK_TOL, 0.0)
-        m0, m_mid, m_end = m0 + band, m_mid + band, m_end + band
+        banded = self.just_stuck[sel]
+        mid, m0, m_mid, m_end = self._margin_mid_end(u, t0, sb, sel, banded)
         first_half = m_mid < 0
         cross = first_half | (m_end < 0)
         stay = ~cross
         self._buckling(sel[stay], t0[stay], np.full(stay.sum(), sb), u[stay], u[stay])
-        shaft = self._shaft_check(sel[stay], t0[stay], sb)
-        t[shaft] = sb
-        moved = [shaft]
+        moved = []
         if cross.any():
             i = np.flatnonzero(cross)
             c = sel[i]
@@ -449,41 +463,18 @@ class Simulator:
             fa = np.maximum(np.where(first_half[i], m0[i], m_mid[i]), TINY)
             fb = np.where(first_half[i], m_mid[i], m_end[i])
             uc = u[i]
-            bc = band[i]
+            bc = banded[i]
             lo, hi, _, _ = bracketed_root(
-                lambda s, j: self.margin(uc[j], s, c[j]) + bc[j], a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
+                lambda s, j: self.hold_margin(uc[j], s, c[j], bc[j]), a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
             )
             self.just_stuck[c] = False
             self._buckling(c, t0[i], lo, uc, uc)
             # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
             x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
+            x_lo, y_lo, fx_lo, fy_lo = x_hi, y_hi, fx_hi, fy_hi
             detach = n_hi < self.law.slide_floor(peel_hi)
             if not self.effects.sliding.sliding:
                 detach[:] = True
-            # the stick band is for slide-after-stick only: a detachment is located on the envelope itself
-            late = np.flatnonzero(detach & (bc > 0))
-            if late.size:
-                k = late
-                m_start = self.margin(uc[k], t0[i][k], c[k])
-                inside = m_start > 0
-                k_in = k[inside]
-                if k_in.size:
-                    _, hi_k, _, _ = bracketed_root(
-                        lambda s, j: self.margin(uc[k_in][j], s, c[k_in][j]),
-                        t0[i][k_in],
-                        hi[k_in],
-                        m_start[inside],
-                        self.margin(uc[k_in], hi[k_in], c[k_in]),
-                        self.s_tol,
-                        ftol=FORCE_TOL,
-                    )
-                    hi[k_in] = hi_k
-                hi[k[~inside]] = t0[i][k[~inside]]  # already on or past the envelope when it stuck
-                state = self.held(uc[k], hi[k], c[k])
-                for full, part in zip((x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi), state, strict=True):
-                    full[k] = part
-            # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
-            x_lo, y_lo, fx_lo, fy_lo = x_hi, y_hi, fx_hi, fy_hi
             slide = ~detach
             if slide.any():
                 j = np.flatnonzero(slide)
@@ -500,7 +491,7 @@ class Simulator:
                 self._detach(c[j], hi[j], STABLE, x_lo[j], y_lo[j], fx_lo[j], fy_lo[j])
             t[c] = hi
             moved.append(c)
-        return np.concatenate(moved)
+        return np.concatenate(moved) if moved else sel[:0]
 
     # mode 2 ------------------------------------------------------------------
 
@@ -533,9 +524,7 @@ class Simulator:
             keep = ~detach
             self._buckling(c[keep], t0[j][keep], np.full(keep.sum(), sb), u0[j][keep], u_end[keep])
             self.u[c[keep]] = u_end[keep]
-            shaft = self._shaft_check(c[keep], t0[j][keep], sb)
-            t[shaft] = sb
-            moved.append(shaft)
+
             if detach.any():
                 k = np.flatnonzero(detach)
                 d = c[k]
@@ -608,7 +597,7 @@ class Simulator:
         ok = np.flatnonzero(found)
         if ok.size:
             _, hi, _, _ = bracketed_root(
-                lambda u, j: f(u, ok[j]), a[ok], b[ok], fa[ok], fb[ok], self.u_tol, ftol=FORCE_TOL
+                lambda u, j: f(u, ok[j]), a[ok], b[ok], fa[ok], fb[ok], self.u_tol, ftol=FORCE_TOL, either_side=True
             )
             out[need[ok]] = hi
         out[need[~found]] = b[~found]
@@ -652,7 +641,9 @@ class Simulator:
                 i = tip[j]
                 return ry[i] - length[i] * np.sin(angle) - self.height(rx[i] - length[i] * np.cos(angle), s[i])
 
-            _, th_hit, _, _ = bracketed_root(tip_gap, th[tip, k], th[tip, k + 1], gap[tip, k], gap[tip, k + 1], 1e-13)
+            _, th_hit, _, _ = bracketed_root(
+                tip_gap, th[tip, k], th[tip, k + 1], gap[tip, k], gap[tip, k + 1], 1e-13, ftol=GAP_TOL, either_side=True
+            )
             self._reengage(sel[tip], s[tip], rx[tip] - length[tip] * np.cos(th_hit))
         side = np.flatnonzero(side_first)
         if side.size:

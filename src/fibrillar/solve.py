@@ -4,8 +4,9 @@ Every event of the continuous scheme (first contact, a limit crossed,
 re-engagement, a sliding tip's new position) is the root of a smooth scalar
 function along a path, one function per fibre. :func:`bracketed_root`
 solves them together: the Illinois variant of regula falsi (Dowell & Jarratt
-1971), superlinear on smooth functions, with a bisection every fourth
-iteration so that the bracket always shrinks.
+1971), which keeps the root bracketed and converges superlinearly (order
+~1.44) on smooth functions; a secant point that falls outside the bracket
+(rounding) is replaced by the midpoint.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ def bracketed_root(
     xtol: float | NDArray,
     ftol: float = 0.0,
     maxiter: int = 200,
+    either_side: bool = False,
 ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """Shrink brackets ``[a, b]`` with ``fa`` of one sign and ``fb`` of the other (or 0) to width ``xtol``,
     or until ``|f(hi)| <= ftol``.
@@ -34,7 +36,11 @@ def bracketed_root(
     ``f(x, sel)`` evaluates the functions of problems ``sel`` (indices into
     the arrays given) at ``x``. Returns ``(lo, hi, f_lo, f_hi)``: ``lo`` is on
     ``a``'s side of the root and ``hi`` on ``b``'s (at the root or just past
-    it), with ``|hi - lo| <= xtol`` or ``|f_hi| <= ftol``. ``a`` may be greater than ``b``.
+    it), with ``|hi - lo| <= xtol`` or ``|f_hi| <= ftol``. With ``either_side``
+    a point where ``|f| <= ftol`` on ``a``'s side is also accepted as ``hi``:
+    for roots that are positions (a sliding tip, a tip meeting the surface), not
+    for limits, whose crossing must be classified just past the boundary.
+    ``a`` may be greater than ``b``.
     """
     lo, hi = np.array(a, dtype=float), np.array(b, dtype=float)
     f_lo, f_hi = np.array(fa, dtype=float), np.array(fb, dtype=float)
@@ -49,13 +55,12 @@ def bracketed_root(
     lo_sign = np.sign(FL)
     iteration = 0
     while ids.size and iteration < maxiter:
-        if iteration % 4 == 3:
-            x = 0.5 * (L + H)
-        else:
-            x = H - WH * (H - L) / (WH - WL)
-            x = np.where((x - L) * (x - H) < 0, x, 0.5 * (L + H))  # not strictly inside: bisect
+        x = H - WH * (H - L) / (WH - WL)
+        x = np.where((x - L) * (x - H) < 0, x, 0.5 * (L + H))  # not strictly inside: bisect
         fx = np.asarray(f(x, ids), dtype=float)
         left = np.sign(fx) == lo_sign
+        if either_side:  # within ftol of zero on a's side counts as the root too (taken as hi)
+            left &= np.abs(fx) > ftol
         right = ~left
         WH = np.where(left & (last == -1), 0.5 * WH, np.where(right, fx, WH))
         WL = np.where(right & (last == 1), 0.5 * WL, np.where(left, fx, WL))
