@@ -260,30 +260,26 @@ def _public(tmp: str) -> None:
     os.chmod(tmp, 0o666 & ~mask)
 
 
-def _atomic_text(path: Path, text: str | Iterable[str]) -> Path:
-    """Write ``text`` (a string or an iterable of chunks) to a temporary file and rename it into place."""
+def _atomic(path: Path, write, binary: bool) -> Path:
+    """Run ``write(file)`` on a temporary file beside ``path``, then rename it into place: the file
+    appears whole or not at all."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            for chunk in [text] if isinstance(text, str) else text:
-                fh.write(chunk)
+        with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            write(fh)
         _public(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def _atomic_text(path: Path, text: str | Iterable[str]) -> Path:
+    """``text``, a string or an iterable of chunks, written atomically."""
+    return _atomic(path, lambda fh: fh.writelines([text] if isinstance(text, str) else text), binary=False)
 
 
 def _atomic_npz(path: Path, rows: NDArray) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **{name: rows[name] for name in rows.dtype.names})
-        _public(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    """The columns of a structured array as a compressed .npz, written atomically."""
+    return _atomic(path, lambda fh: np.savez_compressed(fh, **{n: rows[n] for n in rows.dtype.names}), binary=True)
