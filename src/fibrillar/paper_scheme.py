@@ -96,7 +96,7 @@ class PaperScheme(Simulator):
             self._side(side, t, sb)
         contact = np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING))
         if contact.size:
-            self._shaft_check(contact, s[contact], sb)
+            self._shaft_check(contact, sb)
             u = self.u[contact]
             self._buckling(contact, np.full(contact.size, sa), s[contact], u, u)
 

@@ -20,7 +20,6 @@ Every rule and choice is stated in ``docs/model.md``, "The simulator".
 
 from __future__ import annotations
 
-import logging
 import math
 import time
 from collections.abc import Callable, Iterable
@@ -43,8 +42,6 @@ if TYPE_CHECKING:
 
     from .config import Scene
     from .result import Result
-
-logger = logging.getLogger("fibrillar.simulator")
 
 # plain ints in the hot loops (an IntEnum attribute lookup costs more than the arithmetic)
 NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
@@ -72,10 +69,11 @@ TINY = 1e-300
 FORCE_TOL = 1e-13
 #: distance tolerance of a tip meeting the surface, m (K_a GAP_TOL ~ 1.5e-14 N)
 GAP_TOL = 1e-15
-#: a sliding tip holds again only once its held force is this far inside the envelope, N (0.01 nN):
-#: where the tip moves almost normal to its shaft (stiffness K_t / L^2 ~ 3e-3 N/m) its held force
-#: wanders in and out of the envelope by ~0.005 nN within a step, which would make it stick and slip
-#: at every round; sliding with no excess does not move the tip, so this changes modes, not forces
+#: sliding hysteresis, N (0.01 nN): a sliding tip holds again once its held force is this far inside
+#: the envelope, and a tip that has just stopped slides again once this far outside (detachment is
+#: never delayed: see hold_margin). Where a tip moves almost normal to its shaft (stiffness
+#: K_t / L^2 ~ 3e-3 N/m) its held force wanders in and out of the envelope by ~0.005 nN within a
+#: step, which would make it stick and slip at every round; it changes modes, not forces
 STICK_TOL = 1e-11
 
 
@@ -231,10 +229,6 @@ class Simulator:
         n, t, peel = self.law_frame(fx, fy, self.surface.local_angle(u), theta)
         return x, y, fx, fy, n, t, peel
 
-    def margin(self, u, s, sel):
-        *_, n, t, peel = self.held(u, s, sel)
-        return self.effects.sliding.margin(n, t, peel)
-
     # -- running --------------------------------------------------------------
 
     def run(self, progress: Callable[[float], None] | None = None) -> Result:
@@ -375,7 +369,7 @@ class Simulator:
                 todo = np.setdiff1d(todo, spent)
         # shafts of tips held or sliding at the step's end, once (9.3: side contact from a held tip is
         # taken at the step's end)
-        self._shaft_check(np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING)), None, sb)
+        self._shaft_check(np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING)), sb)
 
     # mode 0 ------------------------------------------------------------------
 
@@ -471,7 +465,6 @@ class Simulator:
             self._buckling(c, t0[i], lo, uc, uc)
             # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
             x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
-            x_lo, y_lo, fx_lo, fy_lo = x_hi, y_hi, fx_hi, fy_hi
             detach = n_hi < self.law.slide_floor(peel_hi)
             if not self.effects.sliding.sliding:
                 detach[:] = True
@@ -484,11 +477,11 @@ class Simulator:
                 self.mode[c[j]] = SLIDING
                 self.events.add(
                     c[j], hi[j], STABLE, SLIDING, FRICTION_LIMIT,
-                    x_lo[j], y_lo[j], fx_lo[j], fy_lo[j], fx_hi[j], fy_hi[j],
+                    x_hi[j], y_hi[j], fx_hi[j], fy_hi[j], fx_hi[j], fy_hi[j],
                 )  # fmt: skip
             if detach.any():
                 j = np.flatnonzero(detach)
-                self._detach(c[j], hi[j], STABLE, x_lo[j], y_lo[j], fx_lo[j], fy_lo[j])
+                self._detach(c[j], hi[j], STABLE, x_hi[j], y_hi[j], fx_hi[j], fy_hi[j])
             t[c] = hi
             moved.append(c)
         return np.concatenate(moved) if moved else sel[:0]
@@ -748,7 +741,7 @@ class Simulator:
         out[maybe[hit]] = np.where(start_inside, t0, hi)
         return out
 
-    def _shaft_check(self, sel, t0, sb) -> NDArray:
+    def _shaft_check(self, sel, sb) -> NDArray:
         """Held or sliding tips whose shafts touch the surface by ``sb`` go into side contact (located)."""
         side = self.effects.side
         if not side.enabled or sel.size == 0:
