@@ -832,3 +832,28 @@ def test_every_detachment_is_below_the_slide_floor(name):
     normal = ev["force_x"] * np.sin(angle) - ev["force_y"] * np.cos(angle)  # compressive > 0
     floor = run.parts.law.slide_floor(np.zeros(ev.size))
     assert np.all(normal <= floor + ENVELOPE_TOL), normal[normal > floor + ENVELOPE_TOL]
+
+
+@pytest.mark.parametrize("law", ["jkr", "kendall"])
+def test_a_mirrored_array_gives_the_same_forces(law):
+    # Fibres leaning past vertical (theta0 = 180 - 51 deg) are the mirror image of fibres at
+    # 51 deg: with no spread the array is symmetric about its centre, the sphere is symmetric,
+    # and "with the grain" mirrors the drag. So the normal force, and the shear measured
+    # against the drag, must be the same at every sample and every event. This exercises the
+    # mirrored frame in which a law sees such fibres (docs/model.md 9.4) and the drag sign.
+    tables = dict(
+        array={"count": 3, "length_spread": 0.0, "angle_spread_deg": 0.0, "angle_deg": 51.0},
+        tip={"law": law},
+        surface={"kind": "sphere"},
+        path=LDP | {"drag_distance": 0.5e-6},
+    )
+    right = simulate(scene(**tables))
+    mirrored = _merge(tables, {"array": {"angle_deg": 129.0}})
+    left = simulate(scene(**mirrored))
+    assert np.max(np.abs(right.trace.normal_force)) > 1e-9  # nN-sized forces to compare
+    # equal to the root finder's tolerance per fibre: mirrored arithmetic takes other iterates
+    tol = 3 * ENVELOPE_TOL
+    np.testing.assert_allclose(left.trace.normal_force, right.trace.normal_force, rtol=0, atol=tol)
+    np.testing.assert_allclose(left.trace.shear_force, right.trace.shear_force, rtol=0, atol=tol)
+    assert left.summary["transitions"] == right.summary["transitions"]
+    assert left.summary["max_adhesion"] == approx(right.summary["max_adhesion"], abs=tol)
