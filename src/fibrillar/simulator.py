@@ -491,14 +491,19 @@ class Simulator:
     def _slide(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         t0, u0 = t[sel], self.u[sel]
         n = sel.size
-        both = self.held(np.concatenate([u0, u0]), np.concatenate([0.5 * (t0 + sb), np.full(n, sb)]), np.tile(sel, 2))
-        # the slide goes on while the held tip would still pass the limit it slides against, at the
-        # middle and at the end of the rest of the step; it holds once clearly inside (hysteresis of
-        # STICK_TOL) or past the other limit, and a held tip's next crossing is located by _hold
+        mid = 0.5 * (t0 + sb)
+        both = self.held(np.concatenate([u0, u0]), np.concatenate([mid, np.full(n, sb)]), np.tile(sel, 2))
+        # The slide goes on while the held tip would pass the limit it slides against: to the step's
+        # end if it would at the middle and at the end of the rest of the step, else to the middle
+        # only (the held force turns back inside after it, e.g. where buckling releases), after
+        # which the next round looks again. It holds once the held force is clearly inside at the
+        # middle (hysteresis of STICK_TOL) or past the other limit; a held tip's next crossing is
+        # then located by _hold. Each round advances at least half the rest of the step.
         law_dir = np.tile(self.slide_dir[sel] * self.lean, 2)
         lower, upper = self.law.shear_limits(both[4], both[6])
         excess = np.where(law_dir > 0, both[5] - upper, lower - both[5])
-        stick = ~((excess[:n] > -STICK_TOL) & (excess[n:] > -STICK_TOL))
+        past_mid, past_end = excess[:n] > -STICK_TOL, excess[n:] > -STICK_TOL
+        stick = ~past_mid
         moved = []
         if stick.any():
             i = sel[stick]
@@ -507,17 +512,20 @@ class Simulator:
             self.just_stuck[i] = True
             self.events.add(i, t0[stick], SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
             moved.append(i)
-        go = ~stick
-        if go.any():
-            j = np.flatnonzero(go)
+        if past_mid.any():
+            j = np.flatnonzero(past_mid)
             c = sel[j]
-            u_end = self.slide_to(u0[j], np.full(j.size, sb), c)
-            _, _, _, _, n_b, _, peel_b = self.held(u_end, sb, c)
+            target = np.where(past_end[j], sb, mid[j])
+            u_end = self.slide_to(u0[j], target, c)
+            _, _, _, _, n_b, _, peel_b = self.held(u_end, target, c)
             detach = n_b < self.law.slide_floor(peel_b)
             keep = ~detach
-            self._buckling(c[keep], t0[j][keep], np.full(keep.sum(), sb), u0[j][keep], u_end[keep])
+            self._buckling(c[keep], t0[j][keep], target[keep], u0[j][keep], u_end[keep])
             self.u[c[keep]] = u_end[keep]
-
+            halfway = keep & ~past_end[j]
+            if halfway.any():  # the rest of the step in another round
+                t[c[halfway]] = target[halfway]
+                moved.append(c[halfway])
             if detach.any():
                 k = np.flatnonzero(detach)
                 d = c[k]
@@ -533,7 +541,7 @@ class Simulator:
                 lo, hi, _, g_hi = bracketed_root(
                     below_floor,
                     t0[j][k],
-                    np.full(k.size, sb),
+                    target[k],
                     g0,
                     n_b[k] - self.law.slide_floor(peel_b[k]),
                     self.s_tol,
