@@ -1,0 +1,79 @@
+"""Hard cases stay numerically stable: random small scenes, every one checked for the same invariants.
+
+Hypothesis draws the tip law, the lean (past vertical too), spreads, the surface (flat, the
+2 cm sphere, or a sinusoid steep enough for side contact), the indentation and the step. Every
+scene must run to the end with:
+
+- every trace value finite, and every row's mode counts adding up to the fibre count;
+- the event log replaying to the final modes;
+- no bound hit (event budget, slide search), so the results are not truncated;
+- every detachment outside the envelope below the slide floor (never a compressed tip).
+"""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from fibrillar import Cause, simulate
+from fibrillar.assembly import assemble
+from fibrillar.events import replay
+from fibrillar.scenefile import SceneError, scene_from_dict
+
+surfaces = st.one_of(
+    st.just({"kind": "flat"}),
+    st.just({"kind": "sphere"}),
+    st.builds(
+        lambda a, lam: {"kind": "sinusoid", "amplitude": a * 1e-6, "wavelength": lam * 1e-6},
+        st.sampled_from([0.5, 1.0, 2.0, 4.0]),
+        st.sampled_from([2.0, 5.0, 10.0, 30.0]),
+    ),
+)
+
+
+@st.composite
+def scenes(draw):
+    law = draw(st.sampled_from(["jkr", "kendall"]))
+    spread = draw(st.booleans())
+    data = {
+        "seed": draw(st.integers(0, 1000)),
+        "array": {
+            "count": draw(st.integers(1, 3)),
+            "angle_deg": float(draw(st.sampled_from([30, 45, 51, 60, 75, 90, 105, 129, 150]))),
+            **({} if spread else {"length_spread": 0.0, "angle_spread_deg": 0.0}),
+        },
+        "tip": {"law": law},
+        "surface": draw(surfaces),
+        "path": {
+            "indentation": draw(st.sampled_from([0.5, 1.0, 2.0, 3.0])) * 1e-6,
+            "load_distance": 8e-6,
+            "approach_angle_deg": 60.0,
+            "drag_distance": draw(st.sampled_from([0.0, 0.5e-6, 1e-6])),
+            "unload_distance": 6e-6,
+            "direction": draw(st.sampled_from(["with_grain", "against_grain"])),
+        },
+        "numerics": {"step": draw(st.sampled_from([5.0, 20.0, 80.0])) * 1e-9},
+    }
+    try:
+        return scene_from_dict(data)
+    except SceneError:  # a combination validation refuses (e.g. crests reaching the backing)
+        return None
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(scenes())
+def test_random_scenes_stay_finite_consistent_and_unbounded(scene):
+    if scene is None:
+        return
+    result = simulate(scene)
+    t = result.trace
+    for name in ("normal_force", "shear_force", "peak_tension_in_step", "normal_integral", "shear_integral"):
+        assert np.all(np.isfinite(getattr(t, name))), name
+    assert np.all(t.modes.sum(axis=1) == scene.array.count)
+    assert np.array_equal(replay(result.initial_modes, result.events), result.final_modes)
+    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "unrelieved_slides": 0}
+    ev = result.events[result.events["cause"] == Cause.ADHESION_LIMIT]
+    if ev.size:
+        parts = assemble(scene)
+        angle = parts.surface_angle(ev["tip_x"], ev["path_position"])
+        normal = ev["force_x"] * np.sin(angle) - ev["force_y"] * np.cos(angle)  # compressive > 0
+        assert np.all(normal <= parts.law.slide_floor(np.zeros(ev.size)) + 1e-12)
