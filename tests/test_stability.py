@@ -1,12 +1,14 @@
 """Hard cases stay numerically stable: random small scenes, every one checked for the same invariants.
 
 Hypothesis draws the tip law, the lean (past vertical too), spreads, the surface (flat, the
-2 cm sphere, or a sinusoid steep enough for side contact), the indentation and the step. Every
-scene must run to the end with:
+2 cm sphere, or a sinusoid steep enough for side contact), the indentation, the step and the
+scheme (the paper's too: neither may produce NaN or loop without end). Every scene must run to
+the end with:
 
 - every trace value finite, and every row's mode counts adding up to the fibre count;
 - the event log replaying to the final modes;
-- no bound hit (event budget, slide search), so the results are not truncated;
+- no bound hit (event budget, slide search), so the results are not truncated (the paper's
+  scheme's oscillations are bounded and counted, not refused);
 - every detachment outside the envelope below the slide floor (never a compressed tip).
 """
 
@@ -51,7 +53,10 @@ def scenes(draw):
             "unload_distance": 6e-6,
             "direction": draw(st.sampled_from(["with_grain", "against_grain"])),
         },
-        "numerics": {"step": draw(st.sampled_from([5.0, 20.0, 80.0])) * 1e-9},
+        "numerics": {
+            "step": draw(st.sampled_from([5.0, 20.0, 80.0])) * 1e-9,
+            "scheme": draw(st.sampled_from(["continuous", "continuous", "paper"])),
+        },
     }
     try:
         return scene_from_dict(data)
@@ -70,7 +75,9 @@ def test_random_scenes_stay_finite_consistent_and_unbounded(scene):
         assert np.all(np.isfinite(getattr(t, name))), name
     assert np.all(t.modes.sum(axis=1) == scene.array.count)
     assert np.array_equal(replay(result.initial_modes, result.events), result.final_modes)
-    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "unrelieved_slides": 0}
+    bounds = dict(result.summary["diagnostics"])
+    bounds.pop("paper_oscillations", None)  # the paper's scheme oscillates by design; it is bounded and counted
+    assert bounds == {"event_budget_hits": 0, "unrelieved_slides": 0}
     ev = result.events[result.events["cause"] == Cause.ADHESION_LIMIT]
     if ev.size:
         parts = assemble(scene)
