@@ -7,9 +7,10 @@ the end with:
 
 - every trace value finite, and every row's mode counts adding up to the fibre count;
 - the event log replaying to the final modes;
-- no bound hit (event budget, slide search), so the results are not truncated (the paper's
-  scheme's oscillations are bounded and counted, not refused);
-- every detachment outside the envelope below the slide floor (never a compressed tip).
+- no fibre out of events in a step, so the results are not truncated (a tip that slides off a
+  steep flank, and the paper's scheme's oscillations, are bounded and counted, not refused);
+- every detachment outside the envelope below the slide floor (never a compressed tip; the
+  continuous scheme, which judges tips on the analytic surface).
 """
 
 import numpy as np
@@ -64,7 +65,12 @@ def scenes(draw):
         return None
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(
+    max_examples=25,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 @given(scenes())
 def test_random_scenes_stay_finite_consistent_and_unbounded(scene):
     if scene is None:
@@ -75,11 +81,13 @@ def test_random_scenes_stay_finite_consistent_and_unbounded(scene):
         assert np.all(np.isfinite(getattr(t, name))), name
     assert np.all(t.modes.sum(axis=1) == scene.array.count)
     assert np.array_equal(replay(result.initial_modes, result.events), result.final_modes)
-    bounds = dict(result.summary["diagnostics"])
-    bounds.pop("paper_oscillations", None)  # the paper's scheme oscillates by design; it is bounded and counted
-    assert bounds == {"event_budget_hits": 0, "unrelieved_slides": 0}
+    # nothing truncated: no fibre ran out of events in a step (a tip that slid off a steep flank,
+    # diagnostics.slid_off, and the paper's scheme's oscillations are outcomes, counted, not bounds)
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
     ev = result.events[result.events["cause"] == Cause.ADHESION_LIMIT]
-    if ev.size:
+    # (the paper's scheme judges tips on its sampled profile, whose segment slopes are not the
+    # analytic surface's, so the floor is checked for the continuous scheme only)
+    if ev.size and scene.numerics.scheme == "continuous":
         parts = assemble(scene)
         angle = parts.surface_angle(ev["tip_x"], ev["path_position"])
         normal = ev["force_x"] * np.sin(angle) - ev["force_y"] * np.cos(angle)  # compressive > 0

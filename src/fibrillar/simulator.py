@@ -181,7 +181,8 @@ class Simulator:
         self.passive = np.zeros(n, dtype=bool)  # detached with re-attachment off: the tip no longer adheres
         self.events = _EventBuffer()
         self.budget_hits = 0
-        self.unrelieved = 0
+        self.slid_off = 0
+        self._no_hold = np.empty(0, dtype=np.int64)  # fibres slide_to found no hold for (this call)
 
     # -- geometry -------------------------------------------------------------
 
@@ -292,7 +293,7 @@ class Simulator:
 
     def _diagnostics(self) -> dict[str, int]:
         """Counts of the places where a bound was hit (all zero in a clean run)."""
-        return {"event_budget_hits": self.budget_hits, "unrelieved_slides": self.unrelieved}
+        return {"event_budget_hits": self.budget_hits, "slid_off": self.slid_off}
 
     def _deliver(self, step: int, rows: NDArray, counts: dict) -> None:
         if rows.size:
@@ -516,7 +517,18 @@ class Simulator:
             j = np.flatnonzero(past_mid)
             c = sel[j]
             target = np.where(past_end[j], sb, mid[j])
+            self._no_hold = c[:0]
             u_end = self.slide_to(u0[j], target, c)
+            slid_off = np.isin(c, self._no_hold)
+            if slid_off.any():
+                # no position within a fibre length holds the tip (a steep flank): it slides off,
+                # released where the slide began (9.5; counted in diagnostics.slid_off)
+                k = np.flatnonzero(slid_off)
+                x0, y0, fx0, fy0, *_ = self.held(u0[j][k], t0[j][k], c[k])
+                self.slid_off += k.size
+                self._detach(c[k], t0[j][k], SLIDING, x0, y0, fx0, fy0)
+                moved.append(c[k])
+                j, c, target, u_end = j[~slid_off], c[~slid_off], target[~slid_off], u_end[~slid_off]
             _, _, _, _, n_b, _, peel_b = self.held(u_end, target, c)
             detach = n_b < self.law.slide_floor(peel_b)
             keep = ~detach
@@ -593,15 +605,15 @@ class Simulator:
                 limit=float(np.max(self.fibres.rest_length)),
             )  # fmt: skip
             b[ahead], fb[ahead], found[ahead] = bb, fbb, ok
-        if not found.all():
-            self.unrelieved += int((~found).sum())
+        lost = need[~found]
+        if lost.size:  # no hold within a fibre length: the tip stays, and the caller releases it
+            self._no_hold = np.union1d(self._no_hold, sel[lost])
         ok = np.flatnonzero(found)
         if ok.size:
             _, hi, _, _ = bracketed_root(
                 lambda u, j: f(u, ok[j]), a[ok], b[ok], fa[ok], fb[ok], self.u_tol, ftol=FORCE_TOL, either_side=True
             )
             out[need[ok]] = hi
-        out[need[~found]] = b[~found]
         return out
 
     # mode 3 ------------------------------------------------------------------
