@@ -31,6 +31,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from .modes import Cause
+
 if TYPE_CHECKING:
     from .plugins import Registry
 
@@ -158,20 +160,8 @@ class EffectsConfig(FrozenModel):
     reattachment: bool = Field(True, description="a detached tip may re-engage during swing-back")
 
 
-#: what ``[output] kinds`` may name: a cause (see :class:`fibrillar.modes.Cause`) or a transition "1->2"
-EVENT_KINDS = (
-    "tip_touched",
-    "friction_limit",
-    "adhesion_limit",
-    "shaft_touched",
-    "reengaged",
-    "surface_left",
-    "limit_holds",
-    "swung_back",
-    "buckling_onset",
-    "buckling_release",
-    "step_limit",
-)
+#: what ``[output] kinds`` may name: a cause (the names of :class:`fibrillar.modes.Cause`) or a transition "1->2"
+EVENT_KINDS = tuple(str(c) for c in Cause)
 
 
 class OutputConfig(FrozenModel):

@@ -82,14 +82,6 @@ class NoBuckling:
 # -- side contact -------------------------------------------------------------
 
 
-@dataclass
-class ShaftGeometry:
-    """Sampling of a straight shaft for clearance checks."""
-
-    samples: int  #: interior points per shaft
-    first: float = 0.02  #: fraction of the length nearest the root left out (the root sits on the backing)
-
-
 class SideContact:
     """Side contact on: a shaft that meets the surface before its tip rests on it (mode 4).
 

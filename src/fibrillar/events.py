@@ -91,15 +91,24 @@ def kind(before: int, after: int, cause: int) -> str:
     return str(Cause(cause)) if Cause(cause) in MARKERS else f"{before}->{after}"
 
 
+def tally(rows: NDArray, counts: dict[tuple[int, int, int], int]) -> None:
+    """Add the events in ``rows`` to ``counts``, keyed by (before, after, cause)."""
+    if rows.size == 0:
+        return
+    keys = rows["before"].astype(np.int64) * 10_000 + rows["after"].astype(np.int64) * 100 + rows["cause"]
+    values, n = np.unique(keys, return_counts=True)
+    for v, c in zip(values.tolist(), n.tolist(), strict=True):
+        trio = (v // 10_000, (v // 100) % 100, v % 100)
+        counts[trio] = counts.get(trio, 0) + c
+
+
 def count_kinds(rows: NDArray) -> dict[str, int]:
     """Counts of events by :func:`kind`."""
-    if rows.size == 0:
-        return {}
-    keys = rows["before"].astype(np.int64) * 10_000 + rows["after"].astype(np.int64) * 100 + rows["cause"]
-    values, counts = np.unique(keys, return_counts=True)
+    counts: dict[tuple[int, int, int], int] = {}
+    tally(rows, counts)
     out: dict[str, int] = {}
-    for v, c in zip(values.tolist(), counts.tolist(), strict=True):
-        k = kind(v // 10_000, (v // 100) % 100, v % 100)
+    for trio, c in counts.items():
+        k = kind(*trio)
         out[k] = out.get(k, 0) + c
     return dict(sorted(out.items()))
 

@@ -149,7 +149,6 @@ class Result:
         initial_modes,
         final_modes,
         wall_time: float,
-        drag_sign: float,
         diagnostics: dict[str, int],
     ) -> Result:
         peak = trace.peak_tension_in_step

@@ -31,7 +31,7 @@ import pluggy
 from . import hookspecs
 from .assembly import SceneParts, assemble
 from .effects import assemble_effects
-from .events import EVENT_DTYPE
+from .events import EVENT_DTYPE, tally
 from .laws import local_components
 from .modes import Cause, Mode
 from .profile import step_profile
@@ -285,7 +285,6 @@ class Simulator:
             initial_modes=np.zeros(self.count, dtype=np.int8),
             final_modes=self.mode.copy(),
             wall_time=time.perf_counter() - started,
-            drag_sign=self.path.drag_direction,
             diagnostics=self._diagnostics(),
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
@@ -296,14 +295,7 @@ class Simulator:
         return {"event_budget_hits": self.budget_hits, "slid_off": self.slid_off}
 
     def _deliver(self, step: int, rows: NDArray, counts: dict) -> None:
-        if rows.size:
-            keys, n = np.unique(
-                rows["before"].astype(np.int64) * 10_000 + rows["after"].astype(np.int64) * 100 + rows["cause"],
-                return_counts=True,
-            )
-            for key, c in zip(keys.tolist(), n.tolist(), strict=True):
-                trio = (key // 10_000, (key // 100) % 100, key % 100)
-                counts[trio] = counts.get(trio, 0) + c
+        tally(rows, counts)
         self.hooks.hook.fibrillar_events(step=step, events=rows)
 
     def _check_finite(self, k: int, s: float, forces: NDArray) -> None:
