@@ -1,0 +1,77 @@
+"""Compiled scalar kernels: how a tip law, a surface or a fibre opts in to the compiled engine.
+
+The compiled engine (:mod:`fibrillar.engine.compiled`) advances each fibre
+from event to event in numba-compiled code. It calls the physics through
+scalar functions compiled with ``numba.njit``, each taking a float64 parameter
+array first. A part provides them from an optional ``kernel()`` method:
+
+* :meth:`fibrillar.laws.TipContactLaw.kernel` returns a :class:`LawKernel`,
+* :meth:`fibrillar.surface.Surface.kernel` returns a :class:`SurfaceKernel`,
+* :meth:`fibrillar.fibre.Fibre.kernel` returns a :class:`FibreKernel`.
+
+A part whose ``kernel()`` returns ``None`` (the default) runs on the numpy
+engine. The kernels compute exactly what the part's numpy methods compute,
+operation for operation where it can be done, so that both engines agree to
+rounding (``tests/test_kernels.py``). Compile them with ``cache=True``: numba
+then keeps the machine code on disk, and a later run starts at once.
+
+Signatures (all floats are float64; ``p`` is the kernel's ``params``)::
+
+    LawKernel.hold_margin(p, normal, tangential, peel_angle) -> margin
+    LawKernel.slide_floor(p, peel_angle) -> floor
+    LawKernel.shear_limits(p, normal, peel_angle) -> (lower, upper)
+
+    SurfaceKernel.height(p, x) -> h(x)          # NaN outside the domain
+    SurfaceKernel.slope(p, x) -> dh/dx          # NaN outside the domain
+
+    FibreKernel.tip_state(p, i, tip_x, tip_y) -> (f_x, f_y, theta, length)
+
+with the conventions of :mod:`fibrillar.laws`, :mod:`fibrillar.surface` and
+:mod:`fibrillar.fibre`. ``FibreKernel.params`` is a 2-D array, one row per
+fibre; ``i`` selects the row. Its first columns are fixed
+(:data:`FIBRE_COLUMNS`), because the engine needs them for the geometry of
+swing-back and side contact; a model may append its own after them.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+#: the leading columns of every FibreKernel.params row: root (x, y), rest length L0 and angle theta0,
+#: torsional stiffness K_t, axial stiffness K_a, and the extension L - L0 at buckling onset
+#: (-F_E / K_a; -inf where the fibre does not buckle)
+FIBRE_COLUMNS = ("root_x", "root_y", "rest_length", "rest_angle", "torsional_stiffness", "axial_stiffness", "onset")
+ROOT_X, ROOT_Y, REST_LENGTH, REST_ANGLE, K_T, K_A, ONSET = range(len(FIBRE_COLUMNS))
+
+
+class LawKernel(NamedTuple):
+    """A tip law's envelope as compiled scalar functions (see the module docstring)."""
+
+    hold_margin: Any
+    slide_floor: Any
+    shear_limits: Any
+    params: NDArray[np.float64]
+
+
+class SurfaceKernel(NamedTuple):
+    """A surface's profile as compiled scalar functions (see the module docstring)."""
+
+    height: Any
+    slope: Any
+    params: NDArray[np.float64]
+
+
+class FibreKernel(NamedTuple):
+    """A fibre model's tip force as a compiled scalar function (see the module docstring)."""
+
+    tip_state: Any
+    params: NDArray[np.float64]
+
+
+def as_params(*values: float) -> NDArray[np.float64]:
+    """A kernel's parameter array (contiguous float64, as the compiled engine wants it)."""
+    return np.ascontiguousarray(np.array(values, dtype=np.float64))
