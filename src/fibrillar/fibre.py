@@ -33,6 +33,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
+
+from .kernels import FIBRE_COLUMNS, K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y, FibreKernel
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -183,6 +186,16 @@ class Fibre(ABC):
         """True where the axial compression sits at a buckling limit; never, by default."""
         return np.zeros(np.shape(np.asarray(tip_x)), dtype=bool)
 
+    def kernel(self) -> FibreKernel | None:
+        """This model's tip force as a compiled scalar function, or None (the default) for the numpy engine.
+
+        The :class:`fibrillar.kernels.FibreKernel`'s ``tip_state`` must compute
+        what :meth:`tip_state` and :meth:`length` compute; its params rows
+        start with :data:`fibrillar.kernels.FIBRE_COLUMNS`. See
+        :mod:`fibrillar.kernels`.
+        """
+        return None
+
 
 class PseudoRigidFibre(Fibre):
     """Torsional spring at the root and axial spring along the shaft (section 2)."""
@@ -301,3 +314,56 @@ class PseudoRigidFibre(Fibre):
         """theta - theta0 from the shaft direction (cos, sin), in the rest frame."""
         c0, s0 = self._cos0[idx], self._sin0[idx]
         return np.arctan2(s * c0 - c * s0, c * c0 + s * s0)
+
+    def kernel(self):
+        """params: one row per fibre, :data:`~fibrillar.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
+
+        F_E is inf and the onset -inf when buckling is off; a subclass with
+        another axial spring gets None (the numpy engine).
+        """
+        if type(self.axial) is EulerCappedAxial:
+            euler_load = self.axial.euler_load
+            onset = self.axial._onset(slice(None))  # -F_E / K_a (section 5)
+        elif type(self.axial) is HookeanAxial:
+            euler_load = np.full(self.count, math.inf)
+            onset = np.full(self.count, -math.inf)
+        else:
+            return None
+        columns = (
+            self.root_x,
+            self.root_y,
+            self.rest_length,
+            self.rest_angle,
+            self.torsional_stiffness,
+            self.axial.stiffness,
+            onset,
+            self._cos0,
+            self._sin0,
+            euler_load,
+        )
+        params = np.ascontiguousarray(np.column_stack(columns), dtype=np.float64)
+        return FibreKernel(_pseudo_rigid_tip_state, params)
+
+
+# PseudoRigidFibre.kernel's columns after FIBRE_COLUMNS
+_COS0, _SIN0, _EULER_LOAD = range(len(FIBRE_COLUMNS), len(FIBRE_COLUMNS) + 3)
+
+
+@njit(cache=True)
+def _pseudo_rigid_tip_state(p, i, tip_x, tip_y):
+    """(f_x, f_y, theta_current, L_current) of fibre i, as PseudoRigidFibre.tip_state and .length compute them.
+
+    f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta), F_tor = K_t (theta - theta0) / L
+    (eq. 2.3, sign corrected: model-notes 3.1); F_A = K_a (L - L0) (eq. 2.2), capped at -F_E (section 5).
+    A tip on its root divides by zero (ZeroDivisionError), where the numpy method raises ValueError.
+    """
+    dx = p[i, ROOT_X] - tip_x
+    dy = p[i, ROOT_Y] - tip_y
+    length = math.hypot(dx, dy)
+    c = dx / length
+    s = dy / length
+    c0, s0 = p[i, _COS0], p[i, _SIN0]
+    turn = math.atan2(s * c0 - c * s0, c * c0 + s * s0)  # theta - theta0 in the rest frame (model-notes 3.1)
+    f_axial = max(p[i, K_A] * (length - p[i, REST_LENGTH]), -p[i, _EULER_LOAD])  # max(x, -inf) = x: no buckling
+    f_tor = p[i, K_T] * turn / length
+    return f_axial * c - f_tor * s, f_axial * s + f_tor * c, p[i, REST_ANGLE] + turn, length

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
     from .config import FibreConfig
+    from .kernels import LawKernel
 
 
 class Contact(IntEnum):
@@ -135,6 +136,16 @@ class TipContactLaw(ABC):
         inside = self.hold_margin(normal, tangential, peel_angle) >= 0
         detach = normal < self.slide_floor(peel_angle)
         return np.where(inside, Contact.HOLD, np.where(detach, Contact.DETACH, Contact.SLIDE)).astype(np.int8)
+
+    def kernel(self) -> LawKernel | None:
+        """This envelope as compiled scalar functions, or None (the default) to run on the numpy engine.
+
+        A law that returns a :class:`fibrillar.kernels.LawKernel` here lets the
+        compiled engine call it without Python; its functions must compute
+        what :meth:`hold_margin`, :meth:`slide_floor` and :meth:`shear_limits`
+        compute. See :mod:`fibrillar.kernels` for the signatures.
+        """
+        return None
 
     def describe(self) -> dict[str, float]:
         """Named characteristic forces (N) for reports."""

@@ -15,9 +15,11 @@ from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
 from .config import KindParams, SceneConflict
+from .kernels import SurfaceKernel, as_params
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -69,6 +71,15 @@ class Surface(ABC):
     def curvature(self, x: ArrayLike) -> NDArray:
         """d^2h/dx^2, 1/m: for Newton steps along the surface. Zero unless a kind says otherwise."""
         return np.zeros(np.shape(x))
+
+    def kernel(self) -> SurfaceKernel | None:
+        """This profile as compiled scalar functions, or None (the default) to run on the numpy engine.
+
+        The functions of a :class:`fibrillar.kernels.SurfaceKernel` must compute
+        what :meth:`height` and :meth:`slope` compute, and return NaN where
+        those raise :class:`SurfaceDomainError`. See :mod:`fibrillar.kernels`.
+        """
+        return None
 
     @property
     def concave(self) -> bool:
@@ -139,6 +150,64 @@ class SampledSurface(Surface):
         k = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, len(self.x) - 2)
         return (self.y[k + 1] - self.y[k]) / (self.x[k + 1] - self.x[k])
 
+    def kernel(self):
+        """params: x0, spacing, n, the n samples y_k, then the n sample positions x_k.
+
+        The positions are kept (not rebuilt as x0 + k spacing) so that the
+        kernel brackets x between the very same numbers as :meth:`height`.
+        """
+        n = len(self.x)
+        params = np.concatenate([[self.x[0], self.spacing, n], self.y, self.x])
+        return SurfaceKernel(_sampled_height, _sampled_slope, as_params(*params))
+
+
+# The sampled profile's params: [x0, spacing, n, y_0 .. y_(n-1), x_0 .. x_(n-1)].
+_SAMPLED_Y = 3
+
+
+@njit(cache=True)
+def _sampled_bracket(p, x):
+    """searchsorted(x_k, x, side="right") - 1 for x in [x_0, x_(n-1)]: the k with x_k <= x < x_(k+1)."""
+    n = int(p[2])
+    xs = _SAMPLED_Y + n
+    # even spacing gives the segment to within rounding; the comparisons then make it exact
+    k = min(max(int(math.floor((x - p[0]) / p[1])), 0), n - 1)
+    while k < n - 1 and p[xs + k + 1] <= x:
+        k += 1
+    while k > 0 and p[xs + k] > x:
+        k -= 1
+    return k
+
+
+@njit(cache=True)
+def _sampled_height(p, x):
+    """np.interp(x, x_k, y_k), step for step as numpy computes it (section 3: straight segments); NaN outside."""
+    n = int(p[2])
+    ys, xs = _SAMPLED_Y, _SAMPLED_Y + n
+    if not (x >= p[xs] and x <= p[xs + n - 1]):
+        return math.nan
+    j = _sampled_bracket(p, x)
+    if j == n - 1 or p[xs + j] == x:
+        return p[ys + j]
+    slope = (p[ys + j + 1] - p[ys + j]) / (p[xs + j + 1] - p[xs + j])
+    h = slope * (x - p[xs + j]) + p[ys + j]
+    if math.isnan(h):  # numpy's fallbacks for a non-finite slope
+        h = slope * (x - p[xs + j + 1]) + p[ys + j + 1]
+        if math.isnan(h) and p[ys + j] == p[ys + j + 1]:
+            h = p[ys + j]
+    return h
+
+
+@njit(cache=True)
+def _sampled_slope(p, x):
+    """The slope of the segment holding x, the last one at x_(n-1) (section 3's discrete local angle); NaN outside."""
+    n = int(p[2])
+    ys, xs = _SAMPLED_Y, _SAMPLED_Y + n
+    if not (x >= p[xs] and x <= p[xs + n - 1]):
+        return math.nan
+    k = min(_sampled_bracket(p, x), n - 2)
+    return (p[ys + k + 1] - p[ys + k]) / (p[xs + k + 1] - p[xs + k])
+
 
 class SphereParams(KindParams):
     radius: float = Field(0.02, ge=1e-6, le=10, description="sphere radius R, m (section 3: 2 cm)")
@@ -191,9 +260,33 @@ class Sphere(Surface):
     def curvature(self, x):
         return -(self.radius**2) / self._root(x) ** 3
 
+    def kernel(self):
+        """params: R."""
+        return SurfaceKernel(_sphere_height, _sphere_slope, as_params(self.radius))
+
     @property
     def concave(self):
         return True
+
+
+@njit(cache=True)
+def _sphere_height(p, x):
+    """h = -x^2 / (R + sqrt((R - x)(R + x))), the exact form of sqrt(R^2 - x^2) - R (section 3); NaN for |x| >= R."""
+    radius = p[0]
+    q = (radius - x) * (radius + x)
+    if not q > 0:
+        return math.nan
+    return -(x * x) / (radius + math.sqrt(q))
+
+
+@njit(cache=True)
+def _sphere_slope(p, x):
+    """dh/dx = -x / sqrt((R - x)(R + x)) (section 3); NaN for |x| >= R."""
+    radius = p[0]
+    q = (radius - x) * (radius + x)
+    if not q > 0:
+        return math.nan
+    return -x / math.sqrt(q)
 
 
 class SinusoidParams(KindParams):
@@ -245,6 +338,12 @@ class Sinusoid(Surface):
     def curvature(self, x):
         return -self.half_amplitude * (2 * math.pi / self.wavelength) ** 2 * np.sin(self._angle(x))
 
+    def kernel(self):
+        """params: A/2, lambda, phase in turns (phase_deg / 360)."""
+        return SurfaceKernel(
+            _sinusoid_height, _sinusoid_slope, as_params(self.half_amplitude, self.wavelength, self._phase_turns)
+        )
+
     @property
     def concave(self):
         return self.half_amplitude == 0
@@ -252,6 +351,25 @@ class Sinusoid(Surface):
     @property
     def feature_length(self):
         return None if self.half_amplitude == 0 else self.wavelength
+
+
+@njit(cache=True)
+def _sinusoid_angle(p, x):
+    """2 pi x / lambda + phase, reduced to one turn first as :meth:`Sinusoid._angle` does."""
+    turns = x / p[1] + p[2]
+    return 2 * math.pi * (turns - np.rint(turns))
+
+
+@njit(cache=True)
+def _sinusoid_height(p, x):
+    """h = (A/2) sin(2 pi x / lambda + phase) (section 7)."""
+    return p[0] * math.sin(_sinusoid_angle(p, x))
+
+
+@njit(cache=True)
+def _sinusoid_slope(p, x):
+    """dh/dx = (A/2) (2 pi / lambda) cos(2 pi x / lambda + phase) (section 7)."""
+    return p[0] * (2 * math.pi / p[1]) * math.cos(_sinusoid_angle(p, x))
 
 
 class FlatParams(KindParams):
@@ -270,6 +388,16 @@ class Flat(Surface):
     def slope(self, x):
         return np.zeros(np.shape(x))
 
+    def kernel(self):
+        """params: none."""
+        return SurfaceKernel(_flat_zero, _flat_zero, as_params())
+
     @property
     def concave(self):
         return True
+
+
+@njit(cache=True)
+def _flat_zero(p, x):
+    """h = dh/dx = 0 on the plane."""
+    return 0.0

@@ -18,9 +18,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
 from fibrillar import KindParams, TipContactLaw, hookimpl
+from fibrillar.kernels import LawKernel, as_params
 from fibrillar.laws import Boundary
 
 __all__ = ["JKR", "JKRParams", "jkr_pull_off_force", "jkr_adhesive_offset"]
@@ -73,6 +75,12 @@ class JKR(TipContactLaw):
             limit = np.broadcast_to(limit, np.broadcast_shapes(np.shape(limit), np.shape(peel_angle)))
         return -limit, limit.copy()
 
+    def kernel(self):
+        """params: F_JKR, F_o, mu."""
+        return LawKernel(
+            _jkr_hold_margin, _jkr_slide_floor, _jkr_shear_limits, as_params(self.pull_off, self.adhesive_offset, self.mu)
+        )
+
     def boundary(self, peel_angle=0.0, max_compression=None, points=400):
         floor = -self.pull_off
         cut = float(self.adhesive_offset if max_compression is None else max_compression)
@@ -106,6 +114,29 @@ class JKR(TipContactLaw):
 
     def landmarks(self):
         return [("$F_{JKR}$", -self.pull_off, 0.0)]
+
+
+# -- compiled kernels (fibrillar.kernels); params = [F_JKR, F_o, mu] ----------------
+
+
+@njit(cache=True)
+def _jkr_hold_margin(p, normal, tangential, peel_angle):
+    """min(F_n + F_JKR, mu (F_o + F_n) - |F_t|): pull-off (JKR 1971) and friction (eq. 4.2)."""
+    friction = p[2] * (p[1] + normal) - abs(tangential)
+    return min(normal + p[0], friction)
+
+
+@njit(cache=True)
+def _jkr_slide_floor(p, peel_angle):
+    """-F_JKR (section 4.1)."""
+    return -p[0]
+
+
+@njit(cache=True)
+def _jkr_shear_limits(p, normal, peel_angle):
+    """-+ mu (F_o + max(F_n, -F_JKR)) (eq. 4.2, taken at the floor below it)."""
+    limit = p[2] * (p[1] + max(normal, -p[0]))
+    return -limit, limit
 
 
 @hookimpl

@@ -37,10 +37,12 @@ import math
 from typing import Any, Literal
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
 from fibrillar import FibreConfig, KindParams, TipContactLaw, hookimpl
 from fibrillar.config import scene_number
+from fibrillar.kernels import LawKernel, as_params
 from fibrillar.laws import Boundary
 
 __all__ = ["Kendall", "KendallParams", "kendall_peel_force", "kendall_peel_force_printed"]
@@ -139,6 +141,23 @@ class Kendall(TipContactLaw):
             compression = np.broadcast_to(compression, np.broadcast_shapes(compression.shape, np.shape(peel_angle)))
         return -(self._reverse_limit + self.mu_c * compression), self.f_max + self.mu_c * compression
 
+    def kernel(self):
+        """params: 2 W b, sqrt(2W/(dE)), F_max, reverse limit (F(pi) or F_max), mu_c, 1.0 if peel_angle = "force"."""
+        work, width, thickness, modulus = self._args
+        return LawKernel(
+            _kendall_hold_margin,
+            _kendall_slide_floor,
+            _kendall_shear_limits,
+            as_params(
+                2.0 * work * width,  # the numerator of kendall_peel_force, in its order of operations
+                math.sqrt(2.0 * work / (thickness * modulus)),
+                self.f_max,
+                self._reverse_limit,
+                self.mu_c,
+                1.0 if self._by_force else 0.0,
+            ),
+        )
+
     def boundary(self, peel_angle=0.0, max_compression=None, points=400):
         cut = float(self.f_max if max_compression is None else max_compression)
         if cut <= 0:
@@ -185,6 +204,44 @@ class Kendall(TipContactLaw):
 
     def landmarks(self):
         return [("$F_{max}$", 0.0, self.f_max)]
+
+
+# -- compiled kernels (fibrillar.kernels) --------------------------------------------
+# params = [2 W b, sqrt(2 W / (d E)), F_max, reverse limit, mu_c, by_force (1.0 or 0.0)]
+_NUMERATOR, _ROOT_STRAIN, _F_MAX, _REVERSE, _MU_C, _BY_FORCE = range(6)
+
+
+@njit(cache=True)
+def _kendall_peel_force(p, alpha):
+    """F(alpha) = 2 W b / (c + hypot(c, sqrt(2W/(dE)))), c = 2 sin^2(alpha/2) (eq. 4.3, stable form)."""
+    c = 2.0 * math.sin(0.5 * alpha) ** 2
+    return p[_NUMERATOR] / (c + math.hypot(c, p[_ROOT_STRAIN]))
+
+
+@njit(cache=True)
+def _kendall_shear_limits(p, normal, peel_angle):
+    """-(F_rev + mu_c max(F_n, 0)), F_max + mu_c max(F_n, 0): the compressive limits (model-notes 3.4)."""
+    compression = max(normal, 0.0)
+    return -(p[_REVERSE] + p[_MU_C] * compression), p[_F_MAX] + p[_MU_C] * compression
+
+
+@njit(cache=True)
+def _kendall_slide_floor(p, peel_angle):
+    """0: a tensile tip outside the envelope peels, a compressed one slides (section 4.2)."""
+    return 0.0
+
+
+@njit(cache=True)
+def _kendall_hold_margin(p, normal, tangential, peel_angle):
+    """F(alpha) - |F| in tension (eq. 4.3), the distance to the shear limits in compression; as Kendall.hold_margin."""
+    by_force = p[_BY_FORCE] != 0.0
+    alpha = math.atan2(-normal, tangential) if by_force else peel_angle
+    peel = _kendall_peel_force(p, alpha) - math.hypot(normal, tangential)
+    lower, upper = _kendall_shear_limits(p, normal, peel_angle)
+    slide = min(upper - tangential, tangential - lower)
+    if by_force:
+        peel = min(peel, slide)  # continuous across F_n = 0; see Kendall.hold_margin
+    return peel if normal < 0 else slide
 
 
 @hookimpl

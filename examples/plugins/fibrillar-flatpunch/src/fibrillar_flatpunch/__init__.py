@@ -35,10 +35,12 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
 from fibrillar import FibreConfig, KindParams, TipContactLaw, hookimpl
 from fibrillar.config import scene_number
+from fibrillar.kernels import LawKernel, as_params
 from fibrillar.laws import Boundary
 
 __all__ = ["FlatPunch", "FlatPunchParams", "effective_modulus", "flat_punch_pull_off_force"]
@@ -262,6 +264,25 @@ class FlatPunch(TipContactLaw):
         real = np.concatenate([np.ones(n, bool), np.zeros(n, bool), np.ones(n - 1, bool)])
         return Boundary(normal, tangential, real)
 
+    def kernel(self):
+        """The envelope as compiled scalar functions, for the compiled engine (optional).
+
+        Returns
+        -------
+        fibrillar.kernels.LawKernel
+            The three module-level kernels below and their parameter array
+            ``[F_c, mu]``. Without this method the law still works: it runs on
+            the numpy engine.
+        """
+        # Everything a kernel needs goes into one float64 array, computed here in
+        # Python exactly as __init__ computes it, so both engines use the same numbers.
+        return LawKernel(
+            hold_margin=_flat_punch_hold_margin,
+            slide_floor=_flat_punch_slide_floor,
+            shear_limits=_flat_punch_shear_limits,
+            params=as_params(self.pull_off, self.mu),
+        )
+
     def describe(self):
         """Characteristic forces, N.
 
@@ -279,6 +300,39 @@ class FlatPunch(TipContactLaw):
     def landmarks(self):
         """The pull-off point, the apex of the wedge: ``[("$F_c$", -F_c, 0)]``."""
         return [("$F_c$", -self.pull_off, 0.0)]
+
+
+# -- compiled kernels ------------------------------------------------------------------
+#
+# A kernel is a scalar function compiled with numba: it takes the law's float64
+# parameter array first (here [F_c, mu], see FlatPunch.kernel), then plain floats,
+# and returns floats. It must compute what the numpy method of the same name
+# computes, in the same order of operations where it can, so that the compiled
+# and numpy engines agree to rounding; tests/test_kernels.py checks this.
+# cache=True keeps the machine code on disk, so only the first run compiles.
+# The signatures are fixed by fibrillar.kernels.
+
+_PULL_OFF, _MU = 0, 1  # the positions of F_c and mu in params
+
+
+@njit(cache=True)
+def _flat_punch_hold_margin(p, normal, tangential, peel_angle):
+    """min(F_n + F_c, mu (F_n + F_c) - |F_t|), as :meth:`FlatPunch.hold_margin` (Kendall 1971; Derjaguin 1934)."""
+    shifted = normal + p[_PULL_OFF]
+    return min(shifted, p[_MU] * shifted - abs(tangential))
+
+
+@njit(cache=True)
+def _flat_punch_slide_floor(p, peel_angle):
+    """-F_c, as :meth:`FlatPunch.slide_floor` (Kendall 1971)."""
+    return -p[_PULL_OFF]
+
+
+@njit(cache=True)
+def _flat_punch_shear_limits(p, normal, peel_angle):
+    """(-limit, limit), limit = mu (max(F_n, -F_c) + F_c), as :meth:`FlatPunch.shear_limits` (Derjaguin 1934)."""
+    limit = p[_MU] * (max(normal, -p[_PULL_OFF]) + p[_PULL_OFF])
+    return -limit, limit
 
 
 @hookimpl
