@@ -126,6 +126,35 @@ class TraceBuilder:
         return Trace(**{k: v[: self.n] for k, v in self.cols.items()})
 
 
+def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: NDArray) -> Trace:
+    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.steps`), with the
+    same signs and columns as :class:`TraceBuilder` gives."""
+    from .engine import steps as st
+
+    sign = path.drag_direction
+    ox, oy = path.offset(positions)
+    n = len(positions)
+    normal_integral = -out[:, st.O_INT_Y]
+    shear_integral = -sign * out[:, st.O_INT_X]
+    normal_integral[0] = shear_integral[0] = 0.0
+    return Trace(
+        step=np.arange(n, dtype=np.int64),
+        phase=np.asarray(path.phase(positions), dtype=np.int8),
+        path_position=np.asarray(positions, dtype=float),
+        surface_x=np.asarray(ox, dtype=float),
+        surface_y=np.asarray(oy, dtype=float),
+        normal_force=0.0 - out[:, st.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
+        shear_force=0.0 - sign * out[:, st.O_TOTAL_X],
+        peak_tension_in_step=out[:, st.O_PEAK_Y].copy(),
+        shear_at_peak=-sign * out[:, st.O_PEAK_X],
+        max_shear_in_step=out[:, st.O_MAX_SHEAR].copy(),
+        normal_integral=normal_integral,
+        shear_integral=shear_integral,
+        modes=np.asarray(modes, dtype=np.int64),
+        events_in_step=out[:, st.O_EVENTS].astype(np.int64),
+    )
+
+
 def _dtype(name: str):
     return {"step": np.int64, "phase": np.int8, "modes": np.int64, "events_in_step": np.int64}.get(name, float)
 
@@ -150,6 +179,7 @@ class Result:
         final_modes,
         wall_time: float,
         diagnostics: dict[str, int],
+        engine: str = "numpy",
     ) -> Result:
         peak = trace.peak_tension_in_step
         best = int(np.argmax(peak))
@@ -177,6 +207,7 @@ class Result:
             "events_by_cause": dict(sorted(causes.items())),
             "final_modes": {f"mode{m}": int(v) for m, v in enumerate(np.bincount(final_modes, minlength=5))},
             "diagnostics": diagnostics,
+            "engine": engine,
             "wall_time_s": wall_time,
             "scene": scene.model_dump(mode="json"),
         }

@@ -1,0 +1,183 @@
+"""The compiled engine: the continuous scheme with every fibre advanced in numba-compiled code.
+
+It runs the rules of :mod:`fibrillar.engine.rules` (the numpy engine's,
+:class:`fibrillar.simulator.Simulator`, one fibre at a time) through the
+scalar kernels of the scene's tip law, surface and fibres
+(:mod:`fibrillar.kernels`). Python runs once per chunk of steps, to hand each
+step's events to the observers and to report progress; nothing runs in Python
+per event or per fibre.
+
+The first run of a law/surface/fibre combination compiles the engine for it
+(tens of seconds, said on stderr); numba keeps the machine code on disk
+(``cache=True``), so later runs start at once.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from ..events import EVENT_DTYPE
+from ..modes import Mode
+from ..simulator import EVENT_BUDGET, SWEEP_SPACING, SimulationError
+from . import rules as r
+from . import steps as st
+from .hooks import make_hooks
+
+#: the engine's name in summary.json
+NAME = "compiled"
+
+
+class MissingKernel(LookupError):
+    """A part of the scene has no compiled kernel (``kernel()`` returned None)."""
+
+
+def kernels_of(parts):
+    """(fibre, law, surface) kernels of a scene's parts, or MissingKernel naming the first part without one."""
+    found = []
+    for what, part in (("fibre model", parts.fibres), ("tip law", parts.law), ("surface", parts.surface)):
+        kernel = part.kernel() if hasattr(part, "kernel") else None
+        if kernel is None:
+            name = getattr(part, "name", type(part).__name__)
+            raise MissingKernel(f"the {what} {name!r} ({type(part).__name__}) has no compiled kernel")
+        found.append(kernel)
+    return tuple(found)
+
+
+def _compiled_already() -> bool:
+    return bool(st.run_steps.signatures)
+
+
+class CompiledEngine:
+    """Runs one scene along its load path in compiled code; the same interface as :class:`Simulator`."""
+
+    located = True
+    name = NAME
+
+    def __init__(self, parts, observers: Iterable[object] = ()) -> None:
+        self.parts = parts
+        self.scene = scene = parts.scene
+        self.fibres = parts.fibres
+        self.path = parts.path
+        self.fibre_kernel, self.law_kernel, self.surface_kernel = kernels_of(parts)
+        self.hooks = make_hooks(observers)
+        self.count = self.fibres.count
+        self.step = scene.numerics.step
+        effects = scene.effects
+        surface = parts.surface
+        feature = surface.feature_length
+        rest_length = np.asarray(self.fibres.rest_length, dtype=float)
+        # side contact samples the shaft at these fractions of its length (effects.SideContact)
+        samples = 16 if feature is None else int(np.clip(math.ceil(16 * float(rest_length.max()) / feature), 16, 2048))
+        self.frac = np.linspace(0.02, 1.0, samples + 1)
+        constants = {
+            "lean": 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0,
+            "s_tol": self.step * 1e-6,
+            "u_tol": 1e-13,
+            "sweep_spacing": SWEEP_SPACING if feature is None else min(SWEEP_SPACING, feature / 64),
+            "feature_length": 0.0 if feature is None else float(feature),
+            "max_rest_length": float(rest_length.max()),
+            "sliding": float(effects.sliding),
+            "buckling": float(effects.buckling),
+            "side_contact": float(effects.side_contact),
+            "reattachment": float(effects.reattachment),
+            "concave": float(surface.concave),
+            "event_budget": float(EVENT_BUDGET),
+        }
+        self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
+
+    def _initial_state(self) -> np.ndarray:
+        f = self.fibres
+        S = np.zeros((self.count, len(r.STATE_COLUMNS)))
+        S[:, r.THETA] = f.rest_angle
+        S[:, r.RC] = f.rest_length
+        S[:, r.AWAY] = np.where(np.cos(f.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
+        S[:, r.REST_X], S[:, r.REST_Y] = f.rest_tips()
+        return S
+
+    def _wants_events(self) -> bool:
+        """True unless the only listener is an event log that keeps nothing (then rows are not kept)."""
+        from ..observers import EventLog
+
+        for impl in self.hooks.hook.fibrillar_events.get_hookimpls():
+            if not (isinstance(impl.plugin, EventLog) and not impl.plugin.keep):
+                return True
+        return False
+
+    def run(self, progress: Callable[[float], None] | None = None):
+        from ..result import Result, trace_from_arrays
+
+        if not _compiled_already():
+            print("fibrillar: compiling the engine for this law and surface (once; cached on disk) ...",
+                  file=sys.stderr, flush=True)  # fmt: skip
+        started = time.perf_counter()
+        positions = np.ascontiguousarray(self.path.positions(self.step), dtype=float)
+        ox, oy = (np.ascontiguousarray(v, dtype=float) for v in self.path.offset(positions))
+        n_rows = len(positions)
+        S = self._initial_state()
+        fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
+        FP = np.ascontiguousarray(fk.params, dtype=float)
+        LP = np.ascontiguousarray(lk.params, dtype=float)
+        SP = np.ascontiguousarray(sk.params, dtype=float)
+        ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
+        kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
+        cnt = np.zeros(4, dtype=np.int64)
+        counts = np.zeros((5, 5, 11), dtype=np.int64)
+        out = np.zeros((n_rows, st.OUT_COLUMNS))
+        modes = np.zeros((n_rows, 5), dtype=np.int64)
+        f_prev = np.zeros(self.count, dtype=np.complex128)
+        keep = self._wants_events()
+        sign = float(self.path.drag_direction)
+        self.hooks.hook.fibrillar_run_started(scene=self.scene, fibres=self.fibres)
+        chunk = max(1, (n_rows - 1) // 100)
+        k = 0
+        while k < n_rows:
+            k1 = min(n_rows, k + (1 if k == 0 else chunk))
+            status, k_end, fibre, ev, kept, n_kept = st.run_steps(
+                fk.tip_state, FP, lk.hold_margin, lk.slide_floor, lk.shear_limits, LP,
+                sk.height, sk.slope, SP, S, self.constants, self.frac, positions, ox, oy, k, k1, f_prev,
+                ev, cnt, counts, keep, kept, out, modes, sign,
+            )  # fmt: skip
+            if keep:
+                self._deliver(kept[:n_kept], k, k_end)
+            if status:
+                mode = int(S[fibre, r.MODE])
+                raise SimulationError(
+                    f"step {k_end} (path position {positions[k_end]:.6g} m): fibre {fibre} in mode {mode} "
+                    f"({Mode(mode).name.lower()}) has a non-finite force"
+                )
+            if not keep:
+                for step in range(k, k_end):
+                    self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
+            k = k_end
+            if progress is not None:
+                progress(k / n_rows)
+        trace = trace_from_arrays(positions, self.path, out, modes)
+        tally = {
+            (int(b), int(a), int(c)): int(counts[b, a, c]) for b, a, c in zip(*np.nonzero(counts), strict=True)
+        }
+        result = Result.build(
+            self.scene,
+            trace,
+            tally,
+            initial_modes=np.zeros(self.count, dtype=np.int8),
+            final_modes=S[:, r.MODE].astype(np.int8),
+            wall_time=time.perf_counter() - started,
+            diagnostics={"event_budget_hits": int(cnt[r.BUDGET_HITS]), "slid_off": int(cnt[r.SLID_OFF])},
+            engine=NAME,
+        )
+        self.hooks.hook.fibrillar_run_finished(result=result)
+        return result
+
+    def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
+        """Each step's events, as the structured array the observers know, once per step."""
+        events = np.empty(len(rows), dtype=EVENT_DTYPE)
+        for j, name in enumerate(r.EVENT_COLUMNS[:11]):
+            events[name] = rows[:, j]
+        bounds = np.searchsorted(events["step"], np.arange(k0, k1 + 1))
+        for step in range(k0, k1):
+            self.hooks.hook.fibrillar_events(step=step, events=events[bounds[step - k0] : bounds[step - k0 + 1]])

@@ -1,0 +1,31 @@
+"""The observers of one run: a pluggy manager of its own, so one run's log never sees another's events."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import pluggy
+
+from .. import hookspecs
+
+#: the observer hooks (fibrillar.hookspecs)
+OBSERVER_HOOKS = ("fibrillar_run_started", "fibrillar_events", "fibrillar_run_finished")
+
+
+def installed_observers() -> list[object]:
+    """Installed plugins that implement an observer hook (found through the registry's entry points)."""
+    from ..plugins import get_registry
+
+    manager = get_registry().manager
+    return [p for p in manager.get_plugins() if any(getattr(p, name, None) is not None for name in OBSERVER_HOOKS)]
+
+
+def make_hooks(observers: Iterable[object] = ()) -> pluggy.PluginManager:
+    """A manager with the observer hookspecs, the installed observers and ``observers`` registered."""
+    hooks = pluggy.PluginManager(hookspecs.PROJECT)
+    hooks.add_hookspecs(hookspecs)
+    for plugin in installed_observers():
+        hooks.register(plugin)
+    for observer in observers:
+        hooks.register(observer)
+    return hooks

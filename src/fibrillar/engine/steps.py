@@ -1,0 +1,225 @@
+"""The compiled engine's step loop: every fibre through a run of steps, then each step's profile.
+
+:func:`run_steps` is the compiled counterpart of ``Simulator.run``'s loop
+body: for each step it advances every fibre (:func:`fibrillar.engine.rules.advance`),
+orders the step's events by path position (then by the order they were found
+in), computes the total force's peak and integral over the step from them
+(:func:`step_profile`, the same algebra as :func:`fibrillar.profile.step_profile`),
+and counts the events by kind. It returns to Python after a chunk of steps,
+or at once if a force is not finite, so that the driver can hand each step's
+events to the observers and report progress.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from . import rules as r
+
+_jit = numba.njit(cache=True, error_model="numpy")
+
+#: rows of room kept free in the step's event buffer before a fibre is advanced: the events one
+#: fibre can raise in one step (a few per round, EVENT_BUDGET rounds) fit in it
+ROOM_PER_FIBRE = 8 * 512 + 64
+
+# columns of a step's outputs (out[k]): the total force at the step's end, the peak (the total
+# where it is most tensile) and the integral over the step, each as (x, y); the largest resisting
+# shear among the knots; the step's event count
+(
+    O_TOTAL_X,
+    O_TOTAL_Y,
+    O_PEAK_X,
+    O_PEAK_Y,
+    O_INT_X,
+    O_INT_Y,
+    O_MAX_SHEAR,
+    O_EVENTS,
+) = range(8)
+OUT_COLUMNS = 8
+
+
+@_jit
+def _grow(a, rows):
+    """``a`` with room for at least ``rows`` rows (doubling), the filled rows kept."""
+    if a.shape[0] >= rows:
+        return a
+    b = np.empty((max(rows, 2 * a.shape[0]), a.shape[1]), dtype=a.dtype)
+    b[: a.shape[0]] = a
+    return b
+
+
+@_jit
+def _slope(v1, v0, s1, s0):
+    width = s1 - s0
+    return (v1 - v0) / width if width > 0 else 0.0 * v1
+
+
+@_jit
+def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
+    """(peak, integral, largest resisting shear among the knots) of the total force over [sa, sb].
+
+    ``start`` and ``end`` are every fibre's force (complex, f_x + 1j f_y) at the step's ends;
+    ``s``, ``fibre``, ``pre`` and ``post`` the transitions inside it in event order: where, which
+    fibre, its force just before and just after. Between its events a fibre's force is a straight
+    line, so the total is piecewise linear with a jump at each event (docs/model.md, "Peaks and means").
+    """
+    total_a = start.sum()
+    total_b = end.sum()
+    width = sb - sa
+    n_ev = s.size
+    if n_ev == 0:
+        peak = total_a if total_a.imag >= total_b.imag else total_b
+        shear = max(-drag_sign * total_a.real, -drag_sign * total_b.real)
+        return peak, 0.5 * (total_a + total_b) * width, shear
+    order = np.argsort(fibre, kind="mergesort")
+    change = np.empty(n_ev, dtype=np.complex128)
+    quiet = np.ones(start.size, dtype=np.bool_)
+    slope0 = 0.0 + 0.0j
+    for j in range(n_ev):
+        e = order[j]
+        f = fibre[e]
+        quiet[f] = False
+        first = j == 0 or fibre[order[j - 1]] != f
+        last = j == n_ev - 1 or fibre[order[j + 1]] != f
+        prev_s = sa if first else s[order[j - 1]]
+        prev_v = start[f] if first else post[order[j - 1]]
+        next_s = sb if last else s[order[j + 1]]
+        next_v = end[f] if last else pre[order[j + 1]]
+        slope_in = _slope(pre[e], prev_v, s[e], prev_s)  # the fibre's slope just before this event
+        slope_out = _slope(next_v, post[e], next_s, s[e])  # and just after
+        change[e] = slope_out - slope_in
+        if first:
+            slope0 += slope_in
+    quiet_sum = 0.0 + 0.0j
+    for f in range(start.size):
+        if quiet[f]:
+            quiet_sum += end[f] - start[f]
+    slope = quiet_sum / width + slope0
+    # walk the intervals: from the right side of one knot to the left side of the next
+    peak = total_a
+    shear = -drag_sign * total_a.real
+    integral = 0.0 + 0.0j
+    rise_sum = 0.0 + 0.0j
+    jump_sum = 0.0 + 0.0j
+    right = total_a
+    prev = sa
+    for j in range(n_ev + 1):
+        nxt = s[j] if j < n_ev else sb
+        gap = nxt - prev
+        rise = slope * gap
+        if j < n_ev:
+            rise_sum += rise
+            left = total_a + rise_sum + jump_sum  # just before event j
+        else:
+            left = total_b
+        integral += 0.5 * (right + left) * gap
+        if left.imag > peak.imag:
+            peak = left
+        shear = max(shear, -drag_sign * left.real)
+        if j < n_ev:
+            jump = post[j] - pre[j]
+            jump_sum += jump
+            right = left + jump
+            if right.imag > peak.imag:
+                peak = right
+            shear = max(shear, -drag_sign * right.real)
+            slope += change[j]
+        prev = nxt
+    return peak, integral, shear
+
+
+@_jit
+def forces(ts, FP, sh, ss, SP, S, C, seg, s, out):
+    """Every fibre's force at s into ``out`` (complex)."""
+    for i in range(S.shape[0]):
+        fx, fy = r.force(ts, FP, sh, ss, SP, S, C, seg, i, s)
+        out[i] = fx + 1j * fy
+
+
+@_jit
+def segment(positions, ox, oy, ka, kb):
+    """The path between samples ka and kb as its chord (Simulator._enter_step)."""
+    sa, sb = positions[ka], positions[kb]
+    width = sb - sa if sb > sa else 1.0
+    return (sa, ox[ka], oy[ka], (ox[kb] - ox[ka]) / width, (oy[kb] - oy[ka]) / width)
+
+
+@_jit
+def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kept, n_kept, out, modes, S):
+    """Order the step's events, profile the step, count and keep them; returns (kept, n_kept)."""
+    n = cnt[r.N_EV]
+    ids = np.argsort(ev[:n, r.E_S], kind="mergesort")  # by position, then the order they were found in
+    moves = 0
+    for j in range(n):
+        if ev[ids[j], r.E_CAUSE] < r.BUCKLING_ONSET:
+            moves += 1
+    s = np.empty(moves)
+    fib = np.empty(moves, dtype=np.int64)
+    pre = np.empty(moves, dtype=np.complex128)
+    post = np.empty(moves, dtype=np.complex128)
+    m = 0
+    for j in range(n):
+        row = ev[ids[j]]
+        row[r.E_STEP] = k
+        counts[int(row[r.E_BEFORE]), int(row[r.E_AFTER]), int(row[r.E_CAUSE])] += 1
+        if row[r.E_CAUSE] < r.BUCKLING_ONSET:
+            s[m] = row[r.E_S]
+            fib[m] = int(row[r.E_FIBRE])
+            pre[m] = row[r.E_FX] + 1j * row[r.E_FY]
+            post[m] = row[r.E_PX] + 1j * row[r.E_PY]
+            m += 1
+    if k == 0:  # the start: no step, no profile
+        total = f_end.sum()
+        peak, integral, shear = total, 0.0 + 0.0j, -drag_sign * total.real
+    else:
+        peak, integral, shear = step_profile(sa, sb, f_start, f_end, s, fib, pre, post, drag_sign)
+    total = f_end.sum()
+    out[k, O_TOTAL_X], out[k, O_TOTAL_Y] = total.real, total.imag
+    out[k, O_PEAK_X], out[k, O_PEAK_Y] = peak.real, peak.imag
+    out[k, O_INT_X], out[k, O_INT_Y] = integral.real, integral.imag
+    out[k, O_MAX_SHEAR] = shear
+    out[k, O_EVENTS] = n
+    for i in range(S.shape[0]):
+        modes[k, int(S[i, r.MODE])] += 1
+    if keep:
+        kept = _grow(kept, n_kept + n)
+        for j in range(n):
+            kept[n_kept + j] = ev[ids[j]]
+        n_kept += n
+    cnt[r.N_EV] = 0
+    return kept, n_kept
+
+
+@_jit
+def run_steps(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
+              ev, cnt, counts, keep, kept, out, modes, drag_sign):  # fmt: skip
+    """Steps k0 .. k1 - 1 (step 0 is the start: initial contact). Returns (status, k, fibre, ev, kept, n_kept):
+    status 0 done, 1 a non-finite force of ``fibre`` at step k (nothing of step k is kept)."""
+    n_fibres = S.shape[0]
+    f_new = np.empty(n_fibres, dtype=np.complex128)
+    n_kept = 0
+    for k in range(k0, k1):
+        if k == 0:
+            seg = segment(positions, ox, oy, 0, min(1, positions.size - 1))
+            sa = sb = positions[0]
+            ev = _grow(ev, cnt[r.N_EV] + n_fibres + 1)
+            for i in range(n_fibres):
+                # rest tips that already touch the surface are in contact from s = 0
+                if S[i, r.REST_Y] - r.height(sh, SP, seg, S[i, r.REST_X], sa) <= 0:
+                    r.attach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa, r.NONE,
+                             r.TIP_TOUCHED)  # fmt: skip
+        else:
+            seg = segment(positions, ox, oy, k - 1, k)
+            sa, sb = positions[k - 1], positions[k]
+            for i in range(n_fibres):
+                ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
+                r.advance(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+        forces(ts, FP, sh, ss, SP, S, C, seg, sb, f_new)
+        for i in range(n_fibres):
+            if not (np.isfinite(f_new[i].real) and np.isfinite(f_new[i].imag)):
+                return 1, k, i, ev, kept, n_kept
+        kept, n_kept = _finish_step(k, ev, cnt, sa, sb, f_prev, f_new, drag_sign, counts, keep, kept, n_kept,
+                                    out, modes, S)  # fmt: skip
+        f_prev[:] = f_new
+    return 0, k1, -1, ev, kept, n_kept
