@@ -78,7 +78,10 @@ class JKR(TipContactLaw):
     def kernel(self):
         """params: F_JKR, F_o, mu."""
         return LawKernel(
-            _jkr_hold_margin, _jkr_slide_floor, _jkr_shear_limits, as_params(self.pull_off, self.adhesive_offset, self.mu)
+            _jkr_hold_margin,
+            _jkr_slide_floor,
+            _jkr_shear_limits,
+            as_params(self.pull_off, self.adhesive_offset, self.mu),
         )
 
     def boundary(self, peel_angle=0.0, max_compression=None, points=400):
