@@ -149,6 +149,11 @@ class NumericsConfig(FrozenModel):
     )
     step: float = Field(10e-9, ge=1e-11, le=1e-6, description="path increment i (sampling interval), m")
     surface_spacing: float = Field(5e-9, ge=1e-11, le=1e-6, description="surface sampling spacing e of section 3, m")
+    engine: Literal["auto", "compiled", "numpy"] = Field(
+        "auto",
+        description="'compiled': the numba engine (every part needs a kernel); 'numpy': the vectorised one; "
+        "'auto': compiled wherever the tip law and the surface have kernels (the paper's scheme runs on numpy)",
+    )
 
 
 class EffectsConfig(FrozenModel):
@@ -282,18 +287,43 @@ class Scene(FrozenModel):
                     str(exc).replace("{", "{{").replace("}", "}}"),
                     {"key": f"{at}.{exc.key}", "value": getattr(getattr(self, at), exc.key)},
                 ) from None
+        if self.numerics.engine == "compiled":
+            for table in ("tip", "surface"):
+                owner = getattr(type(getattr(self, table)), "kind_class", None)
+                if owner is not None and not has_kernel(owner):
+                    raise PydanticCustomError(
+                        "conflict",
+                        f"the {PLUGGABLE[table].what} {owner.name!r} has no compiled kernel; use engine = 'auto' or "
+                        "'numpy'",
+                        {"key": "numerics.engine", "value": "compiled"},
+                    )
+            if self.numerics.scheme == "paper":
+                raise PydanticCustomError(
+                    "conflict",
+                    "the paper's scheme runs on the numpy engine only; use engine = 'auto' or 'numpy'",
+                    {"key": "numerics.engine", "value": "compiled"},
+                )
         return self
+
+
+def has_kernel(cls: type) -> bool:
+    """True if a law or surface class provides a compiled kernel: some class overrides the base's
+    ``kernel()``, which returns None (fibrillar.kernels)."""
+    defining = [k for k in cls.__mro__ if "kernel" in vars(k)]
+    return len(defining) > 1
 
 
 def _tagged(cls: type, tag_key: str) -> type[KindParams]:
     """A subclass of ``cls.Params`` carrying the tag field ``tag_key = cls.name``."""
     params = cls.Params
-    return create_model(
+    model = create_model(
         params.__name__,
         __base__=params,
         __module__=params.__module__,
         **{tag_key: (Literal[cls.name], Field(cls.name, description=f"which {tag_key}"))},
     )
+    model.kind_class = cls  # the class these parameters configure (for checks that need it)
+    return model
 
 
 @functools.lru_cache(maxsize=8)

@@ -23,7 +23,8 @@ import numpy as np
 
 from ..events import EVENT_DTYPE
 from ..modes import Mode
-from ..simulator import EVENT_BUDGET, SWEEP_SPACING, SimulationError
+from .. import simulator as numpy_engine
+from ..simulator import SimulationError
 from . import rules as r
 from . import steps as st
 from .hooks import make_hooks
@@ -76,9 +77,9 @@ class CompiledEngine:
         self.frac = np.linspace(0.02, 1.0, samples + 1)
         constants = {
             "lean": 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0,
-            "s_tol": self.step * 1e-6,
+            "s_tol": self.step * numpy_engine.S_TOL_STEPS,
             "u_tol": 1e-13,
-            "sweep_spacing": SWEEP_SPACING if feature is None else min(SWEEP_SPACING, feature / 64),
+            "sweep_spacing": numpy_engine.SWEEP_SPACING if feature is None else min(numpy_engine.SWEEP_SPACING, feature / 64),
             "feature_length": 0.0 if feature is None else float(feature),
             "max_rest_length": float(rest_length.max()),
             "sliding": float(effects.sliding),
@@ -86,7 +87,11 @@ class CompiledEngine:
             "side_contact": float(effects.side_contact),
             "reattachment": float(effects.reattachment),
             "concave": float(surface.concave),
-            "event_budget": float(EVENT_BUDGET),
+            # the tolerances and bounds are the numpy engine's, so that both locate the same events
+            "event_budget": float(numpy_engine.EVENT_BUDGET),
+            "force_tol": numpy_engine.FORCE_TOL,
+            "gap_tol": numpy_engine.GAP_TOL,
+            "stick_tol": numpy_engine.STICK_TOL,
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
 

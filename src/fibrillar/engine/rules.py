@@ -85,10 +85,27 @@ CONSTANTS = (
     "reattachment",
     "concave",
     "event_budget",
+    "force_tol",
+    "gap_tol",
+    "stick_tol",
 )
-LEAN, S_TOL, U_TOL, SWEEP, FEATURE, MAX_L0, SLIDING_ON, BUCKLING_ON, SIDE_ON, REATTACH_ON, CONCAVE, BUDGET = range(
-    len(CONSTANTS)
-)
+(
+    LEAN,
+    S_TOL,
+    U_TOL,
+    SWEEP,
+    FEATURE,
+    MAX_L0,
+    SLIDING_ON,
+    BUCKLING_ON,
+    SIDE_ON,
+    REATTACH_ON,
+    CONCAVE,
+    BUDGET,
+    FORCE_TOL,
+    GAP_TOL,
+    STICK_TOL,
+) = range(len(CONSTANTS))
 
 # -- the counters cnt -------------------------------------------------------------
 #: events in ev, the run's event counter (the ``order`` column), budget hits, slides off
@@ -114,11 +131,8 @@ E_STEP, E_ORDER, E_FIBRE, E_S, E_BEFORE, E_AFTER, E_CAUSE, E_TX, E_TY, E_FX, E_F
     len(EVENT_COLUMNS)
 )
 
-# tolerances: the numpy engine's (fibrillar.simulator)
+#: a positive stand-in for a margin of exactly zero at a bracket's start (fibrillar.simulator.TINY)
 TINY = 1e-300
-FORCE_TOL = 1e-13
-GAP_TOL = 1e-15
-STICK_TOL = 1e-11
 
 
 @_jit
@@ -314,12 +328,12 @@ def attach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, b
 
 @_jit
 def hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, s, banded):
-    """The margin a held tip is judged by: the law's, plus STICK_TOL where ``banded`` (just stuck) and
+    """The margin a held tip is judged by: the law's, plus the stick tolerance where ``banded`` (just stuck) and
     the force is in the law's slide region (Simulator.hold_margin)."""
     _, _, _, _, n, t, peel = held(ts, FP, sh, ss, SP, C, seg, i, u, s)
     m = effect_margin(hm, hf, LP, C, n, t, peel)
     if banded and n >= hf(LP, peel):
-        m = m + STICK_TOL
+        m = m + C[STICK_TOL]
     return m
 
 
@@ -361,9 +375,9 @@ def free(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
     if not embedded and gap_end <= 0:
         g0 = y0 - height(sh, SP, seg, x0, t)
         st = il.start(t, sb, max(g0, TINY), gap_end)
-        while not il.done(st, C[S_TOL], GAP_TOL):
+        while not il.done(st, C[S_TOL], C[GAP_TOL]):
             s = il.trial(st)
-            st = il.update(st, s, y0 - height(sh, SP, seg, x0, s), GAP_TOL, False)
+            st = il.update(st, s, y0 - height(sh, SP, seg, x0, s), C[GAP_TOL], False)
         s_touch = st[1]
     s_side = free_side(ts, FP, sh, SP, S, C, seg, frac, i, t, sb, ss)
     if np.isfinite(s_touch) and s_touch <= s_side:
@@ -418,14 +432,14 @@ def hold(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
     fa = max(m0 if first_half else m_mid, TINY)
     fb = m_mid if first_half else m_end
     st = il.start(a, b, fa, fb)
-    while not il.done(st, C[S_TOL], FORCE_TOL):
+    while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
         st = il.update(st, s, hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, s, banded),
-                       FORCE_TOL, False)  # fmt: skip
+                       C[FORCE_TOL], False)  # fmt: skip
     lo, hi = st[0], st[1]
     S[i, STUCK] = 0.0
     buckling(ts, FP, sh, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
-    # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
+    # the state just past the crossing: its force differs from the last held one by < the force tolerance
     x, y, fx, fy, n, tt, peel = held(ts, FP, sh, ss, SP, C, seg, i, u, hi)
     if C[SLIDING_ON] != 0.0 and not (n < hf(LP, peel)):
         lower, upper = hl(LP, n, peel)
@@ -486,9 +500,9 @@ def slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s):
     if not found:
         return u0, False
     st = il.start(a, b, fa, fb)
-    while not il.done(st, C[U_TOL], FORCE_TOL):
+    while not il.done(st, C[U_TOL], C[FORCE_TOL]):
         x = il.trial(st)
-        st = il.update(st, x, slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, x, s, law_dir), FORCE_TOL, True)
+        st = il.update(st, x, slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, x, s, law_dir), C[FORCE_TOL], True)
     return st[1], True
 
 
@@ -496,18 +510,18 @@ def slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s):
 def slide(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 2: the tip is kept on the envelope boundary until it detaches or its force is back inside
     (Simulator._slide: to the step's end if the held tip would pass its limit at the middle and at
-    the end of the rest of the step, else to the middle; hysteresis of STICK_TOL)."""
+    the end of the rest of the step, else to the middle; hysteresis of the stick tolerance)."""
     t0, u0 = t, S[i, U]
     mid = 0.5 * (t0 + sb)
     law_dir = S[i, SDIR] * C[LEAN]
-    past_mid = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, mid, law_dir) > -STICK_TOL
+    past_mid = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, mid, law_dir) > -C[STICK_TOL]
     if not past_mid:
         x, y, fx, fy, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, u0, t0)
         set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
         emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
         return True, t
-    past_end = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, sb, law_dir) > -STICK_TOL
+    past_end = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
     u_end, found = slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, target)
     if not found:
@@ -528,11 +542,11 @@ def slide(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb
     _, _, _, _, n_0, _, peel_0 = held(ts, FP, sh, ss, SP, C, seg, i, u0, t0)
     g0 = max(n_0 - hf(LP, peel_0), TINY)
     st = il.start(t0, target, g0, n_b - hf(LP, peel_b))
-    while not il.done(st, C[S_TOL], FORCE_TOL):
+    while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
         uu, _ = slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s)
         _, _, _, _, n, _, peel = held(ts, FP, sh, ss, SP, C, seg, i, uu, s)
-        st = il.update(st, s, n - hf(LP, peel), FORCE_TOL, False)
+        st = il.update(st, s, n - hf(LP, peel), C[FORCE_TOL], False)
     hi = st[1]
     u_hi, _ = slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, hi)  # just past the floor
     x, y, fx, fy, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, u_hi, hi)
@@ -602,9 +616,9 @@ def swing(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, th
         a = theta_c + (theta0 - theta_c) * (k_tip * step)
         b = theta_c + (theta0 - theta_c) * (1.0 if k_tip + 1 == m else (k_tip + 1) * step)
         st = il.start(a, b, g_k, g_k1)
-        while not il.done(st, 1e-13, GAP_TOL):
+        while not il.done(st, 1e-13, C[GAP_TOL]):
             x = il.trial(st)
-            st = il.update(st, x, _swing_tip_gap(FP, sh, SP, seg, i, x, s), GAP_TOL, True)
+            st = il.update(st, x, _swing_tip_gap(FP, sh, SP, seg, i, x, s), C[GAP_TOL], True)
         th_hit = st[1]
         reengage(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s,
                  FP[i, ROOT_X] - length * math.cos(th_hit))  # fmt: skip
