@@ -63,6 +63,8 @@ NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
 EVENT_BUDGET = 500
 #: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
 SWEEP_SPACING = 20e-9
+#: path-position tolerance of located events, in steps
+S_TOL_STEPS = 1e-6
 #: a positive stand-in for a margin of exactly zero at a bracket's start
 TINY = 1e-300
 #: force tolerance of located events and sliding tips, N (1e-4 nN)
@@ -149,7 +151,7 @@ class Simulator:
         self.effects = assemble_effects(scene.effects, self.fibres, self.law, self.surface)
         self.step = scene.numerics.step
         self.count = self.fibres.count
-        self.s_tol = self.step * 1e-6  # path-position tolerance of located events
+        self.s_tol = self.step * S_TOL_STEPS  # path-position tolerance of located events
         self.u_tol = 1e-13  # tip-position tolerance of a sliding tip, m (K_a u_tol ~ 1e-12 N)
         # laws are written for fibres whose tips lean towards -x (theta0 < 90 deg); mirror the others
         self.lean = 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0
@@ -874,14 +876,7 @@ def _installed_observers() -> list[object]:
 
 
 def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[[float], None] | None = None) -> Result:
-    """Assemble ``scene`` and run it: the Python API of ``fibrillar run``."""
-    from .observers import default_observers
+    """Assemble ``scene`` and run it on the engine it asks for (:func:`fibrillar.engine.select.simulate`)."""
+    from .engine.select import simulate as run_scene
 
-    parts = assemble(scene)
-    builtin = default_observers(scene)
-    if scene.numerics.scheme == "paper":
-        from .paper_scheme import PaperScheme as scheme
-    else:
-        scheme = Simulator
-    result = scheme(parts, observers=[*builtin, *observers]).run(progress)
-    return result.with_log(builtin[0])
+    return run_scene(scene, observers, progress)
