@@ -170,7 +170,11 @@ class SideContact:
         todo = np.flatnonzero(~free)
         if todo.size == 0:
             return theta, r_c, free
-        # phi = (theta - theta0) * away >= 0; clearance grows with phi; bracket [0, phi_hi]
+        # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
+        # with phi (a crest under the shaft, the tip on a flank further out: it can clear, touch and
+        # clear again), so the root wanted is the one nearest phi_from: walk from phi_from, in steps
+        # doubling from 1e-3 rad, outwards while the shaft touches there, else inwards (towards 0, where
+        # it touches), to the first point on the other side, and bracket between the last two points
         phi_from = np.maximum((np.asarray(theta_from)[todo] - theta0[todo]) * away[todo], 0.0)
         sub = sel[todo]
 
@@ -178,17 +182,37 @@ class SideContact:
             th = theta0[todo][i] + away[todo][i] * phi
             return self.clearance(th, length[todo][i], s[todo][i], sub[i], height, tip=True)[0]
 
-        hi = np.maximum(phi_from, 1e-3)
-        g_hi = gap(hi, np.arange(todo.size))
-        for _ in range(40):  # widen until clear (a shaft turned by up to ~80 deg)
-            short = g_hi < 0
-            if not short.any():
-                break
-            hi = np.where(short, np.minimum(hi * 2.0, 1.4), hi)
-            g_hi[short] = gap(hi[short], np.flatnonzero(short))
-            if np.all(hi[short] >= 1.4):
-                break
-        _, phi, _, _ = bracketed_root(gap, np.zeros(todo.size), hi, at_rest[todo], g_hi, xtol=1e-12)
+        g_from = at_rest[todo].copy()
+        turned = np.flatnonzero(phi_from > 0)
+        if turned.size:
+            g_from[turned] = gap(phi_from[turned], turned)
+        outward = g_from < 0
+        phi_max = np.maximum(1.4, phi_from)  # a shaft turned by up to ~80 deg
+        prev, g_prev = phi_from.copy(), g_from.copy()
+        nxt, g_nxt = phi_from.copy(), g_from.copy()
+        walking = np.flatnonzero(g_from != 0)
+        step = 1e-3
+        while walking.size:
+            p = np.where(outward[walking], phi_from[walking] + step, phi_from[walking] - step)
+            p = np.clip(p, 0.0, phi_max[walking])
+            g = gap(p, walking)
+            prev[walking], g_prev[walking] = nxt[walking], g_nxt[walking]
+            nxt[walking], g_nxt[walking] = p, g
+            crossed = np.where(outward[walking], g >= 0, g <= 0)
+            stuck = np.where(outward[walking], p >= phi_max[walking], p <= 0.0)
+            walking = walking[~crossed & ~stuck]
+            step *= 2.0
+        # bracket [touching, clear]; a point exactly on the surface (gap 0) is the root itself
+        a = np.where(outward, prev, nxt)
+        b = np.where(outward, nxt, prev)
+        fa = np.where(outward, g_prev, g_nxt)
+        fb = np.where(outward, g_nxt, g_prev)
+        phi = np.where(fa == 0, a, b)
+        solve = np.flatnonzero((fa != 0) & (fb != 0))
+        if solve.size:
+            _, phi[solve], _, _ = bracketed_root(
+                lambda x, i: gap(x, solve[i]), a[solve], b[solve], fa[solve], fb[solve], xtol=1e-12
+            )
         theta[todo] = theta0[todo] + away[todo] * phi
         r_c[todo] = self.clearance(theta[todo], length[todo], s[todo], sub, height, tip=True)[1]
         return theta, r_c, free

@@ -1,0 +1,104 @@
+"""Steep rough surfaces: the side-contact angle is the clearing angle nearest the shaft's own.
+
+Regression: on steep JKR sinusoids (theta0 = 60 deg, A = 3-5 um, lambda = 1-5 um) fibres ran out
+of their per-step event budget. A tip slid off a flank and detached; its shaft, swinging back, met
+a crest; the side-contact solve, asked for the angle nearest the shaft's at which it clears the
+surface, widened its bracket past the crest's root, over the clear range between, to an angle where
+the shaft rested on its tip back where the slide had begun (tip contact, 3 -> 1 with cause
+``tip_touched``). That tip slid off again at once: slide -> detach -> tip contact -> slide, 250
+times at one path position, until the budget stopped the fibre for the rest of the step
+(``docs/model.md`` 9.7, "Which clearing angle").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fibrillar import Cause
+from fibrillar.assembly import assemble
+from fibrillar.effects import SideContact
+from fibrillar.scenefile import scene_from_dict
+from fibrillar.simulator import simulate
+
+
+def _bump(x, centre, top, width, floor=-30e-6):
+    return floor + (top - floor) * np.exp(-(((x - centre) / width) ** 2))
+
+
+@pytest.fixture(scope="module")
+def crest_and_ridge():
+    """One fibre (theta0 = 60 deg, L0 = 18.5 um) over a crest under the middle of its rest shaft and a
+    ridge its tip runs into when the shaft turns flatter: clear for theta in (52.6, 59.0) deg,
+    touching the ridge in (51.2, 52.6) deg, clear again below."""
+    scene = scene_from_dict(
+        {
+            "array": {"count": 1, "angle_deg": 60.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+            "tip": {"law": "jkr"},
+            "surface": {"kind": "sinusoid", "amplitude": 0.5e-6, "wavelength": 1e-6},  # 1 um: fine shaft samples
+        }
+    )
+    parts = assemble(scene)
+    f = parts.fibres
+    side = SideContact(f, parts.surface)
+    length, theta0, rx = float(f.rest_length[0]), float(f.rest_angle[0]), float(f.root_x[0])
+    x1, y1 = rx - 9e-6 * math.cos(theta0), -9e-6 * math.sin(theta0) + 0.3e-6
+    t2 = math.radians(52)
+    x2, y2 = rx - length * math.cos(t2), -length * math.sin(t2) + 0.4e-6
+
+    def height(x, s):
+        x = np.asarray(x, dtype=float)
+        return np.maximum(_bump(x, x1, y1, 0.5e-6), _bump(x, x2, y2, 0.8e-6))
+
+    # the clearance's roots, from a fine scan (the test's own reference)
+    phis = np.radians(np.linspace(0.0, 25.0, 2501))
+    gap, _ = side.clearance(theta0 - phis, np.full(phis.size, length), 0.0, np.zeros(phis.size, int), height, tip=True)
+    sign = np.sign(gap)
+    roots = np.degrees(theta0 - phis[np.flatnonzero(sign[1:] != sign[:-1])])
+    assert roots.size == 3  # crest, ridge (tip side), ridge (far side)
+    return side, height, length, roots
+
+
+@pytest.mark.parametrize(
+    "theta_from, which",
+    [
+        (59.5, 0),  # touching the crest: turned just clear of it
+        (55.0, 0),  # clear: relaxes towards theta0 until the crest stops it
+        (52.0, 2),  # touching the ridge: turned just clear of it, not back over the clear range
+        (51.5, 2),
+        (45.0, 2),  # clear beyond the ridge: relaxes until the ridge stops it
+    ],
+)
+def test_side_contact_takes_the_clearing_angle_nearest_the_shaft(crest_and_ridge, theta_from, which):
+    side, height, length, roots = crest_and_ridge
+    theta, r_c, free = side.solve_angle(
+        np.array([math.radians(theta_from)]), np.array([-1.0]), 0.0, np.array([0]), height
+    )
+    assert not free[0]
+    assert math.degrees(theta[0]) == pytest.approx(roots[which], abs=0.02)
+    g, _ = side.clearance(theta, np.array([length]), 0.0, np.array([0]), height, tip=True)
+    assert abs(g[0]) < 1e-12  # just clear: touching, not inside
+
+
+def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget():
+    """The smallest reported case: one hemispherical tip, A = 3 um, lambda = 5 um. Before the fix it
+    hit the budget twice in the drag (steps 2590 and 3090), after 250 slide-detach-touch cycles each."""
+    scene = scene_from_dict(
+        {
+            "seed": 1,
+            "array": {"count": 1, "angle_deg": 60.0},
+            "tip": {"law": "jkr"},
+            "surface": {"kind": "sinusoid", "amplitude": 3e-6, "wavelength": 5e-6},
+            "path": {"indentation": 2e-6, "unload_distance": 2e-6},
+        }
+    )
+    result = simulate(scene)
+    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0}
+    ev = result.events
+    assert not np.any(ev["cause"] == Cause.STEP_LIMIT)
+    # no path position sees a fibre detach more than a few times
+    det = ev[ev["cause"] == Cause.ADHESION_LIMIT]
+    _, repeats = np.unique(np.round(det["path_position"] / 1e-12), return_counts=True)
+    assert repeats.max(initial=0) <= 2
