@@ -92,6 +92,7 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget():
             "tip": {"law": "jkr"},
             "surface": {"kind": "sinusoid", "amplitude": 3e-6, "wavelength": 5e-6},
             "path": {"indentation": 2e-6, "unload_distance": 2e-6},
+            "numerics": {"engine": "numpy"},  # the rule is the numpy engine's (the compiled one mirrors it)
         }
     )
     result = simulate(scene)
