@@ -210,21 +210,36 @@ def test_replay_refuses_a_broken_log(jkr_run):
 # -- a NaN never reaches a result ------------------------------------------------
 
 
-def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(monkeypatch, tmp_path, capsys):
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, monkeypatch, tmp_path, capsys):
+    from fibrillar import fibre as fibre_module
     from fibrillar.fibre import PseudoRigidFibre
 
-    real = PseudoRigidFibre.tip_force
+    if engine == "numpy":
+        real = PseudoRigidFibre.tip_force
 
-    def poisoned(self, tip_x, tip_y, idx=slice(None)):
-        fx, fy = real(self, tip_x, tip_y, idx)
-        return fx, np.where(np.asarray(tip_y) > -17.5e-6, np.nan, fy)  # once pressed 1 um in
+        def poisoned(self, tip_x, tip_y, idx=slice(None)):
+            fx, fy = real(self, tip_x, tip_y, idx)
+            return fx, np.where(np.asarray(tip_y) > -17.5e-6, np.nan, fy)  # once pressed 1 um in
 
-    monkeypatch.setattr(PseudoRigidFibre, "tip_force", poisoned)
+        monkeypatch.setattr(PseudoRigidFibre, "tip_force", poisoned)
+    else:
+        import numba
+
+        real_state = fibre_module._pseudo_rigid_tip_state
+        real_kernel = PseudoRigidFibre.kernel
+
+        @numba.njit
+        def poisoned_state(p, i, tip_x, tip_y):
+            fx, fy, theta, length = real_state(p, i, tip_x, tip_y)
+            return fx, (np.nan if tip_y > -17.5e-6 else fy), theta, length  # once pressed 1 um in
+
+        monkeypatch.setattr(PseudoRigidFibre, "kernel", lambda self: real_kernel(self)._replace(tip_state=poisoned_state))
+    shape = {"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}
+    sc = scene(count=1, array=shape, numerics={"engine": engine})
     with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match=r"step \d+ .*fibre \d+ in mode 1"):
-        simulate(scene(count=1, array={"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}))
-    path = write_scene(
-        tmp_path, scene(count=1, array={"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0})
-    )
+        simulate(sc)
+    path = write_scene(tmp_path, sc)
     with np.errstate(invalid="ignore"):
         assert main(["run", str(path), "-o", str(tmp_path / "out"), "-q"]) == 1
     err = capsys.readouterr().err

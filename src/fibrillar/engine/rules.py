@@ -294,21 +294,42 @@ def solve_angle(FP, sh, SP, seg, frac, i, theta_from, away, s):
     at_rest, _ = clearance(FP, sh, SP, seg, frac, i, theta0, length, s, True)
     if at_rest >= 0:
         return theta0, length, True
+    # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
+    # with phi (a crest under the shaft), so the root wanted is the one nearest phi_from: walk from
+    # phi_from in steps doubling from 1e-3 rad, outwards while the shaft touches there, else inwards,
+    # to the first point on the other side, and bracket between the last two points
     phi_from = max((theta_from - theta0) * away, 0.0)
-    hi = max(phi_from, 1e-3)
-    g_hi = clearance(FP, sh, SP, seg, frac, i, theta0 + away * hi, length, s, True)[0]
-    for _ in range(40):  # widen until clear (a shaft turned by up to ~80 deg)
-        if not g_hi < 0:
-            break
-        hi = min(hi * 2.0, 1.4)
-        g_hi = clearance(FP, sh, SP, seg, frac, i, theta0 + away * hi, length, s, True)[0]
-        if hi >= 1.4:
-            break
-    st = il.start(0.0, hi, at_rest, g_hi)
-    while not il.done(st, 1e-12, 0.0):
-        x = il.trial(st)
-        st = il.update(st, x, clearance(FP, sh, SP, seg, frac, i, theta0 + away * x, length, s, True)[0], 0.0, False)
-    theta = theta0 + away * st[1]
+    g_from = at_rest
+    if phi_from > 0:
+        g_from = clearance(FP, sh, SP, seg, frac, i, theta0 + away * phi_from, length, s, True)[0]
+    outward = g_from < 0
+    phi_max = max(1.4, phi_from)  # a shaft turned by up to ~80 deg
+    prev, g_prev = phi_from, g_from
+    nxt, g_nxt = phi_from, g_from
+    walking = g_from != 0
+    step = 1e-3
+    while walking:
+        p = phi_from + step if outward else phi_from - step
+        p = min(max(p, 0.0), phi_max)
+        g = clearance(FP, sh, SP, seg, frac, i, theta0 + away * p, length, s, True)[0]
+        prev, g_prev = nxt, g_nxt
+        nxt, g_nxt = p, g
+        crossed = g >= 0 if outward else g <= 0
+        stuck = p >= phi_max if outward else p <= 0.0
+        walking = not (crossed or stuck)
+        step *= 2.0
+    # bracket [touching, clear]; a point exactly on the surface (gap 0) is the root itself
+    a, b = (prev, nxt) if outward else (nxt, prev)
+    fa, fb = (g_prev, g_nxt) if outward else (g_nxt, g_prev)
+    phi = a if fa == 0 else b
+    if fa != 0 and fb != 0:
+        st = il.start(a, b, fa, fb)
+        while not il.done(st, 1e-12, 0.0):
+            x = il.trial(st)
+            st = il.update(st, x, clearance(FP, sh, SP, seg, frac, i, theta0 + away * x, length, s, True)[0], 0.0,
+                           False)  # fmt: skip
+        phi = st[1]
+    theta = theta0 + away * phi
     r_c = clearance(FP, sh, SP, seg, frac, i, theta, length, s, True)[1]
     return theta, r_c, False
 
