@@ -1,0 +1,125 @@
+"""The compiled engine against the numpy engine: the same physics, scene for scene.
+
+The compiled engine (:mod:`fibrillar.engine`) applies the numpy engine's rules
+one fibre at a time, with the same root finding and tolerances. Both must
+give the same transitions by kind (at most 1 in 10 000 events may differ) and
+the same summary values. Each event is located to the engines' tolerance (a
+force within 1e-13 N of the boundary, a position within 1e-6 of a step), and
+the two engines' roots part in their last iterations where numpy's and the C
+library's atan2 differ by an ulp; the integrated values (drag means) then
+agree to ~1e-8 and the located peaks (maximum adhesion, and the shear and
+angle there) to the location tolerance (``docs/performance.md``, "Agreement").
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from test_stability import scenes
+
+from fibrillar import simulate
+from fibrillar.config import Scene
+from fibrillar.scenefile import scene_from_dict
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+#: relative agreement of the integrated summary values (drag means)
+INTEGRATED = 1e-6
+#: relative agreement of the located peaks, per fibre's share of the peak: each of the N fibres at the
+#: peak carries its event location's error (the force tolerance, scaled by the fibre's stiffness)
+PEAK = 2e-4
+#: absolute floor of the force comparisons, N (the event force tolerance times a few fibres)
+FORCE_FLOOR = 1e-12
+
+
+def on(scene: Scene, engine: str) -> Scene:
+    data = scene.model_dump(mode="json")
+    data["numerics"]["engine"] = engine
+    return scene_from_dict(data)
+
+
+def agree(scene: Scene) -> tuple[dict, dict]:
+    """Run ``scene`` on both engines; assert they agree; return the two summaries."""
+    compiled = simulate(on(scene, "compiled"))
+    numpy = simulate(on(scene, "numpy"))
+    a, b = compiled.summary, numpy.summary
+    assert a["engine"] == "compiled" and b["engine"] == "numpy"
+    kinds = set(a["transitions"]) | set(b["transitions"])
+    differ = sum(abs(a["transitions"].get(k, 0) - b["transitions"].get(k, 0)) for k in kinds)
+    assert differ <= sum(b["transitions"].values()) / 10_000, (a["transitions"], b["transitions"])
+    assert a["diagnostics"] == b["diagnostics"]
+    assert a["final_modes"] == b["final_modes"]
+    for key in ("mean_normal_drag", "mean_shear_drag"):
+        if b[key] is None:
+            assert a[key] is None
+        else:
+            assert a[key] == pytest.approx(b[key], rel=INTEGRATED, abs=FORCE_FLOOR), key
+    for key in ("max_adhesion", "shear_at_max_adhesion", "max_shear"):
+        assert a[key] == pytest.approx(b[key], rel=PEAK, abs=FORCE_FLOOR), key
+    if differ == 0:  # then each fibre's events are the same, in the same order
+        ea, eb = compiled.events, numpy.events
+        ka, kb = np.lexsort((ea["order"], ea["fibre"])), np.lexsort((eb["order"], eb["fibre"]))
+        for name in ("fibre", "before", "after", "cause"):
+            assert np.array_equal(ea[name][ka], eb[name][kb]), name
+        assert np.allclose(ea["path_position"][ka], eb["path_position"][kb], rtol=0, atol=1e-12)
+    # the mode counts of the trace: a row may differ only where an event sits at a sample, within tolerance
+    rows = np.any(compiled.trace.modes != numpy.trace.modes, axis=1)
+    assert rows.sum() <= max(1, len(rows) // 1000)
+    return a, b
+
+
+def example(name: str, count: int = 40, **tables) -> Scene:
+    data = tomllib.loads((EXAMPLES / name).read_text())
+    data["array"]["count"] = count
+    for table, values in tables.items():
+        data.setdefault(table, {}).update(values)
+    return scene_from_dict(data)
+
+
+def test_engines_agree_on_the_jkr_sphere_example():
+    a, b = agree(example("fig5-jkr.toml"))
+    # no stick-slip: every peak is one located pull-off or slide, to rounding
+    assert a["max_adhesion"] == pytest.approx(b["max_adhesion"], rel=1e-9)
+
+
+def test_engines_agree_on_the_kendall_sphere_example():
+    agree(example("fig5-kendall.toml", numerics={"step": 2e-8}))
+
+
+def test_engines_agree_on_the_kendall_sinusoid_example():
+    agree(example("sinusoid-kendall.toml", numerics={"step": 2e-8}))
+
+
+def test_engines_agree_with_every_effect_off():
+    effects = {"sliding": False, "buckling": False, "side_contact": False, "reattachment": False}
+    agree(example("fig5-jkr.toml", count=10, effects=effects))
+    agree(example("fig5-kendall.toml", count=10, effects=effects, numerics={"step": 2e-8}))
+
+
+def test_engines_agree_on_a_steep_jkr_sinusoid_with_side_contact():
+    scene = example(
+        "sinusoid-kendall.toml",
+        count=10,
+        tip={"law": "jkr"},
+        surface={"amplitude": 3e-6, "wavelength": 5e-6},
+        numerics={"step": 2e-8},
+    )
+    a, _ = agree(scene)
+    assert sum(v for k, v in a["transitions"].items() if "4" in k) > 0  # side contact happened
+
+
+@settings(
+    max_examples=12,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+@given(scenes())
+def test_engines_agree_on_random_scenes(scene):
+    if scene is None or scene.numerics.scheme == "paper":  # the paper's scheme runs on numpy only
+        return
+    agree(scene)
