@@ -7,9 +7,10 @@ scalar kernels of the scene's tip law, surface and fibres
 step's events to the observers and to report progress; nothing runs in Python
 per event or per fibre.
 
-The first run of a law/surface/fibre combination compiles the engine for it
-(tens of seconds, said on stderr); numba keeps the machine code on disk
-(``cache=True``), so later runs start at once.
+The first run of a law/surface/fibre combination in a process compiles the
+engine for it (15-40 s, said on stderr). numba writes its disk cache but does
+not yet reuse it in a new process (the kernels are dispatcher arguments, and
+the cache is keyed on the dispatcher object): see fibrillar.engine.select.
 """
 
 from __future__ import annotations
@@ -117,7 +118,7 @@ class CompiledEngine:
         from ..result import Result, trace_from_arrays
 
         if not _compiled_already():
-            print("fibrillar: compiling the engine for this law and surface (once; cached on disk) ...",
+            print("fibrillar: compiling the engine for this law and surface (15-40 s, once per process) ...",
                   file=sys.stderr, flush=True)  # fmt: skip
         started = time.perf_counter()
         positions = np.ascontiguousarray(self.path.positions(self.step), dtype=float)
