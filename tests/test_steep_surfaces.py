@@ -103,3 +103,35 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget():
     det = ev[ev["cause"] == Cause.ADHESION_LIMIT]
     _, repeats = np.unique(np.round(det["path_position"] / 1e-12), return_counts=True)
     assert repeats.max(initial=0) <= 2
+
+
+def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place():
+    """Regression: a hemispherical tip sliding at the friction limit 0.3 nN above the slide floor
+    (fibre 94 of the 100-fibre A = 3 um, lambda = 5 um scene, alone: same length, angle and surface
+    under it). The held tip at the middle of the step would be below the floor, inside the shear
+    limits, so the slide stuck where it was, at the edge of the hysteresis band; held, it was
+    outside again at once: stick, slip, 250 times at one path position, at steps 2636 and 3136."""
+    length, angle = 1.7787484138250304e-05, 55.264845489039715
+    # the nominal fibre of the original scene anchors the path: keep its rest tip's height and x
+    ref_x, ref_y = -18.5e-6 * math.cos(math.radians(60)), -18.5e-6 * math.sin(math.radians(60))
+    tip_x, tip_y = -length * math.cos(math.radians(angle)), -length * math.sin(math.radians(angle))
+    scene = scene_from_dict(
+        {
+            "seed": 1,
+            "array": {"count": 1, "length": length, "angle_deg": angle, "length_spread": 0.0, "angle_spread_deg": 0.0},
+            "tip": {"law": "jkr"},
+            "surface": {
+                "kind": "sinusoid",
+                "amplitude": 3e-6,
+                "wavelength": 5e-6,
+                "phase_deg": ((133.5e-6 + tip_x - ref_x) / 5e-6) % 1.0 * 360,  # its root was at x = 133.5 um
+            },
+            "path": {"indentation": 2e-6 + ref_y - tip_y, "unload_distance": 2e-6},
+            "numerics": {"engine": "numpy"},
+        }
+    )
+    result = simulate(scene)
+    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0}
+    ev = result.events
+    slips = ev[ev["cause"] == Cause.FRICTION_LIMIT]
+    assert slips.size < 20

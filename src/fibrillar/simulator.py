@@ -497,7 +497,12 @@ class Simulator:
         law_dir = np.tile(self.slide_dir[sel] * self.lean, 2)
         lower, upper = self.law.shear_limits(both[4], both[6])
         excess = np.where(law_dir > 0, both[5] - upper, lower - both[5])
-        past_mid, past_end = excess[:n] > -STICK_TOL, excess[n:] > -STICK_TOL
+        # a held tip that would be out of the hold region below the floor, and not past the other
+        # limit (a reversal), would detach, not stick: the slide goes on, and its end judges the floor
+        reversed_ = np.where(law_dir > 0, lower - both[5], both[5] - upper) > 0
+        below = (both[4] < self.law.slide_floor(both[6])) & (self.law.hold_margin(both[4], both[5], both[6]) < 0)
+        past = (excess > -STICK_TOL) | (below & ~reversed_)
+        past_mid, past_end = past[:n], past[n:]
         stick = ~past_mid
         moved = []
         if stick.any():
