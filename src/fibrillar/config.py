@@ -152,7 +152,7 @@ class NumericsConfig(FrozenModel):
     engine: Literal["auto", "compiled", "numpy"] = Field(
         "auto",
         description="'compiled': the numba engine (every part needs a kernel); 'numpy': the vectorised one; "
-        "'auto': numpy for now (the compiled engine is not yet cached between processes; docs/model.md 9.12a)",
+        "'auto': compiled wherever the fibres, tip law and surface have kernels (the paper's scheme runs on numpy)",
     )
 
 

@@ -7,10 +7,9 @@ scalar kernels of the scene's tip law, surface and fibres
 step's events to the observers and to report progress; nothing runs in Python
 per event or per fibre.
 
-The first run of a law/surface/fibre combination in a process compiles the
-engine for it (15-40 s, said on stderr). numba writes its disk cache but does
-not yet reuse it in a new process (the kernels are dispatcher arguments, and
-the cache is keyed on the dispatcher object): see fibrillar.engine.select.
+The first run of a fibre/law/surface combination compiles the engine for it
+(15-40 s, said on stderr); numba keeps the machine code on disk
+(:mod:`fibrillar.engine.build`), so later runs, in any process, start at once.
 """
 
 from __future__ import annotations
@@ -28,6 +27,7 @@ from .. import simulator as numpy_engine
 from ..simulator import SimulationError
 from . import rules as r
 from . import steps as st
+from .build import engine_steps, is_cached
 from .hooks import make_hooks
 
 #: the engine's name in summary.json
@@ -50,10 +50,6 @@ def kernels_of(parts):
     return tuple(found)
 
 
-def _compiled_already() -> bool:
-    return bool(st.run_steps.signatures)
-
-
 class CompiledEngine:
     """Runs one scene along its load path in compiled code; the same interface as :class:`Simulator`."""
 
@@ -66,6 +62,7 @@ class CompiledEngine:
         self.fibres = parts.fibres
         self.path = parts.path
         self.fibre_kernel, self.law_kernel, self.surface_kernel = kernels_of(parts)
+        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count
         self.step = scene.numerics.step
@@ -117,8 +114,8 @@ class CompiledEngine:
     def run(self, progress: Callable[[float], None] | None = None):
         from ..result import Result, trace_from_arrays
 
-        if not _compiled_already():
-            print("fibrillar: compiling the engine for this law and surface (15-40 s, once per process) ...",
+        if not is_cached(self.steps):
+            print("fibrillar: compiling the engine for this fibre, law and surface (once; cached on disk) ...",
                   file=sys.stderr, flush=True)  # fmt: skip
         started = time.perf_counter()
         positions = np.ascontiguousarray(self.path.positions(self.step), dtype=float)
@@ -143,9 +140,8 @@ class CompiledEngine:
         k = 0
         while k < n_rows:
             k1 = min(n_rows, k + (1 if k == 0 else chunk))
-            status, k_end, fibre, ev, kept, n_kept = st.run_steps(
-                fk.tip_state, FP, lk.hold_margin, lk.slide_floor, lk.shear_limits, LP,
-                sk.height, sk.slope, SP, S, self.constants, self.frac, positions, ox, oy, k, k1, f_prev,
+            status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
+                FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k1, f_prev,
                 ev, cnt, counts, keep, kept, out, modes, sign,
             )  # fmt: skip
             if keep:

@@ -10,9 +10,9 @@ same root finding (:mod:`fibrillar.engine.illinois`) and the same tolerances.
 
 Every function takes the same leading arguments, the *environment*::
 
-    ts, FP            fibre kernel: tip_state(FP, i, x, y) -> (f_x, f_y, theta, L), params (one row per fibre)
-    hm, hf, hl, LP    law kernel: hold_margin, slide_floor, shear_limits, params
-    sh, ss, SP        surface kernel: height, slope, params (the surface's own frame)
+    FP            fibre kernel: tip_state(FP, i, x, y) -> (f_x, f_y, theta, L), params (one row per fibre)
+    LP    law kernel: hold_margin, slide_floor, shear_limits, params
+    SP        surface kernel: height, slope, params (the surface's own frame)
     S                 the array's state, one row per fibre (columns below)
     C                 the run's constants (indices below)
     seg               the step's path segment (s_a, x_a, y_a, v_x, v_y): surface origin x_a + v_x (s - s_a)
@@ -30,10 +30,12 @@ import math
 import numba
 import numpy as np
 
-from ..kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
-from . import illinois as il
+from fibrillar.engine import illinois as il
+from fibrillar.engine.unbound import k_height, k_hold_margin, k_shear_limits, k_slide_floor, k_slope, k_tip_state  # BIND
+from fibrillar.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
 
 _jit = numba.njit(cache=True, error_model="numpy")
+
 
 # modes and causes as plain floats/ints (fibrillar.modes)
 NONE, STABLE, SLIDING, DETACHING, SIDE = 0, 1, 2, 3, 4
@@ -171,22 +173,22 @@ def offset(seg, s):
 
 
 @_jit
-def height(sh, SP, seg, x, s):
+def height(SP, seg, x, s):
     """World height of the surface at world x, path position s."""
     ox, oy = offset(seg, s)
-    return oy + sh(SP, x - ox)
+    return oy + k_height(SP, x - ox)
 
 
 @_jit
-def world_angle(ss, SP, seg, x, s):
+def world_angle(SP, seg, x, s):
     ox, _ = offset(seg, s)
-    return math.atan(ss(SP, x - ox))
+    return math.atan(k_slope(SP, x - ox))
 
 
 @_jit
-def pinned_tip(sh, SP, seg, u, s):
+def pinned_tip(SP, seg, u, s):
     ox, oy = offset(seg, s)
-    return ox + u, oy + sh(SP, u)
+    return ox + u, oy + k_height(SP, u)
 
 
 @_jit
@@ -201,29 +203,29 @@ def law_frame(lean, fx, fy, surface_angle, theta):
 
 
 @_jit
-def held(ts, FP, sh, ss, SP, C, seg, i, u, s):
+def held(FP, SP, C, seg, i, u, s):
     """Everything about a tip held at surface position u at path position s: (x, y, f_x, f_y, n, t, peel)."""
-    x, y = pinned_tip(sh, SP, seg, u, s)
-    fx, fy, theta, _ = ts(FP, i, x, y)
-    n, t, peel = law_frame(C[LEAN], fx, fy, math.atan(ss(SP, u)), theta)
+    x, y = pinned_tip(SP, seg, u, s)
+    fx, fy, theta, _ = k_tip_state(FP, i, x, y)
+    n, t, peel = law_frame(C[LEAN], fx, fy, math.atan(k_slope(SP, u)), theta)
     return x, y, fx, fy, n, t, peel
 
 
 @_jit
-def effect_margin(hm, hf, LP, C, n, t, peel):
+def effect_margin(LP, C, n, t, peel):
     """The margin the engine root-finds: the law's, or with sliding off max(margin, F_n - floor)."""
-    m = hm(LP, n, t, peel)
+    m = k_hold_margin(LP, n, t, peel)
     if C[SLIDING_ON] == 0.0:
-        m = max(m, n - hf(LP, peel))
+        m = max(m, n - k_slide_floor(LP, peel))
     return m
 
 
 @_jit
-def classify(hm, hf, LP, n, t, peel):
+def classify(LP, n, t, peel):
     """0 hold, 1 slide, 2 detach (TipContactLaw.classify)."""
-    if hm(LP, n, t, peel) >= 0:
+    if k_hold_margin(LP, n, t, peel) >= 0:
         return 0
-    if n < hf(LP, peel):
+    if n < k_slide_floor(LP, peel):
         return 2
     return 1
 
@@ -232,30 +234,30 @@ def classify(hm, hf, LP, n, t, peel):
 
 
 @_jit
-def _shaft_gap(FP, sh, SP, seg, i, c, sn, r, s):
-    return (FP[i, ROOT_Y] - r * sn) - height(sh, SP, seg, FP[i, ROOT_X] - r * c, s)
+def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
+    return (FP[i, ROOT_Y] - r * sn) - height(SP, seg, FP[i, ROOT_X] - r * c, s)
 
 
 @_jit
-def clearance(FP, sh, SP, seg, frac, i, theta, length, s, tip):
+def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
     """(min clearance, r at the minimum) of a straight shaft sampled at ``frac`` of its length;
     the tip (r = L) only if ``tip``. SideContact.clearance: the lowest sample (numpy's argmin,
     NaN first), refined by the parabola through it and its neighbours."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip else frac.size - 2
-    best = _shaft_gap(FP, sh, SP, seg, i, c, sn, length * frac[0], s)
+    best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
     k = 0
     for j in range(1, top + 1):
         if best != best:  # NaN: argmin stops at the first
             break
-        g = _shaft_gap(FP, sh, SP, seg, i, c, sn, length * frac[j], s)
+        g = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s)
         if g < best or g != g:
             best, k = g, j
     shift = 0.0
     if 0 < k < top:
         g0 = best
-        gm = _shaft_gap(FP, sh, SP, seg, i, c, sn, length * frac[k - 1], s)
-        gp = _shaft_gap(FP, sh, SP, seg, i, c, sn, length * frac[k + 1], s)
+        gm = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[k - 1], s)
+        gp = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[k + 1], s)
         curv = gm - 2 * g0 + gp
         if curv > 0:
             shift = 0.5 * (gm - gp) / curv
@@ -275,23 +277,23 @@ def side_candidate(C, theta, tip_gap, surface_angle_at_tip):
 
 
 @_jit
-def side_force(FP, ss, SP, S, seg, i, s):
+def side_force(FP, SP, S, seg, i, s):
     """Force on the surface of a shaft in side contact: K_t |theta - theta0| / r_c along the inward normal."""
     th, r_c = S[i, THETA], S[i, RC]
     x = FP[i, ROOT_X] - r_c * math.cos(th)
-    a = world_angle(ss, SP, seg, x, s)
+    a = world_angle(SP, seg, x, s)
     f = FP[i, K_T] * abs(th - FP[i, REST_ANGLE]) / r_c
     return f * math.sin(a), -f * math.cos(a)
 
 
 @_jit
-def solve_angle(FP, sh, SP, seg, frac, i, theta_from, away, s):
+def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     """The angle nearest theta_from at which the L0 shaft, tip included, just clears the surface.
 
     Returns (theta, r_contact, free); see SideContact.solve_angle.
     """
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    at_rest, _ = clearance(FP, sh, SP, seg, frac, i, theta0, length, s, True)
+    at_rest, _ = clearance(FP, SP, seg, frac, i, theta0, length, s, True)
     if at_rest >= 0:
         return theta0, length, True
     # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
@@ -301,7 +303,7 @@ def solve_angle(FP, sh, SP, seg, frac, i, theta_from, away, s):
     phi_from = max((theta_from - theta0) * away, 0.0)
     g_from = at_rest
     if phi_from > 0:
-        g_from = clearance(FP, sh, SP, seg, frac, i, theta0 + away * phi_from, length, s, True)[0]
+        g_from = clearance(FP, SP, seg, frac, i, theta0 + away * phi_from, length, s, True)[0]
     outward = g_from < 0
     phi_max = max(1.4, phi_from)  # a shaft turned by up to ~80 deg
     prev, g_prev = phi_from, g_from
@@ -311,7 +313,7 @@ def solve_angle(FP, sh, SP, seg, frac, i, theta_from, away, s):
     while walking:
         p = phi_from + step if outward else phi_from - step
         p = min(max(p, 0.0), phi_max)
-        g = clearance(FP, sh, SP, seg, frac, i, theta0 + away * p, length, s, True)[0]
+        g = clearance(FP, SP, seg, frac, i, theta0 + away * p, length, s, True)[0]
         prev, g_prev = nxt, g_nxt
         nxt, g_nxt = p, g
         crossed = g >= 0 if outward else g <= 0
@@ -326,11 +328,11 @@ def solve_angle(FP, sh, SP, seg, frac, i, theta_from, away, s):
         st = il.start(a, b, fa, fb)
         while not il.done(st, 1e-12, 0.0):
             x = il.trial(st)
-            st = il.update(st, x, clearance(FP, sh, SP, seg, frac, i, theta0 + away * x, length, s, True)[0], 0.0,
+            st = il.update(st, x, clearance(FP, SP, seg, frac, i, theta0 + away * x, length, s, True)[0], 0.0,
                            False)  # fmt: skip
         phi = st[1]
     theta = theta0 + away * phi
-    r_c = clearance(FP, sh, SP, seg, frac, i, theta, length, s, True)[1]
+    r_c = clearance(FP, SP, seg, frac, i, theta, length, s, True)[1]
     return theta, r_c, False
 
 
@@ -338,114 +340,114 @@ def solve_angle(FP, sh, SP, seg, frac, i, theta_from, away, s):
 
 
 @_jit
-def attach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, before, cause):
+def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, cause):
     """The rest tip touches the surface: held there (mode 1)."""
     ox, _ = offset(seg, s)
     S[i, U] = S[i, REST_X] - ox
-    x, y, fx, fy, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, S[i, U], s)
+    x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, S[i, U], s)
     set_mode(S, i, STABLE)
     emit(ev, cnt, i, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
 
 
 @_jit
-def hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, s, banded):
+def hold_margin(FP, LP, SP, C, seg, i, u, s, banded):
     """The margin a held tip is judged by: the law's, plus the stick tolerance where ``banded`` (just stuck) and
     the force is in the law's slide region (Simulator.hold_margin)."""
-    _, _, _, _, n, t, peel = held(ts, FP, sh, ss, SP, C, seg, i, u, s)
-    m = effect_margin(hm, hf, LP, C, n, t, peel)
-    if banded and n >= hf(LP, peel):
+    _, _, _, _, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    m = effect_margin(LP, C, n, t, peel)
+    if banded and n >= k_slide_floor(LP, peel):
         m = m + C[STICK_TOL]
     return m
 
 
 @_jit
-def buckling(ts, FP, sh, SP, S, C, seg, ev, cnt, i, s0, s1, u0, u1):
+def buckling(FP, SP, S, C, seg, ev, cnt, i, s0, s1, u0, u1):
     """A buckling onset or release event if the tip crossed the Euler load on [s0, s1] (placed by
     linear interpolation of the axial excess, as Simulator._buckling)."""
     if C[BUCKLING_ON] == 0.0:
         return
     onset = FP[i, 6]
-    x1, y1 = pinned_tip(sh, SP, seg, u1, s1)
-    e1 = ts(FP, i, x1, y1)[3] - FP[i, REST_LENGTH] - onset
+    x1, y1 = pinned_tip(SP, seg, u1, s1)
+    e1 = k_tip_state(FP, i, x1, y1)[3] - FP[i, REST_LENGTH] - onset
     now = e1 < 0
     if now == (S[i, BUCKLED] != 0.0):
         return
-    x0, y0 = pinned_tip(sh, SP, seg, u0, s0)
-    e0 = ts(FP, i, x0, y0)[3] - FP[i, REST_LENGTH] - onset
+    x0, y0 = pinned_tip(SP, seg, u0, s0)
+    e0 = k_tip_state(FP, i, x0, y0)[3] - FP[i, REST_LENGTH] - onset
     w = min(max(e0 / (e0 - e1 if e0 != e1 else 1.0), 0.0), 1.0)
     s = s0 + w * (s1 - s0)
     u = u0 + w * (u1 - u0)
-    x, y = pinned_tip(sh, SP, seg, u, s)
-    fx, fy, _, _ = ts(FP, i, x, y)
+    x, y = pinned_tip(SP, seg, u, s)
+    fx, fy, _, _ = k_tip_state(FP, i, x, y)
     m = S[i, MODE]
     emit(ev, cnt, i, s, m, m, BUCKLING_ONSET if now else BUCKLING_RELEASE, x, y, fx, fy, fx, fy)
     S[i, BUCKLED] = 1.0 if now else 0.0
 
 
 @_jit
-def free(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb):
+def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 0: a free fibre until its rest tip or its shaft meets the surface. Returns (again, t)."""
     if S[i, PASSIVE] != 0.0:
         return False, t
     x0, y0 = S[i, REST_X], S[i, REST_Y]
-    gap_end = y0 - height(sh, SP, seg, x0, sb)
+    gap_end = y0 - height(SP, seg, x0, sb)
     embedded = S[i, EMBED] != 0.0
     if embedded and gap_end > 0:
         S[i, EMBED] = 0.0  # the rest tip has come out of the surface
     s_touch = np.inf
     if not embedded and gap_end <= 0:
-        g0 = y0 - height(sh, SP, seg, x0, t)
+        g0 = y0 - height(SP, seg, x0, t)
         st = il.start(t, sb, max(g0, TINY), gap_end)
         while not il.done(st, C[S_TOL], C[GAP_TOL]):
             s = il.trial(st)
-            st = il.update(st, s, y0 - height(sh, SP, seg, x0, s), C[GAP_TOL], False)
+            st = il.update(st, s, y0 - height(SP, seg, x0, s), C[GAP_TOL], False)
         s_touch = st[1]
-    s_side = free_side(ts, FP, sh, SP, S, C, seg, frac, i, t, sb, ss)
+    s_side = free_side(FP, SP, S, C, seg, frac, i, t, sb)
     if np.isfinite(s_touch) and s_touch <= s_side:
-        attach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s_touch, NONE, TIP_TOUCHED)
+        attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_touch, NONE, TIP_TOUCHED)
         return True, s_touch
     if np.isfinite(s_side):
-        enter_side(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE], NONE,
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE], NONE,
                    False, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
         return True, s_side
     return False, t
 
 
 @_jit
-def free_side(ts, FP, sh, SP, S, C, seg, frac, i, t, sb, ss):
+def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     """Path position where the rest shaft of free fibre i first touches the surface (inf: not this step)."""
     if C[SIDE_ON] == 0.0:
         return np.inf
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
     x0 = S[i, REST_X]
-    tip_gap = S[i, REST_Y] - height(sh, SP, seg, x0, sb)
-    if not (side_candidate(C, theta0, tip_gap, world_angle(ss, SP, seg, x0, sb)) and S[i, EMBED] == 0.0):
+    tip_gap = S[i, REST_Y] - height(SP, seg, x0, sb)
+    if not (side_candidate(C, theta0, tip_gap, world_angle(SP, seg, x0, sb)) and S[i, EMBED] == 0.0):
         return np.inf
-    gap_end = clearance(FP, sh, SP, seg, frac, i, theta0, length, sb, False)[0]
+    gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, False)[0]
     if not gap_end <= 0:
         return np.inf
-    g0 = clearance(FP, sh, SP, seg, frac, i, theta0, length, t, False)[0]
+    g0 = clearance(FP, SP, seg, frac, i, theta0, length, t, False)[0]
     if g0 <= 0:
         return t
     st = il.start(t, sb, max(g0, TINY), gap_end)
     while not il.done(st, C[S_TOL], 0.0):
         s = il.trial(st)
-        st = il.update(st, s, clearance(FP, sh, SP, seg, frac, i, theta0, length, s, False)[0], 0.0, False)
+        st = il.update(st, s, clearance(FP, SP, seg, frac, i, theta0, length, s, False)[0], 0.0, False)
     return st[1]
 
 
 @_jit
-def hold(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb):
+def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 1: a held tip until its force leaves the hold region; the first boundary crossed decides."""
     t0, u = t, S[i, U]
     banded = S[i, STUCK] != 0.0
     mid = 0.5 * (t0 + sb)
-    m0 = hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, t0, banded)
-    m_mid = hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, mid, banded)
-    m_end = hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, sb, banded)
+    m0 = hold_margin(FP, LP, SP, C, seg, i, u, t0, banded)
+    m_mid = hold_margin(FP, LP, SP, C, seg, i, u, mid, banded)
+    m_end = hold_margin(FP, LP, SP, C, seg, i, u, sb, banded)
     first_half = m_mid < 0
     if not (first_half or m_end < 0):
-        buckling(ts, FP, sh, SP, S, C, seg, ev, cnt, i, t0, sb, u, u)
+        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, sb, u, u)
         return False, t
     a = t0 if first_half else mid
     b = mid if first_half else sb
@@ -455,21 +457,21 @@ def hold(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
-        st = il.update(st, s, hold_margin(ts, FP, hm, hf, hl, LP, sh, ss, SP, C, seg, i, u, s, banded),
+        st = il.update(st, s, hold_margin(FP, LP, SP, C, seg, i, u, s, banded),
                        C[FORCE_TOL], False)  # fmt: skip
     lo, hi = st[0], st[1]
     S[i, STUCK] = 0.0
-    buckling(ts, FP, sh, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
+    buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
     # the state just past the crossing: its force differs from the last held one by < the force tolerance
-    x, y, fx, fy, n, tt, peel = held(ts, FP, sh, ss, SP, C, seg, i, u, hi)
-    if C[SLIDING_ON] != 0.0 and not (n < hf(LP, peel)):
-        lower, upper = hl(LP, n, peel)
+    x, y, fx, fy, n, tt, peel = held(FP, SP, C, seg, i, u, hi)
+    if C[SLIDING_ON] != 0.0 and not (n < k_slide_floor(LP, peel)):
+        lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if tt > 0.5 * (lower + upper) else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
         set_mode(S, i, SLIDING)
         emit(ev, cnt, i, hi, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
     else:
-        detach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, hi, STABLE, x, y, fx, fy)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, STABLE, x, y, fx, fy)
     return True, hi
 
 
@@ -477,28 +479,28 @@ def hold(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
 
 
 @_jit
-def slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u, s, law_dir):
+def slide_excess(FP, LP, SP, C, seg, i, u, s, law_dir):
     """How far a tip held at u is past the shear limit it slides against (> 0: past)."""
-    _, _, _, _, n, t, peel = held(ts, FP, sh, ss, SP, C, seg, i, u, s)
-    lower, upper = hl(LP, n, peel)
+    _, _, _, _, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    lower, upper = k_shear_limits(LP, n, peel)
     return t - upper if law_dir > 0 else lower - t
 
 
 @_jit
-def slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s):
+def slide_to(FP, LP, SP, S, C, seg, i, u0, s):
     """Where a tip sliding from u0 is at s: its force on the limit it pushes against (Simulator.slide_to).
 
     Returns (u, found): ``found`` is False where no position within a fibre length holds it (u = u0).
     """
     direction = S[i, SDIR]
     law_dir = direction * C[LEAN]
-    e0 = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, s, law_dir)
+    e0 = slide_excess(FP, LP, SP, C, seg, i, u0, s, law_dir)
     if not e0 > 0:
         return u0, True
     # a secant from a first trial step of e0 / K_a predicts the root; bracket it from there
     trial = e0 / FP[i, K_A]
     u1 = u0 + direction * trial
-    e1 = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u1, s, law_dir)
+    e1 = slide_excess(FP, LP, SP, C, seg, i, u1, s, law_dir)
     a, fa, b, fb = u0, e0, u1, e1
     found = e1 <= 0
     if not found:
@@ -510,7 +512,7 @@ def slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s):
         step = min(max(guess, 1e-300), limit)
         while True:
             x = u1 + direction * step
-            fx = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, x, s, law_dir)
+            fx = slide_excess(FP, LP, SP, C, seg, i, x, s, law_dir)
             b, fb = x, fx
             if il.sign(fx) != il.sign(e1):
                 found = True
@@ -523,57 +525,57 @@ def slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s):
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[U_TOL], C[FORCE_TOL]):
         x = il.trial(st)
-        st = il.update(st, x, slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, x, s, law_dir), C[FORCE_TOL], True)
+        st = il.update(st, x, slide_excess(FP, LP, SP, C, seg, i, x, s, law_dir), C[FORCE_TOL], True)
     return st[1], True
 
 
 @_jit
-def slide(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb):
+def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 2: the tip is kept on the envelope boundary until it detaches or its force is back inside
     (Simulator._slide: to the step's end if the held tip would pass its limit at the middle and at
     the end of the rest of the step, else to the middle; hysteresis of the stick tolerance)."""
     t0, u0 = t, S[i, U]
     mid = 0.5 * (t0 + sb)
     law_dir = S[i, SDIR] * C[LEAN]
-    past_mid = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, mid, law_dir) > -C[STICK_TOL]
+    past_mid = slide_excess(FP, LP, SP, C, seg, i, u0, mid, law_dir) > -C[STICK_TOL]
     if not past_mid:
-        x, y, fx, fy, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, u0, t0)
+        x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, u0, t0)
         set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
         emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
         return True, t
-    past_end = slide_excess(ts, FP, hl, LP, sh, ss, SP, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
+    past_end = slide_excess(FP, LP, SP, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
-    u_end, found = slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, target)
+    u_end, found = slide_to(FP, LP, SP, S, C, seg, i, u0, target)
     if not found:
         # no position within a fibre length holds the tip (a steep flank): it slides off,
         # released where the slide began (counted in diagnostics.slid_off)
-        x0, y0, fx0, fy0, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, u0, t0)
+        x0, y0, fx0, fy0, _, _, _ = held(FP, SP, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
-        detach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t0, SLIDING, x0, y0, fx0, fy0)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, SLIDING, x0, y0, fx0, fy0)
         return True, t
-    _, _, _, _, n_b, _, peel_b = held(ts, FP, sh, ss, SP, C, seg, i, u_end, target)
-    if not (n_b < hf(LP, peel_b)):
-        buckling(ts, FP, sh, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
+    _, _, _, _, n_b, _, peel_b = held(FP, SP, C, seg, i, u_end, target)
+    if not (n_b < k_slide_floor(LP, peel_b)):
+        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
         if not past_end:  # the rest of the step in another round
             return True, target
         return False, t
     # the normal force fell below the slide floor on the way: locate where, and detach there
-    _, _, _, _, n_0, _, peel_0 = held(ts, FP, sh, ss, SP, C, seg, i, u0, t0)
-    g0 = max(n_0 - hf(LP, peel_0), TINY)
-    st = il.start(t0, target, g0, n_b - hf(LP, peel_b))
+    _, _, _, _, n_0, _, peel_0 = held(FP, SP, C, seg, i, u0, t0)
+    g0 = max(n_0 - k_slide_floor(LP, peel_0), TINY)
+    st = il.start(t0, target, g0, n_b - k_slide_floor(LP, peel_b))
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
-        uu, _ = slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, s)
-        _, _, _, _, n, _, peel = held(ts, FP, sh, ss, SP, C, seg, i, uu, s)
-        st = il.update(st, s, n - hf(LP, peel), C[FORCE_TOL], False)
+        uu, _ = slide_to(FP, LP, SP, S, C, seg, i, u0, s)
+        _, _, _, _, n, _, peel = held(FP, SP, C, seg, i, uu, s)
+        st = il.update(st, s, n - k_slide_floor(LP, peel), C[FORCE_TOL], False)
     hi = st[1]
-    u_hi, _ = slide_to(ts, FP, hl, LP, sh, ss, SP, S, C, seg, i, u0, hi)  # just past the floor
-    x, y, fx, fy, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, u_hi, hi)
-    buckling(ts, FP, sh, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
+    u_hi, _ = slide_to(FP, LP, SP, S, C, seg, i, u0, hi)  # just past the floor
+    x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, u_hi, hi)
+    buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
-    detach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, hi, SLIDING, x, y, fx, fy)
+    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, SLIDING, x, y, fx, fy)
     return True, hi
 
 
@@ -581,12 +583,12 @@ def slide(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb
 
 
 @_jit
-def detach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
+def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
     """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
     emit(ev, cnt, i, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     set_mode(S, i, DETACHING)
-    theta_c = ts(FP, i, x, y)[2]
-    swing(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, theta_c)
+    theta_c = k_tip_state(FP, i, x, y)[2]
+    swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c)
 
 
 @_jit
@@ -596,13 +598,13 @@ def swung_back(S, ev, cnt, i, s):
 
 
 @_jit
-def _swing_tip_gap(FP, sh, SP, seg, i, angle, s):
+def _swing_tip_gap(FP, SP, seg, i, angle, s):
     length = FP[i, REST_LENGTH]
-    return (FP[i, ROOT_Y] - length * math.sin(angle)) - height(sh, SP, seg, FP[i, ROOT_X] - length * math.cos(angle), s)
+    return (FP[i, ROOT_Y] - length * math.sin(angle)) - height(SP, seg, FP[i, ROOT_X] - length * math.cos(angle), s)
 
 
 @_jit
-def swing(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
+def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
     """Swing-back from theta_c towards theta0 at L0 (eq. 5.2), sampled every SWEEP of tip travel;
     the tip re-engages where it first meets the surface, unless the shaft touches first."""
     if C[REATTACH_ON] == 0.0:
@@ -614,22 +616,22 @@ def swing(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, th
     m = int(min(max(math.ceil(sweep / C[SWEEP]), 2), 4096))
     step = 1.0 / m
     k_tip = m
-    g_prev = _swing_tip_gap(FP, sh, SP, seg, i, theta_c + (theta0 - theta_c) * 0.0, s)
+    g_prev = _swing_tip_gap(FP, SP, seg, i, theta_c + (theta0 - theta_c) * 0.0, s)
     g_last = g_prev
     g_k, g_k1 = 0.0, 0.0
     for j in range(1, m + 1):
         fr = 1.0 if j == m else j * step
-        g = _swing_tip_gap(FP, sh, SP, seg, i, theta_c + (theta0 - theta_c) * fr, s)
+        g = _swing_tip_gap(FP, SP, seg, i, theta_c + (theta0 - theta_c) * fr, s)
         g_last = g
         if g <= 0 and g_prev > 0:
             k_tip = j - 1
             g_k, g_k1 = g_prev, g
             break
         g_prev = g
-    k_side = sweep_side(FP, sh, SP, C, seg, frac, i, s, theta_c, theta0, m)
+    k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m)
     if k_side < k_tip:
         fr = 1.0 if k_side == m else k_side * step
-        enter_side(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s,
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
                    theta_c + (theta0 - theta_c) * fr, DETACHING, False, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
         return
     if k_tip < m:
@@ -639,9 +641,9 @@ def swing(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, th
         st = il.start(a, b, g_k, g_k1)
         while not il.done(st, 1e-13, C[GAP_TOL]):
             x = il.trial(st)
-            st = il.update(st, x, _swing_tip_gap(FP, sh, SP, seg, i, x, s), C[GAP_TOL], True)
+            st = il.update(st, x, _swing_tip_gap(FP, SP, seg, i, x, s), C[GAP_TOL], True)
         th_hit = st[1]
-        reengage(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s,
+        reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
                  FP[i, ROOT_X] - length * math.cos(th_hit))  # fmt: skip
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
@@ -649,7 +651,7 @@ def swing(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, th
 
 
 @_jit
-def sweep_side(FP, sh, SP, C, seg, frac, i, s, theta_c, theta0, m):
+def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
     """Index along a swing-back sweep where the shaft first touches the surface (m + 1 if never).
 
     On a concave surface a shaft swinging down meets it with its tip first. Otherwise the
@@ -679,30 +681,30 @@ def sweep_side(FP, sh, SP, C, seg, frac, i, s, theta_c, theta0, m):
             continue
         last = k
         fr = 1.0 if k == m else k * step
-        if clearance(FP, sh, SP, seg, frac, i, theta_c + (theta0 - theta_c) * fr, length, s, False)[0] < 0:
+        if clearance(FP, SP, seg, frac, i, theta_c + (theta0 - theta_c) * fr, length, s, False)[0] < 0:
             return k
     return m + 1
 
 
 @_jit
-def reengage(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
+def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
     """The swinging tip meets the surface at x_hit: it holds (or slides) there unless the law would
     detach it at once, in which case it swings on to rest."""
     ox, _ = offset(seg, s)
     u = x_hit - ox
-    x, y, fx, fy, n, t, peel = held(ts, FP, sh, ss, SP, C, seg, i, u, s)
-    verdict = classify(hm, hf, LP, n, t, peel)
+    x, y, fx, fy, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    verdict = classify(LP, n, t, peel)
     if C[SLIDING_ON] == 0.0:
-        verdict = 0 if effect_margin(hm, hf, LP, C, n, t, peel) >= 0 else 2
+        verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
     if verdict == 2:
-        S[i, EMBED] = 1.0 if S[i, REST_Y] - height(sh, SP, seg, S[i, REST_X], s) <= 0 else 0.0
+        S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], s) <= 0 else 0.0
         swung_back(S, ev, cnt, i, s)
         return
     S[i, U] = u
     set_mode(S, i, STABLE)
     emit(ev, cnt, i, s, DETACHING, STABLE, REENGAGED, x, y, 0.0, 0.0, fx, fy)
     if verdict == 1:
-        lower, upper = hl(LP, n, peel)
+        lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if t > upper else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
         set_mode(S, i, SLIDING)
@@ -713,71 +715,71 @@ def reengage(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s,
 
 
 @_jit
-def enter_side(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before,
+def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before,
                has_pre, x, y, fx, fy):  # fmt: skip
     """The shaft touches the surface at s: side contact at the angle that just clears it, or tip
     contact if, turned clear, it rests on its tip. ``has_pre``: (x, y, fx, fy) is the state before."""
-    theta, r_c, is_free = solve_angle(FP, sh, SP, seg, frac, i, theta_from, S[i, AWAY], s)
+    theta, r_c, is_free = solve_angle(FP, SP, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
-        side_to_tip(ts, FP, sh, ss, SP, S, C, seg, ev, cnt, i, s, before)
+        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before)
         return
     if not has_pre:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
         fx = fy = 0.0
     set_mode(S, i, SIDE)
-    px, py = side_force(FP, ss, SP, S, seg, i, s)
+    px, py = side_force(FP, SP, S, seg, i, s)
     emit(ev, cnt, i, s, before, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
 
 @_jit
-def side_to_tip(ts, FP, sh, ss, SP, S, C, seg, ev, cnt, i, s, before):
+def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before):
     """The shaft's lowest point against the surface is its tip: held there (mode 1)."""
     th = S[i, THETA]
     x = FP[i, ROOT_X] - FP[i, REST_LENGTH] * math.cos(th)
     fxs, fys = 0.0, 0.0
     if before == SIDE:  # the force the shaft carried until now
-        fxs, fys = side_force(FP, ss, SP, S, seg, i, s)
+        fxs, fys = side_force(FP, SP, S, seg, i, s)
     ox, _ = offset(seg, s)
     S[i, U] = x - ox
-    xx, yy, fx, fy, _, _, _ = held(ts, FP, sh, ss, SP, C, seg, i, S[i, U], s)
+    xx, yy, fx, fy, _, _, _ = held(FP, SP, C, seg, i, S[i, U], s)
     set_mode(S, i, STABLE)
     emit(ev, cnt, i, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
 
 
 @_jit
-def side(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb):
+def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 4: the shaft rests on the surface until it comes free or its tip touches (at step ends)."""
-    theta, r_c, is_free = solve_angle(FP, sh, SP, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
-    fx0, fy0 = side_force(FP, ss, SP, S, seg, i, t)
+    theta, r_c, is_free = solve_angle(FP, SP, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
+    fx0, fy0 = side_force(FP, SP, S, seg, i, t)
     if is_free:
         S[i, THETA] = FP[i, REST_ANGLE]
         set_mode(S, i, NONE)
         x = FP[i, ROOT_X] - S[i, RC] * math.cos(S[i, THETA])
         y = FP[i, ROOT_Y] - S[i, RC] * math.sin(S[i, THETA])
         emit(ev, cnt, i, sb, SIDE, NONE, SURFACE_LEFT, x, y, fx0, fy0, 0.0, 0.0)
-        S[i, EMBED] = 1.0 if S[i, REST_Y] - height(sh, SP, seg, S[i, REST_X], sb) <= 0 else 0.0
+        S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], sb) <= 0 else 0.0
         return False, sb
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH]:  # the point of contact has reached the tip: tip contact
-        side_to_tip(ts, FP, sh, ss, SP, S, C, seg, ev, cnt, i, sb, SIDE)
+        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb, SIDE)
         return True, sb
     return False, t
 
 
 @_jit
-def shaft_check(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sb):
+def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     """A held or sliding tip whose shaft touches the surface by sb goes into side contact (at the step's end)."""
     if C[SIDE_ON] == 0.0:
         return
-    x, y = pinned_tip(sh, SP, seg, S[i, U], sb)
-    fx, fy, theta, length = ts(FP, i, x, y)
-    if not side_candidate(C, theta, 0.0, world_angle(ss, SP, seg, x, sb)):
+    x, y = pinned_tip(SP, seg, S[i, U], sb)
+    fx, fy, theta, length = k_tip_state(FP, i, x, y)
+    if not side_candidate(C, theta, 0.0, world_angle(SP, seg, x, sb)):
         return
-    if not clearance(FP, sh, SP, seg, frac, i, theta, length, sb, False)[0] < 0:
+    if not clearance(FP, SP, seg, frac, i, theta, length, sb, False)[0] < 0:
         return
-    enter_side(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE],
+    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE],
                True, x, y, fx, fy)  # fmt: skip
 
 
@@ -785,7 +787,7 @@ def shaft_check(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i,
 
 
 @_jit
-def advance(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa, sb):
+def advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb):
     """Fibre i from sa to sb, event to event: one rule per round, chosen by its mode, until no rule
     has an event left in the step or the event budget is spent (a STEP_LIMIT event)."""
     t = sa
@@ -793,13 +795,13 @@ def advance(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa,
     while True:
         mode = S[i, MODE]
         if mode == NONE:
-            again, t = free(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
+            again, t = free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb)
         elif mode == STABLE:
-            again, t = hold(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
+            again, t = hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb)
         elif mode == SLIDING:
-            again, t = slide(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
+            again, t = slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb)
         elif mode == SIDE:
-            again, t = side(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, t, sb)
+            again, t = side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb)
         else:
             again = False
         if not again:
@@ -812,17 +814,17 @@ def advance(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa,
             break
     # side contact from a held tip is taken at the step's end
     if S[i, MODE] == STABLE or S[i, MODE] == SLIDING:
-        shaft_check(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sb)
+        shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb)
 
 
 @_jit
-def force(ts, FP, sh, ss, SP, S, C, seg, i, s):
+def force(FP, SP, S, C, seg, i, s):
     """Fibre i's force on the surface at s (f_x, f_y), N."""
     mode = S[i, MODE]
     if mode == STABLE or mode == SLIDING:
-        x, y = pinned_tip(sh, SP, seg, S[i, U], s)
-        fx, fy, _, _ = ts(FP, i, x, y)
+        x, y = pinned_tip(SP, seg, S[i, U], s)
+        fx, fy, _, _ = k_tip_state(FP, i, x, y)
         return fx, fy
     if mode == SIDE:
-        return side_force(FP, ss, SP, S, seg, i, s)
+        return side_force(FP, SP, S, seg, i, s)
     return 0.0, 0.0

@@ -2,13 +2,9 @@
 
 ``[numerics] engine``: ``"compiled"`` runs :class:`fibrillar.engine.compiled.CompiledEngine`,
 ``"numpy"`` runs :class:`fibrillar.simulator.Simulator`, and ``"auto"`` (the
-default) runs numpy for now: numba does not yet reuse the compiled engine from
-its disk cache in a new process (the kernels reach the engine as dispatcher
-arguments, whose cache key is the dispatcher object), so every process would
-pay 15-40 s of compilation, more than the numpy engine takes for one example
-run (``docs/performance.md``). Once the cache works, ``"auto"`` will take the
-compiled engine wherever the scene's fibres, tip law and surface all have
-kernels (:mod:`fibrillar.kernels`). The paper's scheme runs on numpy.
+default) the compiled one wherever the scene's fibres, tip law and surface all
+have kernels (:mod:`fibrillar.kernels`), else numpy. The paper's scheme
+(``scheme = "paper"``) runs on numpy.
 """
 
 from __future__ import annotations
@@ -32,7 +28,7 @@ def engine_for(parts: SceneParts):
     numerics = parts.scene.numerics
     if numerics.scheme == "paper":
         return PaperScheme
-    if numerics.engine != "compiled":  # "auto": numpy until the compiled engine is cached (module docstring)
+    if numerics.engine == "numpy":
         return Simulator
     try:
         kernels_of(parts)

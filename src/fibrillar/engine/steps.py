@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from . import rules as r
+from fibrillar.engine import rules as r  # BIND
 
 _jit = numba.njit(cache=True, error_model="numpy")
 
@@ -130,10 +130,10 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
 
 
 @_jit
-def forces(ts, FP, sh, ss, SP, S, C, seg, s, out):
+def forces(FP, SP, S, C, seg, s, out):
     """Every fibre's force at s into ``out`` (complex)."""
     for i in range(S.shape[0]):
-        fx, fy = r.force(ts, FP, sh, ss, SP, S, C, seg, i, s)
+        fx, fy = r.force(FP, SP, S, C, seg, i, s)
         out[i] = fx + 1j * fy
 
 
@@ -192,7 +192,7 @@ def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, ke
 
 
 @_jit
-def run_steps(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
+def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
               ev, cnt, counts, keep, kept, out, modes, drag_sign):  # fmt: skip
     """Steps k0 .. k1 - 1 (step 0 is the start: initial contact). Returns (status, k, fibre, ev, kept, n_kept):
     status 0 done, 1 a non-finite force of ``fibre`` at step k (nothing of step k is kept)."""
@@ -206,16 +206,16 @@ def run_steps(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, frac, positions, ox, oy,
             ev = _grow(ev, cnt[r.N_EV] + n_fibres + 1)
             for i in range(n_fibres):
                 # rest tips that already touch the surface are in contact from s = 0
-                if S[i, r.REST_Y] - r.height(sh, SP, seg, S[i, r.REST_X], sa) <= 0:
-                    r.attach(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa, r.NONE,
+                if S[i, r.REST_Y] - r.height(SP, seg, S[i, r.REST_X], sa) <= 0:
+                    r.attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, r.NONE,
                              r.TIP_TOUCHED)  # fmt: skip
         else:
             seg = segment(positions, ox, oy, k - 1, k)
             sa, sb = positions[k - 1], positions[k]
             for i in range(n_fibres):
                 ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
-                r.advance(ts, FP, hm, hf, hl, LP, sh, ss, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
-        forces(ts, FP, sh, ss, SP, S, C, seg, sb, f_new)
+                r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+        forces(FP, SP, S, C, seg, sb, f_new)
         for i in range(n_fibres):
             if not (np.isfinite(f_new[i].real) and np.isfinite(f_new[i].imag)):
                 return 1, k, i, ev, kept, n_kept

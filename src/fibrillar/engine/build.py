@@ -1,0 +1,136 @@
+"""Binding the compiled engine to a scene's kernels, so that numba can cache it on disk.
+
+numba caches a compiled function by its source file, and a function that takes
+other compiled functions as arguments is keyed on those function objects,
+which differ in every process: such a cache is never hit. So the engine's
+rules (:mod:`fibrillar.engine.rules`, :mod:`fibrillar.engine.steps`) call the
+kernels as module globals, and this module writes a copy of the two template
+files per combination of kernels, with their ``# BIND`` lines importing the
+real ones. numba then compiles calls it can inline, and caches each copy beside
+it; a new process finds the copy and its cache and starts at once.
+
+The copies live in ``$FIBRILLAR_CACHE_DIR`` (default ``~/.cache/fibrillar``,
+or ``$XDG_CACHE_HOME/fibrillar``), one pair per combination, named by a hash of
+the templates and of each kernel's code and module file, so that a changed
+template or kernel gets a fresh copy and never a stale cache.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import marshal
+import os
+import sys
+import tempfile
+from pathlib import Path
+from types import ModuleType
+
+from . import bound
+
+_TEMPLATES = Path(__file__).resolve().parent
+#: kernel role -> the global name the templates call it by
+ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_height", "k_slope")
+_BOUND: dict[str, ModuleType] = {}
+
+
+def cache_dir() -> Path:
+    """Where the bound copies and numba's cache of them are kept."""
+    explicit = os.environ.get("FIBRILLAR_CACHE_DIR")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "fibrillar"
+
+
+def _fingerprint(dispatcher) -> bytes:
+    """What identifies a kernel's compiled code: its bytecode and constants, and its module file's state."""
+    func = dispatcher.py_func
+    parts = [func.__module__.encode(), func.__qualname__.encode(), marshal.dumps(func.__code__)]
+    module = sys.modules.get(func.__module__)
+    path = getattr(module, "__file__", None)
+    if path and os.path.exists(path):
+        st = os.stat(path)
+        parts.append(f"{path}:{st.st_mtime_ns}:{st.st_size}".encode())
+    return b"\0".join(parts)
+
+
+def _write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically, unless it holds it already (its mtime then stays, and so numba's cache)."""
+    if path.exists() and path.read_text() == text:
+        return
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _load(name: str, path: Path) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
+    """The :mod:`fibrillar.engine.steps` module bound to these kernels (built, or found on disk)."""
+    functions = (
+        fibre_kernel.tip_state,
+        law_kernel.hold_margin,
+        law_kernel.slide_floor,
+        law_kernel.shear_limits,
+        surface_kernel.height,
+        surface_kernel.slope,
+    )
+    rules_text = (_TEMPLATES / "rules.py").read_text()
+    steps_text = (_TEMPLATES / "steps.py").read_text()
+    digest = hashlib.sha256(rules_text.encode() + steps_text.encode())
+    for f in functions:
+        digest.update(_fingerprint(f))
+    key = digest.hexdigest()[:20]
+    if key in _BOUND:
+        return _BOUND[key]
+    # the kernels reach the copies through fibrillar.engine.bound, under names unique to this key
+    names = []
+    for role, f in zip(ROLES, functions, strict=True):
+        attr = f"{role}_{key}"
+        setattr(bound, attr, f)
+        names.append(f"{attr} as {role}")
+    directory = cache_dir() / "engines"
+    directory.mkdir(parents=True, exist_ok=True)
+    rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
+    rules_copy = _bind(rules_text, "from fibrillar.engine.unbound import", f"from fibrillar.engine.bound import {', '.join(names)}")
+    steps_copy = _bind(steps_text, "from fibrillar.engine import rules as r", f"import {rules_name} as r")
+    _write(directory / f"{rules_name}.py", rules_copy)
+    _write(directory / f"{steps_name}.py", steps_copy)
+    _load(rules_name, directory / f"{rules_name}.py")
+    steps = _load(steps_name, directory / f"{steps_name}.py")
+    _BOUND[key] = steps
+    return steps
+
+
+def _bind(text: str, starts: str, replacement: str) -> str:
+    """``text`` with its one line that starts with ``starts`` and ends with ``# BIND`` replaced."""
+    lines = text.splitlines(keepends=True)
+    hits = [i for i, line in enumerate(lines) if line.startswith(starts) and line.rstrip().endswith("# BIND")]
+    if len(hits) != 1:
+        raise RuntimeError(f"template has {len(hits)} lines to bind starting {starts!r}")
+    lines[hits[0]] = f"{replacement}  # bound by fibrillar.engine.build\n"
+    return "".join(lines)
+
+
+def is_cached(steps: ModuleType) -> bool:
+    """True if the bound engine is compiled in this process already or will load from numba's disk cache."""
+    run = steps.run_steps
+    if run.signatures:
+        return True
+    cache = getattr(run, "_cache", None)
+    index = getattr(cache, "_cache_path", None)
+    return bool(index) and any(Path(index).glob(f"{Path(steps.__file__).stem}.run_steps-*.nbi"))
