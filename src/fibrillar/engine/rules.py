@@ -487,6 +487,21 @@ def slide_excess(FP, LP, SP, C, seg, i, u, s, law_dir):
 
 
 @_jit
+def slide_goes_on(FP, LP, SP, C, seg, i, u, s, law_dir):
+    """True if a tip sliding from u would still be past the limit it slides against at s (within the
+    stick tolerance), or would be out of the hold region below the slide floor without being past the
+    other limit (it would detach, not stick: the slide goes on and its end judges the floor)."""
+    _, _, _, _, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    lower, upper = k_shear_limits(LP, n, peel)
+    excess = t - upper if law_dir > 0 else lower - t
+    if excess > -C[STICK_TOL]:
+        return True
+    reversed_ = (lower - t if law_dir > 0 else t - upper) > 0
+    below = n < k_slide_floor(LP, peel) and k_hold_margin(LP, n, t, peel) < 0
+    return below and not reversed_
+
+
+@_jit
 def slide_to(FP, LP, SP, S, C, seg, i, u0, s):
     """Where a tip sliding from u0 is at s: its force on the limit it pushes against (Simulator.slide_to).
 
@@ -537,14 +552,14 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     t0, u0 = t, S[i, U]
     mid = 0.5 * (t0 + sb)
     law_dir = S[i, SDIR] * C[LEAN]
-    past_mid = slide_excess(FP, LP, SP, C, seg, i, u0, mid, law_dir) > -C[STICK_TOL]
+    past_mid = slide_goes_on(FP, LP, SP, C, seg, i, u0, mid, law_dir)
     if not past_mid:
         x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, u0, t0)
         set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
         emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
         return True, t
-    past_end = slide_excess(FP, LP, SP, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
+    past_end = slide_goes_on(FP, LP, SP, C, seg, i, u0, sb, law_dir)
     target = sb if past_end else mid
     u_end, found = slide_to(FP, LP, SP, S, C, seg, i, u0, target)
     if not found:
