@@ -70,8 +70,23 @@ STATE_COLUMNS = (
     "passive",
     "rest_x",
     "rest_y",
+    # the last held tip evaluated (tip_at): step start, u, s, then its state; a rule asks for the same
+    # held tip several times in a step (the hold margin at the step's end, buckling, the shaft, the force)
+    "memo_sa",
+    "memo_u",
+    "memo_s",
+    "memo_x",
+    "memo_y",
+    "memo_fx",
+    "memo_fy",
+    "memo_n",
+    "memo_t",
+    "memo_peel",
+    "memo_theta",
+    "memo_length",
 )
-U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(len(STATE_COLUMNS))
+U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
+MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
 
 # -- the constants C ------------------------------------------------------------
 CONSTANTS = (
@@ -203,11 +218,25 @@ def law_frame(lean, fx, fy, surface_angle, theta):
 
 
 @_jit
-def held(FP, SP, C, seg, i, u, s):
-    """Everything about a tip held at surface position u at path position s: (x, y, f_x, f_y, n, t, peel)."""
+def tip_at(FP, SP, S, C, seg, i, u, s):
+    """Everything about a tip held at surface position u at path position s:
+    (x, y, f_x, f_y, normal, tangential, peel angle, theta, L), remembered for the next ask."""
+    if S[i, MEMO_U] == u and S[i, MEMO_S] == s and S[i, MEMO_SA] == seg[0]:
+        m = S[i, MEMO_X : MEMO_X + 9]
+        return m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
     x, y = pinned_tip(SP, seg, u, s)
-    fx, fy, theta, _ = k_tip_state(FP, i, x, y)
+    fx, fy, theta, length = k_tip_state(FP, i, x, y)
     n, t, peel = law_frame(C[LEAN], fx, fy, math.atan(k_slope(SP, u)), theta)
+    S[i, MEMO_SA], S[i, MEMO_U], S[i, MEMO_S] = seg[0], u, s
+    m = S[i, MEMO_X : MEMO_X + 9]
+    m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8] = x, y, fx, fy, n, t, peel, theta, length
+    return x, y, fx, fy, n, t, peel, theta, length
+
+
+@_jit
+def held(FP, SP, S, C, seg, i, u, s):
+    """(x, y, f_x, f_y, normal, tangential, peel angle) of a tip held at u at s (Simulator.held)."""
+    x, y, fx, fy, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     return x, y, fx, fy, n, t, peel
 
 
@@ -344,16 +373,16 @@ def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, cause):
     """The rest tip touches the surface: held there (mode 1)."""
     ox, _ = offset(seg, s)
     S[i, U] = S[i, REST_X] - ox
-    x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, S[i, U], s)
+    x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
     set_mode(S, i, STABLE)
     emit(ev, cnt, i, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
 
 
 @_jit
-def hold_margin(FP, LP, SP, C, seg, i, u, s, banded):
+def hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded):
     """The margin a held tip is judged by: the law's, plus the stick tolerance where ``banded`` (just stuck) and
     the force is in the law's slide region (Simulator.hold_margin)."""
-    _, _, _, _, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     m = effect_margin(LP, C, n, t, peel)
     if banded and n >= k_slide_floor(LP, peel):
         m = m + C[STICK_TOL]
@@ -367,18 +396,15 @@ def buckling(FP, SP, S, C, seg, ev, cnt, i, s0, s1, u0, u1):
     if C[BUCKLING_ON] == 0.0:
         return
     onset = FP[i, 6]
-    x1, y1 = pinned_tip(SP, seg, u1, s1)
-    e1 = k_tip_state(FP, i, x1, y1)[3] - FP[i, REST_LENGTH] - onset
+    e1 = tip_at(FP, SP, S, C, seg, i, u1, s1)[8] - FP[i, REST_LENGTH] - onset
     now = e1 < 0
     if now == (S[i, BUCKLED] != 0.0):
         return
-    x0, y0 = pinned_tip(SP, seg, u0, s0)
-    e0 = k_tip_state(FP, i, x0, y0)[3] - FP[i, REST_LENGTH] - onset
+    e0 = tip_at(FP, SP, S, C, seg, i, u0, s0)[8] - FP[i, REST_LENGTH] - onset
     w = min(max(e0 / (e0 - e1 if e0 != e1 else 1.0), 0.0), 1.0)
     s = s0 + w * (s1 - s0)
     u = u0 + w * (u1 - u0)
-    x, y = pinned_tip(SP, seg, u, s)
-    fx, fy, _, _ = k_tip_state(FP, i, x, y)
+    x, y, fx, fy, _, _, _, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     m = S[i, MODE]
     emit(ev, cnt, i, s, m, m, BUCKLING_ONSET if now else BUCKLING_RELEASE, x, y, fx, fy, fx, fy)
     S[i, BUCKLED] = 1.0 if now else 0.0
@@ -442,28 +468,28 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     t0, u = t, S[i, U]
     banded = S[i, STUCK] != 0.0
     mid = 0.5 * (t0 + sb)
-    m0 = hold_margin(FP, LP, SP, C, seg, i, u, t0, banded)
-    m_mid = hold_margin(FP, LP, SP, C, seg, i, u, mid, banded)
-    m_end = hold_margin(FP, LP, SP, C, seg, i, u, sb, banded)
+    m_mid = hold_margin(FP, LP, SP, S, C, seg, i, u, mid, banded)
+    m_end = hold_margin(FP, LP, SP, S, C, seg, i, u, sb, banded)
     first_half = m_mid < 0
     if not (first_half or m_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, sb, u, u)
         return False, t
     a = t0 if first_half else mid
     b = mid if first_half else sb
-    # a held tip starts inside or on the envelope: m0 >= 0 up to rounding
-    fa = max(m0 if first_half else m_mid, TINY)
+    # a held tip starts inside or on the envelope: the margin at t0 is >= 0 up to rounding (it is
+    # needed only when the crossing is in the first half)
+    fa = max(hold_margin(FP, LP, SP, S, C, seg, i, u, t0, banded) if first_half else m_mid, TINY)
     fb = m_mid if first_half else m_end
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
-        st = il.update(st, s, hold_margin(FP, LP, SP, C, seg, i, u, s, banded),
+        st = il.update(st, s, hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded),
                        C[FORCE_TOL], False)  # fmt: skip
     lo, hi = st[0], st[1]
     S[i, STUCK] = 0.0
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
     # the state just past the crossing: its force differs from the last held one by < the force tolerance
-    x, y, fx, fy, n, tt, peel = held(FP, SP, C, seg, i, u, hi)
+    x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u, hi)
     if C[SLIDING_ON] != 0.0 and not (n < k_slide_floor(LP, peel)):
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if tt > 0.5 * (lower + upper) else -1.0
@@ -479,19 +505,19 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_jit
-def slide_excess(FP, LP, SP, C, seg, i, u, s, law_dir):
+def slide_excess(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """How far a tip held at u is past the shear limit it slides against (> 0: past)."""
-    _, _, _, _, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     lower, upper = k_shear_limits(LP, n, peel)
     return t - upper if law_dir > 0 else lower - t
 
 
 @_jit
-def slide_goes_on(FP, LP, SP, C, seg, i, u, s, law_dir):
+def slide_goes_on(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """True if a tip sliding from u would still be past the limit it slides against at s (within the
     stick tolerance), or would be out of the hold region below the slide floor without being past the
     other limit (it would detach, not stick: the slide goes on and its end judges the floor)."""
-    _, _, _, _, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     lower, upper = k_shear_limits(LP, n, peel)
     excess = t - upper if law_dir > 0 else lower - t
     if excess > -C[STICK_TOL]:
@@ -509,13 +535,13 @@ def slide_to(FP, LP, SP, S, C, seg, i, u0, s):
     """
     direction = S[i, SDIR]
     law_dir = direction * C[LEAN]
-    e0 = slide_excess(FP, LP, SP, C, seg, i, u0, s, law_dir)
+    e0 = slide_excess(FP, LP, SP, S, C, seg, i, u0, s, law_dir)
     if not e0 > 0:
         return u0, True
     # a secant from a first trial step of e0 / K_a predicts the root; bracket it from there
     trial = e0 / FP[i, K_A]
     u1 = u0 + direction * trial
-    e1 = slide_excess(FP, LP, SP, C, seg, i, u1, s, law_dir)
+    e1 = slide_excess(FP, LP, SP, S, C, seg, i, u1, s, law_dir)
     a, fa, b, fb = u0, e0, u1, e1
     found = e1 <= 0
     if not found:
@@ -527,7 +553,7 @@ def slide_to(FP, LP, SP, S, C, seg, i, u0, s):
         step = min(max(guess, 1e-300), limit)
         while True:
             x = u1 + direction * step
-            fx = slide_excess(FP, LP, SP, C, seg, i, x, s, law_dir)
+            fx = slide_excess(FP, LP, SP, S, C, seg, i, x, s, law_dir)
             b, fb = x, fx
             if il.sign(fx) != il.sign(e1):
                 found = True
@@ -540,7 +566,7 @@ def slide_to(FP, LP, SP, S, C, seg, i, u0, s):
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[U_TOL], C[FORCE_TOL]):
         x = il.trial(st)
-        st = il.update(st, x, slide_excess(FP, LP, SP, C, seg, i, x, s, law_dir), C[FORCE_TOL], True)
+        st = il.update(st, x, slide_excess(FP, LP, SP, S, C, seg, i, x, s, law_dir), C[FORCE_TOL], True)
     return st[1], True
 
 
@@ -552,24 +578,24 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     t0, u0 = t, S[i, U]
     mid = 0.5 * (t0 + sb)
     law_dir = S[i, SDIR] * C[LEAN]
-    past_mid = slide_goes_on(FP, LP, SP, C, seg, i, u0, mid, law_dir)
+    past_mid = slide_goes_on(FP, LP, SP, S, C, seg, i, u0, mid, law_dir)
     if not past_mid:
-        x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, u0, t0)
+        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
         emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
         return True, t
-    past_end = slide_goes_on(FP, LP, SP, C, seg, i, u0, sb, law_dir)
+    past_end = slide_goes_on(FP, LP, SP, S, C, seg, i, u0, sb, law_dir)
     target = sb if past_end else mid
     u_end, found = slide_to(FP, LP, SP, S, C, seg, i, u0, target)
     if not found:
         # no position within a fibre length holds the tip (a steep flank): it slides off,
         # released where the slide began (counted in diagnostics.slid_off)
-        x0, y0, fx0, fy0, _, _, _ = held(FP, SP, C, seg, i, u0, t0)
+        x0, y0, fx0, fy0, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, SLIDING, x0, y0, fx0, fy0)
         return True, t
-    _, _, _, _, n_b, _, peel_b = held(FP, SP, C, seg, i, u_end, target)
+    _, _, _, _, n_b, _, peel_b = held(FP, SP, S, C, seg, i, u_end, target)
     if not (n_b < k_slide_floor(LP, peel_b)):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
@@ -577,17 +603,17 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             return True, target
         return False, t
     # the normal force fell below the slide floor on the way: locate where, and detach there
-    _, _, _, _, n_0, _, peel_0 = held(FP, SP, C, seg, i, u0, t0)
+    _, _, _, _, n_0, _, peel_0 = held(FP, SP, S, C, seg, i, u0, t0)
     g0 = max(n_0 - k_slide_floor(LP, peel_0), TINY)
     st = il.start(t0, target, g0, n_b - k_slide_floor(LP, peel_b))
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
         uu, _ = slide_to(FP, LP, SP, S, C, seg, i, u0, s)
-        _, _, _, _, n, _, peel = held(FP, SP, C, seg, i, uu, s)
+        _, _, _, _, n, _, peel = held(FP, SP, S, C, seg, i, uu, s)
         st = il.update(st, s, n - k_slide_floor(LP, peel), C[FORCE_TOL], False)
     hi = st[1]
     u_hi, _ = slide_to(FP, LP, SP, S, C, seg, i, u0, hi)  # just past the floor
-    x, y, fx, fy, _, _, _ = held(FP, SP, C, seg, i, u_hi, hi)
+    x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
     detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, SLIDING, x, y, fx, fy)
@@ -707,7 +733,7 @@ def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
     detach it at once, in which case it swings on to rest."""
     ox, _ = offset(seg, s)
     u = x_hit - ox
-    x, y, fx, fy, n, t, peel = held(FP, SP, C, seg, i, u, s)
+    x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     verdict = classify(LP, n, t, peel)
     if C[SLIDING_ON] == 0.0:
         verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
@@ -758,7 +784,7 @@ def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before):
         fxs, fys = side_force(FP, SP, S, seg, i, s)
     ox, _ = offset(seg, s)
     S[i, U] = x - ox
-    xx, yy, fx, fy, _, _, _ = held(FP, SP, C, seg, i, S[i, U], s)
+    xx, yy, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
     set_mode(S, i, STABLE)
     emit(ev, cnt, i, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
 
@@ -788,8 +814,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     """A held or sliding tip whose shaft touches the surface by sb goes into side contact (at the step's end)."""
     if C[SIDE_ON] == 0.0:
         return
-    x, y = pinned_tip(SP, seg, S[i, U], sb)
-    fx, fy, theta, length = k_tip_state(FP, i, x, y)
+    x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
     if not side_candidate(C, theta, 0.0, world_angle(SP, seg, x, sb)):
         return
     if not clearance(FP, SP, seg, frac, i, theta, length, sb, False)[0] < 0:
@@ -837,8 +862,7 @@ def force(FP, SP, S, C, seg, i, s):
     """Fibre i's force on the surface at s (f_x, f_y), N."""
     mode = S[i, MODE]
     if mode == STABLE or mode == SLIDING:
-        x, y = pinned_tip(SP, seg, S[i, U], s)
-        fx, fy, _, _ = k_tip_state(FP, i, x, y)
+        _, _, fx, fy, _, _, _, _, _ = tip_at(FP, SP, S, C, seg, i, S[i, U], s)
         return fx, fy
     if mode == SIDE:
         return side_force(FP, SP, S, seg, i, s)
