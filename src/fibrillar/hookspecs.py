@@ -60,5 +60,16 @@ def fibrillar_events(step: int, events) -> None:
 
 
 @hookspec
+def fibrillar_array(step: int, path_position: float, array) -> None:
+    """The state of every fibre at the end of step ``step`` (at ``path_position``, m).
+
+    ``array`` is a read-only numpy structured array of :data:`fibrillar.engine.view.ARRAY_DTYPE`,
+    one row per fibre: its mode, tip position (world, m), shaft angle (rad) and the force it exerts
+    on the surface (N). Called once per step, step 0 included, only in runs with an observer that
+    implements this hook: the others do not compute it.
+    """
+
+
+@hookspec
 def fibrillar_run_finished(result) -> None:
     """The run ended; ``result`` is the :class:`fibrillar.result.Result` (without the event log attached)."""

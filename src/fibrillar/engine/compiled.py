@@ -29,6 +29,7 @@ from . import rules as r
 from . import steps as st
 from .build import engine_steps, is_cached
 from .hooks import make_hooks
+from .view import as_view, wants_view
 
 #: the engine's name in summary.json
 NAME = "compiled"
@@ -137,7 +138,9 @@ class CompiledEngine:
         keep = self._wants_events()
         sign = float(self.path.drag_direction)
         self.hooks.hook.fibrillar_run_started(scene=self.scene, fibres=self.fibres)
-        chunk = max(1, (n_rows - 1) // 100)
+        view = wants_view(self.hooks)
+        columns = np.empty((self.count, 6))
+        chunk = 1 if view else max(1, (n_rows - 1) // 100)  # the view is taken at every step's end
         k = 0
         while k < n_rows:
             k1 = min(n_rows, k + (1 if k == 0 else chunk))
@@ -156,6 +159,12 @@ class CompiledEngine:
             if not keep:
                 for step in range(k, k_end):
                     self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
+            if view:  # chunks of one step: the state is that of step k_end - 1's end
+                last = k_end - 1
+                steps = self.steps
+                steps.array_view(FP, SP, S, self.constants, steps.step_segment(positions, ox, oy, last),
+                                 positions[last], columns)  # fmt: skip
+                self.hooks.hook.fibrillar_array(step=last, path_position=float(positions[last]), array=as_view(columns))
             k = k_end
             if progress is not None:
                 progress(k / n_rows)

@@ -138,6 +138,31 @@ def forces(FP, SP, S, C, seg, s, out):
 
 
 @_jit
+def array_view(FP, SP, S, C, seg, s, out):
+    """Each fibre's (mode, tip x, tip y, shaft angle, f_x, f_y) at s into ``out`` (fibrillar.engine.view)."""
+    for i in range(S.shape[0]):
+        mode = S[i, r.MODE]
+        if mode == r.STABLE or mode == r.SLIDING:
+            x, y, fx, fy, _, _, _, theta, _ = r.tip_at(FP, SP, S, C, seg, i, S[i, r.U], s)
+        elif mode == r.SIDE:
+            theta = S[i, r.THETA]
+            x = FP[i, r.ROOT_X] - FP[i, r.REST_LENGTH] * np.cos(theta)
+            y = FP[i, r.ROOT_Y] - FP[i, r.REST_LENGTH] * np.sin(theta)
+            fx, fy = r.side_force(FP, SP, S, seg, i, s)
+        else:
+            x, y, theta, fx, fy = S[i, r.REST_X], S[i, r.REST_Y], FP[i, r.REST_ANGLE], 0.0, 0.0
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = mode, x, y, theta, fx, fy
+
+
+@_jit
+def step_segment(positions, ox, oy, k):
+    """The segment of step k (step 0: the start, on the first step's chord)."""
+    if k == 0:
+        return segment(positions, ox, oy, 0, min(1, positions.size - 1))
+    return segment(positions, ox, oy, k - 1, k)
+
+
+@_jit
 def segment(positions, ox, oy, ka, kb):
     """The path between samples ka and kb as its chord (Simulator._enter_step)."""
     sa, sb = positions[ka], positions[kb]
