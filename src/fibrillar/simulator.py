@@ -497,20 +497,27 @@ class Simulator:
         law_dir = np.tile(self.slide_dir[sel] * self.lean, 2)
         lower, upper = self.law.shear_limits(both[4], both[6])
         excess = np.where(law_dir > 0, both[5] - upper, lower - both[5])
-        # a held tip that would be out of the hold region below the floor, and not past the other
-        # limit (a reversal), would detach, not stick: the slide goes on, and its end judges the floor
-        reversed_ = np.where(law_dir > 0, lower - both[5], both[5] - upper) > 0
-        below = (both[4] < self.law.slide_floor(both[6])) & (self.law.hold_margin(both[4], both[5], both[6]) < 0)
-        past = (excess > -STICK_TOL) | (below & ~reversed_)
-        past_mid, past_end = past[:n], past[n:]
+        past_mid, past_end = excess[:n] > -STICK_TOL, excess[n:] > -STICK_TOL
         stick = ~past_mid
         moved = []
         if stick.any():
             i = sel[stick]
-            x, y, fx, fy, *_ = self.held(u0[stick], t0[stick], i)
+            ui = u0[stick]
+            x, y, fx, fy, n_i, t_i, peel_i = self.held(ui, t0[stick], i)
+            lo_i, up_i = self.law.shear_limits(n_i, peel_i)
+            out = np.flatnonzero(np.where(self.slide_dir[i] * self.lean > 0, t_i - up_i, lo_i - t_i) > FORCE_TOL)
+            if out.size:
+                # a tip that has only just crossed its limit (outside it at the start: the edge of the
+                # hysteresis band) is slid back onto it before it holds, so that it holds inside (9.5)
+                c, uc = i[out], ui[out]
+                self._no_hold = c[:0]
+                u_back = self.slide_to(uc, t0[stick][out], c)
+                self._buckling(c, t0[stick][out], t0[stick][out], uc, u_back)
+                self.u[c] = ui[out] = u_back
+            x, y, px, py, *_ = self.held(ui, t0[stick], i) if out.size else (x, y, fx, fy)
             self.mode[i] = STABLE
             self.just_stuck[i] = True
-            self.events.add(i, t0[stick], SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
+            self.events.add(i, t0[stick], SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
             moved.append(i)
         if past_mid.any():
             j = np.flatnonzero(past_mid)
