@@ -524,19 +524,20 @@ class Simulator:
             c = sel[j]
             target = np.where(past_end[j], sb, mid[j])
             self._no_hold = c[:0]
-            u_end = self.slide_to(u0[j], target, c)
+            u_end, v_end = self.slide_end(u0[j], target, c)
             slid_off = np.isin(c, self._no_hold)
             if slid_off.any():
-                # no position within a fibre length holds the tip (a steep flank): it slides off,
+                # neither a hold nor the floor within a fibre length (a steep flank): it slides off,
                 # released where the slide began (9.5; counted in diagnostics.slid_off)
                 k = np.flatnonzero(slid_off)
                 x0, y0, fx0, fy0, *_ = self.held(u0[j][k], t0[j][k], c[k])
                 self.slid_off += k.size
                 self._detach(c[k], t0[j][k], SLIDING, x0, y0, fx0, fy0)
                 moved.append(c[k])
-                j, c, target, u_end = j[~slid_off], c[~slid_off], target[~slid_off], u_end[~slid_off]
-            _, _, _, _, n_b, _, peel_b = self.held(u_end, target, c)
-            detach = n_b < self.law.slide_floor(peel_b)
+                j, c, target = j[~slid_off], c[~slid_off], target[~slid_off]
+                u_end, v_end = u_end[~slid_off], v_end[~slid_off]
+            # the slide ended at the floor, not at a hold: it detached on the way (9.5)
+            detach = v_end < 0
             keep = ~detach
             self._buckling(c[keep], t0[j][keep], target[keep], u0[j][keep], u_end[keep])
             self.u[c[keep]] = u_end[keep]
@@ -549,21 +550,13 @@ class Simulator:
                 d = c[k]
                 ud = u0[j][k]
 
-                def below_floor(s, m):
-                    uu = self.slide_to(ud[m], s, d[m])
-                    *_, n, _, peel = self.held(uu, s, d[m])
-                    return n - self.law.slide_floor(peel)
+                def ends_held(s, m):
+                    return self.slide_end(ud[m], s, d[m])[1]
 
                 *_, n_0, _, peel_0 = self.held(ud, t0[j][k], d)
                 g0 = np.maximum(n_0 - self.law.slide_floor(peel_0), TINY)
                 lo, hi, _, g_hi = bracketed_root(
-                    below_floor,
-                    t0[j][k],
-                    target[k],
-                    g0,
-                    n_b[k] - self.law.slide_floor(peel_b[k]),
-                    self.s_tol,
-                    ftol=FORCE_TOL,
+                    ends_held, t0[j][k], target[k], g0, v_end[k], self.s_tol, ftol=FORCE_TOL
                 )
                 u_hi = self.slide_to(ud, hi, d)  # just past the floor, as for a held tip
                 x_hi, y_hi, fx_hi, fy_hi, *_ = self.held(u_hi, hi, d)
@@ -575,39 +568,58 @@ class Simulator:
         return np.concatenate(moved) if moved else sel[:0]
 
     def slide_to(self, u0: NDArray, s: NDArray, sel: NDArray) -> NDArray:
-        """Where a tip sliding from ``u0`` is at ``s``: its force on the limit it pushes against (root finding)."""
+        """Where a tip sliding from ``u0`` is at ``s`` (:meth:`slide_end`'s position)."""
+        return self.slide_end(u0, s, sel)[0]
+
+    def slide_end(self, u0: NDArray, s: NDArray, sel: NDArray) -> tuple[NDArray, NDArray]:
+        """Where a tip sliding from ``u0`` stops at ``s``, and how (root finding along the surface).
+
+        The slide goes along u in the direction of the shear excess until the first of: its force back
+        on the limit it pushes against (a hold), or its normal force down to the slide floor (a
+        detachment on the way, 9.5). Returns ``(u, v)`` with ``v = (F_n - floor) - max(excess, 0)`` at
+        ``u``: >= 0 where the slide ends held, < 0 where it ends at the floor. The floor is watched along
+        the way only where the slide starts above it (F_n > floor at ``u0``); one that starts below it
+        (the surface has moved the unslid tip there, and sliding may bring it back) is judged at its end.
+        ``v`` is continuous in ``s`` where one ending turns into the other, so the detachment can be
+        located in ``s`` by its sign.
+        """
         direction = self.slide_dir[sel]
         law_dir = direction * self.lean
 
-        def excess(u, j):
+        def state(u, j):  # (shear excess, normal force above the floor)
             *_, n, t, peel = self.held(u, s[j], sel[j])
             lower, upper = self.law.shear_limits(n, peel)
-            return np.where(law_dir[j] > 0, t - upper, lower - t)
+            return np.where(law_dir[j] > 0, t - upper, lower - t), n - self.law.slide_floor(peel)
 
-        e0 = excess(u0, np.arange(u0.size))
+        e0, m0 = state(u0, np.arange(u0.size))
         out = np.array(u0, dtype=float)
         need = np.flatnonzero(e0 > 0)
         if need.size == 0:
-            return out
+            return out, m0 - np.maximum(e0, 0.0)
+        # the floor is watched along the way when the slide starts above it; one that starts below
+        # it (the surface has moved the unslid tip there; sliding may bring it back) is judged at its end
+        watch = m0[need] > 0
 
-        def f(u, j):
-            return excess(u, need[j])
+        def f(u, j):  # > 0 while the tip slides on (and, watched, stays above the floor)
+            e, m = state(u, need[j])
+            return np.where(watch[j], np.minimum(e, m), e)
 
         # a secant from a first trial step of e0 / K_a predicts the root; bracket it from there
         d = direction[need]
         trial = e0[need] / self.fibres.axial_stiffness[sel[need]]
         u1 = u0[need] + d * trial
-        e1 = f(u1, np.arange(need.size))
-        a, fa = u0[need].copy(), e0[need].copy()
-        b, fb = u1, e1
-        found = e1 <= 0
+        e1, m1 = state(u1, need)
+        h1 = np.where(watch, np.minimum(e1, m1), e1)
+        a, fa = u0[need].copy(), np.where(watch, np.minimum(e0[need], m0[need]), e0[need])
+        b, fb = u1, h1
+        found = h1 <= 0
         ahead = np.flatnonzero(~found)
         if ahead.size:
             drop = (e0[need][ahead] - e1[ahead]) / trial[ahead]  # excess lost per metre of slide
             guess = np.where(drop > 0, 1.2 * e1[ahead] / np.where(drop > 0, drop, 1.0), 4 * trial[ahead])
-            a[ahead], fa[ahead] = u1[ahead], e1[ahead]
+            a[ahead], fa[ahead] = u1[ahead], h1[ahead]
             bb, fbb, ok = expand_bracket(
-                lambda u, j: f(u, ahead[j]), u1[ahead], e1[ahead], d[ahead], guess,
+                lambda u, j: f(u, ahead[j]), u1[ahead], h1[ahead], d[ahead], guess,
                 limit=float(np.max(self.fibres.rest_length)),
             )  # fmt: skip
             b[ahead], fb[ahead], found[ahead] = bb, fbb, ok
@@ -620,7 +632,10 @@ class Simulator:
                 lambda u, j: f(u, ok[j]), a[ok], b[ok], fa[ok], fb[ok], self.u_tol, ftol=FORCE_TOL, either_side=True
             )
             out[need[ok]] = hi
-        return out
+        e, m = state(out, np.arange(out.size))
+        v = m - np.maximum(e, 0.0)
+        v[lost] = -np.maximum(e0[lost], TINY)  # no hold: not an end that holds
+        return out, v
 
     # mode 3 ------------------------------------------------------------------
 

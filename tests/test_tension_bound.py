@@ -1,0 +1,113 @@
+"""The physical bound on adhesion: N tips can pull no harder than N times the most one tip transmits.
+
+The most tensile world force one tip can exert through a law's hold region (``docs/model.md`` 9.15):
+
+* Kendall, with the default ``mu_c = 0``: ``F_max = sqrt(2 W b^2 d E)``, on any surface;
+* JKR: ``sqrt(F_JKR^2 + (mu (F_o - F_JKR))^2)``, on surfaces no steeper than ``atan(1 / mu)``
+  (79 deg for mu = 0.2); on steeper walls friction under compression can carry more.
+
+Side contact only pushes (along the inward normal), so the bound holds for the array's total at
+every instant: the trace's normal force at each sample and its peak tension inside each step (which
+includes the force just before every located event, where a detaching tip pulls hardest).
+
+Regression: a slide followed the shear alone and could jump microns to a far root, through states
+below the slide floor; one spatula fibre reported 12.8 uN of adhesion (the bound is 155 nN).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from fibrillar.assembly import assemble
+from fibrillar.scenefile import scene_from_dict
+from fibrillar.simulator import Simulator
+from test_stability import scenes
+
+
+def one_tip_bound(scene, law) -> float | None:
+    """The most tensile world force one tip can transmit, N; None where the law has no such bound."""
+    if scene.tip.law == "kendall":
+        return None if law.mu_c != 0 else law.f_max
+    if scene.tip.law == "jkr":
+        surface = scene.surface
+        if surface.kind == "sinusoid":  # steepest slope pi A / lambda (A peak to peak)
+            if math.atan(math.pi * surface.amplitude / surface.wavelength) > math.atan(1.0 / law.mu):
+                return None
+        return math.hypot(law.pull_off, law.mu * (law.adhesive_offset - law.pull_off))
+    return None
+
+
+def assert_within_bound(scene) -> None:
+    if scene is None or scene.numerics.scheme != "continuous":
+        return  # the paper's scheme moves tips by whole grid indices, far outside the envelope
+    parts = assemble(scene)
+    bound = one_tip_bound(scene, parts.law)
+    if bound is None:
+        return
+    trace = Simulator(parts).run().trace  # the numpy engine
+    tension = np.maximum(trace.peak_tension_in_step, -trace.normal_force)
+    limit = scene.array.count * (bound * (1 + 1e-9) + 1e-12)
+    worst = int(np.argmax(tension))
+    assert tension[worst] <= limit, (
+        f"{tension[worst] * 1e9:.3f} nN of tension at step {worst}, "
+        f"more than {scene.array.count} x {bound * 1e9:.3f} nN"
+    )
+
+
+SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+
+@settings(max_examples=25, derandomize=True, **SETTINGS)
+@given(scenes())
+def test_array_tension_never_exceeds_n_tips_at_their_strongest(scene):
+    assert_within_bound(scene)
+
+
+@pytest.mark.slow
+@settings(max_examples=200, **SETTINGS)
+@given(scenes())
+def test_array_tension_never_exceeds_n_tips_at_their_strongest_random(scene):
+    """The same property on fresh random scenes (``pytest -m slow``)."""
+    assert_within_bound(scene)
+
+
+def test_the_bounds_are_the_closed_forms():
+    """F_max and the JKR corner from Table 1 (model-notes: 154.9 nN; 21.2 and 8.48 nN)."""
+    kendall = assemble(scene_from_dict({"tip": {"law": "kendall"}, "array": {"count": 1}}))
+    w, b, d, e = 0.03, 200e-9, 10e-9, 1e9
+    assert kendall.law.f_max == pytest.approx(math.sqrt(2 * w * b**2 * d * e), rel=1e-12)
+    jkr_scene = scene_from_dict({"tip": {"law": "jkr"}, "array": {"count": 1}})
+    jkr = assemble(jkr_scene)
+    f_jkr, f_o = 1.5 * math.pi * 150e-9 * w, 4.5 * math.pi * 150e-9 * w
+    expected = math.hypot(f_jkr, 0.2 * (f_o - f_jkr))
+    assert one_tip_bound(jkr_scene, jkr.law) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_slide_ends_where_its_normal_force_reaches_the_floor():
+    """Regression: one spatula (theta0 = 51 deg) against the grain on a steep sinusoid. Buckled,
+    compressed, its tip slid off a -48 deg flank; the slide, following the shear alone, jumped
+    3 um over the crest to a +65 deg flank, through states far below the floor (tensile), and
+    peeled there at 168 nN of world tension: more than F_max = 155 nN. Ended where its normal force
+    reaches the floor on the way, no slide passes tensile states."""
+    scene = scene_from_dict(
+        {
+            "seed": 0,
+            "array": {"count": 1, "angle_deg": 51.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+            "tip": {"law": "kendall"},
+            "surface": {"kind": "sinusoid", "amplitude": 4e-6, "wavelength": 5e-6},
+            "path": {
+                "indentation": 1e-6,
+                "load_distance": 8e-6,
+                "approach_angle_deg": 60.0,
+                "drag_distance": 0.0,
+                "unload_distance": 6e-6,
+                "direction": "against_grain",
+            },
+            "numerics": {"step": 5e-9},
+        }
+    )
+    assert_within_bound(scene)
