@@ -513,61 +513,70 @@ def slide_excess(FP, LP, SP, S, C, seg, i, u, s, law_dir):
 
 
 @_jit
-def slide_goes_on(FP, LP, SP, S, C, seg, i, u, s, law_dir):
-    """True if a tip sliding from u would still be past the limit it slides against at s (within the
-    stick tolerance), or would be out of the hold region below the slide floor without being past the
-    other limit (it would detach, not stick: the slide goes on and its end judges the floor)."""
+def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
+    """(shear excess past the limit slid against, normal force above the slide floor) of a tip held at u."""
     _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     lower, upper = k_shear_limits(LP, n, peel)
-    excess = t - upper if law_dir > 0 else lower - t
-    if excess > -C[STICK_TOL]:
-        return True
-    reversed_ = (lower - t if law_dir > 0 else t - upper) > 0
-    below = n < k_slide_floor(LP, peel) and k_hold_margin(LP, n, t, peel) < 0
-    return below and not reversed_
+    return (t - upper if law_dir > 0 else lower - t), n - k_slide_floor(LP, peel)
 
 
 @_jit
-def slide_to(FP, LP, SP, S, C, seg, i, u0, s):
-    """Where a tip sliding from u0 is at s: its force on the limit it pushes against (Simulator.slide_to).
+def _slides_on(e, m, watch):
+    """> 0 while a sliding tip slides on (and, watched, stays above the floor)."""
+    return min(e, m) if watch else e
 
-    Returns (u, found): ``found`` is False where no position within a fibre length holds it (u = u0).
+
+@_jit
+def slide_end(FP, LP, SP, S, C, seg, i, u0, s):
+    """Where a tip sliding from u0 stops at s, and how (Simulator.slide_end).
+
+    The slide goes along u in the direction of the shear excess until the first of: its force back on
+    the limit it pushes against (a hold), or its normal force down to the slide floor (a detachment on
+    the way); the floor is watched only where the slide starts above it. Returns (u, v, found):
+    v = (F_n - floor) - max(excess, 0) at u, >= 0 where the slide ends held, < 0 where it ends at the
+    floor; ``found`` is False where neither comes within a fibre length (u = u0).
     """
     direction = S[i, SDIR]
     law_dir = direction * C[LEAN]
-    e0 = slide_excess(FP, LP, SP, S, C, seg, i, u0, s, law_dir)
+    e0, m0 = slide_state(FP, LP, SP, S, C, seg, i, u0, s, law_dir)
     if not e0 > 0:
-        return u0, True
+        return u0, m0 - max(e0, 0.0), True
+    watch = m0 > 0
     # a secant from a first trial step of e0 / K_a predicts the root; bracket it from there
     trial = e0 / FP[i, K_A]
     u1 = u0 + direction * trial
-    e1 = slide_excess(FP, LP, SP, S, C, seg, i, u1, s, law_dir)
-    a, fa, b, fb = u0, e0, u1, e1
-    found = e1 <= 0
+    e1, m1 = slide_state(FP, LP, SP, S, C, seg, i, u1, s, law_dir)
+    h1 = _slides_on(e1, m1, watch)
+    a, fa, b, fb = u0, _slides_on(e0, m0, watch), u1, h1
+    found = h1 <= 0
     if not found:
         drop = (e0 - e1) / trial  # excess lost per metre of slide
         guess = 1.2 * e1 / drop if drop > 0 else 4 * trial
-        a, fa = u1, e1
-        # expand_bracket: walk on in growing steps until the excess changes sign
+        a, fa = u1, h1
+        # expand_bracket: walk on in growing steps until the function changes sign
         limit = C[MAX_L0]
         step = min(max(guess, 1e-300), limit)
         while True:
             x = u1 + direction * step
-            fx = slide_excess(FP, LP, SP, S, C, seg, i, x, s, law_dir)
+            ex, mx = slide_state(FP, LP, SP, S, C, seg, i, x, s, law_dir)
+            fx = _slides_on(ex, mx, watch)
             b, fb = x, fx
-            if il.sign(fx) != il.sign(e1):
+            if il.sign(fx) != il.sign(h1):
                 found = True
                 break
             if not step < limit:
                 break
             step = min(step * 4.0, limit)
-    if not found:
-        return u0, False
+    if not found:  # no hold within a fibre length: the tip stays, and the caller releases it
+        return u0, -max(e0, TINY), False
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[U_TOL], C[FORCE_TOL]):
         x = il.trial(st)
-        st = il.update(st, x, slide_excess(FP, LP, SP, S, C, seg, i, x, s, law_dir), C[FORCE_TOL], True)
-    return st[1], True
+        ex, mx = slide_state(FP, LP, SP, S, C, seg, i, x, s, law_dir)
+        st = il.update(st, x, _slides_on(ex, mx, watch), C[FORCE_TOL], True)
+    u = st[1]
+    e, m = slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir)
+    return u, m - max(e, 0.0), True
 
 
 @_jit
@@ -578,41 +587,47 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     t0, u0 = t, S[i, U]
     mid = 0.5 * (t0 + sb)
     law_dir = S[i, SDIR] * C[LEAN]
-    past_mid = slide_goes_on(FP, LP, SP, S, C, seg, i, u0, mid, law_dir)
+    past_mid = slide_excess(FP, LP, SP, S, C, seg, i, u0, mid, law_dir) > -C[STICK_TOL]
     if not past_mid:
-        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
+        x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u0, t0)
+        lower, upper = k_shear_limits(LP, n, peel)
+        px, py = fx, fy
+        if (tt - upper if law_dir > 0 else lower - tt) > C[FORCE_TOL]:
+            # a tip that has only just crossed its limit (outside it at the start: the edge of the
+            # hysteresis band) is slid back onto it before it holds, so that it holds inside
+            u_back, _, _ = slide_end(FP, LP, SP, S, C, seg, i, u0, t0)
+            buckling(FP, SP, S, C, seg, ev, cnt, i, t0, t0, u0, u_back)
+            S[i, U] = u_back
+            x, y, px, py, _, _, _ = held(FP, SP, S, C, seg, i, u_back, t0)
         set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
-        emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
+        emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
         return True, t
-    past_end = slide_goes_on(FP, LP, SP, S, C, seg, i, u0, sb, law_dir)
+    past_end = slide_excess(FP, LP, SP, S, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
-    u_end, found = slide_to(FP, LP, SP, S, C, seg, i, u0, target)
+    u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
     if not found:
-        # no position within a fibre length holds the tip (a steep flank): it slides off,
+        # neither a hold nor the floor within a fibre length (a steep flank): it slides off,
         # released where the slide began (counted in diagnostics.slid_off)
         x0, y0, fx0, fy0, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, SLIDING, x0, y0, fx0, fy0)
         return True, t
-    _, _, _, _, n_b, _, peel_b = held(FP, SP, S, C, seg, i, u_end, target)
-    if not (n_b < k_slide_floor(LP, peel_b)):
+    if not (v_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
         if not past_end:  # the rest of the step in another round
             return True, target
         return False, t
-    # the normal force fell below the slide floor on the way: locate where, and detach there
+    # the slide ended at the floor, not at a hold: it detached on the way; locate where in s
     _, _, _, _, n_0, _, peel_0 = held(FP, SP, S, C, seg, i, u0, t0)
     g0 = max(n_0 - k_slide_floor(LP, peel_0), TINY)
-    st = il.start(t0, target, g0, n_b - k_slide_floor(LP, peel_b))
+    st = il.start(t0, target, g0, v_end)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
-        uu, _ = slide_to(FP, LP, SP, S, C, seg, i, u0, s)
-        _, _, _, _, n, _, peel = held(FP, SP, S, C, seg, i, uu, s)
-        st = il.update(st, s, n - k_slide_floor(LP, peel), C[FORCE_TOL], False)
+        st = il.update(st, s, slide_end(FP, LP, SP, S, C, seg, i, u0, s)[1], C[FORCE_TOL], False)
     hi = st[1]
-    u_hi, _ = slide_to(FP, LP, SP, S, C, seg, i, u0, hi)  # just past the floor
+    u_hi = slide_end(FP, LP, SP, S, C, seg, i, u0, hi)[0]  # just past the floor, as for a held tip
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
