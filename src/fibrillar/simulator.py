@@ -26,11 +26,11 @@ from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pluggy
 
-from . import hookspecs
 from .assembly import SceneParts, assemble
 from .effects import assemble_effects
+from .engine.hooks import make_hooks, with_event_log
+from .engine.view import as_view, wants_view
 from .events import EVENT_DTYPE, tally
 from .laws import local_components
 from .modes import Cause, Mode
@@ -158,13 +158,11 @@ class Simulator:
         self.rest_x, self.rest_y = self.fibres.rest_tips()
         feature = self.surface.feature_length
         self.sweep_spacing = SWEEP_SPACING if feature is None else min(SWEEP_SPACING, feature / 64)
-        # observers: a manager of its own per run, so one run's log never sees another's events
-        self.hooks = pluggy.PluginManager(hookspecs.PROJECT)
-        self.hooks.add_hookspecs(hookspecs)
-        for plugin in _installed_observers():
-            self.hooks.register(plugin)
-        for observer in observers:
-            self.hooks.register(observer)
+        # observers: a manager of its own per run, so one run's log never sees another's events; the
+        # run's event log is the one passed (simulate passes the scene's), else one of its own
+        observers, self.log = with_event_log(scene, observers)
+        self.hooks = make_hooks(observers)
+        self._view = wants_view(self.hooks)
         self._reset()
 
     # -- state ----------------------------------------------------------------
@@ -251,6 +249,7 @@ class Simulator:
         forces = self._forces(positions[0])
         self._deliver(0, rows, counts)
         trace.add(0, positions[0], self.path, forces, None, self.mode, rows.size)
+        self._show(0, positions[0], forces)
 
         report_every = max(1, (len(positions) - 1) // 100)
         for k in range(1, len(positions)):
@@ -275,6 +274,7 @@ class Simulator:
             )
             trace.add(k, sb, self.path, new, profile, self.mode, rows.size)
             self._deliver(k, rows, counts)
+            self._show(k, sb, new)
             forces = new
             if progress is not None and k % report_every == 0:
                 progress(k / (len(positions) - 1))
@@ -290,7 +290,28 @@ class Simulator:
             diagnostics=self._diagnostics(),
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
-        return result
+        return result.with_log(self.log)
+
+    def _show(self, step: int, s: float, forces: NDArray) -> None:
+        """The fibrillar_array view at the step's end, if an observer asked for it (engine.view)."""
+        if not self._view:
+            return
+        columns = np.empty((self.count, 6))
+        columns[:, 0] = self.mode
+        columns[:, 1], columns[:, 2] = self.rest_x, self.rest_y
+        columns[:, 3] = self.fibres.rest_angle
+        held = np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING))
+        if held.size:
+            x, y = self.pinned_tip(self.u[held], s)
+            columns[held, 1], columns[held, 2] = x, y
+            columns[held, 3] = self.fibres.angle(x, y, held)
+        side = np.flatnonzero(self.mode == SIDE)
+        if side.size:
+            th = self.theta[side]
+            columns[side, 1], columns[side, 2] = self.fibres.tip_at(th, idx=side)
+            columns[side, 3] = th
+        columns[:, 4], columns[:, 5] = forces.real, forces.imag
+        self.hooks.hook.fibrillar_array(step=step, path_position=float(s), array=as_view(columns))
 
     def _diagnostics(self) -> dict[str, int]:
         """Counts of the places where a bound was hit (all zero in a clean run)."""
@@ -654,20 +675,24 @@ class Simulator:
             self.passive[sel] = True
             self._swung_back(sel, s)
             return
+        # each fibre's sweep sampled at its own m points (batch-independent: the compiled engine swings
+        # one fibre at a time); a shorter sweep repeats its last angle up to the longest's count
         sweep = np.abs(theta0 - theta_c) * length
-        m = int(np.clip(np.ceil(np.max(sweep) / self.sweep_spacing), 2, 4096))
-        frac = np.linspace(0.0, 1.0, m + 1)
-        th = theta_c[:, None] + (theta0 - theta_c)[:, None] * frac[None, :]
+        m_i = np.clip(np.ceil(sweep / self.sweep_spacing), 2, 4096).astype(np.int64)
+        m = int(m_i.max())
+        j = np.arange(m + 1)[None, :]
+        frac = np.where(j >= m_i[:, None], 1.0, j * (1.0 / m_i)[:, None])
+        th = theta_c[:, None] + (theta0 - theta_c)[:, None] * frac
         tx = rx[:, None] - length[:, None] * np.cos(th)
         ty = ry[:, None] - length[:, None] * np.sin(th)
         gap = ty - self.height(tx, s[:, None])
         enters = (gap[:, 1:] <= 0) & (gap[:, :-1] > 0)
-        k_tip = np.where(enters.any(axis=1), np.argmax(enters, axis=1), m)
-        k_side = self._sweep_side(sel, s, th)
+        k_tip = np.where(enters.any(axis=1), np.argmax(enters, axis=1), m_i)
+        k_side = self._sweep_side(sel, s, th, m_i)
         side_first = k_side < k_tip
         rows = np.arange(sel.size)
         # re-engagement: refine the angle where the tip meets the surface
-        tip = np.flatnonzero(~side_first & (k_tip < m))
+        tip = np.flatnonzero(~side_first & (k_tip < m_i))
         if tip.size:
             k = k_tip[tip]
 
@@ -682,7 +707,7 @@ class Simulator:
         side = np.flatnonzero(side_first)
         if side.size:
             self._enter_side(sel[side], s[side], th[side, k_side[side]], DETACHING, None)
-        rest = np.flatnonzero(~side_first & (k_tip >= m))
+        rest = np.flatnonzero(~side_first & (k_tip >= m_i))
         if rest.size:
             self.embedded[sel[rest]] = gap[rows[rest], -1] <= 0
             self._swung_back(sel[rest], s[rest])
@@ -868,38 +893,41 @@ class Simulator:
         self.events.add(sel, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
         return sel
 
-    def _sweep_side(self, sel, s, th) -> NDArray:
-        """Index along each swing-back sweep where the shaft first touches the surface (the sweep's length if never)."""
-        m = th.shape[1] - 1
+    def _sweep_side(self, sel, s, th, m_i) -> NDArray:
+        """Index along each swing-back sweep where the shaft first touches the surface (m_i + 1 if never).
+
+        Each fibre's sweep has ``m_i`` intervals (``th`` repeats its last angle beyond them). It is
+        checked at angles a sixteenth of the surface's feature length of tip travel apart, at most
+        32, ``unique(rint(linspace(m_i, 1, count)))`` in ascending order, fibre by fibre.
+        """
         side = self.effects.side
-        out = np.full(sel.size, m + 1)
+        out = m_i + 1
         if not side.enabled or side.concave:
             # on a concave surface a shaft swinging down meets it with its tip first
             return out
+        rows = np.arange(sel.size)
         length = self.fibres.rest_length[sel]
-        # angles a sixteenth of the surface's feature length of tip travel apart, at most 32
-        travel = float(np.max(np.abs(th[:, -1] - th[:, 0]) * length))
-        count = int(np.clip(np.ceil(16 * travel / (self.surface.feature_length or travel or 1.0)), 1, min(m, 32)))
-        ks = np.unique(np.linspace(m, 1, count).round().astype(np.int64))
-        rows = np.repeat(np.arange(sel.size), ks.size)
-        gap, _ = side.clearance(th[:, ks].ravel(), length[rows], s[rows], sel[rows], self.height)
-        touching = gap.reshape(sel.size, ks.size) < 0
+        travel = np.abs(th[rows, m_i] - th[:, 0]) * length
+        feature = self.surface.feature_length
+        scale = np.full(sel.size, float(feature)) if feature else np.where(travel > 0, travel, 1.0)
+        count = np.clip(np.ceil(16 * travel / scale), 1, np.minimum(m_i, 32)).astype(np.int64)
+        # np.linspace(m_i, 1, count), row by row, padded to 32 columns
+        j = np.arange(32)[None, :]
+        step = (1.0 - m_i) / np.where(count > 1, count - 1, 1)
+        values = np.where(j == count[:, None] - 1, 1.0, m_i[:, None] + j * step[:, None])
+        values[count == 1, 0] = m_i[count == 1]
+        valid = j < count[:, None]
+        ks = np.where(valid, np.rint(values), np.inf)
+        ks = np.sort(ks, axis=1)
+        valid = np.isfinite(ks)
+        ki = np.where(valid, ks, 0).astype(np.int64)
+        r, c = np.nonzero(valid)
+        gap, _ = side.clearance(th[r, ki[r, c]], length[r], s[r], sel[r], self.height)
+        touching = np.zeros(ks.shape, dtype=bool)
+        touching[r, c] = gap < 0
         hit = touching.any(axis=1)
-        out[hit] = ks[np.argmax(touching[hit], axis=1)]
+        out[hit] = ki[hit, np.argmax(touching[hit], axis=1)]
         return out
-
-
-def _installed_observers() -> list[object]:
-    """Installed plugins that implement an observer hook (found through the registry's entry points)."""
-    from .plugins import get_registry
-
-    manager = get_registry().manager
-    wanted = ("fibrillar_run_started", "fibrillar_events", "fibrillar_run_finished")
-    found = []
-    for plugin in manager.get_plugins():
-        if any(getattr(plugin, name, None) is not None for name in wanted):
-            found.append(plugin)
-    return found
 
 
 def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[[float], None] | None = None) -> Result:

@@ -28,7 +28,7 @@ from ..simulator import SimulationError
 from . import rules as r
 from . import steps as st
 from .build import engine_steps, is_cached
-from .hooks import make_hooks
+from .hooks import make_hooks, with_event_log
 from .view import as_view, wants_view
 
 #: the engine's name in summary.json
@@ -64,6 +64,7 @@ class CompiledEngine:
         self.path = parts.path
         self.fibre_kernel, self.law_kernel, self.surface_kernel = kernels_of(parts)
         self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel)
+        observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count
         self.step = scene.numerics.step
@@ -183,7 +184,7 @@ class CompiledEngine:
             engine=NAME,
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
-        return result
+        return result.with_log(self.log)
 
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
         """Each step's events, as the structured array the observers know, once per step."""

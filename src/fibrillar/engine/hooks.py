@@ -29,3 +29,16 @@ def make_hooks(observers: Iterable[object] = ()) -> pluggy.PluginManager:
     for observer in observers:
         hooks.register(observer)
     return hooks
+
+
+def with_event_log(scene, observers: Iterable[object]):
+    """(observers, log): the run's event log is the first ``EventLog`` among ``observers``, else a new
+    one for ``scene`` added to them, so that every engine's ``run()`` returns the events it kept."""
+    from ..observers import EventLog
+
+    observers = list(observers)
+    log = next((o for o in observers if isinstance(o, EventLog)), None)
+    if log is None:
+        log = EventLog(scene)
+        observers.insert(0, log)
+    return observers, log

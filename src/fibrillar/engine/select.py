@@ -45,5 +45,4 @@ def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[
 
     parts = assemble(scene)
     builtin = default_observers(scene)
-    result = engine_for(parts)(parts, observers=[*builtin, *observers]).run(progress)
-    return result.with_log(builtin[0])
+    return engine_for(parts)(parts, observers=[*builtin, *observers]).run(progress)
