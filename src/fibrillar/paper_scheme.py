@@ -195,7 +195,7 @@ class PaperScheme(Simulator):
         gap = ty - self.height(tx, s[:, None])
         enters = (gap[:, 1:] < 0) & (gap[:, :-1] >= 0)
         k_tip = np.where(enters.any(axis=1), np.argmax(enters, axis=1) + 1, m + 1)
-        k_side = self._sweep_side(sel, s, th)
+        k_side = self._sweep_side(sel, s, th, np.full(sel.size, m))
         side_first = k_side < k_tip
         tip = np.flatnonzero(~side_first & (k_tip <= m))
         if tip.size:
