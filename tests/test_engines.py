@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from test_stability import scenes
 
 from fibrillar import simulate
 from fibrillar.config import Scene
 from fibrillar.scenefile import scene_from_dict
+from test_stability import scenes
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -234,7 +234,9 @@ def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, mon
             fx, fy, theta, length = real_state(p, i, tip_x, tip_y)
             return fx, (np.nan if tip_y > -17.5e-6 else fy), theta, length  # once pressed 1 um in
 
-        monkeypatch.setattr(PseudoRigidFibre, "kernel", lambda self: real_kernel(self)._replace(tip_state=poisoned_state))
+        monkeypatch.setattr(
+            PseudoRigidFibre, "kernel", lambda self: real_kernel(self)._replace(tip_state=poisoned_state)
+        )
     shape = {"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}
     sc = scene(count=1, array=shape, numerics={"engine": engine})
     with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match=r"step \d+ .*fibre \d+ in mode 1"):

@@ -82,7 +82,8 @@ def test_side_contact_takes_the_clearing_angle_nearest_the_shaft(crest_and_ridge
     assert abs(g[0]) < 1e-12  # just clear: touching, not inside
 
 
-def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget():
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget(engine):
     """The smallest reported case: one hemispherical tip, A = 3 um, lambda = 5 um. Before the fix it
     hit the budget twice in the drag (steps 2590 and 3090), after 250 slide-detach-touch cycles each."""
     scene = scene_from_dict(
@@ -92,7 +93,7 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget():
             "tip": {"law": "jkr"},
             "surface": {"kind": "sinusoid", "amplitude": 3e-6, "wavelength": 5e-6},
             "path": {"indentation": 2e-6, "unload_distance": 2e-6},
-            "numerics": {"engine": "numpy"},  # the rule is the numpy engine's (the compiled one mirrors it)
+            "numerics": {"engine": engine},
         }
     )
     result = simulate(scene)
@@ -105,7 +106,8 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget():
     assert repeats.max(initial=0) <= 2
 
 
-def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place():
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place(engine):
     """Regression: a hemispherical tip sliding at the friction limit 0.3 nN above the slide floor
     (fibre 94 of the 100-fibre A = 3 um, lambda = 5 um scene, alone: same length, angle and surface
     under it). The held tip at the middle of the step would be below the floor, inside the shear
@@ -127,7 +129,7 @@ def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place():
                 "phase_deg": ((133.5e-6 + tip_x - ref_x) / 5e-6) % 1.0 * 360,  # its root was at x = 133.5 um
             },
             "path": {"indentation": 2e-6 + ref_y - tip_y, "unload_distance": 2e-6},
-            "numerics": {"engine": "numpy"},
+            "numerics": {"engine": engine},
         }
     )
     result = simulate(scene)

@@ -23,6 +23,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from fibrillar.assembly import assemble
+from fibrillar.engine.compiled import CompiledEngine
 from fibrillar.scenefile import scene_from_dict
 from fibrillar.simulator import Simulator
 from test_stability import scenes
@@ -48,14 +49,15 @@ def assert_within_bound(scene) -> None:
     bound = one_tip_bound(scene, parts.law)
     if bound is None:
         return
-    trace = Simulator(parts).run().trace  # the numpy engine
-    tension = np.maximum(trace.peak_tension_in_step, -trace.normal_force)
-    limit = scene.array.count * (bound * (1 + 1e-9) + 1e-12)
-    worst = int(np.argmax(tension))
-    assert tension[worst] <= limit, (
-        f"{tension[worst] * 1e9:.3f} nN of tension at step {worst}, "
-        f"more than {scene.array.count} x {bound * 1e9:.3f} nN"
-    )
+    for engine in (Simulator, CompiledEngine):  # both engines follow the same rules
+        trace = engine(parts).run().trace
+        tension = np.maximum(trace.peak_tension_in_step, -trace.normal_force)
+        limit = scene.array.count * (bound * (1 + 1e-9) + 1e-12)
+        worst = int(np.argmax(tension))
+        assert tension[worst] <= limit, (
+            f"{engine.__name__}: {tension[worst] * 1e9:.3f} nN of tension at step {worst}, "
+            f"more than {scene.array.count} x {bound * 1e9:.3f} nN"
+        )
 
 
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])

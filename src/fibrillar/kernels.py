@@ -40,7 +40,6 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-
 #: the leading columns of every FibreKernel.params row: root (x, y), rest length L0 and angle theta0,
 #: torsional stiffness K_t, axial stiffness K_a, and the extension L - L0 at buckling onset
 #: (-F_E / K_a; -inf where the fibre does not buckle)

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .assembly import SceneParts, assemble
+from .assembly import SceneParts
 from .effects import assemble_effects
 from .engine.hooks import make_hooks, with_event_log
 from .engine.view import as_view, wants_view
@@ -65,6 +65,8 @@ EVENT_BUDGET = 500
 SWEEP_SPACING = 20e-9
 #: path-position tolerance of located events, in steps
 S_TOL_STEPS = 1e-6
+#: tip-position tolerance of a sliding tip, m (K_a U_TOL ~ 1e-12 N)
+U_TOL = 1e-13
 #: a positive stand-in for a margin of exactly zero at a bracket's start
 TINY = 1e-300
 #: force tolerance of located events and sliding tips, N (1e-4 nN)
@@ -152,7 +154,7 @@ class Simulator:
         self.step = scene.numerics.step
         self.count = self.fibres.count
         self.s_tol = self.step * S_TOL_STEPS  # path-position tolerance of located events
-        self.u_tol = 1e-13  # tip-position tolerance of a sliding tip, m (K_a u_tol ~ 1e-12 N)
+        self.u_tol = U_TOL
         # laws are written for fibres whose tips lean towards -x (theta0 < 90 deg); mirror the others
         self.lean = 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0
         self.rest_x, self.rest_y = self.fibres.rest_tips()

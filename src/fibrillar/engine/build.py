@@ -56,7 +56,8 @@ def _fingerprint(dispatcher) -> bytes:
 
 
 def _write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically, unless it holds it already (its mtime then stays, and so numba's cache)."""
+    """Write ``text`` to ``path`` atomically, unless it holds it already (then its mtime, and so
+    numba's cache of it, stays)."""
     if path.exists() and path.read_text() == text:
         return
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -106,7 +107,8 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     directory = cache_dir() / "engines"
     directory.mkdir(parents=True, exist_ok=True)
     rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
-    rules_copy = _bind(rules_text, "from fibrillar.engine.unbound import", f"from fibrillar.engine.bound import {', '.join(names)}")
+    binding = f"from fibrillar.engine.bound import {', '.join(names)}"
+    rules_copy = _bind(rules_text, "from fibrillar.engine.unbound import", binding)
     steps_copy = _bind(steps_text, "from fibrillar.engine import rules as r", f"import {rules_name} as r")
     _write(directory / f"{rules_name}.py", rules_copy)
     _write(directory / f"{steps_name}.py", steps_copy)
@@ -117,12 +119,17 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
 
 
 def _bind(text: str, starts: str, replacement: str) -> str:
-    """``text`` with its one line that starts with ``starts`` and ends with ``# BIND`` replaced."""
+    """``text`` with its one import marked ``# BIND`` that starts with ``starts`` replaced (a one-line
+    import, or a parenthesised one through its closing line)."""
     lines = text.splitlines(keepends=True)
-    hits = [i for i, line in enumerate(lines) if line.startswith(starts) and line.rstrip().endswith("# BIND")]
+    hits = [i for i, line in enumerate(lines) if line.startswith(starts) and "# BIND" in line]
     if len(hits) != 1:
-        raise RuntimeError(f"template has {len(hits)} lines to bind starting {starts!r}")
-    lines[hits[0]] = f"{replacement}  # bound by fibrillar.engine.build\n"
+        raise RuntimeError(f"template has {len(hits)} imports to bind starting {starts!r}")
+    first = last = hits[0]
+    if lines[first].split("#")[0].rstrip().endswith("("):
+        while lines[last].strip() != ")":
+            last += 1
+    lines[first : last + 1] = [f"{replacement}  # bound by fibrillar.engine.build\n"]
     return "".join(lines)
 
 

@@ -21,9 +21,9 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
+from .. import simulator as numpy_engine
 from ..events import EVENT_DTYPE
 from ..modes import Mode
-from .. import simulator as numpy_engine
 from ..simulator import SimulationError
 from . import rules as r
 from . import steps as st
@@ -73,13 +73,15 @@ class CompiledEngine:
         feature = surface.feature_length
         rest_length = np.asarray(self.fibres.rest_length, dtype=float)
         # side contact samples the shaft at these fractions of its length (effects.SideContact)
-        samples = 16 if feature is None else int(np.clip(math.ceil(16 * float(rest_length.max()) / feature), 16, 2048))
+        longest = float(rest_length.max())
+        samples = 16 if feature is None else int(np.clip(math.ceil(16 * longest / feature), 16, 2048))
         self.frac = np.linspace(0.02, 1.0, samples + 1)
+        spacing = numpy_engine.SWEEP_SPACING
         constants = {
             "lean": 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0,
             "s_tol": self.step * numpy_engine.S_TOL_STEPS,
-            "u_tol": 1e-13,
-            "sweep_spacing": numpy_engine.SWEEP_SPACING if feature is None else min(numpy_engine.SWEEP_SPACING, feature / 64),
+            "u_tol": numpy_engine.U_TOL,
+            "sweep_spacing": spacing if feature is None else min(spacing, feature / 64),
             "feature_length": 0.0 if feature is None else float(feature),
             "max_rest_length": float(rest_length.max()),
             "sliding": float(effects.sliding),

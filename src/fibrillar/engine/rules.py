@@ -31,7 +31,14 @@ import numba
 import numpy as np
 
 from fibrillar.engine import illinois as il
-from fibrillar.engine.unbound import k_height, k_hold_margin, k_shear_limits, k_slide_floor, k_slope, k_tip_state  # BIND
+from fibrillar.engine.unbound import (  # BIND
+    k_height,
+    k_hold_margin,
+    k_shear_limits,
+    k_slide_floor,
+    k_slope,
+    k_tip_state,
+)
 from fibrillar.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
 
 _jit = numba.njit(cache=True, error_model="numpy")
