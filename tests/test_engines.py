@@ -123,3 +123,15 @@ def test_engines_agree_on_random_scenes(scene):
     if scene is None or scene.numerics.scheme == "paper":  # the paper's scheme runs on numpy only
         return
     agree(scene)
+
+
+def test_either_engine_run_returns_the_events_it_kept():
+    """Simulator(parts).run() once returned no events (only simulate() attached its log)."""
+    from fibrillar.assembly import assemble
+    from fibrillar.engine.compiled import CompiledEngine
+    from fibrillar.simulator import Simulator
+
+    parts = assemble(example("fig5-jkr.toml", count=5))
+    for engine in (Simulator, CompiledEngine):
+        result = engine(parts).run()
+        assert result.events.size == sum(result.summary["transitions"].values()), engine.__name__
