@@ -135,3 +135,50 @@ def test_either_engine_run_returns_the_events_it_kept():
     for engine in (Simulator, CompiledEngine):
         result = engine(parts).run()
         assert result.events.size == sum(result.summary["transitions"].values()), engine.__name__
+
+
+def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, monkeypatch):
+    """engine = "auto" takes the numpy engine for a plugin law without a kernel; "compiled" is a
+    validation error naming the law and the key."""
+    import sys
+    import textwrap
+
+    from fibrillar.plugins import build_registry
+    from fibrillar.scenefile import SceneError, parse_scene
+
+    info = tmp_path / "fibrillar_fake_nokernel-0.0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: fibrillar-fake-nokernel\nVersion: 0.0.1\n")
+    (info / "entry_points.txt").write_text("[fibrillar]\nnokernel = fibrillar_fake_nokernel\n")
+    (tmp_path / "fibrillar_fake_nokernel.py").write_text(
+        textwrap.dedent(
+            """
+            from fibrillar import hookimpl
+            from fibrillar_jkr import JKR
+
+            class NoKernel(JKR):
+                name = "nokernel"
+
+                def kernel(self):
+                    return None
+
+            @hookimpl
+            def fibrillar_tip_laws():
+                return [NoKernel]
+            """
+        )
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        registry = build_registry()
+        text = '[array]\ncount = 2\n[tip]\nlaw = "nokernel"\n[path]\ndrag_distance = 1e-6\n'
+        auto = parse_scene(text, registry=registry)
+        from fibrillar.assembly import assemble
+        from fibrillar.engine.select import engine_for
+        from fibrillar.simulator import Simulator
+
+        assert engine_for(assemble(auto, registry)) is Simulator
+        with pytest.raises(SceneError, match=r"numerics\.engine: the tip law 'nokernel' has no compiled kernel"):
+            parse_scene(text + '[numerics]\nengine = "compiled"\n', source="s.toml", registry=registry)
+    finally:
+        sys.modules.pop("fibrillar_fake_nokernel", None)

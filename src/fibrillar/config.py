@@ -290,7 +290,7 @@ class Scene(FrozenModel):
         if self.numerics.engine == "compiled":
             for table in ("tip", "surface"):
                 owner = getattr(type(getattr(self, table)), "kind_class", None)
-                if owner is not None and not has_kernel(owner):
+                if owner is not None and not has_kernel(owner, self, table):
                     raise PydanticCustomError(
                         "conflict",
                         f"the {PLUGGABLE[table].what} {owner.name!r} has no compiled kernel; use engine = 'auto' or "
@@ -306,11 +306,14 @@ class Scene(FrozenModel):
         return self
 
 
-def has_kernel(cls: type) -> bool:
-    """True if a law or surface class provides a compiled kernel: some class overrides the base's
-    ``kernel()``, which returns None (fibrillar.kernels)."""
-    defining = [k for k in cls.__mro__ if "kernel" in vars(k)]
-    return len(defining) > 1
+def has_kernel(cls: type, scene: Scene, table: str) -> bool:
+    """True if the law or surface ``cls``, configured by the scene's ``table``, provides a compiled
+    kernel (``kernel()`` returns one; see fibrillar.kernels)."""
+    if sum("kernel" in vars(k) for k in cls.__mro__) < 2:  # the base's default: None
+        return False
+    params = getattr(scene, table)
+    part = cls(params, scene.fibre) if table == "tip" else cls(params)
+    return part.kernel() is not None
 
 
 def _tagged(cls: type, tag_key: str) -> type[KindParams]:
