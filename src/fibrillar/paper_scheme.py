@@ -110,8 +110,7 @@ class PaperScheme(Simulator):
             ox, _ = self.offset(sb)
             self._snap(tip, self.rest_x[tip] - ox)
             x, y, fx, fy, *_ = self.held(self.u[tip], sb, tip)
-            self.mode[tip] = STABLE
-            self.events.add(tip, sb, NONE, STABLE, Cause.TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
+            self._transition(tip, sb, STABLE, Cause.TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
         rest = sel[~np.isin(sel, tip)]
         if rest.size and self.effects.side.enabled:
             t = np.full(self.count, self.path.length)
@@ -119,7 +118,7 @@ class PaperScheme(Simulator):
             s_side = self._free_side(rest, t, sb)
             side = rest[np.isfinite(s_side)]
             if side.size:
-                self._enter_side(side, np.full(side.size, sb), self.fibres.rest_angle[side], NONE, 0.0)
+                self._enter_side(side, np.full(side.size, sb), self.fibres.rest_angle[side], None)
 
     def _judge(self, sel, sb) -> None:
         x, y, fx, fy, n, t, peel = self.held(self.u[sel], sb, sel)
@@ -127,14 +126,13 @@ class PaperScheme(Simulator):
         slide = verdict == 1
         if slide.any():
             i = sel[slide]
-            self.mode[i] = SLIDING
-            self.events.add(i, sb, STABLE, SLIDING, Cause.FRICTION_LIMIT, x[slide], y[slide], fx[slide], fy[slide],
-                            fx[slide], fy[slide])  # fmt: skip
+            f_x, f_y = fx[slide], fy[slide]
+            self._transition(i, sb, SLIDING, Cause.FRICTION_LIMIT, x[slide], y[slide], f_x, f_y, f_x, f_y)
             self._slide_by_index(i, sb)
         detach = verdict == 2
         if detach.any():
             i = sel[detach]
-            self._detach(i, np.full(i.size, sb), STABLE, x[detach], y[detach], fx[detach], fy[detach])
+            self._detach(i, np.full(i.size, sb), x[detach], y[detach], fx[detach], fy[detach])
 
     def _verdict(self, n, t, peel):
         verdict = self.law.classify(n, t, peel)
@@ -155,13 +153,12 @@ class PaperScheme(Simulator):
             hold = verdict == 0
             if hold.any():
                 i = active[hold]
-                self.mode[i] = STABLE
-                self.events.add(i, sb, SLIDING, STABLE, Cause.LIMIT_HOLDS, x[hold], y[hold], fx[hold], fy[hold],
-                                fx[hold], fy[hold])  # fmt: skip
+                f_x, f_y = fx[hold], fy[hold]
+                self._transition(i, sb, STABLE, Cause.LIMIT_HOLDS, x[hold], y[hold], f_x, f_y, f_x, f_y)
             detach = verdict == 2
             if detach.any():
                 i = active[detach]
-                self._detach(i, np.full(i.size, sb), SLIDING, x[detach], y[detach], fx[detach], fy[detach])
+                self._detach(i, np.full(i.size, sb), x[detach], y[detach], fx[detach], fy[detach])
             go = verdict == 1
             i = active[go]
             # the tangential force in world terms points the way the tip is pulled
@@ -203,7 +200,7 @@ class PaperScheme(Simulator):
             self._snap_reengage(sel[tip], s[tip], tx[tip, k_tip[tip]] - ox)
         side = np.flatnonzero(side_first)
         if side.size:
-            self._enter_side(sel[side], s[side], th[side, np.minimum(k_side[side], m)], DETACHING, None)
+            self._enter_side(sel[side], s[side], th[side, np.minimum(k_side[side], m)], None)
         rest = np.flatnonzero(~side_first & (k_tip > m))
         if rest.size:
             self.embedded[sel[rest]] = gap[rest, -1] <= 0

@@ -186,6 +186,23 @@ class Simulator:
         self.slid_off = 0
         self._no_hold = np.empty(0, dtype=np.int64)  # fibres slide_to found no hold for (this call)
 
+    # -- mode changes -----------------------------------------------------------
+
+    def _transition(self, sel, s, after, cause, tip_x, tip_y, pre_fx, pre_fy, post_fx, post_fy) -> None:
+        """Fibres ``sel`` change mode at ``s``: the one place a mode is changed, and it records the event.
+
+        The event's ``before`` is each fibre's mode now; ``pre_*`` is the force on the surface just
+        before the event, ``post_*`` just after it (the step profile's jump).
+        """
+        before = self.mode[sel].copy()
+        self.mode[sel] = after
+        self.events.add(sel, s, before, after, cause, tip_x, tip_y, pre_fx, pre_fy, post_fx, post_fy)
+
+    def _mark(self, sel, s, cause, tip_x, tip_y, fx, fy) -> None:
+        """An event that changes no mode (buckling onset or release, a step limit)."""
+        m = self.mode[sel]
+        self.events.add(sel, s, m, m, cause, tip_x, tip_y, fx, fy, fx, fy)
+
     # -- geometry -------------------------------------------------------------
 
     def _enter_step(self, sa: float, sb: float) -> None:
@@ -358,7 +375,7 @@ class Simulator:
         gap = self.rest_y - self.height(self.rest_x, s0)
         touch = np.flatnonzero(gap <= 0)
         if touch.size:
-            self._attach(touch, np.full(touch.size, s0), NONE, TIP_TOUCHED)
+            self._attach(touch, np.full(touch.size, s0))
 
     def _advance(self, sa: float, sb: float) -> None:
         t = np.full(self.count, sa)
@@ -382,8 +399,7 @@ class Simulator:
             spent = todo[used[todo] >= EVENT_BUDGET]
             if spent.size:
                 self.budget_hits += spent.size
-                m = self.mode[spent]
-                self.events.add(spent, t[spent], m, m, STEP_LIMIT, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0)
+                self._mark(spent, t[spent], STEP_LIMIT, np.nan, np.nan, 0.0, 0.0)
                 todo = np.setdiff1d(todo, spent)
         # shafts of tips held or sliding at the step's end, once (9.3: side contact from a held tip is
         # taken at the step's end)
@@ -420,21 +436,20 @@ class Simulator:
         side_first = np.isfinite(s_side) & ~tip_first
         hit = sel[tip_first]
         if hit.size:
-            self._attach(hit, s_touch[tip_first], NONE, TIP_TOUCHED)
+            self._attach(hit, s_touch[tip_first])
             t[hit] = s_touch[tip_first]
         side = sel[side_first]
         if side.size:
-            self._enter_side(side, s_side[side_first], self.fibres.rest_angle[side], NONE, 0.0)
+            self._enter_side(side, s_side[side_first], self.fibres.rest_angle[side], None)
             t[side] = s_side[side_first]
         return np.concatenate([hit, side])
 
-    def _attach(self, sel, s, before, cause) -> None:
-        """Rest tips touch the surface: held there (mode 1)."""
+    def _attach(self, sel, s) -> None:
+        """Free rest tips touch the surface: held there (mode 1)."""
         ox, _ = self.offset(s)
         self.u[sel] = self.rest_x[sel] - ox
         x, y, fx, fy, *_ = self.held(self.u[sel], s, sel)
-        self.mode[sel] = STABLE
-        self.events.add(sel, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
+        self._transition(sel, s, STABLE, TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
 
     # mode 1 ------------------------------------------------------------------
 
@@ -492,14 +507,12 @@ class Simulator:
                 lower, upper = self.law.shear_limits(n_hi[j], peel_hi[j])
                 law_dir = np.where(t_hi[j] > 0.5 * (lower + upper), 1.0, -1.0)
                 self.slide_dir[c[j]] = law_dir * self.lean
-                self.mode[c[j]] = SLIDING
-                self.events.add(
-                    c[j], hi[j], STABLE, SLIDING, FRICTION_LIMIT,
-                    x_hi[j], y_hi[j], fx_hi[j], fy_hi[j], fx_hi[j], fy_hi[j],
-                )  # fmt: skip
+                self._transition(
+                    c[j], hi[j], SLIDING, FRICTION_LIMIT, x_hi[j], y_hi[j], fx_hi[j], fy_hi[j], fx_hi[j], fy_hi[j]
+                )
             if detach.any():
                 j = np.flatnonzero(detach)
-                self._detach(c[j], hi[j], STABLE, x_hi[j], y_hi[j], fx_hi[j], fy_hi[j])
+                self._detach(c[j], hi[j], x_hi[j], y_hi[j], fx_hi[j], fy_hi[j])
             t[c] = hi
             moved.append(c)
         return np.concatenate(moved) if moved else sel[:0]
@@ -538,9 +551,8 @@ class Simulator:
                 self._buckling(c, t0[stick][out], t0[stick][out], uc, u_back)
                 self.u[c] = ui[out] = u_back
             x, y, px, py, *_ = self.held(ui, t0[stick], i) if out.size else (x, y, fx, fy)
-            self.mode[i] = STABLE
+            self._transition(i, t0[stick], STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
             self.just_stuck[i] = True
-            self.events.add(i, t0[stick], SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
             moved.append(i)
         if past_mid.any():
             j = np.flatnonzero(past_mid)
@@ -555,7 +567,7 @@ class Simulator:
                 k = np.flatnonzero(slid_off)
                 x0, y0, fx0, fy0, *_ = self.held(u0[j][k], t0[j][k], c[k])
                 self.slid_off += k.size
-                self._detach(c[k], t0[j][k], SLIDING, x0, y0, fx0, fy0)
+                self._detach(c[k], t0[j][k], x0, y0, fx0, fy0)
                 moved.append(c[k])
                 j, c, target = j[~slid_off], c[~slid_off], target[~slid_off]
                 u_end, v_end = u_end[~slid_off], v_end[~slid_off]
@@ -585,7 +597,7 @@ class Simulator:
                 x_hi, y_hi, fx_hi, fy_hi, *_ = self.held(u_hi, hi, d)
                 self._buckling(d, t0[j][k], hi, ud, u_hi)
                 self.u[d] = u_hi
-                self._detach(d, hi, SLIDING, x_hi, y_hi, fx_hi, fy_hi)
+                self._detach(d, hi, x_hi, y_hi, fx_hi, fy_hi)
                 t[d] = hi
                 moved.append(d)
         return np.concatenate(moved) if moved else sel[:0]
@@ -662,10 +674,10 @@ class Simulator:
 
     # mode 3 ------------------------------------------------------------------
 
-    def _detach(self, sel, s, before, x, y, fx, fy) -> None:
-        """Tips pull off or peel at ``s``: retract to L0 along the current angle, swing back towards theta0."""
-        self.events.add(sel, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
-        self.mode[sel] = DETACHING
+    def _detach(self, sel, s, x, y, fx, fy) -> None:
+        """Held or sliding tips pull off or peel at ``s`` (mode 3): retract to L0 along the current angle,
+        swing back towards theta0 (where they may re-engage)."""
+        self._transition(sel, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
         theta_c = self.fibres.angle(x, y, sel)
         self._swing(sel, s, theta_c)
 
@@ -708,15 +720,15 @@ class Simulator:
             self._reengage(sel[tip], s[tip], rx[tip] - length[tip] * np.cos(th_hit))
         side = np.flatnonzero(side_first)
         if side.size:
-            self._enter_side(sel[side], s[side], th[side, k_side[side]], DETACHING, None)
+            self._enter_side(sel[side], s[side], th[side, k_side[side]], None)
         rest = np.flatnonzero(~side_first & (k_tip >= m_i))
         if rest.size:
             self.embedded[sel[rest]] = gap[rows[rest], -1] <= 0
             self._swung_back(sel[rest], s[rest])
 
     def _swung_back(self, sel, s) -> None:
-        self.mode[sel] = NONE
-        self.events.add(sel, s, DETACHING, NONE, SWUNG_BACK, self.rest_x[sel], self.rest_y[sel], 0.0, 0.0, 0.0, 0.0)
+        """Detaching fibres that did not re-engage are back at rest (mode 0)."""
+        self._transition(sel, s, NONE, SWUNG_BACK, self.rest_x[sel], self.rest_y[sel], 0.0, 0.0, 0.0, 0.0)
 
     def _reengage(self, sel, s, x_hit) -> None:
         ox, _ = self.offset(s)
@@ -728,17 +740,15 @@ class Simulator:
         holds = verdict != 2  # a tip that would detach at once does not stick: it swings on to rest
         ok = sel[holds]
         self.u[ok] = u[holds]
-        self.mode[ok] = STABLE
-        self.events.add(ok, s[holds], DETACHING, STABLE, REENGAGED, x[holds], y[holds], 0, 0, fx[holds], fy[holds])
+        self._transition(ok, s[holds], STABLE, REENGAGED, x[holds], y[holds], 0, 0, fx[holds], fy[holds])
         slides = np.flatnonzero(verdict == 1)
         if slides.size:
             i = sel[slides]
             lower, upper = self.law.shear_limits(n[slides], peel[slides])
             law_dir = np.where(t[slides] > upper, 1.0, -1.0)
             self.slide_dir[i] = law_dir * self.lean
-            self.mode[i] = SLIDING
             f_x, f_y = fx[slides], fy[slides]
-            self.events.add(i, s[slides], STABLE, SLIDING, FRICTION_LIMIT, x[slides], y[slides], f_x, f_y, f_x, f_y)
+            self._transition(i, s[slides], SLIDING, FRICTION_LIMIT, x[slides], y[slides], f_x, f_y, f_x, f_y)
         if (~holds).any():
             lost = sel[~holds]
             self.embedded[lost] = self.rest_y[lost] - self.height(self.rest_x[lost], s[~holds]) <= 0
@@ -769,8 +779,7 @@ class Simulator:
         x, y = self.pinned_tip(u, s)
         fx, fy = self.fibres.tip_force(x, y, c)
         cause = np.where(now[changed], BUCKLING_ONSET, BUCKLING_RELEASE)
-        m = self.mode[c]
-        self.events.add(c, s, m, m, cause, x, y, fx, fy, fx, fy)
+        self._mark(c, s, cause, x, y, fx, fy)
         self.buckled[c] = now[changed]
 
     # side contact (mode 4) -----------------------------------------------------
@@ -828,19 +837,20 @@ class Simulator:
         s = np.full(i.size, sb)  # taken at the step's end: the tip is released there
         xi, yi = x[maybe][hit], y[maybe][hit]
         fx, fy = self.fibres.tip_force(xi, yi, i)
-        self._enter_side(i, s, theta[maybe][hit], self.mode[i].copy(), (xi, yi, fx, fy))
+        self._enter_side(i, s, theta[maybe][hit], (xi, yi, fx, fy))
         return i
 
-    def _enter_side(self, sel, s, theta_from, before, pre) -> None:
+    def _enter_side(self, sel, s, theta_from, pre) -> None:
+        """Shafts of free, detaching (``pre`` None) or held fibres (``pre``: their tip's (x, y, f_x, f_y))
+        touch the surface at ``s``: side contact (mode 4), or tip contact if the tip is the point of contact."""
         side = self.effects.side
         theta, r_c, free = side.solve_angle(theta_from, self.away[sel], s, sel, self.height)
         self.theta[sel], self.r_contact[sel] = theta, r_c
         tip = (r_c >= self.fibres.rest_length[sel]) & ~free
         if tip.any():  # turned clear, the shaft rests on its tip: tip contact after all
-            self._side_to_tip(sel[tip], s[tip], np.broadcast_to(before, sel.shape)[tip])
+            self._side_to_tip(sel[tip], s[tip])
             keep = ~tip
             sel, s, theta, r_c = sel[keep], s[keep], theta[keep], r_c[keep]
-            before = before if np.ndim(before) == 0 else before[keep]
             if isinstance(pre, tuple):
                 pre = tuple(v[keep] for v in pre)
             if sel.size == 0:
@@ -850,9 +860,8 @@ class Simulator:
         else:
             x, y = self.fibres.root_x[sel] - r_c * np.cos(theta), self.fibres.root_y[sel] - r_c * np.sin(theta)
             fx = fy = np.zeros(sel.size)
-        self.mode[sel] = SIDE
         px, py = self._side_force(sel, s)
-        self.events.add(sel, s, before, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
+        self._transition(sel, s, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
     def _side(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         side = self.effects.side
@@ -863,10 +872,9 @@ class Simulator:
         if left.size:
             i = sel[left]
             self.theta[i] = self.fibres.rest_angle[i]
-            self.mode[i] = NONE
             x = self.fibres.root_x[i] - self.r_contact[i] * np.cos(self.theta[i])
             y = self.fibres.root_y[i] - self.r_contact[i] * np.sin(self.theta[i])
-            self.events.add(i, sb, SIDE, NONE, SURFACE_LEFT, x, y, fx0[left], fy0[left], 0.0, 0.0)
+            self._transition(i, sb, NONE, SURFACE_LEFT, x, y, fx0[left], fy0[left], 0.0, 0.0)
             self.embedded[i] = self.rest_y[i] - self.height(self.rest_x[i], sb) <= 0
             t[i] = sb
         stays = np.flatnonzero(~free)
@@ -875,24 +883,22 @@ class Simulator:
         # the point of contact has reached the tip: tip contact
         at_tip = stays[r_c[stays] >= self.fibres.rest_length[sel[stays]]]
         if at_tip.size:
-            out.append(self._side_to_tip(sel[at_tip], np.full(at_tip.size, sb), SIDE))
+            out.append(self._side_to_tip(sel[at_tip], np.full(at_tip.size, sb)))
             t[sel[at_tip]] = sb
         return np.concatenate(out) if out else sel[:0]
 
-    def _side_to_tip(self, sel, s, before) -> NDArray:
+    def _side_to_tip(self, sel, s) -> NDArray:
         """Shafts whose lowest point against the surface is the tip: held there (mode 1)."""
         th = self.theta[sel]
         x = self.fibres.root_x[sel] - self.fibres.rest_length[sel] * np.cos(th)
-        before = np.broadcast_to(np.asarray(before, dtype=np.int8), sel.shape)
         fxs, fys = np.zeros(sel.size), np.zeros(sel.size)
-        was_side = before == SIDE
+        was_side = self.mode[sel] == SIDE
         if was_side.any():  # the force the shaft carried until now
             fxs[was_side], fys[was_side] = self._side_force(sel[was_side], s[was_side])
         ox, _ = self.offset(s)
         self.u[sel] = x - ox
         xx, yy, fx, fy, *_ = self.held(self.u[sel], s, sel)
-        self.mode[sel] = STABLE
-        self.events.add(sel, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+        self._transition(sel, s, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
         return sel
 
     def _sweep_side(self, sel, s, th, m_i) -> NDArray:
