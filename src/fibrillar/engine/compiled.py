@@ -172,9 +172,7 @@ class CompiledEngine:
             if progress is not None:
                 progress(k / n_rows)
         trace = trace_from_arrays(positions, self.path, out, modes)
-        tally = {
-            (int(b), int(a), int(c)): int(counts[b, a, c]) for b, a, c in zip(*np.nonzero(counts), strict=True)
-        }
+        tally = {(int(b), int(a), int(c)): int(counts[b, a, c]) for b, a, c in zip(*np.nonzero(counts), strict=True)}
         result = Result.build(
             self.scene,
             trace,

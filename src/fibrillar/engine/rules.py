@@ -42,6 +42,8 @@ from fibrillar.engine.unbound import (  # BIND
 from fibrillar.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
 
 _jit = numba.njit(cache=True, error_model="numpy")
+#: small helpers, inlined into their callers by numba (no call, no reference counting of the arrays)
+_inline = numba.njit(cache=True, error_model="numpy", inline="always")
 
 
 # modes and causes as plain floats/ints (fibrillar.modes)
@@ -159,7 +161,7 @@ E_STEP, E_ORDER, E_FIBRE, E_S, E_BEFORE, E_AFTER, E_CAUSE, E_TX, E_TY, E_FX, E_F
 TINY = 1e-300
 
 
-@_jit
+@_inline
 def emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py):
     """Record one event; ``fx, fy`` is the force just before it and ``px, py`` just after (step profile)."""
     k = cnt[N_EV]
@@ -179,7 +181,7 @@ def emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py):
     cnt[ORDER] += 1
 
 
-@_jit
+@_inline
 def set_mode(S, i, mode):
     S[i, MODE] = mode
 
@@ -187,33 +189,33 @@ def set_mode(S, i, mode):
 # -- geometry of the step ------------------------------------------------------------
 
 
-@_jit
+@_inline
 def offset(seg, s):
     """World position of the surface origin at s inside the step (the path's chord)."""
     d = s - seg[0]
     return seg[1] + seg[3] * d, seg[2] + seg[4] * d
 
 
-@_jit
+@_inline
 def height(SP, seg, x, s):
     """World height of the surface at world x, path position s."""
     ox, oy = offset(seg, s)
     return oy + k_height(SP, x - ox)
 
 
-@_jit
+@_inline
 def world_angle(SP, seg, x, s):
     ox, _ = offset(seg, s)
     return math.atan(k_slope(SP, x - ox))
 
 
-@_jit
+@_inline
 def pinned_tip(SP, seg, u, s):
     ox, oy = offset(seg, s)
     return ox + u, oy + k_height(SP, u)
 
 
-@_jit
+@_inline
 def law_frame(lean, fx, fy, surface_angle, theta):
     """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way)."""
     c, s = math.cos(surface_angle), math.sin(surface_angle)
@@ -224,7 +226,7 @@ def law_frame(lean, fx, fy, surface_angle, theta):
     return n, -t, math.pi - theta + surface_angle
 
 
-@_jit
+@_inline
 def tip_at(FP, SP, S, C, seg, i, u, s):
     """Everything about a tip held at surface position u at path position s:
     (x, y, f_x, f_y, normal, tangential, peel angle, theta, L), remembered for the next ask."""
@@ -240,14 +242,14 @@ def tip_at(FP, SP, S, C, seg, i, u, s):
     return x, y, fx, fy, n, t, peel, theta, length
 
 
-@_jit
+@_inline
 def held(FP, SP, S, C, seg, i, u, s):
     """(x, y, f_x, f_y, normal, tangential, peel angle) of a tip held at u at s (Simulator.held)."""
     x, y, fx, fy, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     return x, y, fx, fy, n, t, peel
 
 
-@_jit
+@_inline
 def effect_margin(LP, C, n, t, peel):
     """The margin the engine root-finds: the law's, or with sliding off max(margin, F_n - floor)."""
     m = k_hold_margin(LP, n, t, peel)
@@ -256,7 +258,7 @@ def effect_margin(LP, C, n, t, peel):
     return m
 
 
-@_jit
+@_inline
 def classify(LP, n, t, peel):
     """0 hold, 1 slide, 2 detach (TipContactLaw.classify)."""
     if k_hold_margin(LP, n, t, peel) >= 0:
@@ -269,7 +271,7 @@ def classify(LP, n, t, peel):
 # -- side contact geometry (effects.SideContact) ----------------------------------------
 
 
-@_jit
+@_inline
 def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
     return (FP[i, ROOT_Y] - r * sn) - height(SP, seg, FP[i, ROOT_X] - r * c, s)
 
@@ -303,7 +305,7 @@ def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
     return best, length * frac[k] + shift * (length * frac[1] - length * frac[0])
 
 
-@_jit
+@_inline
 def side_candidate(C, theta, tip_gap, surface_angle_at_tip):
     """A shaft that may touch: any on a non-concave surface; on a concave one, one not above the tangent."""
     if C[CONCAVE] == 0.0:
@@ -312,7 +314,7 @@ def side_candidate(C, theta, tip_gap, surface_angle_at_tip):
     return not (above and tip_gap >= 0)
 
 
-@_jit
+@_inline
 def side_force(FP, SP, S, seg, i, s):
     """Force on the surface of a shaft in side contact: K_t |theta - theta0| / r_c along the inward normal."""
     th, r_c = S[i, THETA], S[i, RC]
@@ -385,7 +387,7 @@ def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, cause):
     emit(ev, cnt, i, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
 
 
-@_jit
+@_inline
 def hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded):
     """The margin a held tip is judged by: the law's, plus the stick tolerance where ``banded`` (just stuck) and
     the force is in the law's slide region (Simulator.hold_margin)."""
@@ -446,7 +448,7 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     return False, t
 
 
-@_jit
+@_inline
 def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     """Path position where the rest shaft of free fibre i first touches the surface (inf: not this step)."""
     if C[SIDE_ON] == 0.0:
@@ -511,7 +513,7 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 # -- mode 2: sliding ------------------------------------------------------------------------
 
 
-@_jit
+@_inline
 def slide_excess(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """How far a tip held at u is past the shear limit it slides against (> 0: past)."""
     _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
@@ -519,7 +521,7 @@ def slide_excess(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     return t - upper if law_dir > 0 else lower - t
 
 
-@_jit
+@_inline
 def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """(shear excess past the limit slid against, normal force above the slide floor) of a tip held at u."""
     _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
@@ -527,7 +529,7 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     return (t - upper if law_dir > 0 else lower - t), n - k_slide_floor(LP, peel)
 
 
-@_jit
+@_inline
 def _slides_on(e, m, watch):
     """> 0 while a sliding tip slides on (and, watched, stays above the floor)."""
     return min(e, m) if watch else e
@@ -660,7 +662,7 @@ def swung_back(S, ev, cnt, i, s):
     emit(ev, cnt, i, s, DETACHING, NONE, SWUNG_BACK, S[i, REST_X], S[i, REST_Y], 0.0, 0.0, 0.0, 0.0)
 
 
-@_jit
+@_inline
 def _swing_tip_gap(FP, SP, seg, i, angle, s):
     length = FP[i, REST_LENGTH]
     return (FP[i, ROOT_Y] - length * math.sin(angle)) - height(SP, seg, FP[i, ROOT_X] - length * math.cos(angle), s)
@@ -879,7 +881,7 @@ def advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb):
         shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb)
 
 
-@_jit
+@_inline
 def force(FP, SP, S, C, seg, i, s):
     """Fibre i's force on the surface at s (f_x, f_y), N."""
     mode = S[i, MODE]

@@ -238,7 +238,8 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
             seg = segment(positions, ox, oy, k - 1, k)
             sa, sb = positions[k - 1], positions[k]
             for i in range(n_fibres):
-                ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
+                if ev.shape[0] - cnt[r.N_EV] < ROOM_PER_FIBRE:
+                    ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
                 r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
         forces(FP, SP, S, C, seg, sb, f_new)
         for i in range(n_fibres):
