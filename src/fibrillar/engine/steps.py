@@ -129,6 +129,25 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
     return peak, integral, shear
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _quiet(FP, SP, S, C, seg, i, sb):
+    """True for a free fibre to which nothing can happen in this step, so that it need not be advanced:
+    passive, or, on a concave surface, with its rest tip above the surface at the step's end and its
+    shaft no side-contact candidate. Exactly what ``free`` would find (it would return at once, with
+    no event and no change of state); every other fibre is advanced."""
+    if S[i, r.MODE] != r.NONE:
+        return False
+    if S[i, r.PASSIVE] != 0.0:
+        return True
+    if C[r.CONCAVE] == 0.0 or S[i, r.EMBED] != 0.0:
+        return False
+    x0 = S[i, r.REST_X]
+    gap_end = S[i, r.REST_Y] - r.height(SP, seg, x0, sb)
+    if not gap_end > 0:
+        return False
+    return C[r.SIDE_ON] == 0.0 or not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, r.world_angle(SP, seg, x0, sb))
+
+
 @_jit
 def forces(FP, SP, S, C, seg, s, out):
     """Every fibre's force at s into ``out`` (complex)."""
@@ -238,6 +257,8 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
             seg = segment(positions, ox, oy, k - 1, k)
             sa, sb = positions[k - 1], positions[k]
             for i in range(n_fibres):
+                if _quiet(FP, SP, S, C, seg, i, sb):
+                    continue
                 if ev.shape[0] - cnt[r.N_EV] < ROOM_PER_FIBRE:
                     ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
                 r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
