@@ -13,7 +13,7 @@ from fibrillar.cli import main
 from fibrillar.events import EVENT_DTYPE, replay
 from fibrillar.result import TRACE_COLUMNS
 from fibrillar.scenefile import dump_scene, scene_from_dict
-from fibrillar.simulator import SimulationError, Simulator
+from fibrillar.simulator import SimulationError, Simulator, StepFrame
 
 #: a short load-drag-pull on a flat: every fibre touches, slides, and is pulled off
 SHORT_PATH = {
@@ -281,8 +281,10 @@ def test_paper_scheme_puts_tips_on_the_grid():
     class Check:
         @hookimpl
         def fibrillar_events(self, step, events):
-            held = np.flatnonzero((sim.mode == 1) | (sim.mode == 2))
-            seen.append(np.allclose(sim.u[held], sim.grid.x[sim.grid.index_of(sim.u[held])], rtol=0, atol=1e-18))
+            held = np.flatnonzero((sim.state.mode == 1) | (sim.state.mode == 2))
+            seen.append(
+                np.allclose(sim.state.u[held], sim.grid.x[sim.grid.index_of(sim.state.u[held])], rtol=0, atol=1e-18)
+            )
 
     sim.hooks.register(Check())
     sim.run()
@@ -319,14 +321,14 @@ def test_side_contact_pushes_along_the_surface_normal():
     class Check:
         @hookimpl
         def fibrillar_events(self, step, events):
-            side = np.flatnonzero(sim.mode == Mode.SIDE)
+            side = np.flatnonzero(sim.state.mode == Mode.SIDE)
             if side.size and step > 0:
                 s = sim.path.positions(sim.step)[step]
-                sim._enter_step(s, s)
+                sim.frame = StepFrame.chord(sim.path, sim.surface, s, s)
                 fx, fy = sim._side_force(side, s)
-                th, r_c = sim.theta[side], sim.r_contact[side]
+                th, r_c = sim.state.theta[side], sim.state.r_contact[side]
                 x = sim.fibres.root_x[side] - r_c * np.cos(th)
-                n, t = local_components(fx, fy, sim.world_angle(x, s))
+                n, t = local_components(fx, fy, sim.frame.world_angle(x, s))
                 checked.append(bool(np.all(n >= 0) and np.allclose(t, 0, atol=1e-18)))
 
     sim.hooks.register(Check())

@@ -151,11 +151,11 @@ class StateProbe:
     @hookimpl
     def fibrillar_events(self, step, events):
         sim, s = self.sim, float(self.positions[step])
-        mode = sim.mode
+        mode = sim.state.mode
         total = 0j
         contact = np.flatnonzero((mode == Mode.STABLE) | (mode == Mode.SLIDING))
         if contact.size:
-            x, y = sim.pinned_tip(sim.u[contact], s)
+            x, y = sim.frame.pinned_tip(sim.state.u[contact], s)
             h = 1e-12  # m: the energy is smooth on this scale (1e-7 of a fibre length)
             energy = sim.fibres.energy
             fx = -(energy(x + h, y, contact) - energy(x - h, y, contact)) / (2 * h)
@@ -163,7 +163,7 @@ class StateProbe:
             gx, gy = sim.fibres.tip_force(x, y, contact)
             self.fd_error = max(self.fd_error, float(np.max(np.hypot(fx - gx, fy - gy))))
             total = complex(fx.sum(), fy.sum())
-            *_, n, t, peel = sim.held(sim.u[contact], s, contact)
+            *_, n, t, peel = sim.held(sim.state.u[contact], s, contact)
             held = mode[contact] == Mode.STABLE
             if held.any():
                 margin = sim.law.hold_margin(n[held], t[held], peel[held])
@@ -171,22 +171,24 @@ class StateProbe:
             sliding = ~held
             if sliding.any():
                 lower, upper = sim.law.shear_limits(n[sliding], peel[sliding])
-                pushes_up = sim.slide_dir[contact[sliding]] * sim.lean > 0
+                pushes_up = sim.state.slide_dir[contact[sliding]] * sim.lean > 0
                 excess = np.where(pushes_up, t[sliding] - upper, lower - t[sliding])
                 self.slide_excess = max(self.slide_excess, float(excess.max()))
         self.totals.append(total)
         self.side_rows += int(np.count_nonzero(mode == Mode.SIDE))
         free = np.flatnonzero(mode == Mode.NONE)
         if free.size:
-            depth = sim.height(sim.rest_x[free], s) - sim.rest_y[free]
+            depth = sim.frame.height(sim.rest_x[free], s) - sim.rest_y[free]
             for i in np.flatnonzero(depth > 1e-9):
                 self.inside_while_free.append((step, int(free[i]), float(depth[i])))
         if self._last_u is not None:
             quiet = (mode == Mode.STABLE) & (self._last_mode == Mode.STABLE)
             quiet[events["fibre"]] = False
             if quiet.any():
-                self.pinned_drift = max(self.pinned_drift, float(np.max(np.abs(sim.u[quiet] - self._last_u[quiet]))))
-        self._last_u, self._last_mode = sim.u.copy(), mode.copy()
+                self.pinned_drift = max(
+                    self.pinned_drift, float(np.max(np.abs(sim.state.u[quiet] - self._last_u[quiet])))
+                )
+        self._last_u, self._last_mode = sim.state.u.copy(), mode.copy()
 
 
 @dataclasses.dataclass(frozen=True)

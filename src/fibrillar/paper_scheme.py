@@ -75,41 +75,41 @@ class PaperScheme(Simulator):
         """Put tips on the nearest sample point."""
         n = self.grid.index_of(u)
         self.index[sel] = n
-        self.u[sel] = self.grid.x[n]
+        self.state.u[sel] = self.grid.x[n]
 
     # -- one step: every rule once, at the step's end ------------------------
 
     def _advance(self, sa: float, sb: float) -> None:
         s = np.full(self.count, sb)
-        free = np.flatnonzero((self.mode == NONE) & ~self.passive)
+        free = np.flatnonzero((self.state.mode == NONE) & ~self.state.passive)
         if free.size:
             self._touch(free, sb)
-        held = np.flatnonzero(self.mode == STABLE)
+        held = np.flatnonzero(self.state.mode == STABLE)
         if held.size:
             self._judge(held, sb)
-        sliding = np.flatnonzero(self.mode == SLIDING)
+        sliding = np.flatnonzero(self.state.mode == SLIDING)
         if sliding.size:
             self._slide_by_index(sliding, sb)
-        side = np.flatnonzero(self.mode == SIDE)
+        side = np.flatnonzero(self.state.mode == SIDE)
         if side.size:
             t = s.copy()
             self._side(side, t, sb)
-        contact = np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING))
+        contact = np.flatnonzero((self.state.mode == STABLE) | (self.state.mode == SLIDING))
         if contact.size:
             self._shaft_check(contact, sb)
-            u = self.u[contact]
+            u = self.state.u[contact]
             self._buckling(contact, np.full(contact.size, sa), s[contact], u, u)
 
     def _touch(self, sel, sb) -> None:
         x0, y0 = self.rest_x[sel], self.rest_y[sel]
-        gap = y0 - self.height(x0, sb)
-        embedded = self.embedded[sel]
-        self.embedded[sel[embedded & (gap > 0)]] = False
+        gap = y0 - self.frame.height(x0, sb)
+        embedded = self.state.embedded[sel]
+        self.state.embedded[sel[embedded & (gap > 0)]] = False
         tip = sel[~embedded & (gap < 0)]
         if tip.size:
-            ox, _ = self.offset(sb)
+            ox, _ = self.frame.offset(sb)
             self._snap(tip, self.rest_x[tip] - ox)
-            x, y, fx, fy, *_ = self.held(self.u[tip], sb, tip)
+            x, y, fx, fy, *_ = self.held(self.state.u[tip], sb, tip)
             self._transition(tip, sb, STABLE, Cause.TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
         rest = sel[~np.isin(sel, tip)]
         if rest.size and self.effects.side.enabled:
@@ -121,7 +121,7 @@ class PaperScheme(Simulator):
                 self._enter_side(side, np.full(side.size, sb), self.fibres.rest_angle[side], None)
 
     def _judge(self, sel, sb) -> None:
-        x, y, fx, fy, n, t, peel = self.held(self.u[sel], sb, sel)
+        x, y, fx, fy, n, t, peel = self.held(self.state.u[sel], sb, sel)
         verdict = self._verdict(n, t, peel)
         slide = verdict == 1
         if slide.any():
@@ -148,7 +148,7 @@ class PaperScheme(Simulator):
         for _ in range(MAX_SLIDE_MOVES):
             if active.size == 0:
                 return
-            x, y, fx, fy, n, t, peel = self.held(self.u[active], sb, active)
+            x, y, fx, fy, n, t, peel = self.held(self.state.u[active], sb, active)
             verdict = self._verdict(n, t, peel)
             hold = verdict == 0
             if hold.any():
@@ -171,14 +171,14 @@ class PaperScheme(Simulator):
             last_step[i] = move
             new = np.clip(self.index[i] + move, 0, len(self.grid.x) - 1)
             self.index[i] = new
-            self.u[i] = self.grid.x[new]
+            self.state.u[i] = self.grid.x[new]
             active = i
         self.oscillations += int(active.size)
 
     def _swing(self, sel, s, theta_c) -> None:
         """Swing-back sampled every e of tip travel; a re-engaged tip goes to the nearest sample."""
         if not self.effects.reattachment:
-            self.passive[sel] = True
+            self.state.passive[sel] = True
             self._swung_back(sel, s)
             return
         f = self.fibres
@@ -189,26 +189,26 @@ class PaperScheme(Simulator):
         th = theta_c[:, None] + (theta0 - theta_c)[:, None] * frac[None, :]
         tx = f.root_x[sel][:, None] - length[:, None] * np.cos(th)
         ty = f.root_y[sel][:, None] - length[:, None] * np.sin(th)
-        gap = ty - self.height(tx, s[:, None])
+        gap = ty - self.frame.height(tx, s[:, None])
         enters = (gap[:, 1:] < 0) & (gap[:, :-1] >= 0)
         k_tip = np.where(enters.any(axis=1), np.argmax(enters, axis=1) + 1, m + 1)
         k_side = self._sweep_side(sel, s, th, np.full(sel.size, m))
         side_first = k_side < k_tip
         tip = np.flatnonzero(~side_first & (k_tip <= m))
         if tip.size:
-            ox, _ = self.offset(s[tip])
+            ox, _ = self.frame.offset(s[tip])
             self._snap_reengage(sel[tip], s[tip], tx[tip, k_tip[tip]] - ox)
         side = np.flatnonzero(side_first)
         if side.size:
             self._enter_side(sel[side], s[side], th[side, np.minimum(k_side[side], m)], None)
         rest = np.flatnonzero(~side_first & (k_tip > m))
         if rest.size:
-            self.embedded[sel[rest]] = gap[rest, -1] <= 0
+            self.state.embedded[sel[rest]] = gap[rest, -1] <= 0
             self._swung_back(sel[rest], s[rest])
 
     def _snap_reengage(self, sel, s, u) -> None:
         n = self.grid.index_of(u)
         self.index[sel] = n
-        ox, _ = self.offset(s)
+        ox, _ = self.frame.offset(s)
         self._reengage(sel, s, self.grid.x[n] + ox)
-        self.index[sel] = self.grid.index_of(self.u[sel])
+        self.index[sel] = self.grid.index_of(self.state.u[sel])

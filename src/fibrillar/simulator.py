@@ -16,6 +16,12 @@ A detaching fibre (mode 3) retracts to L0 along its current angle and swings
 back towards theta0 at once (eq. 5.2), and may re-engage on the way. Each
 event's path position is found by root finding (:mod:`fibrillar.solve`).
 Every rule and choice is stated in ``docs/model.md``, "The simulator".
+
+How the code is laid out: every fibre's state is one :class:`ArrayState`
+(``Simulator.state``); the surface's motion inside the step being advanced is
+one immutable :class:`StepFrame` (``Simulator.frame``); a held tip's position
+and force come as a :class:`Held`. A fibre's mode is changed in one place,
+:meth:`Simulator._transition`, which records the event.
 """
 
 from __future__ import annotations
@@ -23,7 +29,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -41,7 +48,10 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from .config import Scene
+    from .fibre import PseudoRigidFibre
+    from .path import LoadPath
     from .result import Result
+    from .surface import Surface
 
 # plain ints in the hot loops (an IntEnum attribute lookup costs more than the arithmetic)
 NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
@@ -130,6 +140,98 @@ class _EventBuffer:
         return rows[key], post[key]
 
 
+@dataclass
+class ArrayState:
+    """Every fibre's state between events, one entry a fibre (``docs/model.md`` 9.1).
+
+    Only :meth:`Simulator._transition` changes ``mode``; the rest is set by the rules of each mode.
+    """
+
+    mode: NDArray[np.int8]  #: the fibre's :class:`fibrillar.modes.Mode`
+    u: NDArray  #: tip position in the surface frame (modes 1, 2), m
+    theta: NDArray  #: shaft angle in side contact (mode 4), rad
+    r_contact: NDArray  #: distance of the side-contact point from the root (mode 4), m
+    away: NDArray  #: +-1: the way side contact turns the shaft from theta0
+    slide_dir: NDArray  #: +-1: direction of a sliding tip in u (mode 2)
+    buckled: NDArray[np.bool_]  #: past the Euler load (buckling onset seen, release not yet)
+    just_stuck: NDArray[np.bool_]  #: held again after a slide: see Simulator.hold_margin
+    embedded: NDArray[np.bool_]  #: free, but the rest tip lies inside the surface
+    passive: NDArray[np.bool_]  #: detached with re-attachment off: the tip no longer adheres
+
+    @classmethod
+    def at_rest(cls, fibres: PseudoRigidFibre) -> ArrayState:
+        """Every fibre free, at its rest shape."""
+        n = fibres.count
+        return cls(
+            mode=np.zeros(n, dtype=np.int8),
+            u=np.zeros(n),
+            theta=fibres.rest_angle.copy(),
+            r_contact=fibres.rest_length.copy(),
+            away=np.where(np.cos(fibres.rest_angle) >= 0, -1.0, 1.0),
+            slide_dir=np.zeros(n),
+            buckled=np.zeros(n, dtype=bool),
+            just_stuck=np.zeros(n, dtype=bool),
+            embedded=np.zeros(n, dtype=bool),
+            passive=np.zeros(n, dtype=bool),
+        )
+
+
+@dataclass(frozen=True)
+class StepFrame:
+    """The surface's motion inside one step: the path from ``sa`` as a straight segment.
+
+    Exact for the load-drag-pull path, whose phases are straight and whose breakpoints are
+    sample positions (:meth:`LoadPath.positions`); a curved path is followed by its chords, one
+    per step. Positions are world coordinates, m; ``s`` is a path position inside the step.
+    """
+
+    sa: float  #: path position at the step's start
+    xa: float  #: world position of the surface origin at sa
+    ya: float
+    vx: float  #: d(origin)/ds along the step
+    vy: float
+    surface: Surface  #: the surface profile, in its own frame
+
+    @classmethod
+    def chord(cls, path: LoadPath, surface: Surface, sa: float, sb: float) -> StepFrame:
+        """The frame of the step [sa, sb] of ``path`` (a zero-length step stands still at sa)."""
+        (xa, xb), (ya, yb) = path.offset(np.array([sa, sb]))
+        width = sb - sa if sb > sa else 1.0
+        return cls(sa, float(xa), float(ya), float(xb - xa) / width, float(yb - ya) / width, surface)
+
+    def offset(self, s):
+        """World position of the surface origin at s, m."""
+        d = np.asarray(s, dtype=float) - self.sa
+        return self.xa + self.vx * d, self.ya + self.vy * d
+
+    def height(self, x, s):
+        """World height of the surface at world x, path position s, m."""
+        ox, oy = self.offset(s)
+        return oy + self.surface.height(np.asarray(x) - ox)
+
+    def world_angle(self, x, s):
+        """The surface's angle at world x, path position s, rad."""
+        ox, _ = self.offset(s)
+        return self.surface.local_angle(np.asarray(x) - ox)
+
+    def pinned_tip(self, u, s):
+        """World position of a tip held at surface position u, at path position s, m."""
+        ox, oy = self.offset(s)
+        return ox + u, oy + self.surface.height(u)
+
+
+class Held(NamedTuple):
+    """A tip held at a surface position (:meth:`Simulator.held`): where it is and its force on the surface."""
+
+    x: NDArray  #: world tip position, m
+    y: NDArray
+    fx: NDArray  #: force on the surface, world axes, N
+    fy: NDArray
+    normal: NDArray  #: the force as the tip law sees it (mirrored for fibres leaning past vertical)
+    tangential: NDArray
+    peel: NDArray  #: peel angle, rad
+
+
 class Simulator:
     """Runs one scene along its load path. Assembled once, from the scene's enabled effects.
 
@@ -170,17 +272,8 @@ class Simulator:
     # -- state ----------------------------------------------------------------
 
     def _reset(self) -> None:
-        n = self.count
-        self.mode = np.zeros(n, dtype=np.int8)
-        self.u = np.zeros(n)  # tip position in the surface frame (modes 1, 2), m
-        self.theta = self.fibres.rest_angle.copy()  # shaft angle in side contact (mode 4), rad
-        self.r_contact = self.fibres.rest_length.copy()  # distance of the side-contact point from the root, m
-        self.away = np.where(np.cos(self.fibres.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
-        self.slide_dir = np.zeros(n)  # +-1: direction of a sliding tip in u
-        self.buckled = np.zeros(n, dtype=bool)
-        self.just_stuck = np.zeros(n, dtype=bool)  # held again after a slide: see hold_margin
-        self.embedded = np.zeros(n, dtype=bool)  # free, but the rest tip lies inside the surface
-        self.passive = np.zeros(n, dtype=bool)  # detached with re-attachment off: the tip no longer adheres
+        self.state = ArrayState.at_rest(self.fibres)
+        self.frame: StepFrame | None = None  # the step being advanced (set by run)
         self.events = _EventBuffer()
         self.budget_hits = 0
         self.slid_off = 0
@@ -194,46 +287,16 @@ class Simulator:
         The event's ``before`` is each fibre's mode now; ``pre_*`` is the force on the surface just
         before the event, ``post_*`` just after it (the step profile's jump).
         """
-        before = self.mode[sel].copy()
-        self.mode[sel] = after
+        before = self.state.mode[sel].copy()
+        self.state.mode[sel] = after
         self.events.add(sel, s, before, after, cause, tip_x, tip_y, pre_fx, pre_fy, post_fx, post_fy)
 
     def _mark(self, sel, s, cause, tip_x, tip_y, fx, fy) -> None:
         """An event that changes no mode (buckling onset or release, a step limit)."""
-        m = self.mode[sel]
+        m = self.state.mode[sel]
         self.events.add(sel, s, m, m, cause, tip_x, tip_y, fx, fy, fx, fy)
 
     # -- geometry -------------------------------------------------------------
-
-    def _enter_step(self, sa: float, sb: float) -> None:
-        """Take the path inside [sa, sb] as the straight segment between its ends.
-
-        Exact for the load-drag-pull path, whose phases are straight and whose
-        breakpoints are sample positions (:meth:`LoadPath.positions`); a curved
-        path is followed by its chords, one per step.
-        """
-        (xa, xb), (ya, yb) = self.path.offset(np.array([sa, sb]))
-        width = sb - sa if sb > sa else 1.0
-        self._seg = (sa, float(xa), float(ya), float(xb - xa) / width, float(yb - ya) / width)
-
-    def offset(self, s):
-        """World position of the surface origin at s inside the current step, m."""
-        sa, xa, ya, vx, vy = self._seg
-        d = np.asarray(s, dtype=float) - sa
-        return xa + vx * d, ya + vy * d
-
-    def height(self, x, s):
-        """World height of the surface at world x, path position s (inside the current step), m."""
-        ox, oy = self.offset(s)
-        return oy + self.surface.height(np.asarray(x) - ox)
-
-    def world_angle(self, x, s):
-        ox, _ = self.offset(s)
-        return self.surface.local_angle(np.asarray(x) - ox)
-
-    def pinned_tip(self, u, s):
-        ox, oy = self.offset(s)
-        return ox + u, oy + self.surface.height(u)
 
     def law_frame(self, fx, fy, surface_angle, theta):
         """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way)."""
@@ -242,12 +305,12 @@ class Simulator:
             return n, t, theta - surface_angle
         return n, -t, math.pi - theta + surface_angle
 
-    def held(self, u, s, sel):
-        """Everything about tips held at surface position ``u`` at path position ``s``."""
-        x, y = self.pinned_tip(u, s)
+    def held(self, u, s, sel) -> Held:
+        """Everything about tips held at surface position ``u`` at path position ``s`` (in this step)."""
+        x, y = self.frame.pinned_tip(u, s)
         fx, fy, theta = self.fibres.tip_state(x, y, sel)
         n, t, peel = self.law_frame(fx, fy, self.surface.local_angle(u), theta)
-        return x, y, fx, fy, n, t, peel
+        return Held(x, y, fx, fy, n, t, peel)
 
     # -- running --------------------------------------------------------------
 
@@ -262,18 +325,18 @@ class Simulator:
         self.hooks.hook.fibrillar_run_started(scene=self.scene, fibres=self.fibres)
         counts: dict[tuple[int, int, int], int] = {}
 
-        self._enter_step(positions[0], positions[min(1, len(positions) - 1)])
+        self.frame = StepFrame.chord(self.path, self.surface, positions[0], positions[min(1, len(positions) - 1)])
         self._initial_contact(positions[0])
         rows, post = self.events.take(0)
         forces = self._forces(positions[0])
         self._deliver(0, rows, counts)
-        trace.add(0, positions[0], self.path, forces, None, self.mode, rows.size)
+        trace.add(0, positions[0], self.path, forces, None, self.state.mode, rows.size)
         self._show(0, positions[0], forces)
 
         report_every = max(1, (len(positions) - 1) // 100)
         for k in range(1, len(positions)):
             sa, sb = positions[k - 1], positions[k]
-            self._enter_step(sa, sb)
+            self.frame = StepFrame.chord(self.path, self.surface, sa, sb)
             self._advance(sa, sb)
             rows, post = self.events.take(k)
             new = self._forces(sb)
@@ -291,7 +354,7 @@ class Simulator:
                 rows["force_x"][moves] + 1j * rows["force_y"][moves],
                 post[moves],
             )
-            trace.add(k, sb, self.path, new, profile, self.mode, rows.size)
+            trace.add(k, sb, self.path, new, profile, self.state.mode, rows.size)
             self._deliver(k, rows, counts)
             self._show(k, sb, new)
             forces = new
@@ -304,7 +367,7 @@ class Simulator:
             trace.finish(),
             counts,
             initial_modes=np.zeros(self.count, dtype=np.int8),
-            final_modes=self.mode.copy(),
+            final_modes=self.state.mode.copy(),
             wall_time=time.perf_counter() - started,
             diagnostics=self._diagnostics(),
         )
@@ -316,17 +379,17 @@ class Simulator:
         if not self._view:
             return
         columns = np.empty((self.count, 6))
-        columns[:, 0] = self.mode
+        columns[:, 0] = self.state.mode
         columns[:, 1], columns[:, 2] = self.rest_x, self.rest_y
         columns[:, 3] = self.fibres.rest_angle
-        held = np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING))
+        held = np.flatnonzero((self.state.mode == STABLE) | (self.state.mode == SLIDING))
         if held.size:
-            x, y = self.pinned_tip(self.u[held], s)
+            x, y = self.frame.pinned_tip(self.state.u[held], s)
             columns[held, 1], columns[held, 2] = x, y
             columns[held, 3] = self.fibres.angle(x, y, held)
-        side = np.flatnonzero(self.mode == SIDE)
+        side = np.flatnonzero(self.state.mode == SIDE)
         if side.size:
-            th = self.theta[side]
+            th = self.state.theta[side]
             columns[side, 1], columns[side, 2] = self.fibres.tip_at(th, idx=side)
             columns[side, 3] = th
         columns[:, 4], columns[:, 5] = forces.real, forces.imag
@@ -345,34 +408,34 @@ class Simulator:
         if bad.size:
             i = int(bad[0])
             raise SimulationError(
-                f"step {k} (path position {s:.6g} m): fibre {i} in mode {int(self.mode[i])} "
-                f"({Mode(int(self.mode[i])).name.lower()}) has a non-finite force"
+                f"step {k} (path position {s:.6g} m): fibre {i} in mode {int(self.state.mode[i])} "
+                f"({Mode(int(self.state.mode[i])).name.lower()}) has a non-finite force"
             )
 
     def _forces(self, s: float) -> NDArray[np.complex128]:
         """Every fibre's force on the surface at ``s`` (f_x + 1j f_y, N)."""
         out = np.zeros(self.count, dtype=complex)
-        sel = np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING))
+        sel = np.flatnonzero((self.state.mode == STABLE) | (self.state.mode == SLIDING))
         if sel.size:
-            x, y = self.pinned_tip(self.u[sel], s)
+            x, y = self.frame.pinned_tip(self.state.u[sel], s)
             fx, fy = self.fibres.tip_force(x, y, sel)
             out[sel] = fx + 1j * fy
-        side = np.flatnonzero(self.mode == SIDE)
+        side = np.flatnonzero(self.state.mode == SIDE)
         if side.size:
             fx, fy = self._side_force(side, s)
             out[side] = fx + 1j * fy
         return out
 
     def _side_force(self, sel, s):
-        th, r_c = self.theta[sel], self.r_contact[sel]
+        th, r_c = self.state.theta[sel], self.state.r_contact[sel]
         x = self.fibres.root_x[sel] - r_c * np.cos(th)
-        return self.effects.side.side_force(th, r_c, sel, self.world_angle(x, s))
+        return self.effects.side.side_force(th, r_c, sel, self.frame.world_angle(x, s))
 
     # -- one step -------------------------------------------------------------
 
     def _initial_contact(self, s0: float) -> None:
         """Fibres whose rest tips already touch the surface at the start are in contact from s = 0."""
-        gap = self.rest_y - self.height(self.rest_x, s0)
+        gap = self.rest_y - self.frame.height(self.rest_x, s0)
         touch = np.flatnonzero(gap <= 0)
         if touch.size:
             self._attach(touch, np.full(touch.size, s0))
@@ -389,7 +452,7 @@ class Simulator:
         }
         while todo.size:
             again = []
-            modes = self.mode[todo]
+            modes = self.state.mode[todo]
             for mode, handler in handlers.items():
                 sel = todo[modes == mode]
                 if sel.size:
@@ -403,26 +466,26 @@ class Simulator:
                 todo = np.setdiff1d(todo, spent)
         # shafts of tips held or sliding at the step's end, once (9.3: side contact from a held tip is
         # taken at the step's end)
-        self._shaft_check(np.flatnonzero((self.mode == STABLE) | (self.mode == SLIDING)), sb)
+        self._shaft_check(np.flatnonzero((self.state.mode == STABLE) | (self.state.mode == SLIDING)), sb)
 
     # mode 0 ------------------------------------------------------------------
 
     def _free(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
-        sel = sel[~self.passive[sel]]
+        sel = sel[~self.state.passive[sel]]
         if sel.size == 0:
             return sel
         x0, y0 = self.rest_x[sel], self.rest_y[sel]
-        gap_end = y0 - self.height(x0, sb)
-        embedded = self.embedded[sel]
-        self.embedded[sel[embedded & (gap_end > 0)]] = False  # the rest tip has come out of the surface
+        gap_end = y0 - self.frame.height(x0, sb)
+        embedded = self.state.embedded[sel]
+        self.state.embedded[sel[embedded & (gap_end > 0)]] = False  # the rest tip has come out of the surface
         touch = ~embedded & (gap_end <= 0)
         s_touch = np.full(sel.size, np.inf)
         if touch.any():
             i = np.flatnonzero(touch)
             t0 = t[sel[i]]
-            g0 = y0[i] - self.height(x0[i], t0)
+            g0 = y0[i] - self.frame.height(x0[i], t0)
             _, hi, _, _ = bracketed_root(
-                lambda s, j: y0[i][j] - self.height(x0[i][j], s),
+                lambda s, j: y0[i][j] - self.frame.height(x0[i][j], s),
                 t0,
                 np.full(i.size, sb),
                 np.maximum(g0, TINY),
@@ -446,9 +509,9 @@ class Simulator:
 
     def _attach(self, sel, s) -> None:
         """Free rest tips touch the surface: held there (mode 1)."""
-        ox, _ = self.offset(s)
-        self.u[sel] = self.rest_x[sel] - ox
-        x, y, fx, fy, *_ = self.held(self.u[sel], s, sel)
+        ox, _ = self.frame.offset(s)
+        self.state.u[sel] = self.rest_x[sel] - ox
+        x, y, fx, fy, *_ = self.held(self.state.u[sel], s, sel)
         self._transition(sel, s, STABLE, TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
 
     # mode 1 ------------------------------------------------------------------
@@ -473,8 +536,8 @@ class Simulator:
         return mid, m[:n], m[n : 2 * n], m[2 * n :]
 
     def _hold(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
-        t0, u = t[sel], self.u[sel]
-        banded = self.just_stuck[sel]
+        t0, u = t[sel], self.state.u[sel]
+        banded = self.state.just_stuck[sel]
         mid, m0, m_mid, m_end = self._margin_mid_end(u, t0, sb, sel, banded)
         first_half = m_mid < 0
         cross = first_half | (m_end < 0)
@@ -494,7 +557,7 @@ class Simulator:
             lo, hi, _, _ = bracketed_root(
                 lambda s, j: self.hold_margin(uc[j], s, c[j], bc[j]), a, b, fa, fb, self.s_tol, ftol=FORCE_TOL
             )
-            self.just_stuck[c] = False
+            self.state.just_stuck[c] = False
             self._buckling(c, t0[i], lo, uc, uc)
             # the state just past the crossing: its force differs from the last held one by < FORCE_TOL
             x_hi, y_hi, fx_hi, fy_hi, n_hi, t_hi, peel_hi = self.held(uc, hi, c)
@@ -506,7 +569,7 @@ class Simulator:
                 j = np.flatnonzero(slide)
                 lower, upper = self.law.shear_limits(n_hi[j], peel_hi[j])
                 law_dir = np.where(t_hi[j] > 0.5 * (lower + upper), 1.0, -1.0)
-                self.slide_dir[c[j]] = law_dir * self.lean
+                self.state.slide_dir[c[j]] = law_dir * self.lean
                 self._transition(
                     c[j], hi[j], SLIDING, FRICTION_LIMIT, x_hi[j], y_hi[j], fx_hi[j], fy_hi[j], fx_hi[j], fy_hi[j]
                 )
@@ -520,7 +583,7 @@ class Simulator:
     # mode 2 ------------------------------------------------------------------
 
     def _slide(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
-        t0, u0 = t[sel], self.u[sel]
+        t0, u0 = t[sel], self.state.u[sel]
         n = sel.size
         mid = 0.5 * (t0 + sb)
         both = self.held(np.concatenate([u0, u0]), np.concatenate([mid, np.full(n, sb)]), np.tile(sel, 2))
@@ -530,9 +593,9 @@ class Simulator:
         # which the next round looks again. It holds once the held force is clearly inside at the
         # middle (hysteresis of STICK_TOL) or past the other limit; a held tip's next crossing is
         # then located by _hold. Each round advances at least half the rest of the step.
-        law_dir = np.tile(self.slide_dir[sel] * self.lean, 2)
-        lower, upper = self.law.shear_limits(both[4], both[6])
-        excess = np.where(law_dir > 0, both[5] - upper, lower - both[5])
+        law_dir = np.tile(self.state.slide_dir[sel] * self.lean, 2)
+        lower, upper = self.law.shear_limits(both.normal, both.peel)
+        excess = np.where(law_dir > 0, both.tangential - upper, lower - both.tangential)
         past_mid, past_end = excess[:n] > -STICK_TOL, excess[n:] > -STICK_TOL
         stick = ~past_mid
         moved = []
@@ -541,7 +604,7 @@ class Simulator:
             ui = u0[stick]
             x, y, fx, fy, n_i, t_i, peel_i = self.held(ui, t0[stick], i)
             lo_i, up_i = self.law.shear_limits(n_i, peel_i)
-            out = np.flatnonzero(np.where(self.slide_dir[i] * self.lean > 0, t_i - up_i, lo_i - t_i) > FORCE_TOL)
+            out = np.flatnonzero(np.where(self.state.slide_dir[i] * self.lean > 0, t_i - up_i, lo_i - t_i) > FORCE_TOL)
             if out.size:
                 # a tip that has only just crossed its limit (outside it at the start: the edge of the
                 # hysteresis band) is slid back onto it before it holds, so that it holds inside (9.5)
@@ -549,10 +612,10 @@ class Simulator:
                 self._no_hold = c[:0]
                 u_back = self.slide_to(uc, t0[stick][out], c)
                 self._buckling(c, t0[stick][out], t0[stick][out], uc, u_back)
-                self.u[c] = ui[out] = u_back
+                self.state.u[c] = ui[out] = u_back
             x, y, px, py, *_ = self.held(ui, t0[stick], i) if out.size else (x, y, fx, fy)
             self._transition(i, t0[stick], STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
-            self.just_stuck[i] = True
+            self.state.just_stuck[i] = True
             moved.append(i)
         if past_mid.any():
             j = np.flatnonzero(past_mid)
@@ -575,7 +638,7 @@ class Simulator:
             detach = v_end < 0
             keep = ~detach
             self._buckling(c[keep], t0[j][keep], target[keep], u0[j][keep], u_end[keep])
-            self.u[c[keep]] = u_end[keep]
+            self.state.u[c[keep]] = u_end[keep]
             halfway = keep & ~past_end[j]
             if halfway.any():  # the rest of the step in another round
                 t[c[halfway]] = target[halfway]
@@ -596,7 +659,7 @@ class Simulator:
                 u_hi = self.slide_to(ud, hi, d)  # just past the floor, as for a held tip
                 x_hi, y_hi, fx_hi, fy_hi, *_ = self.held(u_hi, hi, d)
                 self._buckling(d, t0[j][k], hi, ud, u_hi)
-                self.u[d] = u_hi
+                self.state.u[d] = u_hi
                 self._detach(d, hi, x_hi, y_hi, fx_hi, fy_hi)
                 t[d] = hi
                 moved.append(d)
@@ -618,7 +681,7 @@ class Simulator:
         ``v`` is continuous in ``s`` where one ending turns into the other, so the detachment can be
         located in ``s`` by its sign.
         """
-        direction = self.slide_dir[sel]
+        direction = self.state.slide_dir[sel]
         law_dir = direction * self.lean
 
         def state(u, j):  # (shear excess, normal force above the floor)
@@ -686,7 +749,7 @@ class Simulator:
         theta0, length = f.rest_angle[sel], f.rest_length[sel]
         rx, ry = f.root_x[sel], f.root_y[sel]
         if not self.effects.reattachment:
-            self.passive[sel] = True
+            self.state.passive[sel] = True
             self._swung_back(sel, s)
             return
         # each fibre's sweep sampled at its own m points (batch-independent: the compiled engine swings
@@ -699,7 +762,7 @@ class Simulator:
         th = theta_c[:, None] + (theta0 - theta_c)[:, None] * frac
         tx = rx[:, None] - length[:, None] * np.cos(th)
         ty = ry[:, None] - length[:, None] * np.sin(th)
-        gap = ty - self.height(tx, s[:, None])
+        gap = ty - self.frame.height(tx, s[:, None])
         enters = (gap[:, 1:] <= 0) & (gap[:, :-1] > 0)
         k_tip = np.where(enters.any(axis=1), np.argmax(enters, axis=1), m_i)
         k_side = self._sweep_side(sel, s, th, m_i)
@@ -712,7 +775,7 @@ class Simulator:
 
             def tip_gap(angle, j):
                 i = tip[j]
-                return ry[i] - length[i] * np.sin(angle) - self.height(rx[i] - length[i] * np.cos(angle), s[i])
+                return ry[i] - length[i] * np.sin(angle) - self.frame.height(rx[i] - length[i] * np.cos(angle), s[i])
 
             _, th_hit, _, _ = bracketed_root(
                 tip_gap, th[tip, k], th[tip, k + 1], gap[tip, k], gap[tip, k + 1], 1e-13, ftol=GAP_TOL, either_side=True
@@ -723,7 +786,7 @@ class Simulator:
             self._enter_side(sel[side], s[side], th[side, k_side[side]], None)
         rest = np.flatnonzero(~side_first & (k_tip >= m_i))
         if rest.size:
-            self.embedded[sel[rest]] = gap[rows[rest], -1] <= 0
+            self.state.embedded[sel[rest]] = gap[rows[rest], -1] <= 0
             self._swung_back(sel[rest], s[rest])
 
     def _swung_back(self, sel, s) -> None:
@@ -731,7 +794,7 @@ class Simulator:
         self._transition(sel, s, NONE, SWUNG_BACK, self.rest_x[sel], self.rest_y[sel], 0.0, 0.0, 0.0, 0.0)
 
     def _reengage(self, sel, s, x_hit) -> None:
-        ox, _ = self.offset(s)
+        ox, _ = self.frame.offset(s)
         u = x_hit - ox
         x, y, fx, fy, n, t, peel = self.held(u, s, sel)
         verdict = self.law.classify(n, t, peel)
@@ -739,19 +802,19 @@ class Simulator:
             verdict = np.where(self.effects.sliding.margin(n, t, peel) >= 0, 0, 2)
         holds = verdict != 2  # a tip that would detach at once does not stick: it swings on to rest
         ok = sel[holds]
-        self.u[ok] = u[holds]
+        self.state.u[ok] = u[holds]
         self._transition(ok, s[holds], STABLE, REENGAGED, x[holds], y[holds], 0, 0, fx[holds], fy[holds])
         slides = np.flatnonzero(verdict == 1)
         if slides.size:
             i = sel[slides]
             lower, upper = self.law.shear_limits(n[slides], peel[slides])
             law_dir = np.where(t[slides] > upper, 1.0, -1.0)
-            self.slide_dir[i] = law_dir * self.lean
+            self.state.slide_dir[i] = law_dir * self.lean
             f_x, f_y = fx[slides], fy[slides]
             self._transition(i, s[slides], SLIDING, FRICTION_LIMIT, x[slides], y[slides], f_x, f_y, f_x, f_y)
         if (~holds).any():
             lost = sel[~holds]
-            self.embedded[lost] = self.rest_y[lost] - self.height(self.rest_x[lost], s[~holds]) <= 0
+            self.state.embedded[lost] = self.rest_y[lost] - self.frame.height(self.rest_x[lost], s[~holds]) <= 0
             self._swung_back(lost, s[~holds])
 
     # buckling ----------------------------------------------------------------
@@ -764,23 +827,23 @@ class Simulator:
         b = self.effects.buckling
         if not b.enabled or sel.size == 0:
             return
-        x1, y1 = self.pinned_tip(u1, s1)
+        x1, y1 = self.frame.pinned_tip(u1, s1)
         e1 = b.excess(self.fibres.length(x1, y1, sel), sel)
         now = e1 < 0
-        changed = np.flatnonzero(now != self.buckled[sel])
+        changed = np.flatnonzero(now != self.state.buckled[sel])
         if changed.size == 0:
             return
         c = sel[changed]
-        x0, y0 = self.pinned_tip(u0[changed], s0[changed])
+        x0, y0 = self.frame.pinned_tip(u0[changed], s0[changed])
         e0 = b.excess(self.fibres.length(x0, y0, c), c)
         w = np.clip(e0 / np.where(e0 != e1[changed], e0 - e1[changed], 1.0), 0.0, 1.0)
         s = s0[changed] + w * (s1[changed] - s0[changed])
         u = u0[changed] + w * (u1[changed] - u0[changed])
-        x, y = self.pinned_tip(u, s)
+        x, y = self.frame.pinned_tip(u, s)
         fx, fy = self.fibres.tip_force(x, y, c)
         cause = np.where(now[changed], BUCKLING_ONSET, BUCKLING_RELEASE)
         self._mark(c, s, cause, x, y, fx, fy)
-        self.buckled[c] = now[changed]
+        self.state.buckled[c] = now[changed]
 
     # side contact (mode 4) -----------------------------------------------------
 
@@ -792,22 +855,23 @@ class Simulator:
             return out
         theta0 = self.fibres.rest_angle[sel]
         x0 = self.rest_x[sel]
-        tip_gap = self.rest_y[sel] - self.height(x0, sb)
-        maybe = np.flatnonzero(side.candidates(theta0, tip_gap, self.world_angle(x0, sb)) & ~self.embedded[sel])
+        tip_gap = self.rest_y[sel] - self.frame.height(x0, sb)
+        touching = side.candidates(theta0, tip_gap, self.frame.world_angle(x0, sb))
+        maybe = np.flatnonzero(touching & ~self.state.embedded[sel])
         if maybe.size == 0:
             return out
         c = sel[maybe]
-        gap_end, _ = side.clearance(theta0[maybe], self.fibres.rest_length[c], sb, c, self.height)
+        gap_end, _ = side.clearance(theta0[maybe], self.fibres.rest_length[c], sb, c, self.frame.height)
         hit = np.flatnonzero(gap_end <= 0)
         if hit.size == 0:
             return out
         i = c[hit]
         t0 = t[i]
-        g0, _ = side.clearance(self.fibres.rest_angle[i], self.fibres.rest_length[i], t0, i, self.height)
+        g0, _ = side.clearance(self.fibres.rest_angle[i], self.fibres.rest_length[i], t0, i, self.frame.height)
         start_inside = g0 <= 0
         _, hi, _, _ = bracketed_root(
             lambda s, j: side.clearance(
-                self.fibres.rest_angle[i[j]], self.fibres.rest_length[i[j]], s, i[j], self.height
+                self.fibres.rest_angle[i[j]], self.fibres.rest_length[i[j]], s, i[j], self.frame.height
             )[0],
             t0,
             np.full(i.size, sb),
@@ -823,13 +887,13 @@ class Simulator:
         side = self.effects.side
         if not side.enabled or sel.size == 0:
             return sel[:0]
-        x, y = self.pinned_tip(self.u[sel], sb)
+        x, y = self.frame.pinned_tip(self.state.u[sel], sb)
         length, theta = self.fibres.length(x, y, sel), self.fibres.angle(x, y, sel)
-        maybe = np.flatnonzero(side.candidates(theta, np.zeros(sel.size), self.world_angle(x, sb)))
+        maybe = np.flatnonzero(side.candidates(theta, np.zeros(sel.size), self.frame.world_angle(x, sb)))
         if maybe.size == 0:
             return sel[:0]
         c = sel[maybe]
-        gap, _ = side.clearance(theta[maybe], length[maybe], sb, c, self.height)
+        gap, _ = side.clearance(theta[maybe], length[maybe], sb, c, self.frame.height)
         hit = np.flatnonzero(gap < 0)
         if hit.size == 0:
             return sel[:0]
@@ -844,8 +908,8 @@ class Simulator:
         """Shafts of free, detaching (``pre`` None) or held fibres (``pre``: their tip's (x, y, f_x, f_y))
         touch the surface at ``s``: side contact (mode 4), or tip contact if the tip is the point of contact."""
         side = self.effects.side
-        theta, r_c, free = side.solve_angle(theta_from, self.away[sel], s, sel, self.height)
-        self.theta[sel], self.r_contact[sel] = theta, r_c
+        theta, r_c, free = side.solve_angle(theta_from, self.state.away[sel], s, sel, self.frame.height)
+        self.state.theta[sel], self.state.r_contact[sel] = theta, r_c
         tip = (r_c >= self.fibres.rest_length[sel]) & ~free
         if tip.any():  # turned clear, the shaft rests on its tip: tip contact after all
             self._side_to_tip(sel[tip], s[tip])
@@ -865,21 +929,22 @@ class Simulator:
 
     def _side(self, sel: NDArray, t: NDArray, sb: float) -> NDArray:
         side = self.effects.side
-        theta, r_c, free = side.solve_angle(self.theta[sel], self.away[sel], np.full(sel.size, sb), sel, self.height)
+        st = self.state
+        theta, r_c, free = side.solve_angle(st.theta[sel], st.away[sel], np.full(sel.size, sb), sel, self.frame.height)
         fx0, fy0 = self._side_force(sel, t[sel])
         out = []
         left = np.flatnonzero(free)
         if left.size:
             i = sel[left]
-            self.theta[i] = self.fibres.rest_angle[i]
-            x = self.fibres.root_x[i] - self.r_contact[i] * np.cos(self.theta[i])
-            y = self.fibres.root_y[i] - self.r_contact[i] * np.sin(self.theta[i])
+            self.state.theta[i] = self.fibres.rest_angle[i]
+            x = self.fibres.root_x[i] - self.state.r_contact[i] * np.cos(self.state.theta[i])
+            y = self.fibres.root_y[i] - self.state.r_contact[i] * np.sin(self.state.theta[i])
             self._transition(i, sb, NONE, SURFACE_LEFT, x, y, fx0[left], fy0[left], 0.0, 0.0)
-            self.embedded[i] = self.rest_y[i] - self.height(self.rest_x[i], sb) <= 0
+            self.state.embedded[i] = self.rest_y[i] - self.frame.height(self.rest_x[i], sb) <= 0
             t[i] = sb
         stays = np.flatnonzero(~free)
-        self.theta[sel[stays]] = theta[stays]
-        self.r_contact[sel[stays]] = r_c[stays]
+        self.state.theta[sel[stays]] = theta[stays]
+        self.state.r_contact[sel[stays]] = r_c[stays]
         # the point of contact has reached the tip: tip contact
         at_tip = stays[r_c[stays] >= self.fibres.rest_length[sel[stays]]]
         if at_tip.size:
@@ -889,15 +954,15 @@ class Simulator:
 
     def _side_to_tip(self, sel, s) -> NDArray:
         """Shafts whose lowest point against the surface is the tip: held there (mode 1)."""
-        th = self.theta[sel]
+        th = self.state.theta[sel]
         x = self.fibres.root_x[sel] - self.fibres.rest_length[sel] * np.cos(th)
         fxs, fys = np.zeros(sel.size), np.zeros(sel.size)
-        was_side = self.mode[sel] == SIDE
+        was_side = self.state.mode[sel] == SIDE
         if was_side.any():  # the force the shaft carried until now
             fxs[was_side], fys[was_side] = self._side_force(sel[was_side], s[was_side])
-        ox, _ = self.offset(s)
-        self.u[sel] = x - ox
-        xx, yy, fx, fy, *_ = self.held(self.u[sel], s, sel)
+        ox, _ = self.frame.offset(s)
+        self.state.u[sel] = x - ox
+        xx, yy, fx, fy, *_ = self.held(self.state.u[sel], s, sel)
         self._transition(sel, s, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
         return sel
 
@@ -930,7 +995,7 @@ class Simulator:
         valid = np.isfinite(ks)
         ki = np.where(valid, ks, 0).astype(np.int64)
         r, c = np.nonzero(valid)
-        gap, _ = side.clearance(th[r, ki[r, c]], length[r], s[r], sel[r], self.height)
+        gap, _ = side.clearance(th[r, ki[r, c]], length[r], s[r], sel[r], self.frame.height)
         touching = np.zeros(ks.shape, dtype=bool)
         touching[r, c] = gap < 0
         hit = touching.any(axis=1)
