@@ -936,15 +936,15 @@ class Simulator:
         left = np.flatnonzero(free)
         if left.size:
             i = sel[left]
-            self.state.theta[i] = self.fibres.rest_angle[i]
-            x = self.fibres.root_x[i] - self.state.r_contact[i] * np.cos(self.state.theta[i])
-            y = self.fibres.root_y[i] - self.state.r_contact[i] * np.sin(self.state.theta[i])
+            st.theta[i] = self.fibres.rest_angle[i]
+            x = self.fibres.root_x[i] - st.r_contact[i] * np.cos(st.theta[i])
+            y = self.fibres.root_y[i] - st.r_contact[i] * np.sin(st.theta[i])
             self._transition(i, sb, NONE, SURFACE_LEFT, x, y, fx0[left], fy0[left], 0.0, 0.0)
-            self.state.embedded[i] = self.rest_y[i] - self.frame.height(self.rest_x[i], sb) <= 0
+            st.embedded[i] = self.rest_y[i] - self.frame.height(self.rest_x[i], sb) <= 0
             t[i] = sb
         stays = np.flatnonzero(~free)
-        self.state.theta[sel[stays]] = theta[stays]
-        self.state.r_contact[sel[stays]] = r_c[stays]
+        st.theta[sel[stays]] = theta[stays]
+        st.r_contact[sel[stays]] = r_c[stays]
         # the point of contact has reached the tip: tip contact
         at_tip = stays[r_c[stays] >= self.fibres.rest_length[sel[stays]]]
         if at_tip.size:
