@@ -183,7 +183,7 @@ def step_segment(positions, ox, oy, k):
 
 @_jit
 def segment(positions, ox, oy, ka, kb):
-    """The path between samples ka and kb as its chord (Simulator._enter_step)."""
+    """The path between samples ka and kb as its chord (the numpy engine's StepFrame.chord)."""
     sa, sb = positions[ka], positions[kb]
     width = sb - sa if sb > sa else 1.0
     return (sa, ox[ka], oy[ka], (ox[kb] - ox[ka]) / width, (oy[kb] - oy[ka]) / width)
