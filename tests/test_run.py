@@ -212,7 +212,6 @@ def test_replay_refuses_a_broken_log(jkr_run):
 
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
 def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, monkeypatch, tmp_path, capsys):
-    from fibrillar import fibre as fibre_module
     from fibrillar.fibre import PseudoRigidFibre
 
     if engine == "numpy":
@@ -224,19 +223,17 @@ def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, mon
 
         monkeypatch.setattr(PseudoRigidFibre, "tip_force", poisoned)
     else:
-        import numba
+        from fibrillar.kernels import K_A
 
-        real_state = fibre_module._pseudo_rigid_tip_state
         real_kernel = PseudoRigidFibre.kernel
 
-        @numba.njit
-        def poisoned_state(p, i, tip_x, tip_y):
-            fx, fy, theta, length = real_state(p, i, tip_x, tip_y)
-            return fx, (np.nan if tip_y > -17.5e-6 else fy), theta, length  # once pressed 1 um in
+        def poisoned(self):  # the same compiled kernels (no new compilation), an axial stiffness of NaN
+            kernel = real_kernel(self)
+            params = kernel.params.copy()
+            params[:, K_A] = np.nan
+            return kernel._replace(params=params)
 
-        monkeypatch.setattr(
-            PseudoRigidFibre, "kernel", lambda self: real_kernel(self)._replace(tip_state=poisoned_state)
-        )
+        monkeypatch.setattr(PseudoRigidFibre, "kernel", poisoned)
     shape = {"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}
     sc = scene(count=1, array=shape, numerics={"engine": engine})
     with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match=r"step \d+ .*fibre \d+ in mode 1"):
