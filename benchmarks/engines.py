@@ -7,7 +7,7 @@ Prints Markdown tables for docs/performance.md. Times are warm (each engine
 has run the scene once before it is timed, so compilation is not counted),
 in one process, of ``simulate`` with the scene's events kept; the best of
 ``--repeat`` runs. Peak memory is the resident set of a fresh process that
-runs one scene (``resource.getrusage``), so it includes Python, numpy and numba.
+runs one scene (``VmHWM``), so it includes Python, numpy and numba.
 """
 
 from __future__ import annotations
@@ -93,13 +93,15 @@ def scaling(quick: bool, repeat: int) -> None:
 
 
 _CHILD = """
-import json, resource, sys, tomllib
+import json, sys
 from fibrillar.scenefile import scene_from_dict
 from fibrillar.simulator import simulate
 data = json.loads(sys.argv[1])
 summary = simulate(scene_from_dict(data)).summary
-print(json.dumps({"rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-                  "events": sum(summary["transitions"].values())}))
+# VmHWM, the peak resident set of this process's memory (getrusage's maxrss survives exec on Linux,
+# so it would report the parent's peak)
+peak = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM:"))
+print(json.dumps({"rss_mb": peak / 1024, "events": sum(summary["transitions"].values())}))
 """
 
 
@@ -122,13 +124,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the slow numpy runs of the spatula scenes")
     parser.add_argument("--repeat", type=int, default=3, help="runs per case (the best is shown)")
+    parser.add_argument("--memory-only", action="store_true", help="only the peak-memory table")
     args = parser.parse_args()
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
         f"{platform.machine()}, {platform.processor() or 'cpu'}"
     )
-    speed(args.quick, args.repeat)
-    scaling(args.quick, args.repeat)
+    if not args.memory_only:
+        speed(args.quick, args.repeat)
+        scaling(args.quick, args.repeat)
     if not args.quick:
         memory()
 
