@@ -5,10 +5,10 @@ one fibre at a time, with the same root finding and tolerances. Both must
 give the same transitions by kind (at most 1 in 10 000 events may differ) and
 the same summary values. Each event is located to the engines' tolerance (a
 force within 1e-13 N of the boundary, a position within 1e-6 of a step), and
-the two engines' roots part in their last iterations where numpy's and the C
-library's atan2 differ by an ulp; the integrated values (drag means) then
-agree to ~1e-8 and the located peaks (maximum adhesion, and the shear and
-angle there) to the location tolerance (``docs/performance.md``, "Agreement").
+the two engines' roots can part in their last iterations where numpy's and the
+C library's atan2 differ by an ulp; the integrated values (drag means) agree to
+~1e-8 and the located peaks (maximum adhesion, and the shear and angle there)
+to better than 1e-6 (``docs/performance.md``, "Agreement of the engines").
 """
 
 from __future__ import annotations
@@ -29,9 +29,9 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 #: relative agreement of the integrated summary values (drag means)
 INTEGRATED = 1e-6
-#: relative agreement of the located peaks, per fibre's share of the peak: each of the N fibres at the
-#: peak carries its event location's error (the force tolerance, scaled by the fibre's stiffness)
-PEAK = 2e-4
+#: relative agreement of the located peaks (maximum adhesion, the shear there, the largest shear): the
+#: issue's 1e-6; measured 7.6e-7 on the Kendall sphere at 40 fibres, 1e-13 on the Kendall sinusoid
+PEAK = 1e-6
 #: absolute floor of the force comparisons, N (the event force tolerance times a few fibres)
 FORCE_FLOOR = 1e-12
 
