@@ -113,3 +113,33 @@ def test_a_slide_ends_where_its_normal_force_reaches_the_floor():
         }
     )
     assert_within_bound(scene)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known defect, cause not yet found: a tip put down by side contact (4 -> 1 at a step's end) "
+    "slides, and detaches in the next step with a recorded force of (433, 228) nN, far beyond what one "
+    "tip can hold (a far root of the slide, or of the detachment's search in s?); both engines agree",
+)
+def test_a_slide_from_side_contact_stays_within_the_bound():
+    """Found by the fresh-random property (``-m slow``): one JKR tip, theta0 = 30 deg, on a sinusoid
+    with A = 0.5 um, lambda = 2 um (38 deg at its steepest, well below atan(1/mu) = 79 deg), 80 nm
+    steps, reports 228 nN of tension at step 116, ten times the 22.8 nN one tip can carry."""
+    scene = scene_from_dict(
+        {
+            "seed": 0,
+            "array": {"count": 1, "length_spread": 0.0, "angle_deg": 30.0, "angle_spread_deg": 0.0},
+            "tip": {"law": "jkr"},
+            "surface": {"kind": "sinusoid", "amplitude": 5e-7, "wavelength": 2e-6},
+            "path": {
+                "indentation": 5e-7,
+                "load_distance": 8e-6,
+                "approach_angle_deg": 60.0,
+                "drag_distance": 1e-6,
+                "unload_distance": 6e-6,
+                "direction": "with_grain",
+            },
+            "numerics": {"step": 8e-8},
+        }
+    )
+    assert_within_bound(scene)
