@@ -117,9 +117,10 @@ def test_a_slide_ends_where_its_normal_force_reaches_the_floor():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known defect, cause not yet found: a tip put down by side contact (4 -> 1 at a step's end) "
-    "slides, and detaches in the next step with a recorded force of (433, 228) nN, far beyond what one "
-    "tip can hold (a far root of the slide, or of the detachment's search in s?); both engines agree",
+    reason="known defect, open: slide_end watches the floor along u at the slide's target s, through "
+    "states the tip never passes (at s = target the unslid tip is 78 nm behind, its shear 540 nN past "
+    "the limit); the floor is met there, 36 nm along, at F = (434, 228) nN, and the detachment search "
+    "in s lands on that jump of v. The floor must be followed along the quasi-static path u*(s) instead",
 )
 def test_a_slide_from_side_contact_stays_within_the_bound():
     """Found by the fresh-random property (``-m slow``): one JKR tip, theta0 = 30 deg, on a sinusoid
