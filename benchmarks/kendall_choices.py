@@ -2,7 +2,7 @@
 
     python benchmarks/kendall_choices.py          # 40 fibres of examples/fig5-kendall.toml, ~2 min
 
-The peel angle read from the force or from the shaft (model-notes 3.4), and the shear limits of a
+The peel angle read from the force or from the shaft (docs/model.md §4, Kendall), and the shear limits of a
 compressed spatula (the paper gives none): the peak compression while loading, the maximum
 adhesion and the drag means, for each of the four combinations.
 """

@@ -105,7 +105,7 @@ class TestForceIsMinusGradEnergy:
         assert abs(fy[0] + gy[0]) <= 2e-5 * scale + 1e-13
 
     def test_torsional_sign_presses_back(self):
-        """A fibre bent flatter than its rest angle by a surface pushing up presses back down (model-notes 3.1)."""
+        """A fibre bent flatter than its rest angle by a surface pushing up presses back down (docs/model.md §2)."""
         f = one_fibre(buckling=False)
         theta = math.radians(45.0)  # flatter than 51 deg, at rest length: pure torsion
         fx, fy = f.tip_force([-L0 * math.cos(theta)], [-L0 * math.sin(theta)])

@@ -152,7 +152,7 @@ class TestShaftReading:
     def test_documented_jump(self):
         alpha = math.radians(51)
         f_shaft = float(peel(alpha))
-        t = 100e-9  # a bent, compressed fibre carrying 100 nN of shear (model-notes 3.4)
+        t = 100e-9  # a bent, compressed fibre carrying 100 nN of shear (docs/model.md §4, Kendall)
         assert self.LAW.classify(+1e-12, t, alpha) == Contact.HOLD
         assert self.LAW.classify(-1e-12, t, alpha) == Contact.DETACH
         b = self.LAW.boundary(peel_angle=alpha, max_compression=100e-9, points=4000)

@@ -567,7 +567,7 @@ SINGLE_ON_FLAT = dict(
 
 
 def test_spatula_array_dragged_with_the_grain_pulls():
-    # Frictional adhesion (model-notes 4, Fig. 5, 7 at 51 deg): dragged with the
+    # Frictional adhesion (Autumn et al. 2006; the paper's Figs. 5 and 7 at 51 deg): dragged with the
     # grain, attached spatulas are pulled from under their roots, the fibres
     # flatten, the peel angle falls and the tips carry tension: the mean normal
     # force over the drag is tensile (< 0).
@@ -770,7 +770,7 @@ def test_replaying_the_event_log_gives_the_final_modes(name):
 )
 def test_no_step_runs_out_of_its_event_budget(case):
     # A tip crosses its envelope a finite number of times per step (a few
-    # stick-slip cycles of a spatula, model-notes 2); hundreds of events for one
+    # stick-slip cycles of a spatula, docs/model.md §9.2); hundreds of events for one
     # fibre in one step are a slide/hold chatter at one path position, not
     # physics. The simulator reports both kinds of give-up in its diagnostics.
     if case == "jkr seeded":

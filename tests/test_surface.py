@@ -31,7 +31,7 @@ def test_sphere_height_exact(x):
 
 
 def test_sphere_sag_over_the_array():
-    """The sag across a 750 um array is x^2/2R ~ 3.5 um (model-notes 3.6)."""
+    """The sag across a 750 um array is x^2/2R ~ 3.5 um (docs/model.md §6)."""
     assert float(SPHERE.height(375e-6)) == approx(-(375e-6**2) / 0.04, rel=1e-3)
 
 

@@ -78,7 +78,7 @@ def test_array_tension_never_exceeds_n_tips_at_their_strongest_random(scene):
 
 
 def test_the_bounds_are_the_closed_forms():
-    """F_max and the JKR corner from Table 1 (model-notes: 154.9 nN; 21.2 and 8.48 nN)."""
+    """F_max and the JKR corner from Table 1 (154.9 nN; 21.2 and 8.48 nN)."""
     kendall = assemble(scene_from_dict({"tip": {"law": "kendall"}, "array": {"count": 1}}))
     w, b, d, e = 0.03, 200e-9, 10e-9, 1e9
     assert kendall.law.f_max == pytest.approx(math.sqrt(2 * w * b**2 * d * e), rel=1e-12)

@@ -15,7 +15,7 @@ is ``-grad_tip U``::
     f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta)
     F_A = dU_a/dL,   F_tor = K_t (theta - theta0) / L
 
-This is eq. 2.3 with the torsional sign corrected (model-notes 3.1): y points
+This is eq. 2.3 with the torsional sign corrected (docs/model.md §2): y points
 from the surface towards the backing, so ``f_y > 0`` pulls the surface
 (tension) and ``f_y < 0`` presses it.
 
@@ -255,7 +255,7 @@ class PseudoRigidFibre(Fibre):
         return self._turn(c, s, idx)
 
     def angle(self, tip_x, tip_y, idx=slice(None)) -> NDArray:
-        """theta_current, rad (section 2, with atan2: model-notes 3.1)."""
+        """theta_current, rad (section 2, with atan2: docs/model.md §2)."""
         return self.rest_angle[idx] + self.rotation(tip_x, tip_y, idx)
 
     def length(self, tip_x, tip_y, idx=slice(None)) -> NDArray:
@@ -354,7 +354,7 @@ def _pseudo_rigid_tip_state(p, i, tip_x, tip_y):
     """(f_x, f_y, theta_current, L_current) of fibre i, as PseudoRigidFibre.tip_state and .length compute them.
 
     f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta), F_tor = K_t (theta - theta0) / L
-    (eq. 2.3, sign corrected: model-notes 3.1); F_A = K_a (L - L0) (eq. 2.2), capped at -F_E (section 5).
+    (eq. 2.3, sign corrected: docs/model.md §2); F_A = K_a (L - L0) (eq. 2.2), capped at -F_E (section 5).
     A tip on its root divides by zero (ZeroDivisionError), where the numpy method raises ValueError.
     """
     dx = p[i, ROOT_X] - tip_x
@@ -363,7 +363,7 @@ def _pseudo_rigid_tip_state(p, i, tip_x, tip_y):
     c = dx / length
     s = dy / length
     c0, s0 = p[i, _COS0], p[i, _SIN0]
-    turn = math.atan2(s * c0 - c * s0, c * c0 + s * s0)  # theta - theta0 in the rest frame (model-notes 3.1)
+    turn = math.atan2(s * c0 - c * s0, c * c0 + s * s0)  # theta - theta0 in the rest frame (docs/model.md §2)
     f_axial = max(p[i, K_A] * (length - p[i, REST_LENGTH]), -p[i, _EULER_LOAD])  # max(x, -inf) = x: no buckling
     f_tor = p[i, K_T] * turn / length
     return f_axial * c - f_tor * s, f_axial * s + f_tor * c, p[i, REST_ANGLE] + turn, length

@@ -13,7 +13,7 @@
   force, ``n -> n + sgn(F_t)`` (section 5; the paper's ``n - sgn(F_x)`` is
   the same move in its sign convention), until the law says hold or detach.
   That can oscillate between two indices that are both outside the envelope
-  (model-notes 2): after :data:`MAX_SLIDE_MOVES` moves, or when the tip comes
+  (docs/model.md §9.13): after :data:`MAX_SLIDE_MOVES` moves, or when the tip comes
   back to an index it left in the same step, the slide stops there, and
   ``summary["diagnostics"]["paper_oscillations"]`` counts how often;
 * swing-back (eq. 5.2) is sampled so that the tip moves about e between

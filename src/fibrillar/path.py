@@ -191,7 +191,7 @@ class LoadDragPull(LoadPath):
     def __init__(self, params: LoadDragPullParams, reference_x: float, reference_y: float, lean_cos: float) -> None:
         super().__init__(params, reference_x, reference_y)
         p = params
-        # with the grain = towards the side the tips lean to (model-notes 3.7)
+        # with the grain = towards the side the tips lean to (docs/model.md §6)
         with_grain = -1.0 if lean_cos >= 0 else 1.0
         self.drag_sign = with_grain if p.direction == "with_grain" else -with_grain
         a, b = math.radians(p.approach_angle_deg), math.radians(p.unload_angle_deg)

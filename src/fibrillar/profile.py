@@ -7,7 +7,7 @@ extreme values and its integral over the step follow exactly from the
 fibres' forces at the step's ends and just before and after each event
 (``docs/model.md``, "Peaks and means"). That is what makes the trace's
 ``peak_tension_in_step`` and the phase means independent of where the
-samples fall (model-notes 2).
+samples fall (docs/model.md §9.2).
 
 Forces are complex numbers here, ``f_x + 1j f_y``: both components are
 accumulated in one pass.

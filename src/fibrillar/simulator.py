@@ -3,7 +3,7 @@
 The surface moves along the load path; the array is fixed. Every fibre is in
 one of the five modes of :class:`fibrillar.modes.Mode`. The path is sampled
 every ``[numerics] step``, but the step is only the sampling interval: each
-fibre is advanced from event to event through it (model-notes 2),
+fibre is advanced from event to event through it (docs/model.md §9.2),
 
 * a free fibre (mode 0) until its rest tip or its shaft meets the surface;
 * a held tip (mode 1) until its force leaves the tip law's hold region; the

@@ -313,7 +313,7 @@ class SinusoidParams(KindParams):
 
 
 class Sinusoid(Surface):
-    """``h = (A/2) sin(2 pi x / lambda + phase)``, A peak to peak (section 7; model-notes 3.8)."""
+    """``h = (A/2) sin(2 pi x / lambda + phase)``, A peak to peak (section 7; docs/model.md §5)."""
 
     name = "sinusoid"
     Params = SinusoidParams

@@ -244,7 +244,7 @@ def tip_at(FP, SP, S, C, seg, i, u, s):
 
 @_inline
 def held(FP, SP, S, C, seg, i, u, s):
-    """(x, y, f_x, f_y, normal, tangential, peel angle) of a tip held at u at s (the fields of the numpy engine's Held)."""
+    """(x, y, f_x, f_y, normal, tangential, peel angle) of a tip held at u at s (the numpy engine's Held)."""
     x, y, fx, fy, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     return x, y, fx, fy, n, t, peel
 

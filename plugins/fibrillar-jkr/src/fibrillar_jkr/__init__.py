@@ -8,7 +8,7 @@ area gives the friction limit (Schubert et al. 2008; eq. 4.2)::
     F_n   >= -F_JKR,              F_JKR = 3/2 pi R_t W     (pull-off, JKR 1971)
 
 with ``F_n`` compressive-positive. Only these linearised limits are used, so
-neither the Poisson ratio nor the tip modulus enters (model-notes 3.3). A tip
+neither the Poisson ratio nor the tip modulus enters (docs/model.md §4, JKR). A tip
 whose force leaves the region slides if ``F_n >= -F_JKR`` and detaches
 otherwise.
 """

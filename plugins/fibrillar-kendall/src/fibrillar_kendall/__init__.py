@@ -6,7 +6,7 @@ thickness d and modulus E, with adhesion energy W, at peel angle alpha (eq. 4.3)
     F(alpha) = b d E (cos a - 1 + sqrt((1 - cos a)^2 + 2W/(dE)))
 
 Near alpha = 180 deg that form subtracts nearly equal numbers. Multiplying by
-the conjugate gives the exact, stable form used here (model-notes 3.4)::
+the conjugate gives the exact, stable form used here (docs/model.md §4, Kendall)::
 
     F(alpha) = 2 W b / (c + sqrt(c^2 + 2W/(dE))),   c = 1 - cos a = 2 sin^2(a/2)
 
@@ -19,7 +19,7 @@ Modelling choices (``docs/model.md``):
   bending stiffness aligns with the force that pulls it, and the envelope is
   then the closed curve (F sin a, F cos a) of Fig. 3, continuous at F_n = 0.
   ``peel_angle = "shaft"`` is the paper's literal reading, alpha = theta_current
-  - theta_local; its envelope jumps at F_n = 0 (model-notes 3.4).
+  - theta_local; its envelope jumps at F_n = 0 (docs/model.md §4, Kendall).
   The two agree for a stretched fibre with no torsional force.
 * **Compression.** The paper says only that a compressed spatula slides.
   With ``compression_shear = "peel"`` (default) a compressed tip holds while
@@ -220,7 +220,7 @@ def _kendall_peel_force(p, alpha):
 
 @njit(cache=True)
 def _kendall_shear_limits(p, normal, peel_angle):
-    """-(F_rev + mu_c max(F_n, 0)), F_max + mu_c max(F_n, 0): the compressive limits (model-notes 3.4)."""
+    """-(F_rev + mu_c max(F_n, 0)), F_max + mu_c max(F_n, 0): the compressive limits (docs/model.md §4, Kendall)."""
     compression = max(normal, 0.0)
     return -(p[_REVERSE] + p[_MU_C] * compression), p[_F_MAX] + p[_MU_C] * compression
 
