@@ -309,8 +309,6 @@ class Scene(FrozenModel):
 def has_kernel(cls: type, scene: Scene, table: str) -> bool:
     """True if the law or surface ``cls``, configured by the scene's ``table``, provides a compiled
     kernel (``kernel()`` returns one; see fibrillar.kernels)."""
-    if sum("kernel" in vars(k) for k in cls.__mro__) < 2:  # the base's default: None
-        return False
     params = getattr(scene, table)
     part = cls(params, scene.fibre) if table == "tip" else cls(params)
     return part.kernel() is not None

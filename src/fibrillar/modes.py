@@ -36,3 +36,20 @@ class Cause(IntEnum):
 
 #: causes that change no mode
 MARKERS = frozenset({Cause.BUCKLING_ONSET, Cause.BUCKLING_RELEASE, Cause.STEP_LIMIT})
+
+
+# plain ints for the hot loops and compiled code (an IntEnum attribute costs more than the arithmetic there)
+NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
+(
+    TIP_TOUCHED,
+    FRICTION_LIMIT,
+    ADHESION_LIMIT,
+    SHAFT_TOUCHED,
+    REENGAGED,
+    SURFACE_LEFT,
+    LIMIT_HOLDS,
+    SWUNG_BACK,
+    BUCKLING_ONSET,
+    BUCKLING_RELEASE,
+    STEP_LIMIT,
+) = (int(c) for c in Cause)

@@ -27,13 +27,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .modes import Cause, Mode
+from .modes import NONE, SIDE, SLIDING, STABLE, Cause
 from .simulator import Simulator
 
 #: sliding moves one tip may make in one step before the paper's scheme gives up (bounded, reported)
 MAX_SLIDE_MOVES = 20_000
-
-NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
 
 
 class PaperScheme(Simulator):

@@ -40,7 +40,25 @@ from .engine.hooks import make_hooks, with_event_log
 from .engine.view import as_view, wants_view
 from .events import EVENT_DTYPE, tally
 from .laws import local_components
-from .modes import Cause, Mode
+from .modes import (
+    ADHESION_LIMIT,
+    BUCKLING_ONSET,
+    BUCKLING_RELEASE,
+    DETACHING,
+    FRICTION_LIMIT,
+    LIMIT_HOLDS,
+    NONE,
+    REENGAGED,
+    SHAFT_TOUCHED,
+    SIDE,
+    SLIDING,
+    STABLE,
+    STEP_LIMIT,
+    SURFACE_LEFT,
+    SWUNG_BACK,
+    TIP_TOUCHED,
+    Mode,
+)
 from .profile import step_profile
 from .solve import bracketed_root, expand_bracket
 
@@ -53,21 +71,6 @@ if TYPE_CHECKING:
     from .result import Result
     from .surface import Surface
 
-# plain ints in the hot loops (an IntEnum attribute lookup costs more than the arithmetic)
-NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
-(
-    TIP_TOUCHED,
-    FRICTION_LIMIT,
-    ADHESION_LIMIT,
-    SHAFT_TOUCHED,
-    REENGAGED,
-    SURFACE_LEFT,
-    LIMIT_HOLDS,
-    SWUNG_BACK,
-    BUCKLING_ONSET,
-    BUCKLING_RELEASE,
-    STEP_LIMIT,
-) = (int(c) for c in Cause)
 
 #: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
 EVENT_BUDGET = 500

@@ -40,27 +40,29 @@ from fibrillar.engine.unbound import (  # BIND
     k_tip_state,
 )
 from fibrillar.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
+from fibrillar.modes import (  # noqa: F401 (the rules' names for the modes and causes)
+    ADHESION_LIMIT,
+    BUCKLING_ONSET,
+    BUCKLING_RELEASE,
+    DETACHING,
+    FRICTION_LIMIT,
+    LIMIT_HOLDS,
+    NONE,
+    REENGAGED,
+    SHAFT_TOUCHED,
+    SIDE,
+    SLIDING,
+    STABLE,
+    STEP_LIMIT,
+    SURFACE_LEFT,
+    SWUNG_BACK,
+    TIP_TOUCHED,
+)
 
 _jit = numba.njit(cache=True, error_model="numpy")
 #: small helpers, inlined into their callers by numba (no call, no reference counting of the arrays)
 _inline = numba.njit(cache=True, error_model="numpy", inline="always")
 
-
-# modes and causes as plain floats/ints (fibrillar.modes)
-NONE, STABLE, SLIDING, DETACHING, SIDE = 0, 1, 2, 3, 4
-(
-    TIP_TOUCHED,
-    FRICTION_LIMIT,
-    ADHESION_LIMIT,
-    SHAFT_TOUCHED,
-    REENGAGED,
-    SURFACE_LEFT,
-    LIMIT_HOLDS,
-    SWUNG_BACK,
-    BUCKLING_ONSET,
-    BUCKLING_RELEASE,
-    STEP_LIMIT,
-) = range(11)
 
 # -- the state S: one row per fibre -------------------------------------------
 #: columns of the state array: tip position u along the surface (modes 1, 2); shaft angle and contact
@@ -514,19 +516,17 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_inline
-def slide_excess(FP, LP, SP, S, C, seg, i, u, s, law_dir):
-    """How far a tip held at u is past the shear limit it slides against (> 0: past)."""
-    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
-    lower, upper = k_shear_limits(LP, n, peel)
-    return t - upper if law_dir > 0 else lower - t
-
-
-@_inline
 def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """(shear excess past the limit slid against, normal force above the slide floor) of a tip held at u."""
     _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     lower, upper = k_shear_limits(LP, n, peel)
     return (t - upper if law_dir > 0 else lower - t), n - k_slide_floor(LP, peel)
+
+
+@_inline
+def slide_excess(FP, LP, SP, S, C, seg, i, u, s, law_dir):
+    """How far a tip held at u is past the shear limit it slides against (> 0: past)."""
+    return slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir)[0]
 
 
 @_inline

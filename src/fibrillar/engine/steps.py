@@ -244,8 +244,8 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
     f_new = np.empty(n_fibres, dtype=np.complex128)
     n_kept = 0
     for k in range(k0, k1):
+        seg = step_segment(positions, ox, oy, k)
         if k == 0:
-            seg = segment(positions, ox, oy, 0, min(1, positions.size - 1))
             sa = sb = positions[0]
             ev = _grow(ev, cnt[r.N_EV] + n_fibres + 1)
             for i in range(n_fibres):
@@ -254,7 +254,6 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
                     r.attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, r.NONE,
                              r.TIP_TOUCHED)  # fmt: skip
         else:
-            seg = segment(positions, ox, oy, k - 1, k)
             sa, sb = positions[k - 1], positions[k]
             for i in range(n_fibres):
                 if _quiet(FP, SP, S, C, seg, i, sb):
