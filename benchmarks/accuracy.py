@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 
-from fibrillar.config import FibreConfig
-from fibrillar.fibre import PseudoRigidFibre
-from fibrillar.surface import Sinusoid, SinusoidParams
+from fibrillar.physics.fibre import PseudoRigidFibre
+from fibrillar.physics.surface import Sinusoid, SinusoidParams
+from fibrillar.scene.models import FibreConfig
 
 
 def force_vs_energy(samples: int = 2000) -> float:

@@ -16,11 +16,11 @@ import timeit
 
 import numpy as np
 
-from fibrillar.array import build_fibres
-from fibrillar.config import ArrayConfig, FibreConfig
-from fibrillar.laws import local_components
-from fibrillar.plugins import get_registry
-from fibrillar.surface import Sinusoid, SinusoidParams, Sphere, SphereParams
+from fibrillar.physics.array import build_fibres
+from fibrillar.physics.laws import local_components
+from fibrillar.physics.surface import Sinusoid, SinusoidParams, Sphere, SphereParams
+from fibrillar.plugins.registry import get_registry
+from fibrillar.scene.models import ArrayConfig, FibreConfig
 
 
 def best_us(fn, repeat: int) -> float:

@@ -24,8 +24,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import simulate
+from fibrillar.engine.select import simulate
+from fibrillar.scene.files import scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -94,8 +94,8 @@ def scaling(quick: bool, repeat: int) -> None:
 
 _CHILD = """
 import json, sys
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import simulate
+from fibrillar.scene.files import scene_from_dict
+from fibrillar.engine.select import simulate
 data = json.loads(sys.argv[1])
 summary = simulate(scene_from_dict(data)).summary
 # VmHWM, the peak resident set of this process's memory (getrusage's maxrss survives exec on Linux,

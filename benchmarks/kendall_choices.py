@@ -10,8 +10,8 @@ adhesion and the drag means, for each of the four combinations.
 import tomllib
 from pathlib import Path
 
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import simulate
+from fibrillar.engine.select import simulate
+from fibrillar.scene.files import scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 

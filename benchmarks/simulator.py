@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import simulate
+from fibrillar.engine.select import simulate
+from fibrillar.scene.files import scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 

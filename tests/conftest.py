@@ -19,7 +19,7 @@ def _numpy_errors_raise():
 
 @pytest.fixture(scope="session")
 def registry():
-    from fibrillar.plugins import get_registry
+    from fibrillar.plugins.registry import get_registry
 
     return get_registry()
 

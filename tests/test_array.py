@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 
-from fibrillar.array import build_fibres, draw_rest_shape, root_positions
-from fibrillar.config import ArrayConfig, FibreConfig
+from fibrillar.physics.array import build_fibres, draw_rest_shape, root_positions
+from fibrillar.scene.models import ArrayConfig, FibreConfig
 from strategies.approx import approx
 
 

@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibrillar.assembly import assemble
-from fibrillar.fibre import EulerCappedAxial, HookeanAxial
-from fibrillar.path import Phase
-from fibrillar.scenefile import load_scene, parse_scene
+from fibrillar.physics.fibre import EulerCappedAxial, HookeanAxial
+from fibrillar.physics.path import Phase
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import load_scene, parse_scene
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))
 

@@ -7,17 +7,17 @@ import textwrap
 
 import pytest
 
-from fibrillar.assembly import assemble
-from fibrillar.engine import build
-from fibrillar.engine.compiled import kernels_of
-from fibrillar.scenefile import scene_from_dict
+from fibrillar.engine.compiled import build
+from fibrillar.engine.compiled.driver import kernels_of
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import scene_from_dict
 
 RUN = textwrap.dedent(
     """
-    from fibrillar.engine.build import engine_steps, is_cached
-    from fibrillar.engine.compiled import kernels_of
-    from fibrillar.assembly import assemble
-    from fibrillar.scenefile import scene_from_dict
+    from fibrillar.engine.compiled.build import engine_steps, is_cached
+    from fibrillar.engine.compiled.driver import kernels_of
+    from fibrillar.scene.assembly import assemble
+    from fibrillar.scene.files import scene_from_dict
     from fibrillar import simulate
     scene = scene_from_dict({"array": {"count": 2}, "tip": {"law": "jkr"}, "surface": {"kind": "flat"},
                              "path": {"indentation": 1e-6, "load_distance": 4e-6, "drag_distance": 1e-6,
@@ -52,12 +52,15 @@ def test_one_bound_engine_per_combination_of_kernels():
 
 @pytest.mark.parametrize(
     "template, starts",
-    [("rules.py", "from fibrillar.engine.unbound import"), ("steps.py", "from fibrillar.engine import rules as r")],
+    [
+        ("rules.py", "from fibrillar.engine.compiled.unbound import"),
+        ("steps.py", "from fibrillar.engine.compiled import rules as r"),
+    ],
 )
 def test_the_templates_bind_one_import(template, starts):
     text = (build._TEMPLATES / template).read_text()
     bound = build._bind(text, starts, "import bound_here as r")
-    assert bound.count("bound by fibrillar.engine.build") == 1
+    assert bound.count("bound by fibrillar.engine.compiled.build") == 1
     assert starts not in bound
     # the rest of the template is unchanged
     assert len(bound.splitlines()) <= len(text.splitlines())

@@ -114,7 +114,7 @@ def test_envelope_of_a_shaft_reading_scene_uses_its_angle(tmp_path):
 def test_envelope_of_a_law_without_full_defaults(tmp_path, monkeypatch, registry, capsys):
     from pydantic import Field
 
-    from fibrillar.config import KindParams
+    from fibrillar.scene.models import KindParams
 
     class NeedsRadius(KindParams):
         radius: float = Field(description="m")

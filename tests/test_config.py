@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibrillar.assembly import assemble
-from fibrillar.config import CORE_TABLES, PLUGGABLE, NumericsConfig, Scene
-from fibrillar.plugins import get_registry
-from fibrillar.scenefile import SceneError, dump_scene, load_scene, parse_scene
+from fibrillar.plugins.registry import get_registry
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import SceneError, dump_scene, load_scene, parse_scene
+from fibrillar.scene.models import CORE_TABLES, PLUGGABLE, NumericsConfig, Scene
 
 LAWS = ", ".join(sorted(get_registry().laws))  # jkr, kendall and whatever else is installed
 

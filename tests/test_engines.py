@@ -21,8 +21,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from fibrillar import simulate
-from fibrillar.config import Scene
-from fibrillar.scenefile import scene_from_dict
+from fibrillar.scene.files import scene_from_dict
+from fibrillar.scene.models import Scene
 from test_stability import scenes
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -127,9 +127,9 @@ def test_engines_agree_on_random_scenes(scene):
 
 def test_either_engine_run_returns_the_events_it_kept():
     """Simulator(parts).run() once returned no events (only simulate() attached its log)."""
-    from fibrillar.assembly import assemble
-    from fibrillar.engine.compiled import CompiledEngine
-    from fibrillar.simulator import Simulator
+    from fibrillar.engine.compiled.driver import CompiledEngine
+    from fibrillar.engine.numpy_engine import Simulator
+    from fibrillar.scene.assembly import assemble
 
     parts = assemble(example("fig5-jkr.toml", count=5))
     for engine in (Simulator, CompiledEngine):
@@ -143,8 +143,8 @@ def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, 
     import sys
     import textwrap
 
-    from fibrillar.plugins import build_registry
-    from fibrillar.scenefile import SceneError, parse_scene
+    from fibrillar.plugins.registry import build_registry
+    from fibrillar.scene.files import SceneError, parse_scene
 
     info = tmp_path / "fibrillar_fake_nokernel-0.0.1.dist-info"
     info.mkdir()
@@ -173,9 +173,9 @@ def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, 
         registry = build_registry()
         text = '[array]\ncount = 2\n[tip]\nlaw = "nokernel"\n[path]\ndrag_distance = 1e-6\n'
         auto = parse_scene(text, registry=registry)
-        from fibrillar.assembly import assemble
+        from fibrillar.engine.numpy_engine import Simulator
         from fibrillar.engine.select import engine_for
-        from fibrillar.simulator import Simulator
+        from fibrillar.scene.assembly import assemble
 
         assert engine_for(assemble(auto, registry)) is Simulator
         with pytest.raises(SceneError, match=r"numerics\.engine: the tip law 'nokernel' has no compiled kernel"):

@@ -26,8 +26,8 @@ if importlib.util.find_spec("pip") is None:  # the one reason to skip: nothing c
     pytest.skip("pip is not available to this interpreter", allow_module_level=True)
 
 from fibrillar import Contact
-from fibrillar.plugins import build_registry
-from fibrillar.scenefile import SceneError, parse_scene
+from fibrillar.plugins.registry import build_registry
+from fibrillar.scene.files import SceneError, parse_scene
 from strategies.approx import approx
 
 REPO = Path(__file__).resolve().parents[1]

@@ -7,14 +7,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.config import FibreConfig
-from fibrillar.fibre import (
+from fibrillar.physics.fibre import (
     PseudoRigidFibre,
     axial_stiffness,
     euler_buckling_load,
     second_moment_of_area,
     torsional_stiffness,
 )
+from fibrillar.scene.models import FibreConfig
 from strategies import rest_angles, rest_lengths, tip_displacements
 from strategies.approx import approx
 

@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.config import FibreConfig
-from fibrillar.laws import Contact
+from fibrillar.physics.laws import Contact
+from fibrillar.scene.models import FibreConfig
 from fibrillar_jkr import JKR, JKRParams
 from strategies import forces, peel_angles
 from strategies.approx import approx

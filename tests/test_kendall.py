@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from fibrillar.config import FibreConfig
-from fibrillar.laws import Contact
+from fibrillar.physics.laws import Contact
+from fibrillar.scene.models import FibreConfig
 from fibrillar_kendall import Kendall, KendallParams, kendall_peel_force, kendall_peel_force_printed
 from strategies import angles, forces, peel_angles
 from strategies.approx import approx

@@ -1,4 +1,4 @@
-"""The compiled kernels (fibrillar.kernels) compute what the numpy methods compute.
+"""The compiled kernels (fibrillar.physics.kernels) compute what the numpy methods compute.
 
 Each kernel is called at random points and compared with the numpy method of
 the same name, to 1e-12 relative with a 1e-30 absolute floor. Where a kernel
@@ -22,10 +22,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fibrillar import FibreConfig, KindParams, TipContactLaw
-from fibrillar.fibre import PseudoRigidFibre
-from fibrillar.kernels import FIBRE_COLUMNS, K_A, ONSET, FibreKernel, LawKernel, SurfaceKernel
-from fibrillar.laws import Boundary
-from fibrillar.surface import (
+from fibrillar.physics.fibre import PseudoRigidFibre
+from fibrillar.physics.kernels import FIBRE_COLUMNS, K_A, ONSET, FibreKernel, LawKernel, SurfaceKernel
+from fibrillar.physics.laws import Boundary
+from fibrillar.physics.surface import (
     Flat,
     FlatParams,
     SampledSurface,

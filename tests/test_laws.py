@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.laws import Contact, local_components
-from fibrillar.plugins import get_registry
+from fibrillar.physics.laws import Contact, local_components
+from fibrillar.plugins.registry import get_registry
 from strategies import angles, forces, peel_angles
 from strategies.approx import approx
 

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from fibrillar.array import build_fibres
-from fibrillar.config import ArrayConfig, FibreConfig
-from fibrillar.path import LoadDragPull, LoadDragPullParams, Phase, nominal_tip
+from fibrillar.physics.array import build_fibres
+from fibrillar.physics.path import LoadDragPull, LoadDragPullParams, Phase, nominal_tip
+from fibrillar.scene.models import ArrayConfig, FibreConfig
 from strategies.approx import approx
 
 ARRAY = ArrayConfig()

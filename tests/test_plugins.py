@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from fibrillar.plugins import PluginError, build_registry
-from fibrillar.scenefile import SceneError, parse_scene
+from fibrillar.plugins.registry import PluginError, build_registry
+from fibrillar.scene.files import SceneError, parse_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -167,7 +167,7 @@ def test_plugin_returning_something_that_is_not_a_law(plugin_dir):
     )
     registry = build_registry()
     [message] = problems_of(registry, "wrong")
-    assert "is not a subclass of fibrillar.laws.TipContactLaw" in message
+    assert "is not a subclass of fibrillar.physics.laws.TipContactLaw" in message
     assert "notalaw" not in registry.laws
 
 

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.profile import step_profile
+from fibrillar.engine.profile import step_profile
 from strategies.approx import approx
 
 

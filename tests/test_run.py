@@ -10,10 +10,11 @@ import pytest
 
 from fibrillar import Cause, Mode, hookimpl, simulate
 from fibrillar.cli import main
-from fibrillar.events import EVENT_DTYPE, replay
+from fibrillar.engine.events import EVENT_DTYPE, replay
+from fibrillar.engine.numerics import SimulationError
+from fibrillar.engine.numpy_engine import Simulator, StepFrame
 from fibrillar.result import TRACE_COLUMNS
-from fibrillar.scenefile import dump_scene, scene_from_dict
-from fibrillar.simulator import SimulationError, Simulator, StepFrame
+from fibrillar.scene.files import dump_scene, scene_from_dict
 
 #: a short load-drag-pull on a flat: every fibre touches, slides, and is pulled off
 SHORT_PATH = {
@@ -212,7 +213,7 @@ def test_replay_refuses_a_broken_log(jkr_run):
 
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
 def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, monkeypatch, tmp_path, capsys):
-    from fibrillar.fibre import PseudoRigidFibre
+    from fibrillar.physics.fibre import PseudoRigidFibre
 
     if engine == "numpy":
         real = PseudoRigidFibre.tip_force
@@ -223,7 +224,7 @@ def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, mon
 
         monkeypatch.setattr(PseudoRigidFibre, "tip_force", poisoned)
     else:
-        from fibrillar.kernels import K_A
+        from fibrillar.physics.kernels import K_A
 
         real_kernel = PseudoRigidFibre.kernel
 
@@ -269,19 +270,17 @@ def test_paper_scheme_runs_bounded_and_misses_the_peak_between_samples():
 
 def test_paper_scheme_puts_tips_on_the_grid():
     sim_scene = scene(count=3, numerics={"scheme": "paper", "step": 2e-8, "surface_spacing": 5e-9})
-    from fibrillar.assembly import assemble
-    from fibrillar.paper_scheme import PaperScheme
+    from fibrillar.scene.assembly import assemble
 
-    sim = PaperScheme(assemble(sim_scene))
+    sim = Simulator(assemble(sim_scene))
+    grid = sim.scheme.grid
     seen = []
 
     class Check:
         @hookimpl
         def fibrillar_events(self, step, events):
             held = np.flatnonzero((sim.state.mode == 1) | (sim.state.mode == 2))
-            seen.append(
-                np.allclose(sim.state.u[held], sim.grid.x[sim.grid.index_of(sim.state.u[held])], rtol=0, atol=1e-18)
-            )
+            seen.append(np.allclose(sim.state.u[held], grid.x[grid.index_of(sim.state.u[held])], rtol=0, atol=1e-18))
 
     sim.hooks.register(Check())
     sim.run()
@@ -309,8 +308,8 @@ def test_shafts_touch_a_steep_sinusoid(steep_run):
 
 def test_side_contact_pushes_along_the_surface_normal():
     """The force of a shaft in side contact presses into the surface along its normal (9.7)."""
-    from fibrillar.assembly import assemble
-    from fibrillar.laws import local_components
+    from fibrillar.physics.laws import local_components
+    from fibrillar.scene.assembly import assemble
 
     sim = Simulator(assemble(scene(count=8, array={"angle_deg": 35.0}, surface=STEEP, path={"drag_distance": 6e-6})))
     checked = []
@@ -346,7 +345,7 @@ def test_an_installed_plugin_observes_every_run(monkeypatch):
     """A plugin module with an observer hook, loaded like any entry point, is called by every run."""
     import types
 
-    import fibrillar.plugins as plugins
+    import fibrillar.plugins.registry as plugins
 
     module = types.ModuleType("fibrillar_counter")
     module.steps = 0
@@ -366,8 +365,8 @@ def test_an_installed_plugin_observes_every_run(monkeypatch):
 def test_debug_logging_reports_each_event(caplog):
     import logging
 
-    with caplog.at_level(logging.DEBUG, logger="fibrillar.events"):
+    with caplog.at_level(logging.DEBUG, logger="fibrillar.engine.events"):
         result = simulate(scene(count=2))
-    lines = [r.getMessage() for r in caplog.records if r.name == "fibrillar.events"]
+    lines = [r.getMessage() for r in caplog.records if r.name == "fibrillar.engine.events"]
     assert len(lines) == result.events.size
     assert any("tip_touched" in line for line in lines)

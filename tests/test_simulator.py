@@ -36,14 +36,15 @@ import numpy as np
 import pytest
 
 from fibrillar import hookimpl
-from fibrillar import simulator as simulator_module
-from fibrillar.assembly import assemble
-from fibrillar.events import count_kinds, replay
-from fibrillar.modes import MARKERS, Cause, Mode
-from fibrillar.observers import default_observers
-from fibrillar.path import Phase
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import FORCE_TOL, Simulator, simulate
+from fibrillar.engine.events import count_kinds, replay
+from fibrillar.engine.numerics import FORCE_TOL, STICK_TOL
+from fibrillar.engine.numpy_engine import Simulator
+from fibrillar.engine.observers import default_observers
+from fibrillar.engine.select import simulate
+from fibrillar.physics.modes import MARKERS, Cause, Mode
+from fibrillar.physics.path import Phase
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import scene_from_dict
 from fibrillar_jkr import jkr_pull_off_force
 from fibrillar_kendall import kendall_peel_force
 from strategies.approx import approx
@@ -63,7 +64,7 @@ F_EULER = math.pi**2 * 1e9 * (math.pi * (300e-9) ** 4 / 4) / (0.69 * L0) ** 2  #
 #: force tolerance (the sliding hysteresis band delays slides only, never a detachment)
 ENVELOPE_TOL = 10 * FORCE_TOL
 #: a slide that follows a stick waits until the force is STICK_TOL (0.01 nN) past the limit
-SLIDE_TOL = simulator_module.STICK_TOL + ENVELOPE_TOL
+SLIDE_TOL = STICK_TOL + ENVELOPE_TOL
 
 
 def peel_force(alpha):

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.solve import bracketed_root, expand_bracket
+from fibrillar.engine.solve import bracketed_root, expand_bracket
 
 
 def _cubic(roots):

@@ -18,9 +18,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fibrillar import Cause, simulate
-from fibrillar.assembly import assemble
-from fibrillar.events import replay
-from fibrillar.scenefile import SceneError, scene_from_dict
+from fibrillar.engine.events import replay
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import SceneError, scene_from_dict
 
 surfaces = st.one_of(
     st.just({"kind": "flat"}),

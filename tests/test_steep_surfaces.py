@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from fibrillar import Cause
-from fibrillar.assembly import assemble
-from fibrillar.effects import SideContact
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import simulate
+from fibrillar.engine.effects import SideContact
+from fibrillar.engine.select import simulate
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import scene_from_dict
 
 
 def _bump(x, centre, top, width, floor=-30e-6):

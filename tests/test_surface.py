@@ -8,7 +8,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.surface import Flat, FlatParams, Sinusoid, SinusoidParams, Sphere, SphereParams, SurfaceDomainError
+from fibrillar.physics.surface import (
+    Flat,
+    FlatParams,
+    Sinusoid,
+    SinusoidParams,
+    Sphere,
+    SphereParams,
+    SurfaceDomainError,
+)
 from strategies.approx import approx
 
 SPHERE = Sphere(SphereParams())
@@ -126,7 +134,7 @@ def test_domain():
 
 
 def test_sampled_surface_needs_even_spacing():
-    from fibrillar.surface import SampledSurface
+    from fibrillar.physics.surface import SampledSurface
 
     with pytest.raises(ValueError, match="even steps"):
         SampledSurface([0.0, 1.0, 3.0], [0.0, 0.0, 0.0])

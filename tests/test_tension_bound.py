@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from fibrillar.assembly import assemble
-from fibrillar.engine.compiled import CompiledEngine
-from fibrillar.scenefile import scene_from_dict
-from fibrillar.simulator import Simulator
+from fibrillar.engine.compiled.driver import CompiledEngine
+from fibrillar.engine.numpy_engine import Simulator
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import scene_from_dict
 from test_stability import scenes
 
 

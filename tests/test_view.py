@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fibrillar import Mode, hookimpl, simulate
-from fibrillar.scenefile import scene_from_dict
+from fibrillar.scene.files import scene_from_dict
 
 
 class Snapshots:
@@ -51,7 +51,7 @@ def test_the_view_is_the_array_the_trace_sums(engine):
         free = view["mode"] == Mode.NONE
         assert np.all(view["force_x"][free] == 0) and np.all(view["force_y"][free] == 0)
     # held tips sit on the surface: the tip's height is the surface's under it
-    from fibrillar.assembly import assemble
+    from fibrillar.scene.assembly import assemble
 
     parts = assemble(result_scene := scene(engine))
     assert result_scene.numerics.engine == engine

@@ -1,41 +1,68 @@
 """fibrillar: quasi-static simulation of adhesive microfibre arrays on rough surfaces.
 
 Built on the model of Gillies & Fearing (2014), J. R. Soc. Interface 11:20140021.
+
+The names below are the public API, the one plugins import from; the subpackages are laid out as
+the architecture is (``README.md``, "Layout"): ``physics`` (fibres, the array, tip
+laws, surfaces, load paths, modes, kernels), ``scene`` (models, files, assembly), ``plugins`` (hooks,
+kinds, registry, built-ins) and ``engine`` (the numpy and compiled engines, the paper's scheme,
+effects, root finding, step profiles, events, observers).
 """
 
-from .config import ArrayConfig, EffectsConfig, FibreConfig, KindParams, NumericsConfig, Scene
-from .fibre import Fibre, PseudoRigidFibre
-from .hookspecs import hookimpl
-from .laws import Contact, TipContactLaw
-from .modes import Cause, Mode
-from .path import LoadDragPull, LoadPath, Phase
-from .simulator import SimulationError, Simulator, simulate
-from .surface import Flat, Sinusoid, Sphere, Surface
+from fibrillar.engine.numerics import SimulationError
+from fibrillar.engine.numpy_engine import Simulator
+from fibrillar.engine.select import simulate
+from fibrillar.physics.fibre import Fibre, PseudoRigidFibre
+from fibrillar.physics.kernels import FibreKernel, LawKernel, SurfaceKernel, as_params
+from fibrillar.physics.laws import Boundary, Contact, TipContactLaw
+from fibrillar.physics.modes import Cause, Mode
+from fibrillar.physics.path import LoadDragPull, LoadPath, Phase
+from fibrillar.physics.surface import Flat, Sinusoid, Sphere, Surface
+from fibrillar.plugins.hookspecs import hookimpl
+from fibrillar.scene.files import dump_scene, load_scene, scene_from_dict
+from fibrillar.scene.models import (
+    ArrayConfig,
+    EffectsConfig,
+    FibreConfig,
+    KindParams,
+    NumericsConfig,
+    Scene,
+    scene_number,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ArrayConfig",
+    "Boundary",
     "Cause",
-    "Mode",
-    "SimulationError",
-    "Simulator",
-    "simulate",
     "Contact",
     "EffectsConfig",
     "Fibre",
     "FibreConfig",
+    "FibreKernel",
     "Flat",
     "KindParams",
+    "LawKernel",
     "LoadDragPull",
     "LoadPath",
+    "Mode",
     "NumericsConfig",
     "Phase",
     "PseudoRigidFibre",
     "Scene",
+    "SimulationError",
+    "Simulator",
     "Sinusoid",
     "Sphere",
     "Surface",
+    "SurfaceKernel",
     "TipContactLaw",
+    "as_params",
+    "dump_scene",
     "hookimpl",
+    "load_scene",
+    "scene_from_dict",
+    "scene_number",
+    "simulate",
 ]

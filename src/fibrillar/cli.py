@@ -16,9 +16,11 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from . import __version__
-from .plugins import PluginError, get_registry
-from .scenefile import SceneError, dump_scene, load_scene
+from fibrillar import __version__
+from fibrillar.engine.numerics import SimulationError
+from fibrillar.engine.select import simulate
+from fibrillar.plugins.registry import PluginError, get_registry
+from fibrillar.scene.files import SceneError, dump_scene, load_scene
 
 
 def cmd_laws(args: argparse.Namespace) -> int:
@@ -75,7 +77,7 @@ def finite(text: str) -> float:
 
 
 def cmd_envelope(args: argparse.Namespace) -> int:
-    from .figures import envelope_figure, save, supported_formats
+    from fibrillar.figures import envelope_figure, save, supported_formats  # matplotlib: loaded when needed
 
     suffix = args.output.suffix.lower().lstrip(".")
     if suffix not in supported_formats():
@@ -168,8 +170,6 @@ def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .simulator import SimulationError, simulate
-
     scene = load_scene(args.scene)
     if args.output.exists() and not args.output.is_dir():
         raise UsageError(f"cannot write results to {str(args.output)!r}: it exists and is not a folder")

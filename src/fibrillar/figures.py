@@ -9,8 +9,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from fibrillar.physics.path import Phase
+
 if TYPE_CHECKING:
-    from .laws import TipContactLaw
+    from fibrillar.physics.laws import TipContactLaw
 
 NANO = 1e9  # N -> nN for axes
 
@@ -86,8 +88,6 @@ def ldp_figure(result) -> Figure:
     Normal force is plotted compressive > 0, tensile < 0, as in the paper; the
     star is at (shear at maximum adhesion, -maximum adhesion).
     """
-    from .path import Phase
-
     t = result.trace
     summary = result.summary
     micro = 1e6

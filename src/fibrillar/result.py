@@ -23,17 +23,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .events import EVENT_DTYPE, iter_events, kind
-from .modes import Cause
-from .path import Phase
+from fibrillar.engine.events import EVENT_DTYPE, iter_events, kind
+from fibrillar.physics.modes import Cause
+from fibrillar.physics.path import Phase
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from .config import Scene
-    from .events import Event
-    from .path import LoadPath
-    from .profile import StepProfile
+    from fibrillar.engine.events import Event
+    from fibrillar.engine.profile import StepProfile
+    from fibrillar.physics.path import LoadPath
+    from fibrillar.scene.models import Scene
 
 #: trace.csv's columns, in order
 TRACE_COLUMNS = (
@@ -126,35 +126,6 @@ class TraceBuilder:
         return Trace(**{k: v[: self.n] for k, v in self.cols.items()})
 
 
-def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: NDArray) -> Trace:
-    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.steps`), with the
-    same signs and columns as :class:`TraceBuilder` gives."""
-    from .engine import steps as st
-
-    sign = path.drag_direction
-    ox, oy = path.offset(positions)
-    n = len(positions)
-    normal_integral = -out[:, st.O_INT_Y]
-    shear_integral = -sign * out[:, st.O_INT_X]
-    normal_integral[0] = shear_integral[0] = 0.0
-    return Trace(
-        step=np.arange(n, dtype=np.int64),
-        phase=np.asarray(path.phase(positions), dtype=np.int8),
-        path_position=np.asarray(positions, dtype=float),
-        surface_x=np.asarray(ox, dtype=float),
-        surface_y=np.asarray(oy, dtype=float),
-        normal_force=0.0 - out[:, st.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
-        shear_force=0.0 - sign * out[:, st.O_TOTAL_X],
-        peak_tension_in_step=out[:, st.O_PEAK_Y].copy(),
-        shear_at_peak=-sign * out[:, st.O_PEAK_X],
-        max_shear_in_step=out[:, st.O_MAX_SHEAR].copy(),
-        normal_integral=normal_integral,
-        shear_integral=shear_integral,
-        modes=np.asarray(modes, dtype=np.int64),
-        events_in_step=out[:, st.O_EVENTS].astype(np.int64),
-    )
-
-
 def _dtype(name: str):
     return {"step": np.int64, "phase": np.int8, "modes": np.int64, "events_in_step": np.int64}.get(name, float)
 
@@ -214,7 +185,7 @@ class Result:
         return cls(summary, trace, initial_modes=np.asarray(initial_modes), final_modes=np.asarray(final_modes))
 
     def with_log(self, log) -> Result:
-        """This result with the events an :class:`fibrillar.observers.EventLog` kept."""
+        """This result with the events an :class:`fibrillar.engine.observers.EventLog` kept."""
         return dataclasses.replace(self, events=log.rows())
 
     def event_objects(self) -> list[Event]:
@@ -234,7 +205,7 @@ class Result:
         if columnar:
             written["columnar"] = _atomic_npz(directory / "events.npz", self.events)
         if plot:
-            from .figures import ldp_figure, save
+            from fibrillar.figures import ldp_figure, save
 
             written["plot"] = save(ldp_figure(self), directory / "ldp.png")
         return written

@@ -6,17 +6,16 @@ from collections.abc import Iterable
 
 import pluggy
 
-from .. import hookspecs
+from fibrillar.engine.observers import EventLog
+from fibrillar.plugins import hookspecs, registry
 
-#: the observer hooks (fibrillar.hookspecs)
+#: the observer hooks (fibrillar.plugins.hookspecs)
 OBSERVER_HOOKS = ("fibrillar_run_started", "fibrillar_events", "fibrillar_run_finished")
 
 
 def installed_observers() -> list[object]:
     """Installed plugins that implement an observer hook (found through the registry's entry points)."""
-    from ..plugins import get_registry
-
-    manager = get_registry().manager
+    manager = registry.get_registry().manager  # looked up here: one registry per process, or a test's
     return [p for p in manager.get_plugins() if any(getattr(p, name, None) is not None for name in OBSERVER_HOOKS)]
 
 
@@ -34,8 +33,6 @@ def make_hooks(observers: Iterable[object] = ()) -> pluggy.PluginManager:
 def with_event_log(scene, observers: Iterable[object]):
     """(observers, log): the run's event log is the first ``EventLog`` among ``observers``, else a new
     one for ``scene`` added to them, so that every engine's ``run()`` returns the events it kept."""
-    from ..observers import EventLog
-
     observers = list(observers)
     log = next((o for o in observers if isinstance(o, EventLog)), None)
     if log is None:

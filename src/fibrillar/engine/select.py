@@ -1,9 +1,9 @@
 """Which engine runs a scene, and :func:`simulate`, the Python API of ``fibrillar run``.
 
-``[numerics] engine``: ``"compiled"`` runs :class:`fibrillar.engine.compiled.CompiledEngine`,
-``"numpy"`` runs :class:`fibrillar.simulator.Simulator`, and ``"auto"`` (the
+``[numerics] engine``: ``"compiled"`` runs :class:`fibrillar.engine.compiled.driver.CompiledEngine`,
+``"numpy"`` runs :class:`fibrillar.engine.numpy_engine.Simulator`, and ``"auto"`` (the
 default) the compiled one wherever the scene's fibres, tip law and surface all
-have kernels (:mod:`fibrillar.kernels`), else numpy. The paper's scheme
+have kernels (:mod:`fibrillar.physics.kernels`), else numpy. The paper's scheme
 (``scheme = "paper"``) runs on numpy.
 """
 
@@ -12,23 +12,20 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
-from ..assembly import SceneParts, assemble
-from .compiled import CompiledEngine, MissingKernel, kernels_of
+from fibrillar.engine.compiled.driver import CompiledEngine, MissingKernel, kernels_of
+from fibrillar.engine.numpy_engine import Simulator
+from fibrillar.engine.observers import default_observers
+from fibrillar.scene.assembly import SceneParts, assemble
 
 if TYPE_CHECKING:
-    from ..config import Scene
-    from ..result import Result
+    from fibrillar.result import Result
+    from fibrillar.scene.models import Scene
 
 
 def engine_for(parts: SceneParts):
     """The engine class for a scene's parts (see the module docstring)."""
-    from ..paper_scheme import PaperScheme
-    from ..simulator import Simulator
-
     numerics = parts.scene.numerics
-    if numerics.scheme == "paper":
-        return PaperScheme
-    if numerics.engine == "numpy":
+    if numerics.scheme == "paper" or numerics.engine == "numpy":  # the paper's scheme: numpy engine
         return Simulator
     try:
         kernels_of(parts)
@@ -41,8 +38,6 @@ def engine_for(parts: SceneParts):
 
 def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[[float], None] | None = None) -> Result:
     """Assemble ``scene`` and run it on its engine: the Python API of ``fibrillar run``."""
-    from ..observers import default_observers
-
     parts = assemble(scene)
     builtin = default_observers(scene)
     return engine_for(parts)(parts, observers=[*builtin, *observers]).run(progress)

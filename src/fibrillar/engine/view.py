@@ -13,7 +13,7 @@ import numpy as np
 #: one row per fibre
 ARRAY_DTYPE = np.dtype(
     [
-        ("mode", np.int8),  # fibrillar.modes.Mode
+        ("mode", np.int8),  # fibrillar.physics.modes.Mode
         ("tip_x", np.float64),  # world tip position, m
         ("tip_y", np.float64),
         ("theta", np.float64),  # shaft angle from +x, tip to root, rad

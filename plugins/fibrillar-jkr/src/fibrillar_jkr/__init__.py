@@ -21,9 +21,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from fibrillar import KindParams, TipContactLaw, hookimpl
-from fibrillar.kernels import LawKernel, as_params
-from fibrillar.laws import Boundary
+from fibrillar import Boundary, KindParams, LawKernel, TipContactLaw, as_params, hookimpl
 
 __all__ = ["JKR", "JKRParams", "jkr_pull_off_force", "jkr_adhesive_offset"]
 
@@ -119,7 +117,7 @@ class JKR(TipContactLaw):
         return [("$F_{JKR}$", -self.pull_off, 0.0)]
 
 
-# -- compiled kernels (fibrillar.kernels); params = [F_JKR, F_o, mu] ----------------
+# -- compiled kernels (fibrillar.physics.kernels); params = [F_JKR, F_o, mu] ----------------
 
 
 @njit(cache=True)

@@ -40,10 +40,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from fibrillar import FibreConfig, KindParams, TipContactLaw, hookimpl
-from fibrillar.config import scene_number
-from fibrillar.kernels import LawKernel, as_params
-from fibrillar.laws import Boundary
+from fibrillar import Boundary, FibreConfig, KindParams, LawKernel, TipContactLaw, as_params, hookimpl, scene_number
 
 __all__ = ["Kendall", "KendallParams", "kendall_peel_force", "kendall_peel_force_printed"]
 
@@ -206,7 +203,7 @@ class Kendall(TipContactLaw):
         return [("$F_{max}$", 0.0, self.f_max)]
 
 
-# -- compiled kernels (fibrillar.kernels) --------------------------------------------
+# -- compiled kernels (fibrillar.physics.kernels) --------------------------------------------
 # params = [2 W b, sqrt(2 W / (d E)), F_max, reverse limit, mu_c, by_force (1.0 or 0.0)]
 _NUMERATOR, _ROOT_STRAIN, _F_MAX, _REVERSE, _MU_C, _BY_FORCE = range(6)
 

@@ -3,7 +3,7 @@
 The tip is a flat punch of radius ``a`` on the end of an elastic fibre,
 adhering to the rigid counter-surface. Its envelope in the local surface frame
 (``F_n`` compressive-positive, ``F_t`` along the tangent, as in
-:mod:`fibrillar.laws`) is::
+:mod:`fibrillar.physics.laws`) is::
 
     F_n >= -F_c,                  F_c = sqrt(8 pi E* W a^3)    (pull-off, Kendall 1971)
     |F_t| <= mu (F_n + F_c),      E*  = E / (1 - nu^2)         (two-term friction, Derjaguin 1934)
@@ -38,10 +38,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from fibrillar import FibreConfig, KindParams, TipContactLaw, hookimpl
-from fibrillar.config import scene_number
-from fibrillar.kernels import LawKernel, as_params
-from fibrillar.laws import Boundary
+from fibrillar import Boundary, FibreConfig, KindParams, LawKernel, TipContactLaw, as_params, hookimpl, scene_number
 
 __all__ = ["FlatPunch", "FlatPunchParams", "effective_modulus", "flat_punch_pull_off_force"]
 
@@ -245,7 +242,7 @@ class FlatPunch(TipContactLaw):
 
         Returns
         -------
-        fibrillar.laws.Boundary
+        fibrillar.physics.laws.Boundary
             From the apex ``(-F_c, 0)`` along the lower edge
             ``F_t = -mu (F_n + F_c)`` to the cut, across the cut (``real``
             False), and back along the upper edge to just before the apex.
@@ -269,7 +266,7 @@ class FlatPunch(TipContactLaw):
 
         Returns
         -------
-        fibrillar.kernels.LawKernel
+        fibrillar.physics.kernels.LawKernel
             The three module-level kernels below and their parameter array
             ``[F_c, mu]``. Without this method the law still works: it runs on
             the numpy engine.
@@ -310,7 +307,7 @@ class FlatPunch(TipContactLaw):
 # computes, in the same order of operations where it can, so that the compiled
 # and numpy engines agree to rounding; tests/test_kernels.py checks this.
 # cache=True keeps the machine code on disk, so only the first run compiles.
-# The signatures are fixed by fibrillar.kernels.
+# The signatures are fixed by fibrillar.physics.kernels.
 
 _PULL_OFF, _MU = 0, 1  # the positions of F_c and mu in params
 

@@ -5,7 +5,7 @@ a spatula run makes about a million of them, too many for one Python object
 each. Within a step they are ordered by path position and then by ``order``,
 a counter that grows as the simulator finds them, so the order is the same on
 every machine. Observers receive them a step at a time through the
-``fibrillar_events`` hook (:mod:`fibrillar.hookspecs`).
+``fibrillar_events`` hook (:mod:`fibrillar.plugins.hookspecs`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .modes import MARKERS, Cause, Mode
+from fibrillar.physics.modes import MARKERS, Cause, Mode
 
 EVENT_DTYPE = np.dtype(
     [

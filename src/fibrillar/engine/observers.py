@@ -1,7 +1,7 @@
 """The built-in observers of a run: the event log and DEBUG logging.
 
 An observer is any object with one or more of the observer hooks of
-:mod:`fibrillar.hookspecs`, decorated with ``@fibrillar.hookimpl``; pass it
+:mod:`fibrillar.plugins.hookspecs`, decorated with ``@fibrillar.hookimpl``; pass it
 to :func:`fibrillar.simulate` or ship it as a plugin (``docs/extending.md``).
 """
 
@@ -11,12 +11,12 @@ import logging
 
 import numpy as np
 
-from .config import EVENT_KINDS, Scene
-from .events import EVENT_DTYPE, kind
-from .hookspecs import hookimpl
-from .modes import Cause
+from fibrillar.engine.events import EVENT_DTYPE, kind
+from fibrillar.physics.modes import Cause
+from fibrillar.plugins.hookspecs import hookimpl
+from fibrillar.scene.models import EVENT_KINDS, Scene
 
-debug_logger = logging.getLogger("fibrillar.events")
+debug_logger = logging.getLogger("fibrillar.engine.events")
 
 
 class EventLog:
@@ -54,7 +54,7 @@ class EventLog:
 
 
 class DebugLog:
-    """Logs every event at DEBUG level on the ``fibrillar.events`` logger."""
+    """Logs every event at DEBUG level on the ``fibrillar.engine.events`` logger."""
 
     @hookimpl
     def fibrillar_events(self, step, events):

@@ -1,4 +1,5 @@
-"""Scalar Illinois root finding for the compiled engine: :func:`fibrillar.solve.bracketed_root`, one problem at a time.
+"""Scalar Illinois root finding for the compiled engine: :func:`fibrillar.engine.solve.bracketed_root`,
+one problem at a time.
 
 numba cannot pass closures, so a search is written at its call site as a loop
 over three small functions that carry the bracket in a tuple::

@@ -35,12 +35,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from .kernels import FIBRE_COLUMNS, K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y, FibreKernel
+from fibrillar.physics.kernels import FIBRE_COLUMNS, K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y, FibreKernel
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-    from .config import FibreConfig
+    from fibrillar.scene.models import FibreConfig
 
 
 def second_moment_of_area(radius: float) -> float:
@@ -189,10 +189,10 @@ class Fibre(ABC):
     def kernel(self) -> FibreKernel | None:
         """This model's tip force as a compiled scalar function, or None (the default) for the numpy engine.
 
-        The :class:`fibrillar.kernels.FibreKernel`'s ``tip_state`` must compute
+        The :class:`fibrillar.physics.kernels.FibreKernel`'s ``tip_state`` must compute
         what :meth:`tip_state` and :meth:`length` compute; its params rows
-        start with :data:`fibrillar.kernels.FIBRE_COLUMNS`. See
-        :mod:`fibrillar.kernels`.
+        start with :data:`fibrillar.physics.kernels.FIBRE_COLUMNS`. See
+        :mod:`fibrillar.physics.kernels`.
         """
         return None
 
@@ -316,7 +316,7 @@ class PseudoRigidFibre(Fibre):
         return np.arctan2(s * c0 - c * s0, c * c0 + s * s0)
 
     def kernel(self):
-        """params: one row per fibre, :data:`~fibrillar.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
+        """params: one row per fibre, :data:`~fibrillar.physics.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
 
         F_E is inf and the onset -inf when buckling is off; a subclass with
         another axial spring gets None (the numpy engine).

@@ -1,7 +1,7 @@
 """The event-driven load-drag-pull simulator of section 5: the continuous scheme.
 
 The surface moves along the load path; the array is fixed. Every fibre is in
-one of the five modes of :class:`fibrillar.modes.Mode`. The path is sampled
+one of the five modes of :class:`fibrillar.physics.modes.Mode`. The path is sampled
 every ``[numerics] step``, but the step is only the sampling interval: each
 fibre is advanced from event to event through it (docs/model.md §9.2),
 
@@ -14,7 +14,7 @@ fibre is advanced from event to event through it (docs/model.md §9.2),
 
 A detaching fibre (mode 3) retracts to L0 along its current angle and swings
 back towards theta0 at once (eq. 5.2), and may re-engage on the way. Each
-event's path position is found by root finding (:mod:`fibrillar.solve`).
+event's path position is found by root finding (:mod:`fibrillar.engine.solve`).
 Every rule and choice is stated in ``docs/model.md``, "The simulator".
 
 How the code is laid out: every fibre's state is one :class:`ArrayState`
@@ -34,13 +34,26 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from .assembly import SceneParts
-from .effects import assemble_effects
-from .engine.hooks import make_hooks, with_event_log
-from .engine.view import as_view, wants_view
-from .events import EVENT_DTYPE, tally
-from .laws import local_components
-from .modes import (
+from fibrillar.engine.effects import assemble_effects
+from fibrillar.engine.events import EVENT_DTYPE, tally
+from fibrillar.engine.hooks import make_hooks, with_event_log
+from fibrillar.engine.numerics import (
+    EVENT_BUDGET,
+    FORCE_TOL,
+    GAP_TOL,
+    S_TOL_STEPS,
+    STICK_TOL,
+    SWEEP_SPACING,
+    TINY,
+    U_TOL,
+    SimulationError,
+)
+from fibrillar.engine.paper_scheme import PaperScheme
+from fibrillar.engine.profile import step_profile
+from fibrillar.engine.solve import bracketed_root, expand_bracket
+from fibrillar.engine.view import as_view, wants_view
+from fibrillar.physics.laws import local_components
+from fibrillar.physics.modes import (
     ADHESION_LIMIT,
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
@@ -59,43 +72,15 @@ from .modes import (
     TIP_TOUCHED,
     Mode,
 )
-from .profile import step_profile
-from .solve import bracketed_root, expand_bracket
+from fibrillar.result import Result, TraceBuilder
+from fibrillar.scene.assembly import SceneParts
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from .config import Scene
-    from .fibre import PseudoRigidFibre
-    from .path import LoadPath
-    from .result import Result
-    from .surface import Surface
-
-
-#: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
-EVENT_BUDGET = 500
-#: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
-SWEEP_SPACING = 20e-9
-#: path-position tolerance of located events, in steps
-S_TOL_STEPS = 1e-6
-#: tip-position tolerance of a sliding tip, m (K_a U_TOL ~ 1e-12 N)
-U_TOL = 1e-13
-#: a positive stand-in for a margin of exactly zero at a bracket's start
-TINY = 1e-300
-#: force tolerance of located events and sliding tips, N (1e-4 nN)
-FORCE_TOL = 1e-13
-#: distance tolerance of a tip meeting the surface, m (K_a GAP_TOL ~ 1.5e-14 N)
-GAP_TOL = 1e-15
-#: sliding hysteresis, N (0.01 nN): a sliding tip holds again once its held force is this far inside
-#: the envelope, and a tip that has just stopped slides again once this far outside (detachment is
-#: never delayed: see hold_margin). Where a tip moves almost normal to its shaft (stiffness
-#: K_t / L^2 ~ 3e-3 N/m) its held force wanders in and out of the envelope by ~0.005 nN within a
-#: step, which would make it stick and slip at every round; it changes modes, not forces
-STICK_TOL = 1e-11
-
-
-class SimulationError(RuntimeError):
-    """The simulation cannot go on: the message names the step, the fibre and its mode."""
+    from fibrillar.physics.fibre import PseudoRigidFibre
+    from fibrillar.physics.path import LoadPath
+    from fibrillar.physics.surface import Surface
 
 
 def _column(value, n: int, dtype) -> NDArray:
@@ -150,7 +135,7 @@ class ArrayState:
     Only :meth:`Simulator._transition` changes ``mode``; the rest is set by the rules of each mode.
     """
 
-    mode: NDArray[np.int8]  #: the fibre's :class:`fibrillar.modes.Mode`
+    mode: NDArray[np.int8]  #: the fibre's :class:`fibrillar.physics.modes.Mode`
     u: NDArray  #: tip position in the surface frame (modes 1, 2), m
     theta: NDArray  #: shaft angle in side contact (mode 4), rad
     r_contact: NDArray  #: distance of the side-contact point from the root (mode 4), m
@@ -235,17 +220,42 @@ class Held(NamedTuple):
     peel: NDArray  #: peel angle, rad
 
 
+class ContinuousScheme:
+    """The continuous scheme (``docs/model.md`` section 9): every event located inside its step.
+
+    A scheme is the set of rules the engine applies in a step; the engine holds the state and makes
+    every mode change. This one is the engine's own rules; :class:`~fibrillar.engine.paper_scheme.
+    PaperScheme` is the paper's discrete one, composed with the same engine."""
+
+    name = "continuous"
+    #: events are located inside a step and enter the step profile (peaks, means)
+    located = True
+
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+        self.surface = sim.parts.surface
+
+    def reset(self) -> None:
+        pass
+
+    def diagnostics(self) -> dict[str, int]:
+        return {}
+
+    def advance(self, sa: float, sb: float) -> None:
+        self.sim._advance(sa, sb)
+
+    def swing(self, sel, s, theta_c) -> None:
+        self.sim._swing(sel, s, theta_c)
+
+
 class Simulator:
     """Runs one scene along its load path. Assembled once, from the scene's enabled effects.
 
     ``observers`` are objects implementing the observer hooks of
-    :mod:`fibrillar.hookspecs` (``fibrillar_run_started``, ``fibrillar_events``,
+    :mod:`fibrillar.plugins.hookspecs` (``fibrillar_run_started``, ``fibrillar_events``,
     ``fibrillar_run_finished``); installed plugins that implement them are
     called too.
     """
-
-    #: True: events are located inside a step and enter the step profile (peaks, means)
-    located = True
 
     def __init__(self, parts: SceneParts, observers: Iterable[object] = ()) -> None:
         scene = parts.scene
@@ -270,6 +280,10 @@ class Simulator:
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self._view = wants_view(self.hooks)
+        # the rules applied in a step: the continuous scheme's, or the paper's discrete ones, which
+        # see the surface sampled every e
+        self.scheme = (PaperScheme if scene.numerics.scheme == "paper" else ContinuousScheme)(self)
+        self.surface = self.scheme.surface
         self._reset()
 
     # -- state ----------------------------------------------------------------
@@ -281,6 +295,7 @@ class Simulator:
         self.budget_hits = 0
         self.slid_off = 0
         self._no_hold = np.empty(0, dtype=np.int64)  # fibres slide_to found no hold for (this call)
+        self.scheme.reset()
 
     # -- mode changes -----------------------------------------------------------
 
@@ -319,8 +334,6 @@ class Simulator:
 
     def run(self, progress: Callable[[float], None] | None = None) -> Result:
         """Simulate the whole path; returns a :class:`fibrillar.result.Result`."""
-        from .result import Result, TraceBuilder
-
         self._reset()
         started = time.perf_counter()
         positions = self.path.positions(self.step)
@@ -340,12 +353,12 @@ class Simulator:
         for k in range(1, len(positions)):
             sa, sb = positions[k - 1], positions[k]
             self.frame = StepFrame.chord(self.path, self.surface, sa, sb)
-            self._advance(sa, sb)
+            self.scheme.advance(sa, sb)
             rows, post = self.events.take(k)
             new = self._forces(sb)
             self._check_finite(k, sb, new)
             moves = rows["cause"] < BUCKLING_ONSET
-            if not self.located:  # the paper's scheme sums forces at the step's end only
+            if not self.scheme.located:  # the paper's scheme sums forces at the step's end only
                 moves[:] = False
             profile = step_profile(
                 sa,
@@ -400,7 +413,7 @@ class Simulator:
 
     def _diagnostics(self) -> dict[str, int]:
         """Counts of the places where a bound was hit (all zero in a clean run)."""
-        return {"event_budget_hits": self.budget_hits, "slid_off": self.slid_off}
+        return {"event_budget_hits": self.budget_hits, "slid_off": self.slid_off, **self.scheme.diagnostics()}
 
     def _deliver(self, step: int, rows: NDArray, counts: dict) -> None:
         tally(rows, counts)
@@ -444,6 +457,7 @@ class Simulator:
             self._attach(touch, np.full(touch.size, s0))
 
     def _advance(self, sa: float, sb: float) -> None:
+        """One step of the continuous scheme: each fibre from event to event, each event located."""
         t = np.full(self.count, sa)
         todo = np.arange(self.count)
         used = np.zeros(self.count, dtype=np.int64)
@@ -745,7 +759,7 @@ class Simulator:
         swing back towards theta0 (where they may re-engage)."""
         self._transition(sel, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
         theta_c = self.fibres.angle(x, y, sel)
-        self._swing(sel, s, theta_c)
+        self.scheme.swing(sel, s, theta_c)
 
     def _swing(self, sel, s, theta_c) -> None:
         f = self.fibres
@@ -1004,10 +1018,3 @@ class Simulator:
         hit = touching.any(axis=1)
         out[hit] = ki[hit, np.argmax(touching[hit], axis=1)]
         return out
-
-
-def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[[float], None] | None = None) -> Result:
-    """Assemble ``scene`` and run it on the engine it asks for (:func:`fibrillar.engine.select.simulate`)."""
-    from .engine.select import simulate as run_scene
-
-    return run_scene(scene, observers, progress)

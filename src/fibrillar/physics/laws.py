@@ -25,13 +25,12 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
-from .config import KindParams
+from fibrillar.scene.models import FibreConfig, KindParams
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-    from .config import FibreConfig
-    from .kernels import LawKernel
+    from fibrillar.physics.kernels import LawKernel
 
 
 class Contact(IntEnum):
@@ -71,7 +70,7 @@ class TipContactLaw(ABC):
     """An adhesion envelope in the local surface frame (Fig. 3 of the paper).
 
     Subclass this, give it a ``name`` (the scene's ``[tip] law``) and a
-    ``Params`` model (a :class:`fibrillar.config.KindParams` subclass holding
+    ``Params`` model (a :class:`fibrillar.scene.models.KindParams` subclass holding
     its parameters with their units and ranges), implement the abstract
     methods, and return the class from a ``fibrillar_tip_laws`` hook
     implementation: see ``docs/extending.md``. All methods take and return
@@ -90,8 +89,6 @@ class TipContactLaw(ABC):
     @classmethod
     def with_defaults(cls, fibre: FibreConfig | None = None) -> TipContactLaw:
         """This law with every parameter at its default (Table 1), for ``fibre``."""
-        from .config import FibreConfig
-
         fibre = fibre or FibreConfig()
         return cls(cls.Params.model_validate(cls.Params.inherit({}, {"fibre": fibre.model_dump()})), fibre)
 
@@ -140,10 +137,10 @@ class TipContactLaw(ABC):
     def kernel(self) -> LawKernel | None:
         """This envelope as compiled scalar functions, or None (the default) to run on the numpy engine.
 
-        A law that returns a :class:`fibrillar.kernels.LawKernel` here lets the
+        A law that returns a :class:`fibrillar.physics.kernels.LawKernel` here lets the
         compiled engine call it without Python; its functions must compute
         what :meth:`hold_margin`, :meth:`slide_floor` and :meth:`shear_limits`
-        compute. See :mod:`fibrillar.kernels` for the signatures.
+        compute. See :mod:`fibrillar.physics.kernels` for the signatures.
         """
         return None
 

@@ -1,10 +1,10 @@
 """The compiled engine's step loop: every fibre through a run of steps, then each step's profile.
 
 :func:`run_steps` is the compiled counterpart of ``Simulator.run``'s loop
-body: for each step it advances every fibre (:func:`fibrillar.engine.rules.advance`),
+body: for each step it advances every fibre (:func:`fibrillar.engine.compiled.rules.advance`),
 orders the step's events by path position (then by the order they were found
 in), computes the total force's peak and integral over the step from them
-(:func:`step_profile`, the same algebra as :func:`fibrillar.profile.step_profile`),
+(:func:`step_profile`, the same algebra as :func:`fibrillar.engine.profile.step_profile`),
 and counts the events by kind. It returns to Python after a chunk of steps,
 or at once if a force is not finite, so that the driver can hand each step's
 events to the observers and report progress.
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fibrillar.engine import rules as r  # BIND
+from fibrillar.engine.compiled import rules as r  # BIND
 
 _jit = numba.njit(cache=True, error_model="numpy")
 

@@ -16,18 +16,14 @@ from dataclasses import dataclass, field
 
 import pluggy
 
-from . import hookspecs
+from fibrillar.plugins import builtins as builtin_plugin
+from fibrillar.plugins import hookspecs
+from fibrillar.plugins.kinds import PLUGGABLE
+from fibrillar.scene.models import KindParams
 
 logger = logging.getLogger("fibrillar")
 
 GROUP = hookspecs.PROJECT
-
-#: registry attribute -> (the hook that fills it, the module and name of the base class its classes extend)
-_HOOKS = {
-    "laws": ("fibrillar_tip_laws", "fibrillar.laws", "TipContactLaw"),
-    "surfaces": ("fibrillar_surfaces", "fibrillar.surface", "Surface"),
-    "paths": ("fibrillar_load_paths", "fibrillar.path", "LoadPath"),
-}
 
 
 class PluginError(RuntimeError):
@@ -77,8 +73,6 @@ class Registry:
 
     def lookup(self, table: str, name: str) -> type:
         """The class chosen by ``name`` for the scene table ``table`` ("tip", "surface", "path")."""
-        from .config import PLUGGABLE
-
         spec = PLUGGABLE[table]
         entries: dict[str, Entry] = getattr(self, spec.kinds)
         if name in entries:
@@ -140,10 +134,8 @@ def build_registry(builtins: bool = True) -> Registry:
     origin: dict[object, tuple[str, str]] = {}
 
     if builtins:
-        from . import builtins as builtin_plugin
-
-        manager.register(builtin_plugin, name="fibrillar.builtins")
-        origin[builtin_plugin] = ("fibrillar.builtins", _distribution_name(None))
+        manager.register(builtin_plugin, name="fibrillar.plugins.builtins")
+        origin[builtin_plugin] = ("fibrillar.plugins.builtins", _distribution_name(None))
 
     declared: dict[str, list[str]] = {}
     for ep, dist in _entry_points():
@@ -184,10 +176,8 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
     """Gather every plugin's classes. A name claimed twice stays with the plugin
     of that very name (the ``jkr`` plugin keeps ``jkr``), else with the first
     plugin in name order; the other claim is reported."""
-    import importlib
-
-    for table, (hook_name, module_name, base_name) in _HOOKS.items():
-        base = getattr(importlib.import_module(module_name), base_name)
+    for spec in PLUGGABLE.values():
+        hook_name, base = spec.hook, spec.base_class()
         claims: dict[str, list[Entry]] = {}
         for impl in getattr(registry.manager.hook, hook_name).get_hookimpls():
             plugin_name, dist_name = origin.get(impl.plugin, ("?", "?"))
@@ -204,7 +194,7 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
                     registry.problems.append(PluginProblem(plugin_name, dist_name, reason))
                     continue
                 claims.setdefault(cls.name, []).append(Entry(cls.name, cls, plugin_name, dist_name))
-        entries: dict[str, Entry] = getattr(registry, table)
+        entries: dict[str, Entry] = getattr(registry, spec.kinds)
         for name in sorted(claims):
             ranked = sorted(claims[name], key=lambda e: (e.plugin != name, e.plugin))
             entries[name] = ranked[0]
@@ -219,8 +209,6 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
 
 
 def _check_class(cls: object, base: type) -> str | None:
-    from .config import KindParams
-
     if not (isinstance(cls, type) and issubclass(cls, base)):
         return f"{cls!r} is not a subclass of {base.__module__}.{base.__name__}"
     if getattr(cls, "__abstractmethods__", None):
@@ -230,7 +218,7 @@ def _check_class(cls: object, base: type) -> str | None:
         return f"{cls.__name__}.name must be an identifier string, got {name!r}"
     params = getattr(cls, "Params", None)
     if not (isinstance(params, type) and issubclass(params, KindParams)):
-        return f"{cls.__name__}.Params must be a subclass of fibrillar.config.KindParams"
+        return f"{cls.__name__}.Params must be a subclass of fibrillar.scene.models.KindParams"
     return None
 
 

@@ -17,7 +17,6 @@ is why the concrete scene model is assembled from a registry
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import (
@@ -31,10 +30,11 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from .modes import Cause
+from fibrillar.physics.modes import Cause
+from fibrillar.plugins.kinds import PLUGGABLE
 
 if TYPE_CHECKING:
-    from .plugins import Registry
+    from fibrillar.plugins.registry import Registry
 
 
 class FrozenModel(BaseModel):
@@ -165,7 +165,8 @@ class EffectsConfig(FrozenModel):
     reattachment: bool = Field(True, description="a detached tip may re-engage during swing-back")
 
 
-#: what ``[output] kinds`` may name: a cause (the names of :class:`fibrillar.modes.Cause`) or a transition "1->2"
+#: what ``[output] kinds`` may name: a cause (the names of :class:`fibrillar.physics.modes.Cause`) or a
+#: transition "1->2"
 EVENT_KINDS = tuple(str(c) for c in Cause)
 
 
@@ -208,27 +209,6 @@ CORE_TABLES: dict[str, type[FrozenModel]] = {
 }
 
 
-@dataclass(frozen=True)
-class Pluggable:
-    """A scene table whose kind is chosen by name from the registry."""
-
-    table: str  #: the scene table, e.g. "tip"
-    tag: str  #: the key that names the kind, e.g. "law"
-    kinds: str  #: the Registry attribute holding the kinds, e.g. "laws"
-    what: str  #: what a kind is called in messages, e.g. "tip law"
-    default: str  #: the kind when a scene names none (the paper's)
-
-
-PLUGGABLE: dict[str, Pluggable] = {
-    p.table: p
-    for p in (
-        Pluggable("tip", "law", "laws", "tip law", "jkr"),
-        Pluggable("surface", "kind", "surfaces", "surface kind", "sphere"),
-        Pluggable("path", "kind", "paths", "load path kind", "ldp"),
-    )
-}
-
-
 def scene_number(scene: dict[str, Any], table: str, key: str) -> float | None:
     """A valid number from a core table of a raw scene, or that table's default; None if invalid.
 
@@ -253,7 +233,7 @@ def _field_adapter(table: str, key: str) -> TypeAdapter:
 
 
 class Scene(FrozenModel):
-    """A whole scene. Use :func:`scene_model` (or :func:`fibrillar.scenefile.load_scene`)
+    """A whole scene. Use :func:`scene_model` (or :func:`fibrillar.scene.files.load_scene`)
     to validate one: this base leaves ``tip``, ``surface`` and ``path`` to the registry."""
 
     seed: int = Field(1, ge=0, lt=2**63, description="seed of the numpy Generator that draws the spreads")
@@ -308,7 +288,7 @@ class Scene(FrozenModel):
 
 def has_kernel(cls: type, scene: Scene, table: str) -> bool:
     """True if the law or surface ``cls``, configured by the scene's ``table``, provides a compiled
-    kernel (``kernel()`` returns one; see fibrillar.kernels)."""
+    kernel (``kernel()`` returns one; see fibrillar.physics.kernels)."""
     params = getattr(scene, table)
     part = cls(params, scene.fibre) if table == "tip" else cls(params)
     return part.kernel() is not None

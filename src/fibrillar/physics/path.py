@@ -16,12 +16,12 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from .config import ArrayConfig, KindParams, SceneConflict, conflict
+from fibrillar.scene.models import ArrayConfig, KindParams, SceneConflict, conflict
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-    from .fibre import Fibre
+    from fibrillar.physics.fibre import Fibre
 
 
 class Phase(IntEnum):

@@ -10,13 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .array import build_fibres
-from .config import Scene
-from .fibre import Fibre
-from .laws import TipContactLaw
-from .path import LoadPath
-from .plugins import Registry, get_registry
-from .surface import Surface
+from fibrillar.physics.array import build_fibres
+from fibrillar.physics.fibre import Fibre
+from fibrillar.physics.laws import TipContactLaw
+from fibrillar.physics.path import LoadPath
+from fibrillar.physics.surface import Surface
+from fibrillar.plugins.registry import Registry, get_registry
+from fibrillar.scene.models import Scene
 
 
 @dataclass(frozen=True)

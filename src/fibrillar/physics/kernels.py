@@ -1,13 +1,13 @@
 """Compiled scalar kernels: how a tip law, a surface or a fibre opts in to the compiled engine.
 
-The compiled engine (:mod:`fibrillar.engine.compiled`) advances each fibre
+The compiled engine (:mod:`fibrillar.engine.compiled.driver`) advances each fibre
 from event to event in numba-compiled code. It calls the physics through
 scalar functions compiled with ``numba.njit``, each taking a float64 parameter
 array first. A part provides them from an optional ``kernel()`` method:
 
-* :meth:`fibrillar.laws.TipContactLaw.kernel` returns a :class:`LawKernel`,
-* :meth:`fibrillar.surface.Surface.kernel` returns a :class:`SurfaceKernel`,
-* :meth:`fibrillar.fibre.Fibre.kernel` returns a :class:`FibreKernel`.
+* :meth:`fibrillar.physics.laws.TipContactLaw.kernel` returns a :class:`LawKernel`,
+* :meth:`fibrillar.physics.surface.Surface.kernel` returns a :class:`SurfaceKernel`,
+* :meth:`fibrillar.physics.fibre.Fibre.kernel` returns a :class:`FibreKernel`.
 
 A part whose ``kernel()`` returns ``None`` (the default) runs on the numpy
 engine. The kernels compute exactly what the part's numpy methods compute,
@@ -26,8 +26,8 @@ Signatures (all floats are float64; ``p`` is the kernel's ``params``)::
 
     FibreKernel.tip_state(p, i, tip_x, tip_y) -> (f_x, f_y, theta, length)
 
-with the conventions of :mod:`fibrillar.laws`, :mod:`fibrillar.surface` and
-:mod:`fibrillar.fibre`. ``FibreKernel.params`` is a 2-D array, one row per
+with the conventions of :mod:`fibrillar.physics.laws`, :mod:`fibrillar.physics.surface` and
+:mod:`fibrillar.physics.fibre`. ``FibreKernel.params`` is a 2-D array, one row per
 fibre; ``i`` selects the row. Its first columns are fixed
 (:data:`FIBRE_COLUMNS`), because the engine needs them for the geometry of
 swing-back and side contact; a model may append its own after them.

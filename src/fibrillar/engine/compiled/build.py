@@ -3,7 +3,7 @@
 numba caches a compiled function by its source file, and a function that takes
 other compiled functions as arguments is keyed on those function objects,
 which differ in every process: such a cache is never hit. So the engine's
-rules (:mod:`fibrillar.engine.rules`, :mod:`fibrillar.engine.steps`) call the
+rules (:mod:`fibrillar.engine.compiled.rules`, :mod:`fibrillar.engine.compiled.steps`) call the
 kernels as module globals, and this module writes a copy of the two template
 files per combination of kernels, with their ``# BIND`` lines importing the
 real ones. numba then compiles calls it can inline, and caches each copy beside
@@ -26,7 +26,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from . import bound
+from fibrillar.engine.compiled import bound
 
 _TEMPLATES = Path(__file__).resolve().parent
 #: kernel role -> the global name the templates call it by
@@ -81,7 +81,7 @@ def _load(name: str, path: Path) -> ModuleType:
 
 
 def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
-    """The :mod:`fibrillar.engine.steps` module bound to these kernels (built, or found on disk)."""
+    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels (built, or found on disk)."""
     functions = (
         fibre_kernel.tip_state,
         law_kernel.hold_margin,
@@ -98,7 +98,7 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     key = digest.hexdigest()[:20]
     if key in _BOUND:
         return _BOUND[key]
-    # the kernels reach the copies through fibrillar.engine.bound, under names unique to this key
+    # the kernels reach the copies through fibrillar.engine.compiled.bound, under names unique to this key
     names = []
     for role, f in zip(ROLES, functions, strict=True):
         attr = f"{role}_{key}"
@@ -107,9 +107,9 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     directory = cache_dir() / "engines"
     directory.mkdir(parents=True, exist_ok=True)
     rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
-    binding = f"from fibrillar.engine.bound import {', '.join(names)}"
-    rules_copy = _bind(rules_text, "from fibrillar.engine.unbound import", binding)
-    steps_copy = _bind(steps_text, "from fibrillar.engine import rules as r", f"import {rules_name} as r")
+    binding = f"from fibrillar.engine.compiled.bound import {', '.join(names)}"
+    rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
+    steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
     _write(directory / f"{rules_name}.py", rules_copy)
     _write(directory / f"{steps_name}.py", steps_copy)
     _load(rules_name, directory / f"{rules_name}.py")
@@ -129,7 +129,7 @@ def _bind(text: str, starts: str, replacement: str) -> str:
     if lines[first].split("#")[0].rstrip().endswith("("):
         while lines[last].strip() != ")":
             last += 1
-    lines[first : last + 1] = [f"{replacement}  # bound by fibrillar.engine.build\n"]
+    lines[first : last + 1] = [f"{replacement}  # bound by fibrillar.engine.compiled.build\n"]
     return "".join(lines)
 
 

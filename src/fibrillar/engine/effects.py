@@ -14,15 +14,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .solve import bracketed_root
+from fibrillar.engine.solve import bracketed_root
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from .config import EffectsConfig
-    from .fibre import PseudoRigidFibre
-    from .laws import TipContactLaw
-    from .surface import Surface
+    from fibrillar.physics.fibre import PseudoRigidFibre
+    from fibrillar.physics.laws import TipContactLaw
+    from fibrillar.physics.surface import Surface
+    from fibrillar.scene.models import EffectsConfig
 
 
 # -- sliding ------------------------------------------------------------------

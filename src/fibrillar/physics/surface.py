@@ -18,8 +18,8 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from .config import KindParams, SceneConflict
-from .kernels import SurfaceKernel, as_params
+from fibrillar.physics.kernels import SurfaceKernel, as_params
+from fibrillar.scene.models import KindParams, SceneConflict
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -75,9 +75,9 @@ class Surface(ABC):
     def kernel(self) -> SurfaceKernel | None:
         """This profile as compiled scalar functions, or None (the default) to run on the numpy engine.
 
-        The functions of a :class:`fibrillar.kernels.SurfaceKernel` must compute
+        The functions of a :class:`fibrillar.physics.kernels.SurfaceKernel` must compute
         what :meth:`height` and :meth:`slope` compute, and return NaN where
-        those raise :class:`SurfaceDomainError`. See :mod:`fibrillar.kernels`.
+        those raise :class:`SurfaceDomainError`. See :mod:`fibrillar.physics.kernels`.
         """
         return None
 

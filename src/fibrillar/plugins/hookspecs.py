@@ -18,7 +18,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 @hookspec
 def fibrillar_tip_laws() -> list[type]:
-    """Return the :class:`fibrillar.laws.TipContactLaw` subclasses this plugin provides.
+    """Return the :class:`fibrillar.physics.laws.TipContactLaw` subclasses this plugin provides.
 
     Each class names itself with ``name`` (the value of ``[tip] law`` in a
     scene) and owns the pydantic model of its parameters, ``Params``.
@@ -27,7 +27,7 @@ def fibrillar_tip_laws() -> list[type]:
 
 @hookspec
 def fibrillar_surfaces() -> list[type]:
-    """Return the :class:`fibrillar.surface.Surface` subclasses this plugin provides.
+    """Return the :class:`fibrillar.physics.surface.Surface` subclasses this plugin provides.
 
     Each is chosen in a scene by ``[surface] kind = name``.
     """
@@ -35,27 +35,27 @@ def fibrillar_surfaces() -> list[type]:
 
 @hookspec
 def fibrillar_load_paths() -> list[type]:
-    """Return the :class:`fibrillar.path.LoadPath` subclasses this plugin provides.
+    """Return the :class:`fibrillar.physics.path.LoadPath` subclasses this plugin provides.
 
     Each is chosen in a scene by ``[path] kind = name``.
     """
 
 
-# -- observers of a run (called by fibrillar.simulator.Simulator) -------------
+# -- observers of a run (called by fibrillar.engine.numpy_engine.Simulator) -------------
 
 
 @hookspec
 def fibrillar_run_started(scene, fibres) -> None:
-    """A run of ``scene`` (validated :class:`fibrillar.config.Scene`) on ``fibres`` begins."""
+    """A run of ``scene`` (validated :class:`fibrillar.scene.models.Scene`) on ``fibres`` begins."""
 
 
 @hookspec
 def fibrillar_events(step: int, events) -> None:
-    """The events of one step, a numpy structured array of :data:`fibrillar.events.EVENT_DTYPE`.
+    """The events of one step, a numpy structured array of :data:`fibrillar.engine.events.EVENT_DTYPE`.
 
     Called once per step (also when there are none), rows ordered by path
     position and then by the ``order`` counter. Step 0 holds contacts present
-    at the start. Use :func:`fibrillar.events.iter_events` for Python objects.
+    at the start. Use :func:`fibrillar.engine.events.iter_events` for Python objects.
     """
 
 

@@ -1,12 +1,12 @@
 """The simulator's rules for one fibre, compiled with numba: the compiled engine's core.
 
-This is :class:`fibrillar.simulator.Simulator`'s continuous scheme written
+This is :class:`fibrillar.engine.numpy_engine.Simulator`'s continuous scheme written
 for one fibre at a time (``docs/model.md`` section 9 states every rule and
 why). A fibre is advanced through a step from event to event (:func:`advance`),
 each round handled by its mode's rule, exactly as the numpy engine's rounds
 handle it: the fibres of an array do not interact, so the numpy engine's
 vectorised rounds and this per-fibre loop take the same decisions, with the
-same root finding (:mod:`fibrillar.engine.illinois`) and the same tolerances.
+same root finding (:mod:`fibrillar.engine.compiled.illinois`) and the same tolerances.
 
 Every function takes the same leading arguments, the *environment*::
 
@@ -30,8 +30,8 @@ import math
 import numba
 import numpy as np
 
-from fibrillar.engine import illinois as il
-from fibrillar.engine.unbound import (  # BIND
+from fibrillar.engine.compiled import illinois as il
+from fibrillar.engine.compiled.unbound import (  # BIND
     k_height,
     k_hold_margin,
     k_shear_limits,
@@ -39,8 +39,8 @@ from fibrillar.engine.unbound import (  # BIND
     k_slope,
     k_tip_state,
 )
-from fibrillar.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
-from fibrillar.modes import (  # noqa: F401 (the rules' names for the modes and causes)
+from fibrillar.physics.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
+from fibrillar.physics.modes import (  # noqa: F401 (the rules' names for the modes and causes)
     ADHESION_LIMIT,
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
@@ -159,7 +159,7 @@ E_STEP, E_ORDER, E_FIBRE, E_S, E_BEFORE, E_AFTER, E_CAUSE, E_TX, E_TY, E_FX, E_F
     len(EVENT_COLUMNS)
 )
 
-#: a positive stand-in for a margin of exactly zero at a bracket's start (fibrillar.simulator.TINY)
+#: a positive stand-in for a margin of exactly zero at a bracket's start (fibrillar.engine.numpy_engine.TINY)
 TINY = 1e-300
 
 

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from .config import ArrayConfig, FibreConfig
-from .fibre import PseudoRigidFibre
+from fibrillar.physics.fibre import PseudoRigidFibre
+from fibrillar.scene.models import ArrayConfig, FibreConfig
 
 
 def root_positions(array: ArrayConfig) -> np.ndarray:

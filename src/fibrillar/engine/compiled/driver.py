@@ -1,15 +1,15 @@
 """The compiled engine: the continuous scheme with every fibre advanced in numba-compiled code.
 
-It runs the rules of :mod:`fibrillar.engine.rules` (the numpy engine's,
-:class:`fibrillar.simulator.Simulator`, one fibre at a time) through the
+It runs the rules of :mod:`fibrillar.engine.compiled.rules` (the numpy engine's,
+:class:`fibrillar.engine.numpy_engine.Simulator`, one fibre at a time) through the
 scalar kernels of the scene's tip law, surface and fibres
-(:mod:`fibrillar.kernels`). Python runs once per chunk of steps, to hand each
+(:mod:`fibrillar.physics.kernels`). Python runs once per chunk of steps, to hand each
 step's events to the observers and to report progress; nothing runs in Python
 per event or per fibre.
 
 The first run of a fibre/law/surface combination compiles the engine for it
 (15-40 s, said on stderr); numba keeps the machine code on disk
-(:mod:`fibrillar.engine.build`), so later runs, in any process, start at once.
+(:mod:`fibrillar.engine.compiled.build`), so later runs, in any process, start at once.
 """
 
 from __future__ import annotations
@@ -18,18 +18,26 @@ import math
 import sys
 import time
 from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import simulator as numpy_engine
-from ..events import EVENT_DTYPE
-from ..modes import Mode
-from ..simulator import SimulationError
-from . import rules as r
-from . import steps as st
-from .build import engine_steps, is_cached
-from .hooks import make_hooks, with_event_log
-from .view import as_view, wants_view
+from fibrillar.engine import numerics
+from fibrillar.engine.compiled import rules as r
+from fibrillar.engine.compiled import steps as st
+from fibrillar.engine.compiled.build import engine_steps, is_cached
+from fibrillar.engine.events import EVENT_DTYPE
+from fibrillar.engine.hooks import make_hooks, with_event_log
+from fibrillar.engine.numerics import SimulationError
+from fibrillar.engine.observers import EventLog
+from fibrillar.engine.view import as_view, wants_view
+from fibrillar.physics.modes import Mode
+from fibrillar.result import Result, Trace
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from fibrillar.physics.path import LoadPath
 
 #: the engine's name in summary.json
 NAME = "compiled"
@@ -76,11 +84,11 @@ class CompiledEngine:
         longest = float(rest_length.max())
         samples = 16 if feature is None else int(np.clip(math.ceil(16 * longest / feature), 16, 2048))
         self.frac = np.linspace(0.02, 1.0, samples + 1)
-        spacing = numpy_engine.SWEEP_SPACING
+        spacing = numerics.SWEEP_SPACING
         constants = {
             "lean": 1.0 if math.cos(math.radians(scene.array.angle_deg)) >= 0 else -1.0,
-            "s_tol": self.step * numpy_engine.S_TOL_STEPS,
-            "u_tol": numpy_engine.U_TOL,
+            "s_tol": self.step * numerics.S_TOL_STEPS,
+            "u_tol": numerics.U_TOL,
             "sweep_spacing": spacing if feature is None else min(spacing, feature / 64),
             "feature_length": 0.0 if feature is None else float(feature),
             "max_rest_length": float(rest_length.max()),
@@ -90,10 +98,10 @@ class CompiledEngine:
             "reattachment": float(effects.reattachment),
             "concave": float(surface.concave),
             # the tolerances and bounds are the numpy engine's, so that both locate the same events
-            "event_budget": float(numpy_engine.EVENT_BUDGET),
-            "force_tol": numpy_engine.FORCE_TOL,
-            "gap_tol": numpy_engine.GAP_TOL,
-            "stick_tol": numpy_engine.STICK_TOL,
+            "event_budget": float(numerics.EVENT_BUDGET),
+            "force_tol": numerics.FORCE_TOL,
+            "gap_tol": numerics.GAP_TOL,
+            "stick_tol": numerics.STICK_TOL,
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
 
@@ -109,15 +117,12 @@ class CompiledEngine:
 
     def _wants_events(self) -> bool:
         """True unless the only listener is an event log that keeps nothing (then rows are not kept)."""
-        from ..observers import EventLog
-
         for impl in self.hooks.hook.fibrillar_events.get_hookimpls():
             if not (isinstance(impl.plugin, EventLog) and not impl.plugin.keep):
                 return True
         return False
 
     def run(self, progress: Callable[[float], None] | None = None):
-        from ..result import Result, trace_from_arrays
 
         if not is_cached(self.steps):
             print("fibrillar: compiling the engine for this fibre, law and surface (once; cached on disk) ...",
@@ -194,3 +199,30 @@ class CompiledEngine:
         bounds = np.searchsorted(events["step"], np.arange(k0, k1 + 1))
         for step in range(k0, k1):
             self.hooks.hook.fibrillar_events(step=step, events=events[bounds[step - k0] : bounds[step - k0 + 1]])
+
+
+def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: NDArray) -> Trace:
+    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.compiled.steps`),
+    with the same signs and columns as :class:`TraceBuilder` gives."""
+    sign = path.drag_direction
+    ox, oy = path.offset(positions)
+    n = len(positions)
+    normal_integral = -out[:, st.O_INT_Y]
+    shear_integral = -sign * out[:, st.O_INT_X]
+    normal_integral[0] = shear_integral[0] = 0.0
+    return Trace(
+        step=np.arange(n, dtype=np.int64),
+        phase=np.asarray(path.phase(positions), dtype=np.int8),
+        path_position=np.asarray(positions, dtype=float),
+        surface_x=np.asarray(ox, dtype=float),
+        surface_y=np.asarray(oy, dtype=float),
+        normal_force=0.0 - out[:, st.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
+        shear_force=0.0 - sign * out[:, st.O_TOTAL_X],
+        peak_tension_in_step=out[:, st.O_PEAK_Y].copy(),
+        shear_at_peak=-sign * out[:, st.O_PEAK_X],
+        max_shear_in_step=out[:, st.O_MAX_SHEAR].copy(),
+        normal_integral=normal_integral,
+        shear_integral=shear_integral,
+        modes=np.asarray(modes, dtype=np.int64),
+        events_in_step=out[:, st.O_EVENTS].astype(np.int64),
+    )

@@ -6,18 +6,16 @@ added in exactly the same way (``docs/extending.md``).
 
 from __future__ import annotations
 
-from .hookspecs import hookimpl
+from fibrillar.physics.path import LoadDragPull
+from fibrillar.physics.surface import Flat, Sinusoid, Sphere
+from fibrillar.plugins.hookspecs import hookimpl
 
 
 @hookimpl
 def fibrillar_surfaces() -> list[type]:
-    from .surface import Flat, Sinusoid, Sphere
-
     return [Sphere, Sinusoid, Flat]
 
 
 @hookimpl
 def fibrillar_load_paths() -> list[type]:
-    from .path import LoadDragPull
-
     return [LoadDragPull]

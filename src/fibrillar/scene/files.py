@@ -1,4 +1,4 @@
-"""Scene files: TOML in, a validated :class:`~fibrillar.config.Scene` out, and back.
+"""Scene files: TOML in, a validated :class:`~fibrillar.scene.models.Scene` out, and back.
 
 Every problem reaches the user as one line per fault::
 
@@ -18,8 +18,8 @@ from typing import Any
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
-from .config import CORE_TABLES, PLUGGABLE, Scene, scene_model
-from .plugins import Registry, get_registry
+from fibrillar.plugins.registry import Registry, get_registry
+from fibrillar.scene.models import CORE_TABLES, PLUGGABLE, Scene, scene_model
 
 #: longest value shown after "got"
 _SHOWN = 60

@@ -1,2 +1,0 @@
-"""The kernels the bound engine copies import (:mod:`fibrillar.engine.build` sets them here, one name per
-kernel and combination, before the copies are imported)."""

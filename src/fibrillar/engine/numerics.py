@@ -1,0 +1,29 @@
+"""The numerical constants of the continuous scheme, one source for both engines, and the error a run
+stops with. Each tolerance is stated, with its reason, in ``docs/model.md`` section 9."""
+
+from __future__ import annotations
+
+#: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
+EVENT_BUDGET = 500
+#: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
+SWEEP_SPACING = 20e-9
+#: path-position tolerance of located events, in steps
+S_TOL_STEPS = 1e-6
+#: tip-position tolerance of a sliding tip, m (K_a U_TOL ~ 1e-12 N)
+U_TOL = 1e-13
+#: a positive stand-in for a margin of exactly zero at a bracket's start
+TINY = 1e-300
+#: force tolerance of located events and sliding tips, N (1e-4 nN)
+FORCE_TOL = 1e-13
+#: distance tolerance of a tip meeting the surface, m (K_a GAP_TOL ~ 1.5e-14 N)
+GAP_TOL = 1e-15
+#: sliding hysteresis, N (0.01 nN): a sliding tip holds again once its held force is this far inside
+#: the envelope, and a tip that has just stopped slides again once this far outside (detachment is
+#: never delayed: see hold_margin). Where a tip moves almost normal to its shaft (stiffness
+#: K_t / L^2 ~ 3e-3 N/m) its held force wanders in and out of the envelope by ~0.005 nN within a
+#: step, which would make it stick and slip at every round; it changes modes, not forces
+STICK_TOL = 1e-11
+
+
+class SimulationError(RuntimeError):
+    """The simulation cannot go on: the message names the step, the fibre and its mode."""

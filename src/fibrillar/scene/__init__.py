@@ -1,0 +1,1 @@
+"""A scene: its pydantic models, its TOML file, and the objects a simulation is assembled from."""
