@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -51,6 +51,7 @@ from fibrillar.engine.numerics import (
 from fibrillar.engine.paper_scheme import PaperScheme
 from fibrillar.engine.profile import step_profile
 from fibrillar.engine.solve import bracketed_root, expand_bracket
+from fibrillar.engine.stepping import ArrayForce, array_force
 from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.laws import local_components
 from fibrillar.physics.modes import (
@@ -146,6 +147,9 @@ class ArrayState:
     embedded: NDArray[np.bool_]  #: free, but the rest tip lies inside the surface
     passive: NDArray[np.bool_]  #: detached with re-attachment off: the tip no longer adheres
 
+    def copy(self) -> ArrayState:
+        return ArrayState(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
+
     @classmethod
     def at_rest(cls, fibres: PseudoRigidFibre) -> ArrayState:
         """Every fibre free, at its rest shape."""
@@ -236,6 +240,12 @@ class ContinuousScheme:
         self.surface = sim.parts.surface
 
     def reset(self) -> None:
+        pass
+
+    def snapshot(self) -> None:
+        return None  # no state of its own
+
+    def restore(self, snapshot) -> None:
         pass
 
     def diagnostics(self) -> dict[str, int]:
@@ -389,6 +399,61 @@ class Simulator:
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result.with_log(self.log)
+
+    # -- trial steps (fibrillar.engine.stepping) ----------------------------------
+
+    def start(self) -> ArrayForce:
+        """The array at rest at the path's first position, the tips that touch there attached; committed."""
+        self._reset()
+        s0 = float(self.path.positions(self.step)[0])
+        x0, y0 = (float(v) for v in self.path.offset(s0))
+        self.frame = StepFrame(s0, x0, y0, 0.0, 0.0, self.surface)
+        self._initial_contact(s0)
+        rows, _ = self.events.take(0)
+        self.counts: dict[tuple[int, int, int], int] = {}
+        self._deliver(0, rows, self.counts)
+        self._committed = (0, s0, x0, y0, self._snapshot())
+        self._pending = None
+        return array_force(complex(self._forces(s0).sum()), self.path.drag_direction, rows.size)
+
+    def trial(self, s: float, x: float, y: float) -> ArrayForce:
+        """The array's force with the surface origin moved from the committed position straight to
+        world (x, y), m, at path position ``s`` > the committed one. Keep it (:meth:`commit`) or not
+        (:meth:`back`, or another trial)."""
+        k, sa, xa, ya, snapshot = self._committed
+        if not s > sa:
+            raise ValueError(f"a trial step must move forward along the path: s = {s!r} <= {sa!r}")
+        self._restore(snapshot)
+        width = s - sa
+        self.frame = StepFrame(sa, xa, ya, (x - xa) / width, (y - ya) / width, self.surface)
+        self.scheme.advance(sa, s)
+        rows, _ = self.events.take(k + 1)
+        forces = self._forces(s)
+        self._check_finite(k + 1, s, forces)
+        self._pending = (k + 1, float(s), float(x), float(y), rows)
+        return array_force(complex(forces.sum()), self.path.drag_direction, rows.size)
+
+    def commit(self) -> None:
+        """Keep the last trial: its events reach the observers, and later trials start from it."""
+        if self._pending is None:
+            raise RuntimeError("commit() needs a trial() to keep")
+        k, s, x, y, rows = self._pending
+        self._deliver(k, rows, self.counts)
+        self._committed = (k, s, x, y, self._snapshot())
+        self._pending = None
+
+    def back(self) -> None:
+        """Forget the last trial: the array is again as committed."""
+        self._restore(self._committed[4])
+        self._pending = None
+
+    def _snapshot(self):
+        return self.state.copy(), self.budget_hits, self.slid_off, self.events.order, self.scheme.snapshot()
+
+    def _restore(self, snapshot) -> None:
+        state, self.budget_hits, self.slid_off, self.events.order, scheme = snapshot
+        self.state = state.copy()  # the snapshot stays as committed, for the next trial
+        self.scheme.restore(scheme)
 
     def _show(self, step: int, s: float, forces: NDArray) -> None:
         """The fibrillar_array view at the step's end, if an observer asked for it (engine.view)."""

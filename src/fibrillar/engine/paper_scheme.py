@@ -68,6 +68,13 @@ class PaperScheme:
         self.index = np.zeros(self.sim.count, dtype=np.int64)
         self.oscillations = 0
 
+    def snapshot(self):
+        return self.index.copy(), self.oscillations
+
+    def restore(self, snapshot) -> None:
+        index, self.oscillations = snapshot
+        self.index = index.copy()
+
     def diagnostics(self) -> dict[str, int]:
         return {"paper_oscillations": self.oscillations}
 

@@ -30,6 +30,7 @@ from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
 from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.observers import EventLog
+from fibrillar.engine.stepping import ArrayForce, array_force
 from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.modes import Mode
 from fibrillar.result import Result, Trace
@@ -159,11 +160,7 @@ class CompiledEngine:
             if keep:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
-                mode = int(S[fibre, r.MODE])
-                raise SimulationError(
-                    f"step {k_end} (path position {positions[k_end]:.6g} m): fibre {fibre} in mode {mode} "
-                    f"({Mode(mode).name.lower()}) has a non-finite force"
-                )
+                self._non_finite(k_end, positions[k_end], S, fibre)
             if not keep:
                 for step in range(k, k_end):
                     self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
@@ -191,11 +188,89 @@ class CompiledEngine:
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result.with_log(self.log)
 
-    def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
-        """Each step's events, as the structured array the observers know, once per step."""
+    # -- trial steps (fibrillar.engine.stepping) ----------------------------------
+
+    def start(self) -> ArrayForce:
+        """The array at rest at the path's first position, the tips that touch there attached; committed."""
+        s0 = float(self.path.positions(self.step)[0])
+        x0, y0 = (float(v) for v in self.path.offset(s0))
+        fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
+        self._params = tuple(np.ascontiguousarray(k.params, dtype=float) for k in (fk, lk, sk))
+        self.counts = np.zeros((5, 5, 11), dtype=np.int64)
+        committed = (0, s0, x0, y0, self._initial_state(), np.zeros(4, dtype=np.int64), np.zeros(self.count, complex))
+        self._committed, self._pending = committed, None
+        force = self._trial_step(np.array([s0]), np.array([x0]), np.array([y0]), 0)
+        self.commit()
+        return force
+
+    def trial(self, s: float, x: float, y: float) -> ArrayForce:
+        """The array's force with the surface origin moved from the committed position straight to
+        world (x, y), m, at path position ``s`` > the committed one. Keep it (:meth:`commit`) or not
+        (:meth:`back`, or another trial)."""
+        _, sa, xa, ya, *_ = self._committed
+        if not s > sa:
+            raise ValueError(f"a trial step must move forward along the path: s = {s!r} <= {sa!r}")
+        return self._trial_step(np.array([sa, s]), np.array([xa, x]), np.array([ya, y]), 1)
+
+    def _trial_step(self, positions, ox, oy, k) -> ArrayForce:
+        """Row k of the two-sample path (positions, ox, oy), from copies of the committed state."""
+        step, *_, S, cnt, f_prev = self._committed
+        S, cnt, f_prev = S.copy(), cnt.copy(), f_prev.copy()
+        counts = np.zeros_like(self.counts)
+        out = np.zeros((2, st.OUT_COLUMNS))
+        modes = np.zeros((2, 5), dtype=np.int64)
+        ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
+        kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
+        FP, LP, SP = self._params
+        status, _, fibre, ev, kept, n_kept = self.steps.run_steps(
+            FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
+            ev, cnt, counts, True, kept, out, modes, float(self.path.drag_direction),
+        )  # fmt: skip
+        if status:
+            self._non_finite(step + k, positions[k], S, fibre)
+        events = self._events(kept[:n_kept])
+        events["step"] = step + k
+        # run_steps leaves each fibre's force at the step's end in f_prev, the next step's start
+        self._pending = (step + k, float(positions[k]), float(ox[k]), float(oy[k]), S, cnt, f_prev, counts, events)
+        total = complex(out[k, st.O_TOTAL_X], out[k, st.O_TOTAL_Y])
+        return array_force(total, self.path.drag_direction, int(out[k, st.O_EVENTS]))
+
+    def commit(self) -> None:
+        """Keep the last trial: its events reach the observers, and later trials start from it."""
+        if self._pending is None:
+            raise RuntimeError("commit() needs a trial() to keep")
+        *committed, counts, events = self._pending
+        self.counts += counts
+        self.hooks.hook.fibrillar_events(step=committed[0], events=events)
+        self._committed, self._pending = tuple(committed), None
+
+    def back(self) -> None:
+        """Forget the last trial: the array is again as committed."""
+        self._pending = None
+
+    @property
+    def modes(self) -> np.ndarray:
+        """Each fibre's mode, as committed."""
+        return self._committed[4][:, r.MODE].astype(np.int8)
+
+    def _non_finite(self, step: int, s: float, S: np.ndarray, fibre: int):
+        mode = int(S[fibre, r.MODE])
+        raise SimulationError(
+            f"step {step} (path position {s:.6g} m): fibre {fibre} in mode {mode} "
+            f"({Mode(mode).name.lower()}) has a non-finite force"
+        )
+
+    @staticmethod
+    def _events(rows: np.ndarray) -> np.ndarray:
+        """Event rows as the structured array the observers know."""
         events = np.empty(len(rows), dtype=EVENT_DTYPE)
         for j, name in enumerate(r.EVENT_COLUMNS[:11]):
             events[name] = rows[:, j]
+        return events
+
+    def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
+        """Each step's events, as the structured array the observers know, once per step."""
+        events = self._events(rows)
         bounds = np.searchsorted(events["step"], np.arange(k0, k1 + 1))
         for step in range(k0, k1):
             self.hooks.hook.fibrillar_events(step=step, events=events[bounds[step - k0] : bounds[step - k0 + 1]])
