@@ -1,4 +1,4 @@
-"""The ``fibrillar`` command: ``run``, ``laws``, ``validate`` and ``envelope``.
+"""The ``fibrillar`` command: ``run``, ``laws``, ``validate``, ``envelope``, ``sweep`` and ``plot``.
 
 Exit status: 0 on success, 2 for a scene or usage error (one line per fault on
 stderr, never a traceback), 1 if a simulation had to stop (the message names
@@ -21,6 +21,9 @@ from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.select import simulate
 from fibrillar.plugins.registry import PluginError, get_registry
 from fibrillar.scene.files import SceneError, dump_scene, load_scene
+from fibrillar.studies.plot import PlotError
+from fibrillar.studies.runner import SweepUsageError
+from fibrillar.studies.sweep import SweepError
 
 
 def cmd_laws(args: argparse.Namespace) -> int:
@@ -186,6 +189,43 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from fibrillar.studies.runner import RESULTS, progress_bar, run_sweep
+    from fibrillar.studies.sweep import load_sweep
+
+    sweep = load_sweep(args.sweep)  # every point validated before anything runs
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler and args.executor != "dask":
+        raise UsageError("--scheduler is for --executor dask")
+    counts = run_sweep(
+        sweep,
+        args.output,
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        retry_failed=args.retry_failed,
+        progress=None if args.quiet else progress_bar(sys.stderr),
+    )
+    print(
+        f"{len(sweep.points)} runs: {counts['ok']} ran, {counts['skipped']} already done, "
+        f"{counts['failed_total']} failed; wrote {args.output / RESULTS}"
+    )
+    if args.plot:
+        from fibrillar.studies.plot import plot_results
+
+        x = args.plot_x or (sweep.axes[0] if sweep.axes else "seed")
+        print(f"wrote {plot_results(args.output, x, args.plot_y, hue=args.plot_hue)}")
+    return 1 if counts["failed_total"] else 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from fibrillar.studies.plot import plot_results
+
+    print(f"wrote {plot_results(args.directory, args.x, args.y, hue=args.hue, output=args.output)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fibrillar", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fibrillar {__version__}")
@@ -223,6 +263,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="where to cut the compressive side, nN (default 60)",
     )
     p.set_defaults(func=cmd_envelope)
+
+    p = sub.add_parser("sweep", help="run a scene over a grid of keys and seeds; resumable, in parallel")
+    p.add_argument("sweep", type=Path, help="sweep TOML file (a base scene, [grid], [zip], seeds)")
+    p.add_argument("-o", "--output", type=Path, default=Path("sweep"), help="results folder (default sweep)")
+    p.add_argument("--executor", choices=("local", "serial", "dask"), default="local",
+                   help="local processes (default), this process, or a Dask cluster")  # fmt: skip
+    p.add_argument("--workers", type=int, help="worker processes (default: every core)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (with --executor dask)")
+    p.add_argument("--retry-failed", action="store_true", help="run again the points that failed before")
+    p.add_argument("--plot", action="store_true", help="draw the results when done (see fibrillar plot)")
+    p.add_argument("--plot-x", help="key on the x axis (default: the first varied key)")
+    p.add_argument("--plot-y", default="max_adhesion", help="metric to draw (default max_adhesion)")
+    p.add_argument("--plot-hue", help="key drawn as one line per value")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("plot", help="draw a sweep's results.csv: a metric against a key, spread over seeds")
+    p.add_argument("directory", type=Path, help="a sweep's results folder")
+    p.add_argument("--x", required=True, help="key on the x axis (a column of results.csv)")
+    p.add_argument("--y", default="max_adhesion", help="metric (default max_adhesion)")
+    p.add_argument("--hue", help="key drawn as one line per value")
+    p.add_argument("-o", "--output", type=Path, help="image file (default DIR/Y-vs-X.png)")
+    p.set_defaults(func=cmd_plot)
     return parser
 
 
@@ -231,9 +294,12 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2), format="%(levelname)s: %(message)s")
     try:
         return args.func(args)
-    except SceneError as exc:
+    except (SceneError, SweepError) as exc:
         for line in exc.lines:
             print(line, file=sys.stderr)
+        return 2
+    except (SweepUsageError, PlotError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
     except (PluginError, UsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -43,6 +43,11 @@ class SceneError(ValueError):
 
 def load_scene(path: str | Path, registry: Registry | None = None) -> Scene:
     """Read and validate a scene file (UTF-8, as TOML requires; a byte-order mark is allowed)."""
+    return scene_from_dict(load_scene_data(path), source=str(path), registry=registry)
+
+
+def load_scene_data(path: str | Path) -> dict[str, Any]:
+    """A scene file's tables, read but not validated (a sweep varies them first)."""
     path = Path(path)
     try:
         raw = path.read_bytes()
@@ -53,7 +58,10 @@ def load_scene(path: str | Path, registry: Registry | None = None) -> Scene:
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
         raise SceneError([f"{path}: line {line}: not UTF-8 (byte {exc.start}); TOML files must be UTF-8"]) from None
-    return parse_scene(text, source=str(path), registry=registry)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError([f"{path}: {_toml_message(exc)}"]) from None
 
 
 def parse_scene(text: str, source: str = "<scene>", registry: Registry | None = None) -> Scene:

@@ -1,0 +1,273 @@
+"""Running a sweep: every point once, on local processes, serially or on a Dask cluster; resumable.
+
+Each finished run is kept in ``DIR/runs/<key>/`` (``key``: the hash of its resolved scene), with
+``summary.json`` written last, whole, as the mark that it finished; a run that failed keeps
+``error.json`` instead. A rerun skips every run so marked, so a sweep killed at any moment loses at
+most the runs in flight. ``DIR/results.csv`` is rewritten whole after every run, one row per point in
+grid order (``pending`` until it has run), so it is the same table however the sweep was interrupted
+and on whichever executor it ran (wall times aside). Runs are computed in the workers and written by
+this process, so a remote cluster needs no shared disk.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import sys
+import traceback
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+from fibrillar.scene.files import dump_scene
+from fibrillar.studies.files import atomic_write
+from fibrillar.studies.sweep import Point, Sweep, format_value
+
+RESULTS = "results.csv"
+RUNS = "runs"
+EXECUTORS = ("local", "serial", "dask")
+#: summary.json's top-level scalars, in the order results.csv gives them
+SUMMARY_SCALARS = (
+    "max_adhesion",
+    "shear_at_max_adhesion",
+    "path_position_at_max_adhesion",
+    "max_shear",
+    "mean_normal_drag",
+    "mean_shear_drag",
+    "pulloff_angle_deg",
+    "steps",
+    "engine",
+    "wall_time_s",
+)
+#: summary.json's tables of counts, flattened to "table.key" columns
+SUMMARY_TABLES = ("diagnostics", "events_by_cause", "final_modes", "transitions")
+#: the environment that keeps each worker to one thread of BLAS (and of numba's parallel layer)
+ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+
+
+def run_one(scene_toml: str, trace: bool) -> dict[str, Any]:
+    """Simulate one point (in a worker): its summary (and trace), or the error that stopped it."""
+    from fibrillar.engine.select import simulate
+    from fibrillar.scene.files import parse_scene
+
+    try:
+        result = simulate(parse_scene(scene_toml))
+    except Exception as exc:  # recorded, and the sweep goes on
+        return {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+    return {"summary": result.summary, "trace": result.trace_csv() if trace else None}
+
+
+def finished(folder: Path) -> dict | None:
+    """The record of a run that finished (its summary, or its error), else None."""
+    for name in ("summary.json", "error.json"):
+        path = folder / name
+        if path.exists():
+            try:
+                return {name.split(".")[0]: json.loads(path.read_text())}
+            except (OSError, ValueError):
+                return None  # unreadable: run it again
+    return None
+
+
+def keep(folder: Path, point: Point, outcome: dict) -> None:
+    """Write a run's files; its summary.json (or error.json) last."""
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write(folder / "scene.toml", dump_scene(point.scene))
+    if "error" in outcome:
+        atomic_write(folder / "error.json", json.dumps(outcome, indent=2) + "\n")
+        return
+    if outcome.get("trace") is not None:
+        atomic_write(folder / "trace.csv", outcome["trace"])
+    atomic_write(folder / "summary.json", json.dumps(outcome["summary"], indent=2) + "\n")
+
+
+def _flat(summary: dict) -> dict[str, Any]:
+    row = {k: summary.get(k) for k in SUMMARY_SCALARS}
+    for table in SUMMARY_TABLES:
+        for k, v in (summary.get(table) or {}).items():
+            row[f"{table}.{k}"] = v
+    return row
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def results_table(sweep: Sweep, records: dict[str, dict | None]) -> str:
+    """results.csv: one row per point in grid order; a record is a finished run's, or None (pending)."""
+    flats = {}
+    for key, record in records.items():
+        if record and "summary" in record:
+            flats[key] = _flat(record["summary"])
+    nested = sorted({c for f in flats.values() for c in f if c not in SUMMARY_SCALARS})
+    columns = [*sweep.axes, "seed", "status", "hit_bound", *SUMMARY_SCALARS, *nested, "run"]
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(columns)
+    for p in sweep.points:
+        record = records.get(p.key)
+        flat = flats.get(p.key, {})
+        if record is None:
+            status, bound = "pending", None
+        elif "error" in record:
+            status, bound = "error: " + record["error"]["error"].splitlines()[0], None
+        else:
+            status = "ok"
+            bound = any(v for k, v in flat.items() if k.startswith("diagnostics.") and isinstance(v, int | float))
+        if status == "ok":  # a count that summary.json leaves out (none of that kind) is a zero here
+            flat = {**dict.fromkeys(nested, 0), **flat}
+        row = {**{k: format_value(v) for k, v in p.values.items()}, "seed": p.seed, "status": status}
+        row.update({"hit_bound": bound, **flat, "run": p.key})
+        writer.writerow([_cell(row.get(c)) for c in columns])
+    return out.getvalue()
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str]) -> Iterator[None]:
+    """Set environment variables while worker processes start (they inherit them), then restore."""
+    old = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _serial(tasks, workers, scheduler):
+    for point, payload in tasks:
+        yield point, run_one(*payload)
+
+
+def _local(tasks, workers, scheduler):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked locks or threads
+    with _environment(ONE_THREAD):
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+        futures = {pool.submit(run_one, *payload): point for point, payload in tasks}  # starts the workers
+    with pool:
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+
+def _dask(tasks, workers, scheduler):
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepUsageError("--executor dask needs Dask: pip install 'fibrillar[dask]'") from None
+    with contextlib.ExitStack() as stack:
+        if scheduler:
+            client = stack.enter_context(Client(scheduler))
+        else:  # a private cluster on this machine, reachable from loopback only
+            cluster = stack.enter_context(
+                LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0",
+                    env=ONE_THREAD,
+                )
+            )
+            client = stack.enter_context(Client(cluster))
+        futures = {
+            client.submit(run_one, *payload, key=f"fibrillar-run-{point.key}", pure=False): point
+            for point, payload in tasks
+        }
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+
+RUNNERS = {"serial": _serial, "local": _local, "dask": _dask}
+
+
+class SweepUsageError(Exception):
+    """A sweep that cannot start as asked (exit status 2)."""
+
+
+def default_workers() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def run_sweep(
+    sweep: Sweep,
+    directory: str | Path,
+    executor: str = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retry_failed: bool = False,
+    progress: Callable[[int, int, int], None] | None = None,
+) -> dict[str, int]:
+    """Run every point not yet finished in ``directory``. Returns counts: ``ok`` and ``failed`` (run
+    now), ``skipped`` (finished before), ``failed_total`` (points whose run failed, now or before).
+    ``progress(done, failed, total)`` is called after each run."""
+    if executor not in RUNNERS:
+        raise SweepUsageError(f"unknown executor {executor!r} (one of {', '.join(EXECUTORS)})")
+    directory = Path(directory)
+    runs = directory / RUNS
+    runs.mkdir(parents=True, exist_ok=True)
+    for stale in [*directory.glob(".*.tmp"), *runs.glob("*/.*.tmp")]:  # left by a sweep that was killed
+        stale.unlink(missing_ok=True)
+    records: dict[str, dict | None] = {}
+    for p in sweep.points:
+        record = finished(runs / p.key)
+        if record is not None and "error" in record and retry_failed:
+            record = None
+        records[p.key] = record
+    atomic_write(directory / RESULTS, results_table(sweep, records))
+    todo = [p for p in sweep.points if records[p.key] is None]
+    seen: set[str] = set()
+    tasks = []
+    for p in todo:  # two points with one resolved scene (a grid that repeats itself) run once
+        if p.key not in seen:
+            seen.add(p.key)
+            tasks.append((p, (dump_scene(p.scene), sweep.trace)))
+    counts = {"ok": 0, "failed": 0, "skipped": len(sweep.points) - len(todo)}
+    total = len(tasks)
+    if progress:
+        progress(0, 0, total)
+    if tasks:
+        for point, outcome in RUNNERS[executor](tasks, workers or default_workers(), scheduler):
+            keep(runs / point.key, point, outcome)
+            records[point.key] = finished(runs / point.key)
+            counts["failed" if "error" in outcome else "ok"] += 1
+            atomic_write(directory / RESULTS, results_table(sweep, records))
+            if progress:
+                progress(counts["ok"] + counts["failed"], counts["failed"], total)
+    counts["failed_total"] = sum(1 for p in sweep.points if records[p.key] and "error" in records[p.key])
+    return counts
+
+
+def progress_bar(stream=sys.stderr):
+    """A tqdm bar (runs done, failed, time left) on a terminal; None when output is redirected."""
+    if not stream.isatty():
+        return None
+    from tqdm import tqdm
+
+    bar = None
+
+    def show(done: int, failed: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, unit="run", file=stream, dynamic_ncols=True)
+        bar.n = done
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.refresh()
+        if done >= total:
+            bar.close()
+
+    return show
