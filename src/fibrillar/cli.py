@@ -1,4 +1,5 @@
-"""The ``fibrillar`` command: ``run``, ``laws``, ``validate``, ``envelope``, ``sweep`` and ``plot``.
+"""The ``fibrillar`` command: ``run``, ``laws``, ``validate``, ``envelope``, ``sweep``, ``plot``
+and ``accuracy``.
 
 Exit status: 0 on success, 2 for a scene or usage error (one line per fault on
 stderr, never a traceback), 1 if a simulation had to stop (the message names
@@ -226,6 +227,38 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_accuracy(args: argparse.Namespace) -> int:
+    from fibrillar.studies.accuracy import run_accuracy
+
+    scene = load_scene(args.scene)
+    if args.fibres is not None and not 1 <= args.fibres:
+        raise UsageError(f"--fibres must be at least 1, got {args.fibres}")
+    bar = None if args.quiet else _counter(sys.stderr, "runs")
+    folder = run_accuracy(scene, args.output, fibres=args.fibres, quick=args.quick, progress=bar)
+    print(f"wrote {folder / 'accuracy.csv'}, {folder / 'accuracy.png'}")
+    return 0
+
+
+def _counter(stream, unit: str):
+    """A tqdm bar of (done, total) on a terminal; None when output is redirected."""
+    if not stream.isatty():
+        return None
+    from tqdm import tqdm
+
+    bar = None
+
+    def show(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, unit=unit, file=stream, dynamic_ncols=True)
+        bar.n = done
+        bar.refresh()
+        if done >= total:
+            bar.close()
+
+    return show
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fibrillar", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fibrillar {__version__}")
@@ -278,6 +311,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot-hue", help="key drawn as one line per value")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("accuracy", help="what accuracy costs in time: a ladder of steps, each scheme and engine")
+    p.add_argument("scene", type=Path, help="scene TOML file")
+    p.add_argument("-o", "--output", type=Path, default=Path("accuracy"), help="results folder (default accuracy)")
+    p.add_argument("--fibres", type=int, help="an array of N fibres, from the same seed (default: the scene's count)")
+    p.add_argument("--quick", action="store_true", help="a shorter ladder (coarse steps only)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_accuracy)
 
     p = sub.add_parser("plot", help="draw a sweep's results.csv: a metric against a key, spread over seeds")
     p.add_argument("directory", type=Path, help="a sweep's results folder")
