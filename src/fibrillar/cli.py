@@ -1,5 +1,5 @@
-"""The ``fibrillar`` command: ``run``, ``laws``, ``validate``, ``envelope``, ``sweep``, ``plot``
-and ``accuracy``.
+"""The ``fibrillar`` command: ``run``, ``laws``, ``validate``, ``envelope``, ``sweep``, ``plot``,
+``accuracy`` and ``paper``.
 
 Exit status: 0 on success, 2 for a scene or usage error (one line per fault on
 stderr, never a traceback), 1 if a simulation had to stop (the message names
@@ -259,6 +259,25 @@ def _counter(stream, unit: str):
     return show
 
 
+def cmd_paper(args: argparse.Namespace) -> int:
+    from fibrillar.studies.paper import run_paper
+    from fibrillar.studies.runner import progress_bar
+
+    def bar(name: str):
+        if args.quiet or not sys.stderr.isatty():
+            return None
+        print(f"{name}:", file=sys.stderr)
+        return progress_bar(sys.stderr)
+
+    report = run_paper(args.output, quick=args.quick, executor=args.executor, workers=args.workers, progress=bar)
+    for name, part in report["timing"].items():
+        runs = f"{part['runs']} runs ({part['skipped']} already done), " if "runs" in part else ""
+        print(f"  {name}: {runs}{part['wall_time_s']:.0f} s")
+    print(f"wrote {len(report['files'])} files to {args.output} in {report['wall_time_s']:.0f} s")
+    failed = sum(part.get("failed_total", 0) for part in report["timing"].values())
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fibrillar", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fibrillar {__version__}")
@@ -319,6 +338,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a shorter ladder (coarse steps only)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_accuracy)
+
+    p = sub.add_parser("paper", help="the paper's figures 3 to 10, with the CSV behind each; resumable")
+    p.add_argument("-o", "--output", type=Path, default=Path("paper"), help="results folder (default paper)")
+    p.add_argument("--quick", action="store_true", help="a coarse grid, 60 fibres, 2 seeds: a first look")
+    p.add_argument("--executor", choices=("local", "serial", "dask"), default="local", help="as for sweep")
+    p.add_argument("--workers", type=int, help="worker processes (default: every core)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("plot", help="draw a sweep's results.csv: a metric against a key, spread over seeds")
     p.add_argument("directory", type=Path, help="a sweep's results folder")

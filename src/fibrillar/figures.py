@@ -88,11 +88,23 @@ def ldp_figure(result) -> Figure:
     Normal force is plotted compressive > 0, tensile < 0, as in the paper; the
     star is at (shear at maximum adhesion, -maximum adhesion).
     """
+    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    force_ax, time_ax = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    draw_ldp(force_ax, time_ax, result)
+    sc = result.summary["scene"]
+    numerics = sc["numerics"]
+    fig.suptitle(
+        f"{sc['array']['count']} fibres, {sc['tip']['law']} tips, theta0 = {sc['array']['angle_deg']:g} deg, "
+        f"{sc['surface']['kind']} surface, step {numerics['step'] * 1e9:g} nm ({numerics['scheme']} scheme)"
+    )
+    return fig
+
+
+def draw_ldp(force_ax, time_ax, result) -> None:
+    """A run's trace on two axes: force space (shear across, normal up) and time space."""
     t = result.trace
     summary = result.summary
     micro = 1e6
-    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
-    force_ax, time_ax = fig.subplots(1, 2, width_ratios=(1, 1.4))
     colours = {Phase.LOAD: "tab:blue", Phase.DRAG: "tab:green", Phase.UNLOAD: "tab:red"}
     for phase, colour in colours.items():
         rows = t.phase == phase
@@ -126,10 +138,3 @@ def ldp_figure(result) -> Figure:
     time_ax.axhline(0, color="0.6", lw=0.8)
     time_ax.legend(fontsize=8)
     time_ax.grid(alpha=0.3)
-    sc = summary["scene"]
-    numerics = sc["numerics"]
-    fig.suptitle(
-        f"{sc['array']['count']} fibres, {sc['tip']['law']} tips, theta0 = {sc['array']['angle_deg']:g} deg, "
-        f"{sc['surface']['kind']} surface, step {numerics['step'] * 1e9:g} nm ({numerics['scheme']} scheme)"
-    )
-    return fig
