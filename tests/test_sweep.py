@@ -197,3 +197,10 @@ def test_a_sweep_killed_at_any_moment_resumes_to_the_same_table(tmp_path, after_
     assert rerun.returncode == 0, rerun.stderr
     assert table(out) == table(reference)
     assert not list(out.rglob("*.tmp"))
+
+
+def test_a_label_names_points_and_changes_no_scene_key(tmp_path):
+    path = write_sweep(tmp_path, '[zip]\nlabel = ["soft", "stiff"]\n"fibre.youngs_modulus" = [5e8, 2e9]\n')
+    soft, stiff = load_sweep(path).points
+    assert soft.values["label"] == "soft" and soft.scene.fibre.youngs_modulus == 5e8
+    assert "label" not in soft.scene.model_dump()

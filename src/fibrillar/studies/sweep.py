@@ -10,6 +10,7 @@ A sweep file (TOML)::
     [zip]                            # keys that vary together: one axis of the product
     "surface.amplitude" = [1e-6, 2e-6]
     "surface.wavelength" = [5e-6, 10e-6]
+    label = ["fine", "coarse"]       # optional: a column of results.csv only, no scene key
 
 Points are ordered grid-major: the grid keys in file order, then the zipped keys as one axis, then
 the seeds, innermost. Every point is validated before anything runs, and a bad one is reported with
@@ -31,6 +32,8 @@ from typing import Any
 from fibrillar.scene.files import SceneError, dump_scene, load_scene_data, scene_from_dict
 from fibrillar.scene.models import Scene
 
+#: a grid or zip key that names the points in the table and changes no scene key
+LABEL = "label"
 #: what a sweep's runs keep: counts of events, never the events themselves (a sweep keeps summaries)
 RUN_OUTPUT = {"events": "none"}
 
@@ -164,7 +167,8 @@ def sweep_from_dict(data: dict, path: Path) -> Sweep:
         values.update({k: v[z] for k, v in zipped.items()})
         raw = base
         for key, value in values.items():
-            raw = apply(raw, key, value)
+            if key != LABEL:
+                raw = apply(raw, key, value)
         raw = apply(raw, "seed", seed)
         raw = apply(raw, "output", {**raw.get("output", {}), **RUN_OUTPUT})
         label = ", ".join([*(f"{k} = {format_value(v)}" for k, v in values.items()), f"seed = {seed}"])
