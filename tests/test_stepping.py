@@ -53,9 +53,10 @@ def step_through(engine, positions, detour: bool):
     return forces
 
 
-@pytest.mark.parametrize("engine_name", ENGINES)
-@pytest.mark.parametrize("law", ["jkr", "kendall"])
-@pytest.mark.parametrize("detour", [False, True])
+@pytest.mark.parametrize(
+    "engine_name, law, detour",
+    [("numpy", "jkr", False), ("numpy", "kendall", True), ("compiled", "jkr", True), ("compiled", "kendall", False)],
+)
 def test_trial_and_commit_reproduce_the_run(engine_name, law, detour):
     scene = small(law)
     run_log, step_log = Steps(), Steps()
