@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from fibrillar import Mode, simulate
 from fibrillar.engine.compiled.driver import CompiledEngine
 from fibrillar.engine.numpy_engine import Simulator
 from fibrillar.scene.assembly import assemble
@@ -115,18 +116,10 @@ def test_a_slide_ends_where_its_normal_force_reaches_the_floor():
     assert_within_bound(scene)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect, open: slide_end watches the floor along u at the slide's target s, through "
-    "states the tip never passes (at s = target the unslid tip is 78 nm behind, its shear 540 nN past "
-    "the limit); the floor is met there, 36 nm along, at F = (434, 228) nN, and the detachment search "
-    "in s lands on that jump of v. The floor must be followed along the quasi-static path u*(s) instead",
-)
-def test_a_slide_from_side_contact_stays_within_the_bound():
-    """Found by the fresh-random property (``-m slow``): one JKR tip, theta0 = 30 deg, on a sinusoid
-    with A = 0.5 um, lambda = 2 um (38 deg at its steepest, well below atan(1/mu) = 79 deg), 80 nm
-    steps, reports 228 nN of tension at step 116, ten times the 22.8 nN one tip can carry."""
-    scene = scene_from_dict(
+def slide_from_side_contact(step: float, engine: str = "auto"):
+    """One JKR tip, theta0 = 30 deg, on a sinusoid with A = 0.5 um, lambda = 2 um (38 deg at its
+    steepest, well below atan(1/mu) = 79 deg), dragged and pulled: it slides out of side contact."""
+    return scene_from_dict(
         {
             "seed": 0,
             "array": {"count": 1, "length_spread": 0.0, "angle_deg": 30.0, "angle_spread_deg": 0.0},
@@ -140,7 +133,35 @@ def test_a_slide_from_side_contact_stays_within_the_bound():
                 "unload_distance": 6e-6,
                 "direction": "with_grain",
             },
-            "numerics": {"step": 8e-8},
+            "numerics": {"step": step, "engine": engine},
         }
     )
-    assert_within_bound(scene)
+
+
+def test_a_slide_from_side_contact_stays_within_the_bound():
+    """Regression, found by the fresh-random property (``-m slow``): at 80 nm steps the tip reported
+    228 nN of tension at step 116, ten times the 22.8 nN one tip can carry. The slide's floor was
+    watched along u at the step's end, through states the tip never passes (its unslid shear there
+    1.15 uN past the limit); on its limit the tip stayed 21.7 nN above the floor (docs/model.md 9.5)."""
+    assert_within_bound(slide_from_side_contact(8e-8))
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_a_slide_detaches_where_finer_steps_put_it(engine):
+    """The same tip at 40 nm steps slides out of side contact and detaches once, where and as it does
+    at 5 nm steps (at 9.71 um, 11.4 nN). With the floor watched through states the tip never passes
+    it detached at 9.20 um at 228 nN, then re-engaged. The step is a sampling interval (docs/model.md
+    9.2): the quasi-static path, and where it meets the floor, must not depend on it."""
+
+    def slide_detachments(step):
+        result = simulate(slide_from_side_contact(step, engine))
+        ev = result.events
+        return result.summary["transitions"], ev[(ev["before"] == Mode.SLIDING) & (ev["after"] == Mode.DETACHING)]
+
+    coarse_counts, coarse = slide_detachments(4e-8)
+    fine_counts, fine = slide_detachments(5e-9)
+    assert fine.size >= 1
+    assert coarse_counts == fine_counts
+    assert np.allclose(coarse["path_position"], fine["path_position"], rtol=0, atol=1e-9)  # within 1 nm
+    for name in ("force_x", "force_y"):
+        assert np.allclose(coarse[name], fine[name], rtol=1e-3, atol=0), name

@@ -735,15 +735,29 @@ class Simulator:
 
                 *_, n_0, _, peel_0 = self.held(ud, t0[j][k], d)
                 g0 = np.maximum(n_0 - self.law.slide_floor(peel_0), TINY)
-                lo, hi, _, g_hi = bracketed_root(
+                lo, hi, _, v_hi = bracketed_root(
                     ends_held, t0[j][k], target[k], g0, v_end[k], self.s_tol, ftol=FORCE_TOL
                 )
-                u_hi = self.slide_to(ud, hi, d)  # just past the floor, as for a held tip
-                x_hi, y_hi, fx_hi, fy_hi, *_ = self.held(u_hi, hi, d)
+                # The floor was found on the slide from the interval's start, along u at hi. On the limit
+                # (v_hi within FORCE_TOL of 0: the envelope's corner) that is the tip's own state; off it,
+                # only if the tip itself slides along u at hi (a snap). So it is slid again from where the
+                # tip is at lo, on its limit: over the bracket's width it passes only the tip's states (9.5)
+                off = v_hi < -FORCE_TOL
+                u_hi = np.empty(d.size)
+                holds = np.zeros(d.size, dtype=bool)
+                if not off.all():
+                    u_hi[~off] = self.slide_to(ud[~off], hi[~off], d[~off])  # just past the floor, as for a held tip
+                if off.any():
+                    u_lo = self.slide_to(ud[off], lo[off], d[off])
+                    u_hi[off], v_off = self.slide_end(u_lo, hi[off], d[off])
+                    holds[off] = v_off >= FORCE_TOL  # the floor lay on states the tip never passes
                 self._buckling(d, t0[j][k], hi, ud, u_hi)
                 self.state.u[d] = u_hi
-                self._detach(d, hi, x_hi, y_hi, fx_hi, fy_hi)
-                t[d] = hi
+                gone = np.flatnonzero(~holds)
+                if gone.size:
+                    x_hi, y_hi, fx_hi, fy_hi, *_ = self.held(u_hi[gone], hi[gone], d[gone])
+                    self._detach(d[gone], hi[gone], x_hi, y_hi, fx_hi, fy_hi)
+                t[d] = hi  # a tip that holds slides on from hi in another round
                 moved.append(d)
         return np.concatenate(moved) if moved else sel[:0]
 

@@ -636,7 +636,17 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         s = il.trial(st)
         st = il.update(st, s, slide_end(FP, LP, SP, S, C, seg, i, u0, s)[1], C[FORCE_TOL], False)
     hi = st[1]
-    u_hi = slide_end(FP, LP, SP, S, C, seg, i, u0, hi)[0]  # just past the floor, as for a held tip
+    if st[3] < -C[FORCE_TOL]:
+        # the floor was found off the limit, on states the tip passes only in a snap: slid again from
+        # where the tip is at lo, on its limit, over the bracket's width (Simulator._slide)
+        u_lo = slide_end(FP, LP, SP, S, C, seg, i, u0, st[0])[0]
+        u_hi, v_hi, _ = slide_end(FP, LP, SP, S, C, seg, i, u_lo, hi)
+        if v_hi >= C[FORCE_TOL]:  # the floor lay on states the tip never passes: it slides on from hi
+            buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
+            S[i, U] = u_hi
+            return True, hi
+    else:
+        u_hi = slide_end(FP, LP, SP, S, C, seg, i, u0, hi)[0]  # just past the floor, as for a held tip
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
