@@ -10,8 +10,10 @@ Side contact only pushes (along the inward normal), so the bound holds for the a
 every instant: the trace's normal force at each sample and its peak tension inside each step (which
 includes the force just before every located event, where a detaching tip pulls hardest).
 
-Regression: a slide followed the shear alone and could jump microns to a far root, through states
-below the slide floor; one spatula fibre reported 12.8 uN of adhesion (the bound is 155 nN).
+Regressions: a slide followed the shear alone and could jump microns to a far root, through states
+below the slide floor; one spatula fibre reported 12.8 uN of adhesion (the bound is 155 nN). Then a
+slide's floor was watched along u at a coarse step's end, through states the tip never passes; one
+JKR tip reported 228 nN (the bound is 22.8 nN).
 """
 
 from __future__ import annotations
