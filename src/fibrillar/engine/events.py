@@ -34,6 +34,82 @@ EVENT_DTYPE = np.dtype(
 )
 
 
+#: the names of the causes and of the modes, by code: ``CAUSE_NAMES[row["cause"]]``
+CAUSE_NAMES = tuple(str(c) for c in Cause)
+MODE_NAMES = tuple(m.name.lower() for m in Mode)
+_CAUSE_NAMES = np.array(CAUSE_NAMES, dtype=object)
+_MODE_NAMES = np.array(MODE_NAMES, dtype=object)
+
+
+class EventArray(np.ndarray):
+    """The events a run kept (``Result.events``): a structured array of :data:`EVENT_DTYPE` that
+    also names its codes.
+
+    Index it, mask it and read its columns as any structured array (a column, ``events["cause"]``,
+    is a plain numpy array of codes); ``cause_names``, ``before_names`` and ``after_names`` are the
+    same rows' names (numpy arrays of str), so ``events[events.cause_names == "adhesion_limit"]``
+    reads as it says. Its repr shows names beside the codes.
+    """
+
+    def __new__(cls, rows=None) -> EventArray:
+        rows = np.empty(0, dtype=EVENT_DTYPE) if rows is None else np.asarray(rows)
+        if rows.dtype != EVENT_DTYPE:
+            raise TypeError(f"events must have fibrillar.events.EVENT_DTYPE, not {rows.dtype}")
+        return rows.view(cls)
+
+    def __getitem__(self, key):
+        out = super().__getitem__(key)
+        if isinstance(out, np.ndarray) and out.dtype != EVENT_DTYPE:
+            return out.view(np.ndarray)  # a column, or several: plain arrays
+        return out
+
+    def __array_wrap__(self, array, context=None, return_scalar=False):
+        if array.dtype != EVENT_DTYPE:  # comparisons and the like give plain arrays
+            return array.view(np.ndarray)[()] if return_scalar else array.view(np.ndarray)
+        return super().__array_wrap__(array, context, return_scalar)
+
+    @property
+    def cause_names(self) -> NDArray[np.object_]:
+        """Each row's cause, by name (``str(Cause)``: ``"tip_touched"``, ``"adhesion_limit"``, ...)."""
+        return _CAUSE_NAMES[self.view(np.ndarray)["cause"]]
+
+    @property
+    def before_names(self) -> NDArray[np.object_]:
+        """Each row's mode before the event, by name (``"none"``, ``"stable"``, ``"sliding"``, ...)."""
+        return _MODE_NAMES[self.view(np.ndarray)["before"]]
+
+    @property
+    def after_names(self) -> NDArray[np.object_]:
+        """Each row's mode after the event, by name."""
+        return _MODE_NAMES[self.view(np.ndarray)["after"]]
+
+    def __repr__(self) -> str:
+        if self.ndim != 1:
+            return super().__repr__()
+        rows = self.view(np.ndarray)
+        shown = list(range(len(rows))) if len(rows) <= 10 else [*range(5), -1, *range(len(rows) - 5, len(rows))]
+        lines = [f"EventArray({len(rows)} events; codes, with names from .cause_names, .before_names, .after_names)"]
+        lines.append(
+            f"{'step':>8} {'order':>8} {'fibre':>6} {'path_position':>15}  {'before -> after':<24} {'cause':<17}"
+            f"{'tip_x':>13} {'tip_y':>13} {'force_x':>12} {'force_y':>12}"
+        )
+        for i in shown:
+            if i < 0:
+                lines.append(f"{'...':>8}")
+                continue
+            r = rows[i]
+            b, a, c = int(r["before"]), int(r["after"]), int(r["cause"])
+            change = f"{b} {MODE_NAMES[b]} -> {a} {MODE_NAMES[a]}"
+            lines.append(
+                f"{int(r['step']):>8} {int(r['order']):>8} {int(r['fibre']):>6} {float(r['path_position']):>15.9g}  "
+                f"{change:<24} {c:>2} {CAUSE_NAMES[c]:<14}{float(r['tip_x']):>13.6g} {float(r['tip_y']):>13.6g} "
+                f"{float(r['force_x']):>12.4g} {float(r['force_y']):>12.4g}"
+            )
+        return "\n".join(lines)
+
+    __str__ = __repr__
+
+
 @dataclass(frozen=True)
 class Event:
     """One event, as a Python object (for observers that want one at a time)."""
