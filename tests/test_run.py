@@ -65,7 +65,7 @@ def jkr_run():
 # -- the four files ------------------------------------------------------------
 
 
-def test_run_writes_the_four_files_to_contract(tmp_path, capsys):
+def test_run_writes_the_files_to_contract(tmp_path, capsys):
     path = write_scene(tmp_path, scene())
     assert main(["run", str(path), "-o", str(tmp_path / "out"), "-q"]) == 0
     out = tmp_path / "out"
@@ -81,10 +81,11 @@ def test_run_writes_the_four_files_to_contract(tmp_path, capsys):
     assert all(sum(int(r[f"mode{m}"]) for m in range(5)) == 6 for r in rows)
     # the summary's maximum adhesion is the largest peak in any step
     assert max(float(r["peak_tension_in_step"]) for r in rows) == pytest.approx(summary["max_adhesion"], rel=1e-12)
-    events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines()]
-    assert len(events) == sum(summary["transitions"].values())
-    assert sum(int(r["events_in_step"]) for r in rows) == len(events)
-    assert {e["cause"] for e in events} <= {str(c) for c in Cause}
+    events = np.load(out / "events.npz")
+    assert len(events["fibre"]) == sum(summary["transitions"].values())
+    assert sum(int(r["events_in_step"]) for r in rows) == len(events["fibre"])
+    assert set(events["cause_names"][events["cause"]]) <= {str(c) for c in Cause}
+    assert set(json.loads((out / "run.json").read_text())["files"]) == {p.name for p in out.iterdir()} - {"run.json"}
     assert (out / "ldp.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     printed = capsys.readouterr().out
     assert "max adhesion" in printed and "summary.json" in printed
@@ -128,12 +129,13 @@ def test_output_filters_keep_what_they_say_and_counts_stay_whole(jkr_run):
     assert none.events.size == 0 and none.summary["transitions"] == jkr_run.summary["transitions"]
 
 
-def test_columnar_file_holds_the_same_events(tmp_path):
-    path = write_scene(tmp_path, scene(output={"columnar": True}))
-    assert main(["run", str(path), "-o", str(tmp_path / "out"), "-q", "--no-plot"]) == 0
-    columns = np.load(tmp_path / "out" / "events.npz")
-    lines = (tmp_path / "out" / "events.jsonl").read_text().splitlines()
-    assert set(columns.files) == set(EVENT_DTYPE.names)
+def test_npz_and_jsonl_logs_hold_the_same_events(tmp_path):
+    for fmt in ("npz", "jsonl"):
+        path = write_scene(tmp_path, scene(output={"format": fmt}))
+        assert main(["run", str(path), "-o", str(tmp_path / fmt), "-q", "--no-plot"]) == 0
+    columns = np.load(tmp_path / "npz" / "events.npz")
+    lines = (tmp_path / "jsonl" / "events.jsonl").read_text().splitlines()
+    assert set(columns.files) == {*EVENT_DTYPE.names, "cause_names", "mode_names"}
     assert len(columns["fibre"]) == len(lines)
     assert [json.loads(line)["path_position"] for line in lines] == columns["path_position"].tolist()
 

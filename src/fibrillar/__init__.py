@@ -9,6 +9,7 @@ kinds, registry, built-ins) and ``engine`` (the numpy and compiled engines, the 
 effects, root finding, step profiles, events, observers).
 """
 
+from fibrillar.engine.events import EventArray
 from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.numpy_engine import Simulator
 from fibrillar.engine.select import simulate
@@ -19,6 +20,7 @@ from fibrillar.physics.modes import Cause, Mode
 from fibrillar.physics.path import LoadDragPull, LoadPath, Phase
 from fibrillar.physics.surface import Flat, Sinusoid, Sphere, Surface
 from fibrillar.plugins.hookspecs import hookimpl
+from fibrillar.result import IncompleteRun, read_events, read_run
 from fibrillar.scene.files import dump_scene, load_scene, scene_from_dict
 from fibrillar.scene.models import (
     ArrayConfig,
@@ -38,10 +40,12 @@ __all__ = [
     "Cause",
     "Contact",
     "EffectsConfig",
+    "EventArray",
     "Fibre",
     "FibreConfig",
     "FibreKernel",
     "Flat",
+    "IncompleteRun",
     "KindParams",
     "LawKernel",
     "LoadDragPull",
@@ -62,6 +66,8 @@ __all__ = [
     "dump_scene",
     "hookimpl",
     "load_scene",
+    "read_events",
+    "read_run",
     "scene_from_dict",
     "scene_number",
     "simulate",

@@ -122,19 +122,24 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(stream):
+def _progress_bar(stream, label: str = ""):
     """A one-line progress bar on a terminal; nothing when output is redirected."""
     if not stream.isatty():
         return None
     started = time.perf_counter()
+    done = False
 
     def show(fraction: float) -> None:
+        nonlocal done
+        if done:
+            return
         width = 40
         filled = int(round(width * fraction))
         elapsed = time.perf_counter() - started
-        stream.write(f"\r  [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {elapsed:6.1f} s")
+        stream.write(f"\r  {label}[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  {elapsed:6.1f} s")
         if fraction >= 1:
             stream.write("\n")
+            done = True
         stream.flush()
 
     return show
@@ -174,19 +179,30 @@ def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from fibrillar.outdir import OutputError, RunFolder, cleanup_on_signals
+
     scene = load_scene(args.scene)
-    if args.output.exists() and not args.output.is_dir():
-        raise UsageError(f"cannot write results to {str(args.output)!r}: it exists and is not a folder")
+    bar = None if args.quiet else _progress_bar
     try:
-        result = simulate(scene, progress=None if args.quiet else _progress_bar(sys.stderr))
-    except SimulationError as exc:
-        print(f"error: {args.scene}: {exc}", file=sys.stderr)
-        return 1
-    try:
-        written = result.write(args.output, columnar=scene.output.columnar, plot=not args.no_plot)
+        # the folder is checked and claimed before simulating; leaving the block unpublished removes it
+        with cleanup_on_signals(), RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
+            try:
+                result = simulate(scene, progress=bar and bar(sys.stderr))
+            except SimulationError as exc:
+                print(f"error: {args.scene}: {exc}", file=sys.stderr)
+                return 1
+            names = result.write_files(
+                folder.path, plot=not args.no_plot, progress=bar and (lambda name: bar(sys.stderr, f"writing {name} "))
+            )
+            folder.commit()
+    except OutputError as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
-        raise UsageError(f"cannot write results to {str(args.output)!r}: {exc.strerror or exc}") from None
-    print(format_summary(result.summary, written))
+        raise UsageError(f"cannot write results to {args.output!r}: {exc.strerror or exc}") from None
+    except KeyboardInterrupt:  # raised by Python code itself; a signal is handled by cleanup_on_signals
+        print(f"fibrillar: interrupted; {args.output!r} is as it was", file=sys.stderr)
+        return 130
+    print(format_summary(result.summary, {role: Path(args.output) / name for role, name in names.items()}))
     return 0
 
 
@@ -286,7 +302,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="simulate a scene along its load path and write the results")
     p.add_argument("scene", type=Path, help="scene TOML file")
-    p.add_argument("-o", "--output", type=Path, default=Path("results"), help="results folder (default results)")
+    p.add_argument(
+        "-o", "--output", default="results", help="results folder, replaced whole by each run (default results)"
+    )
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace the -o folder even if it holds more than a fibrillar run"
+    )
     p.add_argument("--no-plot", action="store_true", help="skip ldp.png")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)

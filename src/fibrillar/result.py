@@ -11,19 +11,20 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import io
 import json
 import math
-import os
-import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fibrillar.engine.events import EVENT_DTYPE, iter_events, kind
+from fibrillar.engine.events import EventArray, iter_events, kind
+from fibrillar.eventlog import WRITERS, read_events
+from fibrillar.outdir import MANIFEST, IncompleteRun, RunFolder, verify
 from fibrillar.physics.modes import Cause
 from fibrillar.physics.path import Phase
 
@@ -130,13 +131,17 @@ def _dtype(name: str):
     return {"step": np.int64, "phase": np.int8, "modes": np.int64, "events_in_step": np.int64}.get(name, float)
 
 
+__all__ = ["IncompleteRun", "Result", "SavedRun", "Trace", "read_events", "read_run"]
+
+
 @dataclass(frozen=True)
 class Result:
-    """A finished run: ``summary`` (the dict of summary.json), ``trace`` and the kept ``events``."""
+    """A finished run: ``summary`` (the dict of summary.json), ``trace`` and the kept ``events``
+    (an :class:`fibrillar.engine.events.EventArray`: codes, and ``.cause_names`` and the like)."""
 
     summary: dict[str, Any]
     trace: Trace
-    events: NDArray = field(default_factory=lambda: np.empty(0, dtype=EVENT_DTYPE))
+    events: EventArray = field(default_factory=EventArray)
     initial_modes: NDArray = field(default_factory=lambda: np.empty(0, dtype=np.int8))
     final_modes: NDArray = field(default_factory=lambda: np.empty(0, dtype=np.int8))
 
@@ -186,29 +191,55 @@ class Result:
 
     def with_log(self, log) -> Result:
         """This result with the events an :class:`fibrillar.engine.observers.EventLog` kept."""
-        return dataclasses.replace(self, events=log.rows())
+        return dataclasses.replace(self, events=EventArray(log.rows()))
 
     def event_objects(self) -> list[Event]:
         return iter_events(self.events)
 
     # -- files ----------------------------------------------------------------
 
-    def write(self, directory: str | Path, columnar: bool = False, plot: bool = True) -> dict[str, Path]:
-        """Write summary.json, trace.csv, events.jsonl (and events.npz, ldp.png); each file appears whole."""
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        written = {
-            "summary": _atomic_text(directory / "summary.json", json.dumps(self.summary, indent=2) + "\n"),
-            "trace": _atomic_text(directory / "trace.csv", self.trace_csv()),
-            "events": _atomic_text(directory / "events.jsonl", self._jsonl_chunks()),
-        }
-        if columnar:
-            written["columnar"] = _atomic_npz(directory / "events.npz", self.events)
+    def write(
+        self,
+        directory: str | Path,
+        format: str | None = None,
+        plot: bool = True,
+        overwrite: bool = False,
+        progress: Callable[[str], Callable[[float], None] | None] | None = None,
+    ) -> dict[str, Path]:
+        """Write the run to ``directory`` as one whole folder (:class:`fibrillar.outdir.RunFolder`:
+        the folder is replaced as a whole, only if it holds a run or nothing, unless ``overwrite``).
+        ``format``: the event log's, ``"npz"`` or ``"jsonl"`` (default: the scene's ``[output] format``).
+        Returns the paths written, by role."""
+        with RunFolder(directory, overwrite=overwrite) as folder:
+            names = self.write_files(folder.path, format=format, plot=plot, progress=progress)
+            folder.commit()
+        return {role: Path(directory) / name for role, name in names.items()}
+
+    def write_files(
+        self,
+        directory: Path,
+        format: str | None = None,
+        plot: bool = True,
+        progress: Callable[[str], Callable[[float], None] | None] | None = None,
+    ) -> dict[str, str]:
+        """Write summary.json, trace.csv, the event log and ldp.png into the existing folder
+        ``directory`` (a :class:`RunFolder`'s, which makes them appear whole); ``progress(name)``
+        may return a callback for the fraction of the event log written. Returns names by role."""
+        fmt = format or self.summary["scene"]["output"]["format"]
+        if fmt not in WRITERS:
+            raise ValueError(f"unknown event log format {fmt!r}: must be one of {', '.join(WRITERS)}")
+        names = {"summary": "summary.json", "trace": "trace.csv", "events": f"events.{fmt}"}
+        with open(directory / names["summary"], "x", encoding="utf-8") as fh:
+            fh.write(json.dumps(self.summary, indent=2) + "\n")
+        with open(directory / names["trace"], "x", encoding="utf-8", newline="") as fh:
+            fh.write(self.trace_csv())
+        WRITERS[fmt](directory / names["events"], self.events, progress(names["events"]) if progress else None)
         if plot:
             from fibrillar.figures import ldp_figure, save
 
-            written["plot"] = save(ldp_figure(self), directory / "ldp.png")
-        return written
+            names["plot"] = save(ldp_figure(self), directory / "ldp.png").name
+        names["manifest"] = MANIFEST
+        return names
 
     def trace_csv(self) -> str:
         out = io.StringIO()
@@ -233,54 +264,29 @@ class Result:
             )
         return out.getvalue()
 
-    def events_jsonl(self) -> str:
-        """The kept events as JSON lines (one object per event)."""
-        return "".join(self._jsonl_chunks())
 
-    def _jsonl_chunks(self, size: int = 20_000):
-        names = [json.dumps(str(c)) for c in Cause]
-        template = (
-            '{"step": %d, "order": %d, "fibre": %d, "path_position": %r, "before": %d, "after": %d, '
-            '"cause": %s, "tip_x": %s, "tip_y": %s, "force_x": %r, "force_y": %r}\n'
-        )
-        for start in range(0, self.events.size, size):
-            lines = []
-            for step, order, fibre, s, before, after, cause, tx, ty, fx, fy in self.events[
-                start : start + size
-            ].tolist():
-                tip_x = repr(tx) if math.isfinite(tx) else "null"
-                tip_y = repr(ty) if math.isfinite(ty) else "null"
-                lines.append(template % (step, order, fibre, s, before, after, names[cause], tip_x, tip_y, fx, fy))
-            yield "".join(lines)
+@dataclass(frozen=True)
+class SavedRun:
+    """A complete run read back from its folder (:func:`read_run`)."""
+
+    path: Path
+    manifest: dict[str, Any]  #: run.json: each file's size and sha256, the fibrillar version
+    summary: dict[str, Any]  #: summary.json
+
+    def events(self) -> EventArray:
+        """The event log (events.npz or events.jsonl), in memory."""
+        name = next(n for n in self.manifest["files"] if n.startswith("events."))
+        return read_events(self.path / name)
 
 
-def _public(tmp: str) -> None:
-    """mkstemp makes files private (0600); results are ordinary files (0666 less the umask)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(tmp, 0o666 & ~mask)
-
-
-def _atomic(path: Path, write, binary: bool) -> Path:
-    """Run ``write(file)`` on a temporary file beside ``path``, then rename it into place: the file
-    appears whole or not at all."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            write(fh)
-        _public(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
-def _atomic_text(path: Path, text: str | Iterable[str]) -> Path:
-    """``text``, a string or an iterable of chunks, written atomically."""
-    return _atomic(path, lambda fh: fh.writelines([text] if isinstance(text, str) else text), binary=False)
-
-
-def _atomic_npz(path: Path, rows: NDArray) -> Path:
-    """The columns of a structured array as a compressed .npz, written atomically."""
-    return _atomic(path, lambda fh: np.savez_compressed(fh, **{n: rows[n] for n in rows.dtype.names}), binary=True)
+def read_run(directory: str | Path) -> SavedRun:
+    """The run in ``directory``, checked whole against its manifest (run.json); raises
+    :class:`IncompleteRun` for a folder that is partial, damaged or not a run."""
+    directory = Path(directory)
+    manifest = verify(directory)
+    if "summary.json" not in manifest["files"]:
+        raise IncompleteRun(f"{directory}: {MANIFEST} lists no summary.json")
+    data = (directory / "summary.json").read_bytes()
+    if hashlib.sha256(data).hexdigest() != manifest["files"]["summary.json"]["sha256"]:
+        raise IncompleteRun(f"{directory}: summary.json changed while it was read (the run was replaced)")
+    return SavedRun(directory, manifest, json.loads(data))

@@ -171,7 +171,8 @@ EVENT_KINDS = tuple(str(c) for c in Cause)
 
 
 class OutputConfig(FrozenModel):
-    """What a run keeps of its events. Counts of every kind are always kept (``summary.json``)."""
+    """What a run keeps of its events, and the file it writes them to. Counts of every kind are
+    always kept (``summary.json``)."""
 
     events: Literal["all", "none"] = Field(
         "all", description="'all': keep the events that pass the filters below; 'none': counts only"
@@ -184,7 +185,23 @@ class OutputConfig(FrozenModel):
         description="keep only these kinds: cause names (tip_touched, adhesion_limit, ...) "
         "or transitions like '1->2' (empty: every kind)",
     )
-    columnar: bool = Field(False, description="also write the kept events as columns to events.npz")
+    format: Literal["npz", "jsonl"] = Field(
+        "npz",
+        description="the event log's file: 'npz', compressed columns in events.npz (np.load reads it); "
+        "'jsonl', one JSON object per line in events.jsonl (for small logs, or to stream to another program)",
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _columnar_is_gone(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "columnar" in data:
+            raise PydanticCustomError(
+                "conflict",
+                'removed: the event log is now events.npz by default; write format = "npz" (columns, '
+                'the default) or format = "jsonl" (JSON lines) instead',
+                {"key": "columnar", "value": data["columnar"]},
+            )
+        return data
 
     @model_validator(mode="after")
     def _kinds_exist(self) -> OutputConfig:
@@ -244,7 +261,9 @@ class Scene(FrozenModel):
     path: KindParams = Field(description="the load path")
     numerics: NumericsConfig = Field(default_factory=NumericsConfig, description="integration")
     effects: EffectsConfig = Field(default_factory=EffectsConfig, description="physical effects switched on")
-    output: OutputConfig = Field(default_factory=OutputConfig, description="what a run keeps of its events")
+    output: OutputConfig = Field(
+        default_factory=OutputConfig, description="what a run keeps of its events, and in which file"
+    )
 
     @model_validator(mode="after")
     def _pluggables_fit_the_scene(self) -> Scene:
