@@ -20,6 +20,7 @@ from pydantic import ValidationError
 from fibrillar import __version__
 from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.select import simulate
+from fibrillar.outdir import OutputError, RunFolder, cleanup_on_signals
 from fibrillar.plugins.registry import PluginError, get_registry
 from fibrillar.scene.files import SceneError, dump_scene, load_scene
 from fibrillar.studies.plot import PlotError
@@ -179,8 +180,6 @@ def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from fibrillar.outdir import OutputError, RunFolder, cleanup_on_signals
-
     scene = load_scene(args.scene)
     bar = None if args.quiet else _progress_bar
     try:

@@ -9,9 +9,11 @@ What a reader of ``DIR`` can rely on (the README's "The output folder"):
   ``renameat2(RENAME_EXCHANGE)``: a lookup of ``DIR/...`` resolves in the old run before the swap
   and in the new one after it. The old run, now under the sibling's name, is then deleted. Where
   the file system cannot exchange (``exchange_supported``), ``DIR`` is renamed aside and the new
-  run renamed in: between those two renames ``DIR`` is absent.
+  run renamed in: between those two renames ``DIR`` is absent, and a run killed there leaves both
+  runs as hidden siblings, which the next run removes.
 - A reader that opens files one by one can still straddle a swap (``summary.json`` of the old
-  run, ``trace.csv`` of the new): :func:`verify` re-reads each file against ``run.json`` and says so.
+  run, ``trace.csv`` of the new): :func:`verify` re-reads each file against ``run.json`` and says so
+  (read again). While the run is written, ``DIR`` is untouched and the sibling has no ``run.json``.
   A reader holding the old folder open (as its working directory, say) sees its files vanish when
   the old run is deleted.
 - ``DIR`` is checked before anything is simulated: its parent must be creatable and writable, an
@@ -424,7 +426,8 @@ class RunFolder:
             self._old = _swap(self.path, self.target)
             self.published = True
             self.path = self.target
-        _fsync_dir(self.target.parent)
+        for folder in [self.target, *self._created]:  # the new names, and those of the parents it made
+            _fsync_dir(folder.parent)
         self._drop_old()
         self._release()
         return manifest
