@@ -19,9 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fibrillar import simulate
+from fibrillar import load_scene, simulate
 from fibrillar.eventlog import write_jsonl, write_npz
-from fibrillar.scenefile import load_scene
 
 
 def main() -> None:

@@ -56,12 +56,12 @@ def leftovers(out: Path) -> list[str]:
 @pytest.fixture
 def no_simulation(monkeypatch):
     """Fail the test if a run gets as far as simulating."""
-    import fibrillar.engine.select as select
+    import fibrillar.cli as cli
 
     def refuse(*args, **kwargs):
         raise AssertionError("simulated before checking the output folder")
 
-    monkeypatch.setattr(select, "simulate", refuse)
+    monkeypatch.setattr(cli, "simulate", refuse)
 
 
 # -- 1. the output folder: checked before simulating ---------------------------------------------
@@ -98,13 +98,13 @@ def test_an_unusable_output_folder_with_overwrite_is_still_refused_cleanly(tmp_p
 
 
 def test_a_failed_run_removes_the_folders_it_created(tmp_path, monkeypatch, capsys):
-    import fibrillar.engine.select as select
+    import fibrillar.cli as cli
     from fibrillar import SimulationError
 
     def fail(*args, **kwargs):
         raise SimulationError("step 3: fibre 0 in mode 1 (stable) has a non-finite force")
 
-    monkeypatch.setattr(select, "simulate", fail)
+    monkeypatch.setattr(cli, "simulate", fail)
     assert main(["run", str(scene_file(tmp_path)), "-o", str(tmp_path / "a" / "b" / "out"), "-q"]) == 1
     assert "non-finite force" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.toml"]
