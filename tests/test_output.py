@@ -317,6 +317,54 @@ def _writing(out: Path) -> bool:
     return False
 
 
+#: run ``fibrillar run`` in a fresh interpreter, with the signal sent by the process to itself at one place
+_SIGNAL_AT = """
+import os, signal, sys
+import fibrillar.cli as cli, fibrillar.eventlog as eventlog, fibrillar.outdir as outdir
+where, sig = sys.argv[1], int(sys.argv[2])
+def kill_first(f):
+    def wrapped(*args, **kwargs):
+        os.kill(os.getpid(), sig)
+        return f(*args, **kwargs)
+    return wrapped
+if where == "load_scene":
+    cli.load_scene = kill_first(cli.load_scene)
+elif where == "simulate":
+    cli.simulate = kill_first(cli.simulate)
+elif where == "writing":  # halfway through the event log
+    write = eventlog.WRITERS["npz"]
+    eventlog.WRITERS["npz"] = lambda path, rows, progress=None: write(
+        path, rows, lambda f: os.kill(os.getpid(), sig) if f > 0.5 else None
+    )
+elif where == "manifest":
+    outdir.write_manifest = kill_first(outdir.write_manifest)
+sys.exit(cli.main(sys.argv[3:]))
+"""
+
+
+@pytest.mark.parametrize(
+    ("where", "sig"),
+    [
+        ("load_scene", signal.SIGINT),
+        ("simulate", signal.SIGTERM),
+        ("writing", signal.SIGINT),
+        ("manifest", signal.SIGTERM),
+    ],
+)
+def test_a_signal_anywhere_in_a_run_exits_cleanly_and_keeps_the_old_run(tmp_path, where, sig):
+    from fibrillar.result import read_run
+
+    sc = scene_file(tmp_path)
+    out = tmp_path / "out"
+    assert main(["run", str(sc), "-o", str(out), "-q", "--no-plot"]) == 0
+    old = read_run(out).manifest
+    args = [sys.executable, "-c", _SIGNAL_AT, where, str(int(sig)), "run", str(sc), "-o", str(out), "-q"]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 128 + sig, done.stderr
+    assert "interrupted" in done.stderr and "Traceback" not in done.stderr, done.stderr
+    assert read_run(out).manifest == old and leftovers(out) == []
+
+
 def _interrupt(command: list[str], out: Path, delay: float, when: str, sig: int) -> tuple[int, bool]:
     """Run ``command``; ``delay`` s after it starts (``when == "start"``) or after it starts writing
     (``"writing"``), send ``sig``. Returns the exit status, and whether it was cut short while
@@ -336,7 +384,7 @@ def _interrupt(command: list[str], out: Path, delay: float, when: str, sig: int)
             proc.kill()
             proc.wait()
     if "Traceback" in err:  # a Ctrl-C while Python is still importing; never one from fibrillar's commands
-        assert "in main" not in err and "in cmd_run" not in err, err
+        assert "in main" not in err and "in cmd_run" not in err and "in _run" not in err, err
     return proc.returncode, "Traceback" in err
 
 

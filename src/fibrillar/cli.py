@@ -180,11 +180,16 @@ def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    with cleanup_on_signals():  # Ctrl-C, SIGTERM, SIGHUP: remove what the run made, exit 128 + signal
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     bar = None if args.quiet else _progress_bar
     try:
         # the folder is checked and claimed before simulating; leaving the block unpublished removes it
-        with cleanup_on_signals(), RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
+        with RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
             try:
                 result = simulate(scene, progress=bar and bar(sys.stderr))
             except SimulationError as exc:
