@@ -8,6 +8,7 @@ import io
 import json
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -384,7 +385,7 @@ def _interrupt(command: list[str], out: Path, delay: float, when: str, sig: int)
             proc.kill()
             proc.wait()
     if "Traceback" in err:  # a Ctrl-C while Python is still importing; never one from fibrillar's commands
-        assert "in main" not in err and "in cmd_run" not in err and "in _run" not in err, err
+        assert not re.search(r", in (main|cmd_run|_run)\n", err), err
     return proc.returncode, "Traceback" in err
 
 
