@@ -204,3 +204,14 @@ def test_a_label_names_points_and_changes_no_scene_key(tmp_path):
     soft, stiff = load_sweep(path).points
     assert soft.values["label"] == "soft" and soft.scene.fibre.youngs_modulus == 5e8
     assert "label" not in soft.scene.model_dump()
+
+
+def test_files_a_sweep_writes_follow_the_umask(tmp_path):
+    from fibrillar.studies.files import atomic_write
+
+    old = os.umask(0o022)
+    try:
+        path = atomic_write(tmp_path / "a.csv", "x\n")
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o644
