@@ -159,6 +159,17 @@ class TestShaftReading:
         on_axis = ~b.real & (b.normal == 0) & (b.tangential > 0)  # the jump: a bound, but no zero of the margin
         assert b.tangential[on_axis].max() - b.tangential[on_axis].min() == approx(F_MAX - f_shaft, rel=1e-9)
 
+    def test_jump_is_no_limit_for_small_tips_either(self):
+        """The arc's end on F_n = 0 is a real limit only where the envelope does not jump there, whatever the
+        size of the forces (found by fibrillar.testing.check_law: numpy's default absolute tolerance of
+        1e-8 N called every limit of a tip of ~1e-8 N or less equal, and flagged the jump as a limit)."""
+        law = Kendall(KendallParams(width=2e-9, youngs_modulus=E, peel_angle="shaft"), FibreConfig())
+        b = law.boundary(peel_angle=1.0)
+        real_on_axis = b.real & (b.normal == 0) & (b.tangential > law.shear_limits(0.0, 1.0)[1] * 0.5)
+        assert law.f_max < 2e-9 and not real_on_axis.any()
+        margin = law.hold_margin(b.normal[b.real], b.tangential[b.real], 1.0)
+        assert np.all(np.abs(margin) <= 1e-12 * law.f_max)
+
     def test_tension_limit_is_a_circle(self):
         alpha = 1.0
         r = float(peel(alpha))

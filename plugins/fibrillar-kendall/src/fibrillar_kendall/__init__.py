@@ -169,7 +169,9 @@ class Kendall(TipContactLaw):
         # tensile curve (0, F_max side) -> (0, reverse side), down to the compressive edges
         arc = np.ones(len(phi), dtype=bool)
         # the arc's ends lie on F_n = 0; they are limits only where the envelope does not jump there
-        arc[0], arc[-1] = np.isclose(radius[0], up0, rtol=1e-12), np.isclose(radius[-1], -lo0, rtol=1e-12)
+        # (no absolute tolerance: numpy's default 1e-8 N would call every limit of a small tip equal)
+        arc[0] = np.isclose(radius[0], up0, rtol=1e-12, atol=0.0)
+        arc[-1] = np.isclose(radius[-1], -lo0, rtol=1e-12, atol=0.0)
         parts = [
             (-radius * np.sin(phi), radius * np.cos(phi), arc),
             # where the tensile limit and the compressive one differ at F_n = 0, the envelope
