@@ -4,7 +4,9 @@ Tip laws (and further surfaces or load paths) come from packages that declare
 an entry point in the group ``fibrillar``; the core never imports them by
 name. Each entry point is loaded on its own with pluggy's
 ``load_setuptools_entrypoints`` so that one broken plugin is reported, by
-name, while every other keeps working.
+name, while every other keeps working. A problem is kept in
+:attr:`Registry.problems` and logged (this module's logger); the
+command line reports each one itself, once.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from fibrillar.plugins import hookspecs
 from fibrillar.plugins.kinds import PLUGGABLE
 from fibrillar.scene.models import KindParams
 
-logger = logging.getLogger("fibrillar")
+logger = logging.getLogger(__name__)
 
 GROUP = hookspecs.PROJECT
 
@@ -32,11 +34,12 @@ class PluginError(RuntimeError):
 
 @dataclass(frozen=True)
 class PluginProblem:
-    """Why one plugin (entry point) is not in use."""
+    """Why one plugin (entry point), or one of the kinds it provides (``names``), is not in use."""
 
     plugin: str
     distribution: str
     reason: str
+    names: tuple[str, ...] = ()
 
     def __str__(self) -> str:
         return f"plugin {self.plugin!r} (from {self.distribution}): {self.reason}"
@@ -61,6 +64,8 @@ class Registry:
     surfaces: dict[str, Entry] = field(default_factory=dict)
     paths: dict[str, Entry] = field(default_factory=dict)
     problems: list[PluginProblem] = field(default_factory=list)
+    #: module name -> (plugin, distribution) of every loaded plugin's module and of its classes' modules
+    modules: dict[str, tuple[str, str]] = field(default_factory=dict)
 
     def law(self, name: str) -> type:
         return self.lookup("tip", name)
@@ -85,11 +90,37 @@ class Registry:
 
         entries: dict[str, Entry] = getattr(self, table)
         for problem in self.problems:
-            if problem.plugin == name:
+            if problem.plugin == name or name in problem.names:
                 return f"{what} {name!r} is not available: {problem}"
         message = f"unknown {what} {name!r} (registered: {', '.join(sorted(entries)) or 'none'})"
         close = difflib.get_close_matches(name, list(entries), n=1)
         return message + (f"; did you mean {close[0]!r}?" if close else "")
+
+    def culprit(self, exc: BaseException) -> tuple[str, str, str] | None:
+        """(plugin, distribution, function) of the innermost plugin code in ``exc``'s traceback (or in that of
+        the exception it was raised from), or None if no plugin's code was running: then it is fibrillar's."""
+        seen: set[int] = set()
+        while exc is not None and id(exc) not in seen:
+            seen.add(id(exc))
+            found = None
+            tb = exc.__traceback__
+            while tb is not None:
+                owner = self._owner(tb.tb_frame.f_globals.get("__name__", ""))
+                if owner is not None:
+                    found = (*owner, tb.tb_frame.f_code.co_qualname)
+                tb = tb.tb_next
+            if found is not None:
+                return found
+            exc = exc.__cause__ or exc.__context__
+        return None
+
+    def _owner(self, module: str) -> tuple[str, str] | None:
+        if module == "fibrillar" or module.startswith("fibrillar."):  # the core's own code, built-ins included
+            return None
+        for name, owner in self.modules.items():
+            if module == name or module.startswith(name + "."):
+                return owner
+        return None
 
 
 def _distribution_name(dist: importlib.metadata.Distribution | None) -> str:
@@ -164,6 +195,7 @@ def build_registry(builtins: bool = True) -> Registry:
             problems.append(PluginProblem(name, loaded, f"implements unknown hook(s) {', '.join(typos)}"))
             continue
         origin[plugin] = (name, loaded)
+        registry.modules[getattr(plugin, "__name__", type(plugin).__module__)] = (name, loaded)
 
     manager.check_pending()  # nothing unknown may remain
     _collect(registry, origin)
@@ -191,8 +223,10 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
             for cls in classes:
                 reason = _check_class(cls, base)
                 if reason is not None:
-                    registry.problems.append(PluginProblem(plugin_name, dist_name, reason))
+                    names = (cls.name,) if isinstance(getattr(cls, "name", None), str) else ()
+                    registry.problems.append(PluginProblem(plugin_name, dist_name, reason, names))
                     continue
+                registry.modules.setdefault(cls.__module__, (plugin_name, dist_name))
                 claims.setdefault(cls.name, []).append(Entry(cls.name, cls, plugin_name, dist_name))
         entries: dict[str, Entry] = getattr(registry, spec.kinds)
         for name in sorted(claims):
@@ -219,6 +253,33 @@ def _check_class(cls: object, base: type) -> str | None:
     params = getattr(cls, "Params", None)
     if not (isinstance(params, type) and issubclass(params, KindParams)):
         return f"{cls.__name__}.Params must be a subclass of fibrillar.scene.models.KindParams"
+    return _check_defaults(cls, params)
+
+
+def _check_defaults(cls: type, params: type) -> str | None:
+    """The parameter model's own contract: ``inherit`` does not raise on an empty scene, and every default it
+    ends up with (its own, or one filled in from the default scene) satisfies the field's own type and range."""
+    from pydantic import ValidationError
+
+    from fibrillar.scene.files import error_message
+
+    where = f"{cls.name}.Params"
+    try:
+        filled = params.inherit({}, {})
+    except Exception as exc:  # the plugin's code: reported, never raised
+        return f"{where}.inherit raised {type(exc).__name__}: {exc} on an empty scene (it must not raise)"
+    if not isinstance(filled, dict):
+        return f"{where}.inherit returned {type(filled).__name__}, not the table (a dict)"
+    try:
+        params.model_validate(filled)
+    except ValidationError as exc:
+        broken = [e for e in exc.errors(include_url=False) if e["type"] != "missing"]
+        if broken:
+            key = ".".join(str(part) for part in broken[0]["loc"]) or "(the model)"
+            shown = repr(broken[0].get("input"))
+            return f"{where}: the default of {key} breaks its own field: {error_message(broken[0])} (got {shown})"
+    except Exception as exc:
+        return f"{where}: validating its defaults raised {type(exc).__name__}: {exc}"
     return None
 
 

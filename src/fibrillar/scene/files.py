@@ -4,7 +4,10 @@ Every problem reaches the user as one line per fault::
 
     FILE: table.key: message (got value)
 
-collected in a :class:`SceneError`; the CLI prints them and exits with status 2.
+in the order of the file's tables and keys, collected in a :class:`SceneError`;
+the CLI prints them and exits with status 2. A fault of a plugin's own making (a
+default outside its own range, a parameter model that raises) names the plugin
+and its distribution.
 """
 
 from __future__ import annotations
@@ -34,11 +37,13 @@ _BOUND_KEY = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt
 
 
 class SceneError(ValueError):
-    """A scene that cannot be used; ``lines`` holds one message per fault."""
+    """A scene that cannot be used; ``lines`` holds one message per fault, ``causes`` the exceptions a
+    plugin's code raised on the way (for ``--debug``)."""
 
-    def __init__(self, lines: list[str]) -> None:
+    def __init__(self, lines: list[str], causes: tuple[BaseException, ...] = ()) -> None:
         super().__init__("\n".join(lines))
         self.lines = lines
+        self.causes = causes
 
 
 def load_scene(path: str | Path, registry: Registry | None = None) -> Scene:
@@ -61,7 +66,7 @@ def load_scene_data(path: str | Path) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError([f"{path}: {_toml_message(exc)}"]) from None
+        raise SceneError([f"{path}: {_toml_message(exc, text)}"]) from None
 
 
 def parse_scene(text: str, source: str = "<scene>", registry: Registry | None = None) -> Scene:
@@ -69,7 +74,7 @@ def parse_scene(text: str, source: str = "<scene>", registry: Registry | None = 
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError([f"{source}: {_toml_message(exc)}"]) from None
+        raise SceneError([f"{source}: {_toml_message(exc, text)}"]) from None
     return scene_from_dict(data, source=source, registry=registry)
 
 
@@ -80,7 +85,27 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>", registry: Reg
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise SceneError([f"{source}: {line}" for line in explain(exc, data, registry)]) from None
+        causes = tuple(e["ctx"]["error"] for e in exc.errors(include_url=False) if "error" in e.get("ctx", {}))
+        raise SceneError([f"{source}: {line}" for line in explain(exc, data, registry)], causes) from None
+    except Exception as exc:  # a plugin's validator that raised something pydantic does not catch
+        culprit = registry.culprit(exc)
+        if culprit is None:
+            raise
+        plugin, dist, function = culprit
+        where = _plugin_table(plugin, data, registry)
+        message = f"plugin {plugin!r} (from {dist}): {function} raised {type(exc).__name__}: {exc}"
+        raise SceneError([f"{source}: {where}: {message}"], (exc,)) from None
+
+
+def _plugin_table(plugin: str, data: Any, registry: Registry) -> str:
+    """``tip.law`` if the scene's tip law comes from ``plugin`` (likewise surface, path), else ``(top level)``."""
+    for table, spec in PLUGGABLE.items():
+        raw = data.get(table) if isinstance(data, dict) else None
+        name = raw.get(spec.tag, spec.default) if isinstance(raw, dict) else spec.default
+        entry = getattr(registry, spec.kinds).get(name) if isinstance(name, str) else None
+        if entry is not None and entry.plugin == plugin:
+            return f"{table}.{spec.tag}"
+    return "(top level)"
 
 
 def dump_scene(scene: Scene) -> str:
@@ -94,16 +119,64 @@ def dump_scene(scene: Scene) -> str:
 # -- error messages -----------------------------------------------------------
 
 
-def _toml_message(exc: tomllib.TOMLDecodeError) -> str:
+def _toml_message(exc: tomllib.TOMLDecodeError, source: str = "") -> str:
     line, column = getattr(exc, "lineno", None), getattr(exc, "colno", None)  # Python >= 3.14
     text = getattr(exc, "msg", None) or str(exc)
     match = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
     if line is None and match:
         line, column = int(match.group(1)), int(match.group(2))
-    what = re.sub(r"\s*\(at line \d+, column \d+\)", "", text).strip()
+    if line is None and "(at end of document)" in str(exc) and source:
+        lines = source.splitlines()
+        line, column = len(lines), len(lines[-1]) + 1
+    what = re.sub(r"\s*\(at (line \d+, column \d+|end of document)\)", "", text).strip()
+    twice = re.fullmatch(r"Cannot declare \((.*)\) twice", what)
+    if twice:  # tomllib shows the table as a Python tuple
+        names = re.findall(r"'((?:[^'\\]|\\.)*)'", twice.group(1))
+        what = f"table [{'.'.join(_key(k) for k in names)}] declared twice"
+    elif what == "Cannot overwrite a value" and line is not None:
+        what = _duplicate_key(source.splitlines(), line, column or 0) or "duplicate key"
     if line is not None:
         return f"line {line}, column {column}: TOML syntax error: {what}"
     return f"TOML syntax error: {what}"
+
+
+#: a TOML key: bare or quoted parts joined by dots
+_KEY_PART = r"""(?:[A-Za-z0-9_-]+|"(?:[^"\\]|\\.)*"|'[^']*')"""
+_KEY = rf"{_KEY_PART}(?:\s*\.\s*{_KEY_PART})*"
+
+
+def _key_parts(text: str) -> list[str]:
+    return [p[1:-1] if p[0] in "\"'" else p for p in re.findall(_KEY_PART, text)]
+
+
+def _duplicate_key(lines: list[str], line: int, column: int) -> str | None:
+    """ "duplicate key table.key (first set on line M)" for tomllib's "Cannot overwrite a value" at ``line``."""
+    if not 0 < line <= len(lines):
+        return None
+    here = lines[line - 1]
+    header = re.match(rf"\s*\[\[?\s*({_KEY})\s*\]", here)
+    if header:  # a table header naming a key that already holds a value
+        path = ".".join(_key(k) for k in _key_parts(header.group(1)))
+        return f"duplicate key {path}: a table [{path}] where the key already holds a value"
+    table: list[str] = []
+    start = 0
+    for n in range(line - 1, 0, -1):  # the table the line is in
+        found = re.match(rf"\s*\[\[?\s*({_KEY})\s*\]", lines[n - 1])
+        if found:
+            table, start = _key_parts(found.group(1)), n
+            break
+    keys = list(re.finditer(rf"({_KEY})\s*=", here[: max(column - 1, 0)] or here))
+    if not keys:
+        return None
+    key = _key_parts(keys[0].group(1))
+    if len(keys) > 1:  # inside an inline table: the last key before the error
+        key += _key_parts(keys[-1].group(1))
+    path = ".".join(_key(k) for k in [*table, *key])
+    for n in range(start + 1, line):  # where the table first set it
+        first = re.match(rf"\s*({_KEY})\s*=", lines[n - 1])
+        if first and _key_parts(first.group(1)) == key[: len(_key_parts(first.group(1)))]:
+            return f"duplicate key {path} (first set on line {n})"
+    return f"duplicate key {path}"
 
 
 def _shown(value: Any) -> str:
@@ -131,8 +204,8 @@ def _raw(data: Any, loc: tuple) -> Any:
 
 
 def explain(exc: ValidationError, data: Any, registry: Registry) -> list[str]:
-    """One ``table.key: message (got value)`` line per pydantic error."""
-    lines = []
+    """One ``table.key: message (got value)`` line per pydantic error, in the order of the file."""
+    found = []  # (loc, line)
     for error in exc.errors(include_url=False):
         loc = _strip_tags(tuple(error["loc"]), data)
         kind, message, value = error["type"], error["msg"], error.get("input")
@@ -148,23 +221,73 @@ def explain(exc: ValidationError, data: Any, registry: Registry) -> list[str]:
             value = _raw(data, loc)
             if value is None:  # the table named none, and the default is not installed
                 message = registry.unknown(spec.kinds, spec.what, spec.default)
-                lines.append(f"{_key(loc[0])}.{spec.tag}: {message}, the default when a scene names none")
+                found.append((loc, f"{_key(loc[0])}.{spec.tag}: {message}, the default when a scene names none"))
                 continue
             if isinstance(value, str):
                 message = registry.unknown(spec.kinds, spec.what, value)
             else:
                 message = f"must be a string naming a {spec.what}"
-        elif kind in ("model_type", "model_attributes_type", "dict_type"):
-            message = "must be a table"
-        elif kind in _BOUNDS:
-            message = f"must be {_BOUNDS[kind]} {ctx[_BOUND_KEY[kind]]:g}"
-        elif message.startswith("Value error, "):
-            message = message[len("Value error, ") :]
-        elif message.startswith("Input should be "):
-            message = "must be " + message[len("Input should be ") :]
+        else:
+            message = error_message(error) + _not_in_file(loc, data, registry)
         where = ".".join(_key(part) for part in loc) or "(top level)"
-        lines.append(f"{where}: {message} (got {_shown(value)})")
-    return lines
+        found.append((loc, f"{where}: {message} (got {_shown(value)})"))
+    order = _file_order(data)
+    return [line for _, line in sorted(found, key=lambda pair: _position(pair[0], order))]
+
+
+def error_message(error: dict) -> str:
+    """A pydantic error's message in the scene file's words (numbers as %g)."""
+    kind, message, ctx = error["type"], error["msg"], error.get("ctx", {})
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return "must be a table"
+    if kind in _BOUNDS:
+        return f"must be {_BOUNDS[kind]} {ctx[_BOUND_KEY[kind]]:g}"
+    if message.startswith("Value error, "):
+        return message[len("Value error, ") :]
+    if message.startswith("Input should be "):
+        return "must be " + message[len("Input should be ") :]
+    return message
+
+
+def _not_in_file(loc: tuple, data: Any, registry: Registry) -> str:
+    """For a bad value of a plugin's table that the file does not set: whose value it is."""
+    if len(loc) != 2 or loc[0] not in PLUGGABLE or not isinstance(data, dict):
+        return ""
+    spec = PLUGGABLE[str(loc[0])]
+    raw = data.get(loc[0], {})
+    if not isinstance(raw, dict) or loc[1] in raw:
+        return ""
+    name = raw.get(spec.tag, spec.default)
+    entry = getattr(registry, spec.kinds).get(name) if isinstance(name, str) else None
+    if entry is None:
+        return ""
+    return (
+        f"; the file does not set {loc[1]}: {spec.what} {name!r} (plugin {entry.plugin!r} from "
+        f"{entry.distribution}) supplied this value"
+    )
+
+
+def _file_order(data: Any) -> dict[tuple, int]:
+    """Every table and key path of the file, numbered in the order they appear (TOML tables keep it)."""
+    order: dict[tuple, int] = {}
+
+    def walk(node: Any, path: tuple) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                order[(*path, key)] = len(order)
+                walk(value, (*path, key))
+
+    walk(data, ())
+    return order
+
+
+def _position(loc: tuple, order: dict[tuple, int]) -> tuple[int, int]:
+    """Where an error sorts: at the deepest part of its location that the file holds (-1: at the top),
+    after that part's own keys if the rest is not in the file."""
+    for depth in range(len(loc), 0, -1):
+        if loc[:depth] in order:
+            return order[loc[:depth]], 0 if depth == len(loc) else 1
+    return -1, 0
 
 
 def _strip_tags(loc: tuple, data: Any) -> tuple:

@@ -286,10 +286,16 @@ class Scene(FrozenModel):
                     str(exc).replace("{", "{{").replace("}", "}}"),
                     {"key": f"{at}.{exc.key}", "value": getattr(getattr(self, at), exc.key)},
                 ) from None
+            except Exception as exc:  # the plugin's own code failed: name it
+                raise plugin_raised(type(params), table, "check_scene", exc) from None
         if self.numerics.engine == "compiled":
             for table in ("tip", "surface"):
                 owner = getattr(type(getattr(self, table)), "kind_class", None)
-                if owner is not None and not has_kernel(owner, self, table):
+                try:
+                    missing = owner is not None and not has_kernel(owner, self, table)
+                except Exception as exc:
+                    raise plugin_raised(type(getattr(self, table)), table, "building it or its kernel()", exc) from None
+                if missing:
                     raise PydanticCustomError(
                         "conflict",
                         f"the {PLUGGABLE[table].what} {owner.name!r} has no compiled kernel; use engine = 'auto' or "
@@ -303,6 +309,21 @@ class Scene(FrozenModel):
                     {"key": "numerics.engine", "value": "compiled"},
                 )
         return self
+
+
+def plugin_raised(model: type, table: str, what: str, exc: BaseException) -> PydanticCustomError:
+    """A validation error at ``table``'s tag (``tip.law``) for a plugin's code that raised ``exc`` in ``what``,
+    naming the plugin and its distribution (the exception is kept in the context, for ``--debug``)."""
+    spec = PLUGGABLE[table]
+    cls = getattr(model, "kind_class", None)
+    name = getattr(cls, "name", model.__name__)
+    plugin, dist = getattr(model, "origin", ("?", "?"))
+    message = f"plugin {plugin!r} (from {dist}): {spec.what} {name!r}: {what} raised {type(exc).__name__}: {exc}"
+    return PydanticCustomError(
+        "conflict",
+        message.replace("{", "{{").replace("}", "}}"),
+        {"key": f"{table}.{spec.tag}", "value": name, "error": exc},
+    )
 
 
 def has_kernel(cls: type, scene: Scene, table: str) -> bool:
@@ -323,6 +344,7 @@ def _tagged(cls: type, tag_key: str) -> type[KindParams]:
         **{tag_key: (Literal[cls.name], Field(cls.name, description=f"which {tag_key}"))},
     )
     model.kind_class = cls  # the class these parameters configure (for checks that need it)
+    model.origin = ("?", "?")  # (plugin, distribution), set by scene_model
     return model
 
 
@@ -333,6 +355,8 @@ def scene_model(registry: Registry) -> type[Scene]:
     tagged: dict[str, dict[str, type[KindParams]]] = {}
     for table, spec in PLUGGABLE.items():
         tagged[table] = {name: _tagged(entry.cls, spec.tag) for name, entry in getattr(registry, spec.kinds).items()}
+        for name, entry in getattr(registry, spec.kinds).items():
+            tagged[table][name].origin = (entry.plugin, entry.distribution)
         models = tuple(tagged[table].values())
         if not models:
             annotation: Any = KindParams
@@ -355,7 +379,13 @@ def scene_model(registry: Registry) -> type[Scene]:
             raw = {spec.tag: spec.default, **raw}
             model = tagged[table].get(raw[spec.tag]) if isinstance(raw[spec.tag], str) else None
             if model is not None:
-                raw = model.inherit(raw, data)
+                try:
+                    filled = model.inherit(raw, data)
+                except Exception as exc:  # it must not raise (KindParams.inherit): the plugin's fault, named
+                    raise plugin_raised(model, table, "Params.inherit", exc) from None
+                if not isinstance(filled, dict):
+                    raise plugin_raised(model, table, "Params.inherit", TypeError("returned no table (dict)"))
+                raw = filled
             data[table] = raw
         return data
 
