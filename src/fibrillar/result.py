@@ -133,6 +133,19 @@ def _dtype(name: str):
 
 __all__ = ["IncompleteRun", "Result", "SavedRun", "Trace", "read_events", "read_run"]
 
+#: adhesion below this fraction of what one tip can carry is no adhesion: its pull-off angle is null
+#: (docs/model.md 9.9)
+MEANINGFUL_ADHESION = 0.01
+
+
+def tip_tension_limit(law, angle_deg: float) -> float:
+    """The most tensile normal force one tip of ``law`` holds on a flat, at the rest peel angle (N, > 0):
+    the largest -F_n on the law's boundary (F_JKR for JKR, max F(alpha) sin(alpha) for Kendall)."""
+    theta0 = math.radians(angle_deg)
+    peel = theta0 if math.cos(theta0) >= 0 else math.pi - theta0  # the law sees every fibre leaning to -x
+    b = law.boundary(peel_angle=peel)
+    return float(np.max(-b.normal[b.real]))
+
 
 @dataclass(frozen=True)
 class Result:
@@ -156,7 +169,9 @@ class Result:
         wall_time: float,
         diagnostics: dict[str, int],
         engine: str = "numpy",
+        law=None,
     ) -> Result:
+        """``law``, the run's tip law, sets what adhesion is meaningful (None: any above zero)."""
         peak = trace.peak_tension_in_step
         best = int(np.argmax(peak))
         max_adhesion = max(0.0, float(peak[best]))
@@ -164,6 +179,7 @@ class Result:
         drag = trace.phase[1:] == Phase.DRAG
         widths = np.diff(trace.path_position)[drag]
         covered = float(widths.sum())
+        meaningful = MEANINGFUL_ADHESION * tip_tension_limit(law, scene.array.angle_deg) if law is not None else 0.0
         transitions: dict[str, int] = {}
         causes: dict[str, int] = {}
         for (before, after, cause), n in sorted(counts.items()):
@@ -177,7 +193,11 @@ class Result:
             "max_shear": float(max(np.max(trace.shear_force), np.max(trace.max_shear_in_step))),
             "mean_normal_drag": float(trace.normal_integral[1:][drag].sum() / covered) if covered > 0 else None,
             "mean_shear_drag": float(trace.shear_integral[1:][drag].sum() / covered) if covered > 0 else None,
-            "pulloff_angle_deg": math.degrees(math.atan2(max_adhesion, abs(shear_at))) if max_adhesion > 0 else None,
+            "pulloff_angle_deg": (
+                math.degrees(math.atan2(max_adhesion, abs(shear_at)))
+                if max_adhesion > 0 and max_adhesion >= meaningful
+                else None
+            ),
             "steps": len(trace) - 1,
             "transitions": transitions,
             "events_by_cause": dict(sorted(causes.items())),
