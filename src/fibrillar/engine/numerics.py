@@ -3,6 +3,8 @@ stops with. Each tolerance is stated, with its reason, in ``docs/model.md`` sect
 
 from __future__ import annotations
 
+import numpy as np
+
 #: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
 EVENT_BUDGET = 500
 #: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
@@ -23,6 +25,13 @@ GAP_TOL = 1e-15
 #: K_t / L^2 ~ 3e-3 N/m) its held force wanders in and out of the envelope by ~0.005 nN within a
 #: step, which would make it stick and slip at every round; it changes modes, not forces
 STICK_TOL = 1e-11
+
+
+def pressed_at_start(gap) -> int:
+    """How many rest tips the surface overlaps at s = 0 (``gap``: each rest tip's height above it, m). Such a
+    tip is in contact from the start, pressed onto the surface at once rather than by the path
+    (docs/model.md 9.3), and may be past buckling before the first step: ``diagnostics.pressed_at_start``."""
+    return int(np.count_nonzero(np.asarray(gap) < -GAP_TOL))
 
 
 class SimulationError(RuntimeError):

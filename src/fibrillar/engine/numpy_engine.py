@@ -47,6 +47,7 @@ from fibrillar.engine.numerics import (
     TINY,
     U_TOL,
     SimulationError,
+    pressed_at_start,
 )
 from fibrillar.engine.paper_scheme import PaperScheme
 from fibrillar.engine.profile import step_profile
@@ -73,6 +74,7 @@ from fibrillar.physics.modes import (
     TIP_TOUCHED,
     Mode,
 )
+from fibrillar.plugins.faults import CheckedLaw, CheckedSurface, PluginFault
 from fibrillar.result import Result, TraceBuilder
 from fibrillar.scene.assembly import SceneParts
 
@@ -272,7 +274,9 @@ class Simulator:
         self.parts = parts
         self.scene = scene
         self.fibres = parts.fibres
-        self.law = parts.law
+        # the plugin's law (and below its surface), their outputs checked where they enter the engine
+        # (fibrillar.plugins.faults)
+        self.law = CheckedLaw(parts.law)
         self.surface = parts.surface
         self.path = parts.path
         self.effects = assemble_effects(scene.effects, self.fibres, self.law, self.surface)
@@ -293,7 +297,7 @@ class Simulator:
         # the rules applied in a step: the continuous scheme's, or the paper's discrete ones, which
         # see the surface sampled every e
         self.scheme = (PaperScheme if scene.numerics.scheme == "paper" else ContinuousScheme)(self)
-        self.surface = self.scheme.surface
+        self.surface = CheckedSurface(self.scheme.surface)
         self._reset()
 
     # -- state ----------------------------------------------------------------
@@ -304,6 +308,7 @@ class Simulator:
         self.events = _EventBuffer()
         self.budget_hits = 0
         self.slid_off = 0
+        self.pressed = 0
         self._no_hold = np.empty(0, dtype=np.int64)  # fibres slide_to found no hold for (this call)
         self.scheme.reset()
 
@@ -352,9 +357,12 @@ class Simulator:
         counts: dict[tuple[int, int, int], int] = {}
 
         self.frame = StepFrame.chord(self.path, self.surface, positions[0], positions[min(1, len(positions) - 1)])
-        self._initial_contact(positions[0])
+        try:
+            self._initial_contact(positions[0])
+            forces = self._forces(positions[0])
+        except PluginFault as fault:
+            raise SimulationError(f"step 0 (path position {positions[0]:.6g} m): {fault}") from fault
         rows, post = self.events.take(0)
-        forces = self._forces(positions[0])
         self._deliver(0, rows, counts)
         trace.add(0, positions[0], self.path, forces, None, self.state.mode, rows.size)
         self._show(0, positions[0], forces)
@@ -363,9 +371,13 @@ class Simulator:
         for k in range(1, len(positions)):
             sa, sb = positions[k - 1], positions[k]
             self.frame = StepFrame.chord(self.path, self.surface, sa, sb)
-            self.scheme.advance(sa, sb)
+            start = self._snapshot()
+            try:
+                self.scheme.advance(sa, sb)
+                new = self._forces(sb)
+            except PluginFault as fault:
+                raise self._located(fault, k, sa, sb, start) from fault
             rows, post = self.events.take(k)
-            new = self._forces(sb)
             self._check_finite(k, sb, new)
             moves = rows["cause"] < BUCKLING_ONSET
             if not self.scheme.located:  # the paper's scheme sums forces at the step's end only
@@ -396,6 +408,7 @@ class Simulator:
             final_modes=self.state.mode.copy(),
             wall_time=time.perf_counter() - started,
             diagnostics=self._diagnostics(),
+            law=self.law,
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result.with_log(self.log)
@@ -426,9 +439,12 @@ class Simulator:
         self._restore(snapshot)
         width = s - sa
         self.frame = StepFrame(sa, xa, ya, (x - xa) / width, (y - ya) / width, self.surface)
-        self.scheme.advance(sa, s)
+        try:
+            self.scheme.advance(sa, s)
+            forces = self._forces(s)
+        except PluginFault as fault:
+            raise self._located(fault, k + 1, sa, s, snapshot) from fault
         rows, _ = self.events.take(k + 1)
-        forces = self._forces(s)
         self._check_finite(k + 1, s, forces)
         self._pending = (k + 1, float(s), float(x), float(y), rows)
         return array_force(complex(forces.sum()), self.path.drag_direction, rows.size)
@@ -478,11 +494,42 @@ class Simulator:
 
     def _diagnostics(self) -> dict[str, int]:
         """Counts of the places where a bound was hit (all zero in a clean run)."""
-        return {"event_budget_hits": self.budget_hits, "slid_off": self.slid_off, **self.scheme.diagnostics()}
+        bounds = {"event_budget_hits": self.budget_hits, "slid_off": self.slid_off, **self.scheme.diagnostics()}
+        return {**bounds, "pressed_at_start": self.pressed}
 
     def _deliver(self, step: int, rows: NDArray, counts: dict) -> None:
         tally(rows, counts)
         self.hooks.hook.fibrillar_events(step=step, events=rows)
+
+    def _located(self, fault: PluginFault, k: int, sa: float, sb: float, start) -> SimulationError:
+        """The error for a plugin's fault in step k (from ``start``, a snapshot, to sb), naming the fibre: the
+        step is replayed with halves of the fibres made passive (they cannot change what the others do, 9.12a)
+        until one fibre is left that reproduces it."""
+
+        def faults(fibres):  # the fault of the step with only ``fibres`` active, or None
+            self._restore(start)
+            off = np.ones(self.count, dtype=bool)
+            off[fibres] = False
+            self.state.mode[off], self.state.passive[off] = NONE, True
+            self.events = _EventBuffer()
+            try:
+                self.scheme.advance(sa, sb)
+                self._forces(sb)
+            except PluginFault as again:
+                return again
+            return None
+
+        where = f"step {k} (path position {sb:.6g} m)"
+        candidates = np.flatnonzero(~start[0].passive)
+        while candidates.size > 1:
+            half = candidates[: candidates.size // 2]
+            candidates = half if faults(half) is not None else candidates[candidates.size // 2 :]
+        again = faults(candidates) if candidates.size else None
+        if again is None:  # not reproduced by any one fibre alone
+            return SimulationError(f"{where}: {fault}")
+        i = int(candidates[0])
+        mode = int(self.state.mode[i])
+        return SimulationError(f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {again}")
 
     def _check_finite(self, k: int, s: float, forces: NDArray) -> None:
         bad = np.flatnonzero(~np.isfinite(forces))
@@ -517,6 +564,7 @@ class Simulator:
     def _initial_contact(self, s0: float) -> None:
         """Fibres whose rest tips already touch the surface at the start are in contact from s = 0."""
         gap = self.rest_y - self.frame.height(self.rest_x, s0)
+        self.pressed = pressed_at_start(gap)
         touch = np.flatnonzero(gap <= 0)
         if touch.size:
             self._attach(touch, np.full(touch.size, s0))

@@ -31,7 +31,42 @@ from fibrillar.engine.compiled import bound
 _TEMPLATES = Path(__file__).resolve().parent
 #: kernel role -> the global name the templates call it by
 ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_height", "k_slope")
+#: the law kernels' roles: the copy calls each through a check of its output (CHECKED)
+LAW_ROLES = ("k_hold_margin", "k_slide_floor", "k_shear_limits")
 _BOUND: dict[str, ModuleType] = {}
+
+#: appended to the copy's imports: a plugin's law kernel that returns NaN or inf from finite arguments is
+#: stopped where its output enters the rules, with a KernelFault naming the kernel and its arguments
+#: (fibrillar.plugins.faults); the driver then finds the step and the fibre. A non-finite argument is not
+#: the law's doing: it passes, and the fibre's non-finite force stops the run at the step's end. One
+#: comparison per call.
+CHECKED = """
+from fibrillar.plugins.faults import KernelFault as _KernelFault
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def k_hold_margin(p, normal, tangential, peel):
+    m = _unchecked_k_hold_margin(p, normal, tangential, peel)
+    if not math.isfinite(m) and math.isfinite(normal + tangential + peel):
+        raise _KernelFault("hold_margin", m, normal, tangential, peel)
+    return m
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def k_slide_floor(p, peel):
+    f = _unchecked_k_slide_floor(p, peel)
+    if not math.isfinite(f) and math.isfinite(peel):
+        raise _KernelFault("slide_floor", f, peel)
+    return f
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def k_shear_limits(p, normal, peel):
+    lower, upper = _unchecked_k_shear_limits(p, normal, peel)
+    if not math.isfinite(lower + upper) and math.isfinite(normal + peel):
+        raise _KernelFault("shear_limits", lower if not math.isfinite(lower) else upper, normal, peel)
+    return lower, upper
+"""
 
 
 def cache_dir() -> Path:
@@ -92,7 +127,7 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     )
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
-    digest = hashlib.sha256(rules_text.encode() + steps_text.encode())
+    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode())
     for f in functions:
         digest.update(_fingerprint(f))
     key = digest.hexdigest()[:20]
@@ -103,11 +138,11 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     for role, f in zip(ROLES, functions, strict=True):
         attr = f"{role}_{key}"
         setattr(bound, attr, f)
-        names.append(f"{attr} as {role}")
+        names.append(f"{attr} as {'_unchecked_' + role if role in LAW_ROLES else role}")
     directory = cache_dir() / "engines"
     directory.mkdir(parents=True, exist_ok=True)
     rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
-    binding = f"from fibrillar.engine.compiled.bound import {', '.join(names)}"
+    binding = f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}"
     rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
     _write(directory / f"{rules_name}.py", rules_copy)

@@ -28,11 +28,12 @@ from fibrillar.engine.compiled import steps as st
 from fibrillar.engine.compiled.build import engine_steps, is_cached
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
-from fibrillar.engine.numerics import SimulationError
+from fibrillar.engine.numerics import SimulationError, pressed_at_start
 from fibrillar.engine.observers import EventLog
 from fibrillar.engine.stepping import ArrayForce, array_force
 from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.modes import Mode
+from fibrillar.plugins.faults import KernelFault, describe_part
 from fibrillar.result import Result, Trace
 
 if TYPE_CHECKING:
@@ -58,6 +59,18 @@ def kernels_of(parts):
             raise MissingKernel(f"the {what} {name!r} ({type(part).__name__}) has no compiled kernel")
         found.append(kernel)
     return tuple(found)
+
+
+def _kernel_fault(exc: Exception, parts) -> str:
+    """What went wrong in a kernel, naming the plugin: a law kernel's non-finite output, or what a kernel raised."""
+    if isinstance(exc, KernelFault):
+        method, value, *inputs = exc.args
+        names = {"hold_margin": ("normal", "tangential", "peel_angle"), "slide_floor": ("peel_angle",),
+                 "shear_limits": ("normal", "peel_angle")}[method]  # fmt: skip
+        shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, inputs, strict=True))
+        return f"{describe_part(parts.law)} returned {value} from its compiled {method}({shown})"
+    kernels = f"{describe_part(parts.law)}, {describe_part(parts.surface)} or the fibre model"
+    return f"a compiled kernel ({kernels}) raised {type(exc).__name__}: {exc}"
 
 
 class CompiledEngine:
@@ -133,6 +146,8 @@ class CompiledEngine:
         ox, oy = (np.ascontiguousarray(v, dtype=float) for v in self.path.offset(positions))
         n_rows = len(positions)
         S = self._initial_state()
+        rest_x, rest_y = S[:, r.REST_X], S[:, r.REST_Y]
+        pressed = pressed_at_start(rest_y - self.parts.surface_height(rest_x, positions[0]))
         fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
         FP = np.ascontiguousarray(fk.params, dtype=float)
         LP = np.ascontiguousarray(lk.params, dtype=float)
@@ -153,10 +168,14 @@ class CompiledEngine:
         k = 0
         while k < n_rows:
             k1 = min(n_rows, k + (1 if k == 0 else chunk))
-            status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
-                FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k1, f_prev,
-                ev, cnt, counts, keep, kept, out, modes, sign,
-            )  # fmt: skip
+            start = (S.copy(), f_prev.copy())
+            try:
+                status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
+                    FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k1, f_prev,
+                    ev, cnt, counts, keep, kept, out, modes, sign,
+                )  # fmt: skip
+            except (KernelFault, ArithmeticError) as exc:  # a plugin's kernel: NaN or inf, or an error it raised
+                raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
             if keep:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
@@ -182,8 +201,13 @@ class CompiledEngine:
             initial_modes=np.zeros(self.count, dtype=np.int8),
             final_modes=S[:, r.MODE].astype(np.int8),
             wall_time=time.perf_counter() - started,
-            diagnostics={"event_budget_hits": int(cnt[r.BUDGET_HITS]), "slid_off": int(cnt[r.SLID_OFF])},
+            diagnostics={
+                "event_budget_hits": int(cnt[r.BUDGET_HITS]),
+                "slid_off": int(cnt[r.SLID_OFF]),
+                "pressed_at_start": pressed,
+            },
             engine=NAME,
+            law=self.parts.law,
         )
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result.with_log(self.log)
@@ -222,10 +246,15 @@ class CompiledEngine:
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         FP, LP, SP = self._params
-        status, _, fibre, ev, kept, n_kept = self.steps.run_steps(
-            FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
-            ev, cnt, counts, True, kept, out, modes, float(self.path.drag_direction),
-        )  # fmt: skip
+        sign = float(self.path.drag_direction)
+        start = (S.copy(), f_prev.copy())
+        try:
+            status, _, fibre, ev, kept, n_kept = self.steps.run_steps(
+                FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
+                ev, cnt, counts, True, kept, out, modes, sign,
+            )  # fmt: skip
+        except (KernelFault, ArithmeticError) as exc:
+            raise self._located(exc, k, k + 1, start, positions, ox, oy, self._params, sign, step + k) from exc
         if status:
             self._non_finite(step + k, positions[k], S, fibre)
         events = self._events(kept[:n_kept])
@@ -252,6 +281,55 @@ class CompiledEngine:
     def modes(self) -> np.ndarray:
         """Each fibre's mode, as committed."""
         return self._committed[4][:, r.MODE].astype(np.int8)
+
+    def _located(self, exc, k0, k1, start, positions, ox, oy, params, sign, first=None) -> Exception:
+        """The error for a kernel's fault in steps k0 .. k1 - 1 of ``positions``, naming the step and the fibre:
+        the steps are replayed one by one from ``start`` (the state and forces before k0), then the faulting
+        step with halves of the fibres made passive (they cannot change what the others do, docs/model.md
+        9.12a), until one fibre is left that reproduces it. ``first`` numbers step k0 (default k0). An error
+        that no replay reproduces is returned as it was."""
+        FP, LP, SP = params
+        S, f_prev = (a.copy() for a in start)
+
+        def faults(S, f_prev, k):  # the error of step k from state S, or None (S is advanced)
+            try:
+                self.steps.run_steps(
+                    FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
+                    np.zeros((1024, len(r.EVENT_COLUMNS))), np.zeros(4, dtype=np.int64),
+                    np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
+                    np.zeros((positions.size, st.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
+                )  # fmt: skip
+            except (KernelFault, ArithmeticError) as again:
+                return again
+            return None
+
+        for k in range(k0, k1):
+            at_start = (S.copy(), f_prev.copy())
+            if faults(S, f_prev, k) is not None:
+                break
+        else:
+            return exc
+
+        def alone(fibres):  # the step with only ``fibres`` active: (error or None, the state it ended in)
+            trial, f_trial = (a.copy() for a in at_start)
+            off = np.ones(self.count, dtype=bool)
+            off[fibres] = False
+            trial[off, r.MODE], trial[off, r.PASSIVE] = r.NONE, 1.0
+            return faults(trial, f_trial, k), trial
+
+        candidates = np.flatnonzero(at_start[0][:, r.PASSIVE] == 0.0)
+        while candidates.size > 1:
+            half = candidates[: candidates.size // 2]
+            candidates = half if alone(half)[0] is not None else candidates[candidates.size // 2 :]
+        again, trial = alone(candidates) if candidates.size else (None, None)
+        where = f"step {k - k0 + (k0 if first is None else first)} (path position {positions[k]:.6g} m)"
+        if again is None:
+            return SimulationError(f"{where}: {_kernel_fault(exc, self.parts)}")
+        i = int(candidates[0])
+        mode = int(trial[i, r.MODE])
+        return SimulationError(
+            f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {_kernel_fault(again, self.parts)}"
+        )
 
     def _non_finite(self, step: int, s: float, S: np.ndarray, fibre: int):
         mode = int(S[fibre, r.MODE])
