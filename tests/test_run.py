@@ -108,6 +108,56 @@ def test_pulloff_angle_is_that_of_the_force_at_max_adhesion(jkr_run):
     )
 
 
+def test_pulloff_angle_is_null_without_meaningful_adhesion(jkr_run):
+    """Issue 8: 7e-13 N of tension was reported with a pull-off angle of 61.6 deg. Adhesion below 1 % of what
+    one tip can carry (F_JKR = 21.2 nN here) is none, and has no angle (docs/model.md 9.9)."""
+    import dataclasses
+
+    from fibrillar.result import Result
+    from fibrillar_jkr import JKR
+
+    law = JKR.with_defaults()
+    sc = jkr_run.summary["scene"]
+    for peak, angle in [(7e-13, None), (0.009 * law.pull_off, None), (0.011 * law.pull_off, "defined")]:
+        trace = dataclasses.replace(
+            jkr_run.trace, peak_tension_in_step=np.minimum(jkr_run.trace.peak_tension_in_step, peak)
+        )
+        summary = Result.build(
+            scene_from_dict(sc), trace, {}, initial_modes=[], final_modes=[0], wall_time=0.0, diagnostics={}, law=law
+        ).summary
+        assert summary["max_adhesion"] == pytest.approx(peak, rel=1e-12)
+        assert (summary["pulloff_angle_deg"] is None) == (angle is None), peak
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_tips_pressed_into_the_surface_at_the_start_are_diagnosed(engine, tmp_path, capsys):
+    """Issue 8: with no indentation and a 1 um load leg the sphere starts above the lowest rest tips: they are
+    in contact from s = 0, pressed on at once (and buckled) rather than by the path. The run says so."""
+    from fibrillar.assembly import assemble
+
+    sc = scene_from_dict(
+        {
+            "array": {"count": 20},
+            "path": {"indentation": 0.0, "load_distance": 1e-6},
+            "numerics": {"step": 1e-6, "engine": engine},
+        }
+    )
+    parts = assemble(sc)
+    x, y = parts.fibres.rest_tips()
+    inside = np.flatnonzero(y < parts.surface_height(x, 0.0))
+    assert inside.size > 0
+    result = simulate(sc)
+    assert result.summary["diagnostics"]["pressed_at_start"] == inside.size
+    first = result.events[result.events["step"] == 0]
+    assert set(first["fibre"][first["cause"] == Cause.TIP_TOUCHED].tolist()) == set(inside.tolist())
+    onsets = result.events[result.events["cause"] == Cause.BUCKLING_ONSET]
+    assert (onsets["path_position"] == 0.0).any()  # buckled before the surface has moved
+    path = write_scene(tmp_path, sc)
+    assert main(["run", str(path), "-o", str(tmp_path / "out"), "-q", "--no-plot"]) == 0
+    out = capsys.readouterr().out
+    assert f"pressed_at_start {inside.size} (see docs/model.md, 9.3 First contact)" in out
+
+
 def test_no_drag_gives_null_drag_means():
     result = simulate(scene(path={"drag_distance": 0.0}))
     assert result.summary["mean_normal_drag"] is None and result.summary["mean_shear_drag"] is None

@@ -778,7 +778,7 @@ def test_no_step_runs_out_of_its_event_budget(case):
         result = simulate(_seeded("jkr", 7))
     else:
         result = shared_run(case).result
-    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0}
+    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0, "pressed_at_start": 0}
     assert "step_limit" not in result.summary["events_by_cause"]
 
 

@@ -97,7 +97,7 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget(engine):
         }
     )
     result = simulate(scene)
-    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0}
+    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0, "pressed_at_start": 0}
     ev = result.events
     assert not np.any(ev["cause"] == Cause.STEP_LIMIT)
     # no path position sees a fibre detach more than a few times
@@ -133,7 +133,7 @@ def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place(eng
         }
     )
     result = simulate(scene)
-    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0}
+    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0, "pressed_at_start": 0}
     ev = result.events
     slips = ev[ev["cause"] == Cause.FRICTION_LIMIT]
     assert slips.size < 20
