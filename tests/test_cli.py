@@ -136,3 +136,52 @@ def test_envelope_writes_other_formats(tmp_path):
     assert main(["envelope", "-o", str(tmp_path / "env.svg")]) == 0
     assert (tmp_path / "env.svg").read_text().lstrip().startswith("<?xml")
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+# -- the smaller things a user trips on (issue 8, section 4) -------------------------------
+
+
+@pytest.mark.parametrize("command", [[], ["run"], ["laws"], ["validate"], ["envelope"]])
+def test_help_is_plain_text(command):
+    result = run(*command, "--help")
+    assert result.returncode == 0 and "usage: fibrillar" in result.stdout
+    for markup in ("``", ":class:", ":func:", ":mod:", ":meth:", "`"):
+        assert markup not in result.stdout, (markup, result.stdout)
+
+
+def test_a_diagnostic_warning_names_the_section_of_the_model_it_points_to():
+    from fibrillar import simulate
+    from fibrillar.cli import DIAGNOSTIC_SECTIONS, format_summary
+    from fibrillar.scenefile import scene_from_dict
+
+    headings = [line[4:] for line in (ROOT / "docs" / "model.md").read_text().splitlines() if line.startswith("### ")]
+    for key, section in DIAGNOSTIC_SECTIONS.items():
+        assert any(h.startswith(section) for h in headings), (key, section)  # the section exists, by that name
+    summary = dict(simulate(scene_from_dict({"array": {"count": 1}})).summary)
+    summary["diagnostics"] = {"event_budget_hits": 3, "slid_off": 0, "pressed_at_start": 0}
+    text = format_summary(summary)
+    assert "warning: event_budget_hits 3 (see docs/model.md, 9.6 Detachment and swing-back)" in text
+
+
+def test_a_duplicate_key_is_named(tmp_path):
+    scene = tmp_path / "twice.toml"
+    scene.write_text("[array]\ncount = 3\npitch = 3e-6\ncount = 4\n")
+    result = run("validate", str(scene))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip() == (
+        f"{scene}: line 4, column 10: TOML syntax error: duplicate key array.count (first set on line 2)"
+    )
+    scene.write_text("[array]\ncount = 3\n[tip]\nlaw = 'jkr'\n[array]\npitch = 3e-6\n")
+    assert "table [array] declared twice" in run("validate", str(scene)).stderr
+
+
+def test_faults_are_listed_in_file_order(tmp_path):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(
+        "seed = -1\n[path]\nindentation = -1e-6\n[tip]\nlaw = 'jkr'\ntip_radius = 0\n[array]\ncount = 0\n"
+        "pitch = -1\n[fibre]\nradius = 0\n"
+    )
+    result = run("validate", str(scene))
+    assert result.returncode == 2
+    keys = [line.split(": ")[1] for line in result.stderr.strip().splitlines()]
+    assert keys == ["seed", "path.indentation", "tip.tip_radius", "array.count", "array.pitch", "fibre.radius"]

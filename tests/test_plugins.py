@@ -1,11 +1,15 @@
 """Plugins: every declared entry point loads; a broken one is named and the rest keep working."""
 
 import importlib.metadata
+import os
+import re
+import subprocess
 import sys
 import textwrap
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fibrillar.plugins.registry import PluginError, build_registry
@@ -221,3 +225,234 @@ def test_two_distributions_declaring_one_plugin_name(plugin_dir, monkeypatch):
         message
         == f"plugin 'twin' (from fibrillar-fake-{skipped} 0.0.1): not loaded: the plugin name is taken by {loaded[0].distribution}"
     )
+
+
+# -- broken plugins, as a user meets them: installed by entry point, through the command line ---------------
+#
+# Each is a distribution in a temporary directory put on the subprocess's PYTHONPATH (a .dist-info with its
+# entry_points.txt beside the module), so nothing is installed into the environment. Every failure must name
+# the plugin and its distribution once, exit non-zero, and show no traceback unless --debug asks for one.
+
+BROKEN = {
+    # Params.inherit raises (it must not): left out of the registry, reported by every command
+    "inherit": """
+        from fibrillar import KindParams, hookimpl
+        from fibrillar_jkr import JKR, JKRParams
+
+        class Params(JKRParams):
+            @classmethod
+            def inherit(cls, table, scene):
+                return {**table, "tip_radius": scene["fibre"]["radius"]}  # KeyError on a scene without [fibre]
+
+        class Law(JKR):
+            name = "broken_inherit"
+            Params = Params
+
+        @hookimpl
+        def fibrillar_tip_laws():
+            return [Law]
+        """,
+    # a default outside the field's own range: left out, and not blamed on the user's file
+    "default": """
+        from pydantic import Field
+        from fibrillar import hookimpl
+        from fibrillar_jkr import JKR, JKRParams
+
+        class Params(JKRParams):
+            tip_radius: float = Field(1e-12, ge=1e-9, le=1e-3, description="m")
+
+        class Law(JKR):
+            name = "broken_default"
+            Params = Params
+
+        @hookimpl
+        def fibrillar_tip_laws():
+            return [Law]
+        """,
+    # hold_margin raises during a run (numpy engine: no kernel)
+    "margin": """
+        from fibrillar import hookimpl
+        from fibrillar_jkr import JKR
+
+        class Law(JKR):
+            name = "broken_margin"
+
+            def hold_margin(self, normal, tangential, peel_angle):
+                raise ZeroDivisionError("no margin today")
+
+            def kernel(self):
+                return None
+
+        @hookimpl
+        def fibrillar_tip_laws():
+            return [Law]
+        """,
+    # returns NaN for every margin (numpy engine: no kernel)
+    "nan": """
+        import numpy as np
+        from fibrillar import hookimpl
+        from fibrillar_jkr import JKR
+
+        class Law(JKR):
+            name = "broken_nan"
+
+            def hold_margin(self, normal, tangential, peel_angle):
+                return np.full(np.broadcast_shapes(np.shape(normal), np.shape(tangential)), np.nan)
+
+            def kernel(self):
+                return None
+
+        @hookimpl
+        def fibrillar_tip_laws():
+            return [Law]
+        """,
+    # the compiled engine: JKR's own kernels (compiled already), with parameters that make them NaN
+    "nan_kernel": """
+        import numpy as np
+        from fibrillar import hookimpl
+        from fibrillar_jkr import JKR
+
+        class Law(JKR):
+            name = "broken_nan_kernel"
+
+            def kernel(self):
+                k = super().kernel()
+                return k._replace(params=np.full_like(k.params, np.nan))
+
+        @hookimpl
+        def fibrillar_tip_laws():
+            return [Law]
+        """,
+}
+
+
+@pytest.fixture
+def broken_site(tmp_path):
+    """A directory holding every broken plugin of BROKEN, each its own distribution."""
+    for tag, source in BROKEN.items():
+        fake_plugin(
+            tmp_path, f"fibrillar-broken-{tag.replace('_', '-')}", f"broken_{tag}", f"fibrillar_broken_{tag}", source
+        )
+    return tmp_path
+
+
+def fibrillar(site: Path, *args: str, cwd: Path | None = None):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run(
+        [sys.executable, "-m", "fibrillar.cli", *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=600
+    )
+
+
+def scene_file(where: Path, law: str, engine: str = "numpy") -> Path:
+    path = where / f"{law}.toml"
+    path.write_text(f'[array]\ncount = 3\n[tip]\nlaw = "{law}"\n[numerics]\nengine = "{engine}"\n')
+    return path
+
+
+def named_once(stream: str, plugin: str, dist: str) -> None:
+    assert "Traceback" not in stream, stream
+    who = f"plugin {plugin!r} (from {dist} 0.0.1)"
+    assert stream.count(who) == 1, stream  # once: not as a warning and again as an error
+
+
+@pytest.mark.parametrize(
+    ("tag", "reason"),
+    [
+        ("inherit", "broken_inherit.Params.inherit raised KeyError: 'fibre' on an empty scene"),
+        ("default", "the default of tip_radius breaks its own field: must be at least 1e-09 (got 1e-12)"),
+    ],
+)
+def test_a_plugin_that_breaks_its_own_parameter_model_is_named_by_every_command(broken_site, tmp_path, tag, reason):
+    plugin, dist = f"broken_{tag}", f"fibrillar-broken-{tag}"
+    laws = fibrillar(broken_site, "laws")
+    assert laws.returncode == 1  # an installed plugin cannot be used
+    named_once(laws.stderr, plugin, dist)
+    assert reason in laws.stderr and "jkr\n" in laws.stdout  # the others are still listed
+    scene = scene_file(tmp_path, f"broken_{tag}")
+    for command in (["validate", str(scene)], ["run", str(scene), "-o", str(tmp_path / "out"), "-q"]):
+        result = fibrillar(broken_site, *command)
+        assert result.returncode == 2, result.stderr
+        named_once(result.stderr, plugin, dist)
+        assert f"{scene}: tip.law: tip law 'broken_{tag}' is not available: plugin '{plugin}'" in result.stderr
+        assert reason in result.stderr
+        assert "tip.tip_radius" not in result.stderr  # not blamed on a key the file does not contain
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_working_scene_warns_once_about_a_broken_plugin(broken_site, tmp_path):
+    scene = tmp_path / "jkr.toml"
+    scene.write_text("[array]\ncount = 3\n")
+    result = fibrillar(broken_site, "validate", str(scene))
+    assert result.returncode == 0
+    for tag in ("inherit", "default"):
+        named_once(result.stderr, f"broken_{tag}", f"fibrillar-broken-{tag}")
+    assert result.stderr.count("warning: plugin 'broken_inherit'") == 1
+
+
+@pytest.mark.parametrize(
+    ("tag", "engine", "what"),
+    [
+        ("margin", "numpy", "raised ZeroDivisionError: no margin today in hold_margin"),
+        ("nan", "numpy", "returned nan from hold_margin(normal="),
+        ("nan_kernel", "compiled", "returned nan from its compiled hold_margin(normal="),
+    ],
+)
+def test_a_law_that_fails_during_a_run_stops_it_naming_step_fibre_mode_and_plugin(
+    broken_site, tmp_path, tag, engine, what
+):
+    plugin, dist = f"broken_{tag}", f"fibrillar-broken-{tag.replace('_', '-')}"
+    scene = scene_file(tmp_path, plugin, engine)
+    out = tmp_path / "out"
+    result = fibrillar(broken_site, "run", str(scene), "-o", str(out), "-q")
+    assert result.returncode == 1, result.stderr
+    [line] = [line for line in result.stderr.splitlines() if line.startswith("error:")]  # the rest: warnings
+    assert re.search(r"step \d+ \(path position [^)]+ m\): fibre \d+ in mode 1 \(stable\): ", line), line
+    assert f"tip law '{plugin}' of plugin '{plugin}' (from {dist} 0.0.1) {what}" in line
+    named_once(result.stderr, plugin, dist)
+    assert not (out / "summary.json").exists()  # no result from a law that broke
+    debug = fibrillar(broken_site, "--debug", "run", str(scene), "-o", str(out), "-q")
+    assert debug.returncode == 1 and "Traceback" in debug.stderr
+    if tag == "margin":
+        assert "fibrillar_broken_margin.py" in debug.stderr  # down to the plugin's own line
+
+
+def test_the_fault_names_the_fibre_that_met_it():
+    """A law that is NaN only above 20 nN of compression: the run stops in the step in which the first tip
+    passes 20 nN, naming that tip's fibre (checked against the healthy law's forces at each step's end)."""
+    import dataclasses
+
+    from fibrillar import hookimpl
+    from fibrillar.assembly import assemble
+    from fibrillar.scenefile import scene_from_dict
+    from fibrillar.simulator import SimulationError, Simulator
+    from fibrillar_jkr import JKR
+
+    limit = 20e-9
+
+    class Picky(JKR):
+        def hold_margin(self, normal, tangential, peel_angle):
+            m = super().hold_margin(normal, tangential, peel_angle)
+            return np.where(np.asarray(normal) > limit, np.nan, m)
+
+    scene = scene_from_dict({"array": {"count": 8}, "numerics": {"engine": "numpy"}})
+    parts = assemble(scene)
+    with pytest.raises(SimulationError) as info:
+        Simulator(dataclasses.replace(parts, law=Picky(scene.tip, scene.fibre))).run()
+    found = re.search(
+        r"step (\d+) .*: fibre (\d+) in mode 1 \(stable\): .* returned nan from hold_margin", str(info.value)
+    )
+    assert found, str(info.value)
+    step, fibre = int(found.group(1)), int(found.group(2))
+
+    class Pressing:  # every fibre's compression at each step's end, under the healthy law
+        def __init__(self):
+            self.by_step = {}
+
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            self.by_step[step] = -array["force_y"]  # ~ the law's normal force near the apex of a 2 cm sphere
+
+    pressing = Pressing()
+    Simulator(parts, observers=[pressing]).run()
+    assert np.all(pressing.by_step[step - 1] < limit * (1 + 1e-3))  # nobody past it before the step
+    assert pressing.by_step[step][fibre] > limit * (1 - 1e-3)  # the named fibre is past it by its end

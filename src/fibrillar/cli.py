@@ -3,7 +3,9 @@
 
 Exit status: 0 on success, 2 for a scene or usage error (one line per fault on
 stderr, never a traceback), 1 if a simulation had to stop (the message names
-the step, the fibre and its mode).
+the step, the fibre and its mode), if a plugin's code failed (the message names
+the plugin and its distribution; ``--debug`` shows the traceback), or, for
+``laws``, if an installed plugin cannot be used.
 """
 
 from __future__ import annotations
@@ -11,8 +13,10 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import re
 import sys
 import time
+import traceback
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -22,13 +26,28 @@ from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.select import simulate
 from fibrillar.outdir import OutputError, RunFolder, cleanup_on_signals
 from fibrillar.plugins.registry import PluginError, get_registry
+from fibrillar.plugins.registry import logger as plugin_logger
 from fibrillar.scene.files import SceneError, dump_scene, load_scene
 from fibrillar.studies.plot import PlotError
 from fibrillar.studies.runner import SweepUsageError
 from fibrillar.studies.sweep import SweepError
 
+_problems_reported = False
+
+
+def warn_problems(mentioned: str = "") -> None:
+    """Each plugin problem not already in ``mentioned`` (an error just printed), once, as a warning."""
+    global _problems_reported
+    if _problems_reported:
+        return
+    _problems_reported = True
+    for problem in get_registry().problems:
+        if str(problem) not in mentioned:
+            print(f"warning: {problem}", file=sys.stderr)
+
 
 def cmd_laws(args: argparse.Namespace) -> int:
+    global _problems_reported
     registry = get_registry()
     if not registry.laws:
         print("no tip laws are registered (install fibrillar-jkr, fibrillar-kendall or another plugin)")
@@ -43,13 +62,15 @@ def cmd_laws(args: argparse.Namespace) -> int:
             else:
                 default = "(required)" if field.is_required() else repr(field.get_default(call_default_factory=True))
             print(f"      {field_name} = {default}    # {field.description or ''}")
+    _problems_reported = True
     for problem in registry.problems:
         print(f"error: {problem}", file=sys.stderr)
-    return 0
+    return 1 if registry.problems else 0
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
+    warn_problems()
     print(f"# {args.scene}: valid; every key resolved", file=sys.stderr)
     sys.stdout.write(dump_scene(scene))
     return 0
@@ -106,6 +127,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
                 ) from None
         peel_deg = 51.0 if args.peel_angle_deg is None else args.peel_angle_deg
         title = None
+    warn_problems()
     try:
         figure = envelope_figure(
             laws, max_compression=args.max_compression * 1e-9, peel_angle=math.radians(peel_deg), title=title
@@ -146,6 +168,15 @@ def _progress_bar(stream, label: str = ""):
     return show
 
 
+#: the section of docs/model.md (its heading) that says what each of summary.json's diagnostics counts
+DIAGNOSTIC_SECTIONS = {
+    "event_budget_hits": "9.6 Detachment and swing-back",
+    "slid_off": "9.5 Sliding",
+    "paper_oscillations": "9.13 The paper's discrete scheme",
+    "pressed_at_start": "9.3 First contact",
+}
+
+
 def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str:
     """The one-screen summary ``fibrillar run`` prints."""
     scene = summary["scene"]
@@ -173,7 +204,8 @@ def format_summary(summary: dict, written: dict[str, Path] | None = None) -> str
     ]
     problems = {k: v for k, v in summary.get("diagnostics", {}).items() if v}
     if problems:
-        lines.append("  warning: " + ", ".join(f"{k} {v}" for k, v in problems.items()) + " (see docs/model.md)")
+        where = {k: DIAGNOSTIC_SECTIONS.get(k, "9 The simulator") for k in problems}
+        lines.append("  warning: " + ", ".join(f"{k} {v} (see docs/model.md, {where[k]})" for k, v in problems.items()))
     if written:
         lines.append("  wrote " + ", ".join(str(p) for p in written.values()))
     return "\n".join(lines)
@@ -186,6 +218,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
+    warn_problems()
     bar = None if args.quiet else _progress_bar
     try:
         # the folder is checked and claimed before simulating; leaving the block unpublished removes it
@@ -193,6 +226,8 @@ def _run(args: argparse.Namespace) -> int:
             try:
                 result = simulate(scene, progress=bar and bar(sys.stderr))
             except SimulationError as exc:
+                if args.debug:
+                    traceback.print_exception(exc)
                 print(f"error: {args.scene}: {exc}", file=sys.stderr)
                 return 1
             names = result.write_files(
@@ -298,10 +333,21 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def plain(text: str) -> str:
+    """reStructuredText as plain text, for --help: ``code`` and :role:`target` lose their markup."""
+    text = re.sub(r":[a-z:]+:`~?([^`]+)`", r"\1", text)
+    return " ".join(text.replace("``", "").split())
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fibrillar", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="fibrillar",
+        description=plain(__doc__.split("\n\n")[0]),
+        epilog=plain(__doc__.split("\n\n")[1]),
+    )
     parser.add_argument("--version", action="version", version=f"fibrillar {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a plugin's failure")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("run", help="simulate a scene along its load path and write the results")
@@ -383,20 +429,43 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global _problems_reported
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2), format="%(levelname)s: %(message)s")
+    # the command reports every plugin problem itself, once (warn_problems, or as the error it causes)
+    plugin_logger.propagate = False
+    if not plugin_logger.handlers:
+        plugin_logger.addHandler(logging.NullHandler())
+    _problems_reported = False
     try:
         return args.func(args)
     except (SceneError, SweepError) as exc:
+        if args.debug:
+            for cause in getattr(exc, "causes", ()):
+                traceback.print_exception(cause)
         for line in exc.lines:
             print(line, file=sys.stderr)
+        warn_problems("\n".join(exc.lines))
         return 2
     except (SweepUsageError, PlotError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except (PluginError, UsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        warn_problems(str(exc))
         return 2
+    except Exception as exc:  # a plugin's code that failed: named, its traceback only with --debug
+        culprit = get_registry().culprit(exc)
+        if culprit is None:
+            raise  # fibrillar's own: a bug, with its traceback
+        plugin, dist, function = culprit
+        if args.debug:
+            traceback.print_exception(exc)
+        hint = "" if args.debug else " (--debug shows the traceback)"
+        message = f"plugin {plugin!r} (from {dist}) failed: {function} raised {type(exc).__name__}: {exc}{hint}"
+        print(f"error: {message}", file=sys.stderr)
+        warn_problems(message)
+        return 1
 
 
 if __name__ == "__main__":
