@@ -1,0 +1,397 @@
+"""The tip-law contract as property tests, for a plugin author's own test suite.
+
+A law's author checks a new law in one line::
+
+    from fibrillar.testing import check_law
+
+    def test_my_law_keeps_the_contract():
+        check_law(MyLaw)            # or an instance: check_law(MyLaw(params, fibre))
+
+Given a class, :func:`check_law` draws its parameters (and the fibre's) with
+hypothesis from the ranges their own ``Params`` declare, not only the defaults;
+given an instance, it checks that instance. For each law it checks what the
+engine relies on (``docs/extending.md``; ``fibrillar.physics.laws``):
+
+* **finite outputs**: ``hold_margin``, ``slide_floor`` and ``shear_limits`` are
+  finite for any force and angle, without overflow, underflow or division by
+  zero, broadcast to their inputs' shape, with ``lower <= upper``;
+* **the origin holds** at every peel angle;
+* **the margin's sign agrees with the boundary**: zero on every real point of
+  ``boundary()``, HOLD just inside it, outside it SLIDE at or above the slide
+  floor and DETACH below;
+* **the shear limits lie on the boundary**, from the slide floor up;
+* **one crossing along every ray from the origin**: once a ray leaves the hold
+  region it never comes back (the region is star-shaped about the origin, which
+  the engine's root finding along a path and the checks above assume);
+* **the margin is continuous** (a jump of the envelope itself at F_n = 0, where
+  a law's tensile and compressive rules meet with different limits, as the
+  Kendall law's shaft reading does, is allowed there and only there);
+* for a law with a ``work_of_adhesion`` parameter, **the hold region shrinks as
+  it falls**: every force a weaker interface holds, a stronger one holds too.
+
+Forces are drawn on the law's own scale (its boundary's extent), so a law of
+piconewtons and one of millinewtons are tested alike. A failure is an
+``AssertionError`` naming the property; hypothesis shows the law and the point.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from typing import Any
+
+import numpy as np
+from hypothesis import HealthCheck, assume, given, note, settings
+from hypothesis import strategies as st
+
+from fibrillar.physics.laws import Contact, TipContactLaw
+from fibrillar.scene.models import FibreConfig
+
+__all__ = ["check_law", "params_strategy", "laws_of"]
+
+#: relative distance inside and outside the boundary at which a point must be judged HOLD and not HOLD
+EPS = 1e-6
+#: |margin| allowed on a real boundary point, as a fraction of the law's force scale (rounding)
+ON_BOUNDARY = 1e-12
+#: forces below this fraction of the scale are taken as zero (no physical meaning; clear of underflow)
+TINY = 1e-12
+#: a parameter whose range starts at 0 is drawn as 0 or from this fraction of its upper bound up
+ZERO_DECADES_BELOW = 1e-4
+
+
+# -- drawing parameters from a model's own ranges ------------------------------------
+
+
+def _bounds(field) -> tuple[float | None, float | None, bool, bool]:
+    """(lower, upper, lower exclusive, upper exclusive) of a pydantic field's range."""
+    lo = hi = None
+    lo_open = hi_open = False
+    for m in field.metadata:
+        for name, is_lower, is_open in (
+            ("ge", True, False),
+            ("gt", True, True),
+            ("le", False, False),
+            ("lt", False, True),
+        ):
+            value = getattr(m, name, None)
+            if value is None:
+                continue
+            if is_lower:
+                lo, lo_open = float(value), is_open
+            else:
+                hi, hi_open = float(value), is_open
+    return lo, hi, lo_open, hi_open
+
+
+def _floats(name: str, field) -> st.SearchStrategy[float]:
+    lo, hi, lo_open, hi_open = _bounds(field)
+    default = field.default if isinstance(field.default, int | float) and not isinstance(field.default, bool) else None
+    if lo is None or hi is None:
+        if default is None or default <= 0:
+            raise TypeError(
+                f"check_law cannot draw {name!r}: give the field a range (ge/gt and le/lt) or a positive default"
+            )
+        lo = default / 1e3 if lo is None else lo
+        hi = default * 1e3 if hi is None else hi
+    if hi_open:
+        hi = math.nextafter(hi, -math.inf)
+    if lo == 0 and hi > 0:
+        # a quantity whose range starts at zero is zero or physical, within a few decades of its top: a
+        # friction coefficient of 1e-300 is neither (the project's own strategies draw them so)
+        above = _decades(ZERO_DECADES_BELOW * hi, hi)
+        return above if lo_open else st.one_of(st.just(0.0), above)
+    if lo_open:
+        lo = math.nextafter(lo, math.inf)
+    if lo > 0 and hi / lo > 1e3:  # a range over decades: uniform in the logarithm
+        return _decades(lo, hi)
+    return st.floats(lo, hi, allow_subnormal=False)
+
+
+def _decades(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """Uniform in the logarithm from lo to hi (> 0), both ends included."""
+    inner = st.floats(math.log10(lo), math.log10(hi)).map(lambda e: min(max(10.0**e, lo), hi))
+    return st.one_of(st.sampled_from([lo, hi]), inner)
+
+
+def _field_strategy(name: str, field, annotation: Any = None) -> st.SearchStrategy:
+    annotation = field.annotation if annotation is None else annotation
+    args = typing.get_args(annotation)
+    if typing.get_origin(annotation) is typing.Literal:
+        return st.sampled_from(args)
+    if type(None) in args:  # optional: None (the scene fills it in) or a value
+        (inner,) = [a for a in args if a is not type(None)]
+        return st.one_of(st.none(), _field_strategy(name, field, inner))
+    if annotation is bool:
+        return st.booleans()
+    if annotation is float:
+        return _floats(name, field)
+    if annotation is int:
+        lo, hi, lo_open, hi_open = _bounds(field)
+        lo = None if lo is None else math.floor(lo) + (1 if lo_open else 0)
+        hi = None if hi is None else math.ceil(hi) - (1 if hi_open else 0)
+        return st.integers(lo, hi)
+    if not field.is_required():
+        return st.just(field.get_default(call_default_factory=True))
+    raise TypeError(f"check_law cannot draw {name!r} ({annotation!r}): give it a default")
+
+
+def params_strategy(model: type) -> st.SearchStrategy[dict[str, Any]]:
+    """Tables (dicts) for the pydantic ``model``, each field drawn from its own range (over decades where
+    the range spans them), its type's values, or its default."""
+    return st.fixed_dictionaries({name: _field_strategy(name, f) for name, f in model.model_fields.items()})
+
+
+@st.composite
+def laws_of(draw, cls: type, fibre: FibreConfig | None = None) -> TipContactLaw:
+    """Instances of the law ``cls`` with parameters (and, unless given, the fibre's) drawn from their ranges;
+    combinations the models refuse are rejected."""
+    from pydantic import ValidationError
+
+    if fibre is None:
+        try:
+            fibre = FibreConfig.model_validate(draw(params_strategy(FibreConfig)))
+        except ValidationError:
+            assume(False)
+    table = draw(params_strategy(cls.Params))
+    try:
+        params = cls.Params.model_validate(cls.Params.inherit(table, {"fibre": fibre.model_dump()}))
+    except ValidationError:
+        assume(False)
+    return cls(params, fibre)
+
+
+# -- the contract ----------------------------------------------------------------------------
+
+
+def check_law(
+    law: type | TipContactLaw,
+    *,
+    max_examples: int | None = None,
+    fibre: FibreConfig | None = None,
+    hypothesis_settings: settings | None = None,
+) -> None:
+    """Run the tip-law contract (the module docstring) on ``law``: a :class:`TipContactLaw` subclass, whose
+    parameters are drawn from its ``Params`` ranges, or an instance, checked as it is.
+
+    ``max_examples`` defaults to that of ``hypothesis_settings`` (default: the hypothesis profile in force);
+    ``fibre`` fixes the fibre (default: drawn from :class:`fibrillar.FibreConfig`'s ranges). Raises
+    ``AssertionError`` for the simplest failure hypothesis finds, naming the property.
+    """
+    if isinstance(law, type):
+        if not issubclass(law, TipContactLaw):
+            raise TypeError(f"check_law takes a TipContactLaw subclass or instance, got {law!r}")
+        laws = laws_of(law, fibre)
+        cls = law
+    elif isinstance(law, TipContactLaw):
+        laws = st.just(law)
+        cls = type(law)
+    else:
+        raise TypeError(f"check_law takes a TipContactLaw subclass or instance, got {law!r}")
+    weakens = "work_of_adhesion" in cls.Params.model_fields
+    base = hypothesis_settings or settings()
+    options = dict(
+        deadline=None,
+        report_multiple_bugs=False,  # the simplest failure, one at a time
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    )
+
+    @settings(base, max_examples=max_examples or base.max_examples, **options)
+    @given(law=laws, data=st.data())
+    def contract(law, data):
+        note(f"law: {type(law).__name__}({law.params!r}), fibre {law.fibre!r}")
+        with np.errstate(all="raise"):
+            scale = _scale(law)
+            peel = data.draw(st.floats(0.0, math.pi).map(_flush), label="peel_angle")
+            _finite_outputs(law, scale, data)
+            _origin_holds(law)
+            _boundary_agrees(law, scale, peel)
+            _limits_on_boundary(law, scale, peel, data)
+            _one_crossing_per_ray(law, scale, peel, data)
+            _continuous(law, scale, peel, data)
+            if weakens:
+                _weaker_holds_less(law, scale, peel, data)
+
+    # one example database entry per law, not one for every call of check_law (hypothesis's own hook, as its
+    # pytest plugin uses for parametrized tests)
+    contract.hypothesis.inner_test._hypothesis_internal_add_digest = f"{cls.__module__}.{cls.__qualname__}".encode()
+    contract()
+
+
+def _scale(law) -> float:
+    """The law's force scale: the largest force on its boundary (default cut), N."""
+    b = law.boundary(peel_angle=0.9)
+    scale = float(np.max(np.hypot(b.normal, b.tangential)))
+    assert math.isfinite(scale) and scale > 0, f"boundary() has no extent (largest force {scale!r} N)"
+    return scale
+
+
+def _flush(x: float) -> float:
+    """Zero below TINY: the engine's forces and angles are differences of numbers of their own scale, so they
+    are 0 or above ~1e-16 of it; anything smaller only tests underflow (the project's own strategies do this)."""
+    return 0.0 if abs(x) < TINY else x
+
+
+def _fractions(size: int | None = None) -> st.SearchStrategy:
+    one = st.floats(-2.0, 2.0).map(_flush)
+    return one if size is None else st.lists(one, min_size=size, max_size=size).map(np.array)
+
+
+def _finite_outputs(law, scale, data) -> None:
+    n, t = (
+        data.draw(_fractions(5), label="normal/scale") * scale,
+        data.draw(_fractions(5), label="tangential/scale") * scale,
+    )
+    angle = np.array(data.draw(st.lists(st.floats(-1e3, 1e3), min_size=5, max_size=5), label="peel angles"))
+    angle = np.where(np.abs(angle) < TINY, 0.0, angle)
+    margin = np.asarray(law.hold_margin(n, t, angle))
+    floor = np.asarray(law.slide_floor(angle))
+    lower, upper = (np.asarray(v) for v in law.shear_limits(n, angle))
+    for what, value in (("hold_margin", margin), ("slide_floor", floor), ("shear_limits lower", lower),
+                        ("shear_limits upper", upper)):  # fmt: skip
+        assert value.shape == (5,), f"{what} of arrays of shape (5,) has shape {value.shape}"
+        assert np.all(np.isfinite(value)), f"{what} is not finite: {value} at normal {n}, tangential {t}, peel {angle}"
+    assert np.all(lower <= upper), f"shear_limits lower > upper: {lower} > {upper} at normal {n}, peel {angle}"
+    kinds = law.classify(n, t, angle)
+    assert np.all(np.isin(kinds, [Contact.HOLD, Contact.SLIDE, Contact.DETACH])), f"classify gave {kinds}"
+    outside = kinds != Contact.HOLD
+    assert np.array_equal((kinds == Contact.DETACH)[outside], (n < floor)[outside]), (
+        "outside the hold region a tip must detach below the slide floor and slide at or above it"
+    )
+    one = law.hold_margin(float(n[0]), float(t[0]), float(angle[0]))  # scalars in, a finite scalar out
+    assert np.ndim(one) == 0, f"hold_margin of scalars has shape {np.shape(one)}"
+    assert math.isfinite(float(one)), f"hold_margin is not finite: {one} at ({n[0]}, {t[0]}), peel {angle[0]}"
+
+
+def _origin_holds(law) -> None:
+    for peel in np.linspace(0.0, math.pi, 7):
+        assert law.classify(0.0, 0.0, peel) == Contact.HOLD, f"the origin (no force) does not hold at peel {peel}"
+
+
+def jumps_at_zero_normal(law, peel: float) -> bool:
+    """Whether the envelope jumps at F_n = 0: the tensile side, just below it, holds otherwise than the
+    compressive side's shear limits there say (as the Kendall law's shaft reading does; docs/model.md 4)."""
+    lower, upper = (float(v) for v in law.shear_limits(0.0, peel))
+    tiny = 1e-9 * max(abs(lower), abs(upper), 1e-300)
+    t = np.array([upper * (1 - 1e-9), lower * (1 - 1e-9), upper * (1 + 1e-9), lower * (1 + 1e-9)])
+    tensile = law.hold_margin(np.full(4, -tiny), t, peel) >= 0
+    return bool(np.any(tensile != np.array([True, True, False, False])))
+
+
+def _boundary_agrees(law, scale, peel) -> None:
+    b = law.boundary(peel_angle=peel, points=800)
+    n, t = b.normal[b.real], b.tangential[b.real]
+    assert n.size, "boundary() has no real point"
+    margin = law.hold_margin(n, t, peel)
+    worst = int(np.argmax(np.abs(margin)))
+    assert np.all(np.abs(margin) <= ON_BOUNDARY * scale), (
+        f"hold_margin is {margin[worst]:.3g} N on the real boundary point ({n[worst]:.6g}, {t[worst]:.6g}) N, "
+        f"not 0 (peel {peel})"
+    )
+    # along its ray a point leaves the region only where the boundary crosses the ray: not at the origin, nor
+    # on an edge that lies along the ray (a law with mu = 0 holds only on the segment F_t = 0; an envelope's
+    # jump at F_n = 0 runs along the F_t axis)
+    keep = (np.hypot(n, t) > TINY * scale) & ~_on_radial_edge(b)[b.real]
+    n, t = n[keep], t[keep]
+    inner = law.classify(n * (1 - EPS), t * (1 - EPS), peel)
+    bad = np.flatnonzero(inner != Contact.HOLD)
+    assert bad.size == 0, (
+        f"just inside the boundary point ({n[bad[0]]:.6g}, {t[bad[0]]:.6g}) N is not HOLD (peel {peel})"
+    )
+    outer = law.classify(n * (1 + EPS), t * (1 + EPS), peel)
+    bad = np.flatnonzero(outer == Contact.HOLD)
+    assert bad.size == 0, f"just outside the boundary point ({n[bad[0]]:.6g}, {t[bad[0]]:.6g}) N is HOLD (peel {peel})"
+    expected = np.where(n * (1 + EPS) < law.slide_floor(np.full(n.size, peel)), Contact.DETACH, Contact.SLIDE)
+    bad = np.flatnonzero(outer != expected)
+    assert bad.size == 0, (
+        f"just outside ({n[bad[0]]:.6g}, {t[bad[0]]:.6g}) N: {Contact(outer[bad[0]]).name}, but the slide floor "
+        f"says {Contact(expected[bad[0]]).name}"
+    )
+
+
+def _on_radial_edge(b) -> np.ndarray:
+    """For each point of the closed polygon ``b``: whether an edge at it points at the origin."""
+    n, t = b.normal, b.tangential
+    en, et = np.roll(n, -1) - n, np.roll(t, -1) - t  # the edge from each point to the next
+    length = np.hypot(en, et)
+    radial = (np.abs(n * et - t * en) <= 1e-9 * np.hypot(n, t) * length) & (length > 0)
+    return radial | np.roll(radial, 1)
+
+
+def _limits_on_boundary(law, scale, peel, data) -> None:
+    floor = float(law.slide_floor(peel))
+    cut = float(np.max(law.boundary(peel_angle=peel).normal))
+    fraction = data.draw(st.floats(1e-6, 1.0), label="normal above the floor (fraction to the cut)")
+    normal = floor + fraction * (cut - floor)
+    lower, upper = (float(v) for v in law.shear_limits(normal, peel))
+    for limit, inward, which in ((upper, -1.0, "upper"), (lower, 1.0, "lower")):
+        span = max(abs(limit), 1e-3 * scale)
+        if upper - lower > 2 * EPS * span:  # a region with width in F_t here (mu = 0 has none)
+            inside = law.hold_margin(normal, limit + inward * EPS * span, peel)
+            assert inside > 0, (
+                f"just inside the {which} shear limit {limit:.6g} N at normal {normal:.6g} N the margin is {inside:.3g}"
+            )
+        outside = law.classify(normal, limit - inward * EPS * span, peel)
+        assert outside == Contact.SLIDE, (
+            f"just outside the {which} shear limit {limit:.6g} N at normal {normal:.6g} N (above the floor "
+            f"{floor:.6g} N) a tip must slide, got {Contact(outside).name}"
+        )
+
+
+def _one_crossing_per_ray(law, scale, peel, data) -> None:
+    phi = data.draw(st.floats(0.0, 2 * math.pi), label="ray direction")
+    r = scale * np.linspace(0.0, 3.0, 1201)[1:]
+    n, t = r * _flush(math.cos(phi)), r * _flush(math.sin(phi))
+    held = law.hold_margin(n, t, peel) >= 0
+    back = np.flatnonzero(~held[:-1] & held[1:])
+    assert back.size == 0, (
+        f"along the ray at {math.degrees(phi):.6g} deg from +F_n the hold region is left and entered again, "
+        f"at |F| = {r[back[0] + 1]:.6g} N (peel {peel}): it is not star-shaped about the origin"
+    )
+
+
+def _continuous(law, scale, peel, data) -> None:
+    """Along a segment, the largest jumps between neighbours are bisected: a continuous margin's shrink."""
+    p = data.draw(_fractions(2), label="segment start/scale") * scale
+    q = data.draw(_fractions(2), label="segment end/scale") * scale
+    s = np.linspace(0.0, 1.0, 1001)
+    m = law.hold_margin(p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), peel)
+    jump_line = jumps_at_zero_normal(law, peel)
+    for k in np.argsort(-np.abs(np.diff(m)))[:3]:
+        a, b = s[k], s[k + 1]
+        for _ in range(45):
+            c = 0.5 * (a + b)
+            ma, mc, mb = law.hold_margin(
+                p[0] + np.array([a, c, b]) * (q[0] - p[0]), p[1] + np.array([a, c, b]) * (q[1] - p[1]), peel
+            )
+            a, b = (a, c) if abs(mc - ma) >= abs(mb - mc) else (c, b)
+        na, nb = p[0] + a * (q[0] - p[0]), p[0] + b * (q[0] - p[0])
+        ma, mb = law.hold_margin(np.array([na, nb]), p[1] + np.array([a, b]) * (q[1] - p[1]), peel)
+        if abs(mb - ma) <= 1e-6 * scale:
+            continue
+        if jump_line and (na <= 0 <= nb or nb <= 0 <= na or min(abs(na), abs(nb)) <= 1e-9 * scale):
+            continue  # the envelope's own jump at F_n = 0 (and where it meets the origin)
+        ta = p[1] + a * (q[1] - p[1])
+        raise AssertionError(
+            f"hold_margin jumps by {mb - ma:.3g} N at ({na:.9g}, {ta:.9g}) N (peel {peel}): it is not continuous"
+        )
+
+
+def _weaker_holds_less(law, scale, peel, data) -> None:
+    from pydantic import ValidationError
+
+    w = law.params.work_of_adhesion
+    factor = data.draw(st.floats(0.01, 0.99), label="work of adhesion factor")
+    try:
+        params = type(law.params).model_validate({**law.params.model_dump(), "work_of_adhesion": w * factor})
+    except ValidationError:
+        return  # below the field's range
+    weaker = type(law)(params, law.fibre)
+    b = weaker.boundary(peel_angle=peel, points=400)
+    n = np.concatenate([b.normal[b.real] * (1 - EPS), data.draw(_fractions(20), label="normal/scale") * scale])
+    t = np.concatenate([b.tangential[b.real] * (1 - EPS), data.draw(_fractions(20), label="tangential/scale") * scale])
+    held = weaker.classify(n, t, peel) == Contact.HOLD
+    lost = np.flatnonzero(held & (law.classify(n, t, peel) != Contact.HOLD))
+    assert lost.size == 0, (
+        f"with work_of_adhesion {w * factor:.6g} the tip holds ({n[lost[0]]:.6g}, {t[lost[0]]:.6g}) N, with {w:.6g} "
+        f"it does not: the hold region must shrink as the work of adhesion falls (peel {peel})"
+    )
