@@ -299,6 +299,27 @@ def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, mon
     assert not (tmp_path / "out" / "summary.json").exists()
 
 
+def test_a_nan_the_law_is_given_is_not_blamed_on_it(monkeypatch):
+    """The fibre hands the law a NaN force: the law's NaN margin is not the law's fault, and the run stops at
+    the fibre's non-finite force (the compiled engine's case is the test above: a NaN axial stiffness)."""
+    from fibrillar.fibre import PseudoRigidFibre
+
+    real = PseudoRigidFibre.tip_state
+
+    def poisoned(self, tip_x, tip_y, idx=slice(None)):
+        fx, fy, theta = real(self, tip_x, tip_y, idx)
+        return fx, np.where(np.asarray(tip_y) > -17.5e-6, np.nan, fy), theta
+
+    monkeypatch.setattr(PseudoRigidFibre, "tip_state", poisoned)
+    monkeypatch.setattr(
+        PseudoRigidFibre, "tip_force", lambda self, x, y, idx=slice(None): poisoned(self, x, y, idx)[:2]
+    )
+    shape = {"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}
+    with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match="non-finite force") as info:
+        simulate(scene(count=1, array=shape, numerics={"engine": "numpy"}))
+    assert "tip law" not in str(info.value)
+
+
 # -- the paper's discrete scheme ------------------------------------------------------
 
 

@@ -15,6 +15,8 @@ that names them and the plugin.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from fibrillar.physics.laws import Contact
@@ -72,26 +74,31 @@ def describe_part(part: object) -> str:
 
 
 def _finite(value) -> bool:
-    return bool(np.isfinite(value).all())
+    """True if every element is finite: one reduction (a sum of finite numbers of a law's or a surface's size
+    cannot overflow, and a NaN or an inf anywhere makes it NaN or inf)."""
+    return math.isfinite(np.add.reduce(value, axis=None)) or bool(np.isfinite(value).all())
 
 
-def _checked(part, method: str, names: tuple[str, ...], args: tuple, call):
-    """``call(*args)``, each output checked finite; a failure is a PluginFault naming the first bad element."""
-    try:
-        out = call(*args)
-    except PluginFault:
-        raise
-    except Exception as exc:
-        raise PluginFault(part, method, {}, exc) from exc
-    parts = out if isinstance(out, tuple) else (out,)
-    for value in parts:
-        if not _finite(value):
-            shape = np.broadcast_shapes(*(np.shape(a) for a in args), np.shape(value))
-            full = np.broadcast_to(value, shape)
-            bad = int(np.flatnonzero(~np.isfinite(full))[0])
-            inputs = {n: float(np.broadcast_to(a, shape).flat[bad]) for n, a in zip(names, args, strict=True)}
-            raise PluginFault(part, method, inputs, value=float(full.flat[bad]))
-    return out
+def _fault(part, method: str, names: tuple[str, ...], args: tuple, out) -> PluginFault | None:
+    """The PluginFault for the first non-finite output (``out``: a value or a tuple of them) of
+    ``method(*args)`` whose arguments are finite, or None: a NaN in, NaN out is not the plugin's doing (a
+    fibre's non-finite force stops the run at the step's end, naming it)."""
+    for value in out if isinstance(out, tuple) else (out,):
+        shape = np.broadcast_shapes(*(np.shape(a) for a in args), np.shape(value))
+        bad = ~np.isfinite(np.broadcast_to(value, shape))
+        for a in args:
+            bad &= np.isfinite(np.broadcast_to(a, shape))
+        first = np.flatnonzero(bad)
+        if first.size:
+            k = int(first[0])
+            inputs = {n: float(np.broadcast_to(a, shape).flat[k]) for n, a in zip(names, args, strict=True)}
+            return PluginFault(part, method, inputs, value=float(np.broadcast_to(value, shape).flat[k]))
+    return None
+
+
+def _raise(fault: PluginFault | None) -> None:
+    if fault is not None:
+        raise fault
 
 
 class CheckedLaw:
@@ -102,21 +109,41 @@ class CheckedLaw:
 
     def __init__(self, law) -> None:
         self.law = law
+        self._margin, self._floor, self._limits = law.hold_margin, law.slide_floor, law.shear_limits
 
     def __getattr__(self, name):
         return getattr(self.law, name)
 
     def hold_margin(self, normal, tangential, peel_angle):
-        return _checked(
-            self.law, "hold_margin", ("normal", "tangential", "peel_angle"), (normal, tangential, peel_angle),
-            self.law.hold_margin,
-        )  # fmt: skip
+        try:
+            m = self._margin(normal, tangential, peel_angle)
+        except Exception as exc:
+            raise PluginFault(self.law, "hold_margin", {}, exc) from exc
+        if not _finite(m):
+            _raise(
+                _fault(
+                    self.law, "hold_margin", ("normal", "tangential", "peel_angle"), (normal, tangential, peel_angle), m
+                )
+            )
+        return m
 
     def slide_floor(self, peel_angle):
-        return _checked(self.law, "slide_floor", ("peel_angle",), (peel_angle,), self.law.slide_floor)
+        try:
+            f = self._floor(peel_angle)
+        except Exception as exc:
+            raise PluginFault(self.law, "slide_floor", {}, exc) from exc
+        if not _finite(f):
+            _raise(_fault(self.law, "slide_floor", ("peel_angle",), (peel_angle,), f))
+        return f
 
     def shear_limits(self, normal, peel_angle):
-        return _checked(self.law, "shear_limits", ("normal", "peel_angle"), (normal, peel_angle), self.law.shear_limits)
+        try:
+            lower, upper = self._limits(normal, peel_angle)
+        except Exception as exc:
+            raise PluginFault(self.law, "shear_limits", {}, exc) from exc
+        if not (_finite(lower) and _finite(upper)):
+            _raise(_fault(self.law, "shear_limits", ("normal", "peel_angle"), (normal, peel_angle), (lower, upper)))
+        return lower, upper
 
     def classify(self, normal, tangential, peel_angle):
         """TipContactLaw.classify through the checked margin and floor (the rule the compiled engine uses too)."""
@@ -127,19 +154,29 @@ class CheckedLaw:
 
 
 class CheckedSurface:
-    """The scene's surface as the numpy engine calls it: every height and slope checked finite."""
+    """The scene's surface as the numpy engine calls it: every height and angle checked finite."""
 
     def __init__(self, surface) -> None:
         self.surface = surface
+        self._height, self._slope, self._angle = surface.height, surface.slope, surface.local_angle
 
     def __getattr__(self, name):
         return getattr(self.surface, name)
 
+    def _checked(self, method: str, call, x):
+        try:
+            out = call(x)
+        except Exception as exc:
+            raise PluginFault(self.surface, method, {}, exc) from exc
+        if not _finite(out):
+            _raise(_fault(self.surface, method, ("x",), (x,), out))
+        return out
+
     def height(self, x):
-        return _checked(self.surface, "height", ("x",), (x,), self.surface.height)
+        return self._checked("height", self._height, x)
 
     def slope(self, x):
-        return _checked(self.surface, "slope", ("x",), (x,), self.surface.slope)
+        return self._checked("slope", self._slope, x)
 
     def local_angle(self, x):
-        return _checked(self.surface, "local_angle", ("x",), (x,), self.surface.local_angle)
+        return self._checked("local_angle", self._angle, x)
