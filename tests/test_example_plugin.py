@@ -28,6 +28,7 @@ if importlib.util.find_spec("pip") is None:  # the one reason to skip: nothing c
 from fibrillar import Contact
 from fibrillar.plugins.registry import build_registry
 from fibrillar.scene.files import SceneError, parse_scene
+from fibrillar.testing import check_law
 from strategies.approx import approx
 
 REPO = Path(__file__).resolve().parents[1]
@@ -153,6 +154,11 @@ def test_boundary_refuses_a_cut_below_pull_off(installed):
     law = installed.law("flatpunch")(scene.tip, scene.fibre)
     with pytest.raises(ValueError, match="pull-off floor"):
         law.boundary(max_compression=-2 * law.pull_off)
+
+
+def test_the_law_keeps_the_contract(installed):
+    """The whole tip-law contract, with parameters drawn from FlatPunchParams' own ranges: one line."""
+    check_law(installed.law("flatpunch"))
 
 
 def test_misspelt_parameter_suggests_the_right_one(installed):
