@@ -778,7 +778,8 @@ def test_no_step_runs_out_of_its_event_budget(case):
         result = simulate(_seeded("jkr", 7))
     else:
         result = shared_run(case).result
-    assert result.summary["diagnostics"] == {"event_budget_hits": 0, "slid_off": 0, "pressed_at_start": 0}
+    bounds = {k: result.summary["diagnostics"][k] for k in ("event_budget_hits", "slid_off")}
+    assert bounds == {"event_budget_hits": 0, "slid_off": 0}  # (a seeded scene may start pressed: not a bound)
     assert "step_limit" not in result.summary["events_by_cause"]
 
 

@@ -13,7 +13,7 @@ from fibrillar.testing import check_law, params_strategy
 from fibrillar_jkr import JKR, JKRParams
 
 #: what a failure needs to be found, not shrunk (check_law's own failures shrink, for a law's author)
-FAST = settings(max_examples=60, phases=[Phase.explicit, Phase.generate], deadline=None)
+FAST = settings(max_examples=60, phases=[Phase.explicit, Phase.generate], deadline=None, derandomize=True)
 
 
 class NaNAboveTheCut(JKR):
@@ -74,7 +74,7 @@ class HalfLimits(JKR):
         (NaNAboveTheCut, "hold_margin is not finite"),
         (WrongBoundary, "on the real boundary point"),
         (Hole.with_defaults(), "left and entered again"),  # at Table 1 values: mu = 0 would break its boundary
-        (Step, "it is not continuous"),
+        (Step.with_defaults(), "it is not continuous"),
         (GrowsAsAdhesionFalls, "the hold region must shrink as the work of adhesion falls"),
         (HalfLimits, "shear limit"),
     ],

@@ -350,9 +350,14 @@ def _one_crossing_per_ray(law, scale, peel, data) -> None:
 
 
 def _continuous(law, scale, peel, data) -> None:
-    """Along a segment, the largest jumps between neighbours are bisected: a continuous margin's shrink."""
-    p = data.draw(_fractions(2), label="segment start/scale") * scale
-    q = data.draw(_fractions(2), label="segment end/scale") * scale
+    """Along segments, the largest jumps between neighbours are bisected: a continuous margin's shrink."""
+    for _ in range(3):
+        p = data.draw(_fractions(2), label="segment start/scale") * scale
+        q = data.draw(_fractions(2), label="segment end/scale") * scale
+        _continuous_along(law, scale, peel, p, q)
+
+
+def _continuous_along(law, scale, peel, p, q) -> None:
     s = np.linspace(0.0, 1.0, 1001)
     m = law.hold_margin(p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), peel)
     jump_line = jumps_at_zero_normal(law, peel)
