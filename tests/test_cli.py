@@ -152,7 +152,7 @@ def test_help_is_plain_text(command):
 def test_a_diagnostic_warning_names_the_section_of_the_model_it_points_to():
     from fibrillar import simulate
     from fibrillar.cli import DIAGNOSTIC_SECTIONS, format_summary
-    from fibrillar.scenefile import scene_from_dict
+    from fibrillar.scene.files import scene_from_dict
 
     headings = [line[4:] for line in (ROOT / "docs" / "model.md").read_text().splitlines() if line.startswith("### ")]
     for key, section in DIAGNOSTIC_SECTIONS.items():

@@ -1,4 +1,4 @@
-"""Every tip law keeps the contract of fibrillar.laws (fibrillar.testing.check_law), and the local-frame convention.
+"""Every tip law keeps the contract of fibrillar.physics.laws (fibrillar.testing.check_law), and the local-frame convention.
 
 check_law draws each law's parameters from its own ranges with hypothesis (every reading of the Kendall law
 is among them), so these are property tests of the bundled laws and of the example plugin's, not only at

@@ -421,10 +421,9 @@ def test_the_fault_names_the_fibre_that_met_it():
     passes 20 nN, naming that tip's fibre (checked against the healthy law's forces at each step's end)."""
     import dataclasses
 
-    from fibrillar import hookimpl
-    from fibrillar.assembly import assemble
-    from fibrillar.scenefile import scene_from_dict
-    from fibrillar.simulator import SimulationError, Simulator
+    from fibrillar import SimulationError, Simulator, hookimpl
+    from fibrillar.scene.assembly import assemble
+    from fibrillar.scene.files import scene_from_dict
     from fibrillar_jkr import JKR
 
     limit = 20e-9

@@ -133,7 +133,7 @@ def test_pulloff_angle_is_null_without_meaningful_adhesion(jkr_run):
 def test_tips_pressed_into_the_surface_at_the_start_are_diagnosed(engine, tmp_path, capsys):
     """Issue 8: with no indentation and a 1 um load leg the sphere starts above the lowest rest tips: they are
     in contact from s = 0, pressed on at once (and buckled) rather than by the path. The run says so."""
-    from fibrillar.assembly import assemble
+    from fibrillar.scene.assembly import assemble
 
     sc = scene_from_dict(
         {
@@ -302,7 +302,7 @@ def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, mon
 def test_a_nan_the_law_is_given_is_not_blamed_on_it(monkeypatch):
     """The fibre hands the law a NaN force: the law's NaN margin is not the law's fault, and the run stops at
     the fibre's non-finite force (the compiled engine's case is the test above: a NaN axial stiffness)."""
-    from fibrillar.fibre import PseudoRigidFibre
+    from fibrillar.physics.fibre import PseudoRigidFibre
 
     real = PseudoRigidFibre.tip_state
 
