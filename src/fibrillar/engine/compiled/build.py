@@ -45,7 +45,7 @@ def cache_dir() -> Path:
 
 def _fingerprint(dispatcher) -> bytes:
     """What identifies a kernel's compiled code: its bytecode and constants, and its module file's state."""
-    func = dispatcher.py_func
+    func = getattr(dispatcher, "py_func", dispatcher)  # a plain function under NUMBA_DISABLE_JIT
     parts = [func.__module__.encode(), func.__qualname__.encode(), marshal.dumps(func.__code__)]
     module = sys.modules.get(func.__module__)
     path = getattr(module, "__file__", None)
@@ -136,7 +136,7 @@ def _bind(text: str, starts: str, replacement: str) -> str:
 def is_cached(steps: ModuleType) -> bool:
     """True if the bound engine is compiled in this process already or will load from numba's disk cache."""
     run = steps.run_steps
-    if run.signatures:
+    if not hasattr(run, "signatures") or run.signatures:  # a plain function under NUMBA_DISABLE_JIT, or compiled
         return True
     cache = getattr(run, "_cache", None)
     index = getattr(cache, "_cache_path", None)
