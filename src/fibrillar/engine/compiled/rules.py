@@ -59,9 +59,12 @@ from fibrillar.physics.modes import (  # noqa: F401 (the rules' names for the mo
     TIP_TOUCHED,
 )
 
-_jit = numba.njit(cache=True, error_model="numpy")
+#: the rules allocate nothing, so they are compiled without numba's reference counting (NRT), which
+#: would atomically increment and decrement every array argument at every call: that was about half of
+#: a run's time (perf, fig5-jkr)
+_jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
 #: small helpers, inlined into their callers by numba (no call, no reference counting of the arrays)
-_inline = numba.njit(cache=True, error_model="numpy", inline="always")
+_inline = numba.njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 
 
 # -- the state S: one row per fibre -------------------------------------------
@@ -739,19 +742,15 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
     travel = abs(theta0 - theta_c) * length
     feature = C[FEATURE] if C[FEATURE] > 0 else (travel if travel > 0 else 1.0)
     count = int(min(max(math.ceil(16 * travel / feature), 1), min(m, 32)))
-    # np.unique(np.linspace(m, 1, count).round()): ascending, without repeats
-    ks = np.empty(count, dtype=np.int64)
-    if count == 1:
-        ks[0] = m
-    else:
-        d = (1.0 - m) / (count - 1)
-        for j in range(count):
-            v = 1.0 if j == count - 1 else m + j * d
-            ks[j] = int(np.rint(v))
-    ks = np.sort(ks)
+    # np.unique(np.linspace(m, 1, count).round()): the linspace falls, so it is walked from its end
+    # (ascending) and a repeat is one equal to the last; no array is made
+    d = (1.0 - m) / (count - 1) if count > 1 else 0.0
     last = -1
-    for j in range(count):
-        k = ks[j]
+    for j in range(count - 1, -1, -1):
+        if count == 1:
+            k = m
+        else:
+            k = int(np.rint(1.0 if j == count - 1 else m + j * d))
         if k == last:
             continue
         last = k

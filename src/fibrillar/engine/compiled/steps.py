@@ -18,6 +18,9 @@ import numpy as np
 from fibrillar.engine.compiled import rules as r  # BIND
 
 _jit = numba.njit(cache=True, error_model="numpy")
+#: the per-fibre loops allocate nothing, so they run without numba's reference counting of the arrays
+#: (an atomic increment and decrement of every array argument at every call, else)
+_plain = numba.njit(cache=True, error_model="numpy", _nrt=False)
 
 #: rows of room kept free in the step's event buffer before a fibre is advanced: the events one
 #: fibre can raise in one step (a few per round, EVENT_BUDGET rounds) fit in it
@@ -129,7 +132,7 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
     return peak, integral, shear
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always", _nrt=False)
 def _quiet(FP, SP, S, C, seg, i, sb):
     """True for a free fibre to which nothing can happen in this step, so that it need not be advanced:
     passive, or, on a concave surface, with its rest tip above the surface at the step's end and its
@@ -148,7 +151,20 @@ def _quiet(FP, SP, S, C, seg, i, sb):
     return C[r.SIDE_ON] == 0.0 or not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, r.world_angle(SP, seg, x0, sb))
 
 
-@_jit
+@_plain
+def advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i0):
+    """Fibres i0, i0 + 1, ... through the step [sa, sb] while the event buffer has room for one more
+    fibre's events; returns the first fibre not advanced (all: S.shape[0])."""
+    for i in range(i0, S.shape[0]):
+        if _quiet(FP, SP, S, C, seg, i, sb):
+            continue
+        if ev.shape[0] - cnt[r.N_EV] < ROOM_PER_FIBRE:
+            return i
+        r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+    return S.shape[0]
+
+
+@_plain
 def forces(FP, SP, S, C, seg, s, out):
     """Every fibre's force at s into ``out`` (complex)."""
     for i in range(S.shape[0]):
@@ -156,7 +172,7 @@ def forces(FP, SP, S, C, seg, s, out):
         out[i] = fx + 1j * fy
 
 
-@_jit
+@_plain
 def array_view(FP, SP, S, C, seg, s, out):
     """Each fibre's (mode, tip x, tip y, shaft angle, f_x, f_y) at s into ``out`` (fibrillar.engine.view)."""
     for i in range(S.shape[0]):
@@ -204,14 +220,14 @@ def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, ke
     post = np.empty(moves, dtype=np.complex128)
     m = 0
     for j in range(n):
-        row = ev[ids[j]]
-        row[r.E_STEP] = k
-        counts[int(row[r.E_BEFORE]), int(row[r.E_AFTER]), int(row[r.E_CAUSE])] += 1
-        if row[r.E_CAUSE] < r.BUCKLING_ONSET:
-            s[m] = row[r.E_S]
-            fib[m] = int(row[r.E_FIBRE])
-            pre[m] = row[r.E_FX] + 1j * row[r.E_FY]
-            post[m] = row[r.E_PX] + 1j * row[r.E_PY]
+        e = ids[j]  # rows indexed in place: a row view would be reference counted per event
+        ev[e, r.E_STEP] = k
+        counts[int(ev[e, r.E_BEFORE]), int(ev[e, r.E_AFTER]), int(ev[e, r.E_CAUSE])] += 1
+        if ev[e, r.E_CAUSE] < r.BUCKLING_ONSET:
+            s[m] = ev[e, r.E_S]
+            fib[m] = int(ev[e, r.E_FIBRE])
+            pre[m] = ev[e, r.E_FX] + 1j * ev[e, r.E_FY]
+            post[m] = ev[e, r.E_PX] + 1j * ev[e, r.E_PY]
             m += 1
     if k == 0:  # the start: no step, no profile
         total = f_end.sum()
@@ -229,7 +245,8 @@ def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, ke
     if keep:
         kept = _grow(kept, n_kept + n)
         for j in range(n):
-            kept[n_kept + j] = ev[ids[j]]
+            for c in range(ev.shape[1]):
+                kept[n_kept + j, c] = ev[ids[j], c]
         n_kept += n
     cnt[r.N_EV] = 0
     return kept, n_kept
@@ -255,12 +272,10 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
                              r.TIP_TOUCHED)  # fmt: skip
         else:
             sa, sb = positions[k - 1], positions[k]
-            for i in range(n_fibres):
-                if _quiet(FP, SP, S, C, seg, i, sb):
-                    continue
-                if ev.shape[0] - cnt[r.N_EV] < ROOM_PER_FIBRE:
-                    ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
-                r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+            i = 0
+            while i < n_fibres:
+                ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
+                i = advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i)
         forces(FP, SP, S, C, seg, sb, f_new)
         for i in range(n_fibres):
             if not (np.isfinite(f_new[i].real) and np.isfinite(f_new[i].imag)):
