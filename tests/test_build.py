@@ -24,7 +24,16 @@ RUN = textwrap.dedent(
                                       "unload_distance": 4e-6}, "numerics": {"step": 5e-8}})
     steps = engine_steps(*kernels_of(assemble(scene)))
     print("cached before:", is_cached(steps))
-    print("engine:", simulate(scene).summary["engine"])
+    summary = simulate(scene).summary
+    print("engine:", summary["engine"])
+    print("transitions:", sorted(summary["transitions"].items()))
+    # numba compiles a function once per distinct argument types, a literal int or bool included: each
+    # rule should be compiled once (only a fresh compilation fills the callees' overloads)
+    import sys
+    bound = [m for n, m in sys.modules.items() if n.startswith(("fibrillar_rules_", "fibrillar_steps_"))]
+    twice = sorted(f"{name} x{len(f.overloads)}" for m in bound for name, f in vars(m).items()
+                   if hasattr(f, "overloads") and getattr(f, "__module__", "") == m.__name__ and len(f.overloads) > 1)
+    print("compiled more than once:", twice)
     """
 )
 
@@ -34,6 +43,7 @@ def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
     first = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, check=True)
     assert "cached before: False" in first.stdout and "engine: compiled" in first.stdout
     assert "compiling the engine" in first.stderr
+    assert "compiled more than once: []" in first.stdout
     second = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, check=True)
     assert "cached before: True" in second.stdout and "engine: compiled" in second.stdout
     assert "compiling" not in second.stderr
@@ -65,3 +75,27 @@ def test_the_templates_bind_one_import(template, starts):
     # the rest of the template is unchanged
     assert len(bound.splitlines()) <= len(text.splitlines())
     compile(bound, template, "exec")
+
+
+def test_the_engine_runs_as_python_under_numba_disable_jit(tmp_path):
+    """NUMBA_DISABLE_JIT=1 runs the bound rules as Python (to profile them), with the same transitions."""
+    env = {**os.environ, "FIBRILLAR_CACHE_DIR": str(tmp_path)}
+    run = [sys.executable, "-c", RUN]
+    python = subprocess.run(run, env={**env, "NUMBA_DISABLE_JIT": "1"}, capture_output=True, text=True, check=True)
+    compiled = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
+    line = next(s for s in compiled.stdout.splitlines() if s.startswith("transitions:"))
+    assert line != "transitions: []" and line in python.stdout.splitlines()
+
+
+def test_the_rules_are_compiled_without_reference_counting():
+    """The rules and the per-fibre loops allocate nothing, so numba's reference counting (an atomic
+    increment and decrement of every array argument at every call) is off in them."""
+    from numba.core.registry import CPUDispatcher
+
+    from fibrillar.engine.compiled import rules, steps
+
+    rules_jitted = [f for f in vars(rules).values() if isinstance(f, CPUDispatcher) and f.__module__ == rules.__name__]
+    assert len(rules_jitted) > 20
+    loops = [steps.advance_fibres, steps.forces, steps.array_view, steps._quiet]
+    for f in rules_jitted + loops:
+        assert f.targetoptions.get("_nrt") is False, f.__name__

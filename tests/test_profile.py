@@ -93,3 +93,12 @@ def test_quiet_step_is_the_trapezoid():
     )
     assert profile.integral == approx((4 + 1j + 2) / 2 * 2.0)
     assert profile.peak == approx(4 + 1j)
+
+
+@given(st.lists(st.sampled_from([0.0, 1.0, 1.5, 2.0, -3.0, 1e-9]), max_size=300))
+def test_the_compiled_stable_order_is_numpys_mergesort(keys):
+    """The compiled engine orders a step's events (and its knots by fibre) with its own stable merge sort."""
+    from fibrillar.engine.compiled.steps import _stable_order
+
+    a = np.array(keys, dtype=float)
+    assert np.array_equal(_stable_order(a), np.argsort(a, kind="mergesort"))

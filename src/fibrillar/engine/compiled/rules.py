@@ -40,31 +40,32 @@ from fibrillar.engine.compiled.unbound import (  # BIND
     k_tip_state,
 )
 from fibrillar.physics.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
-from fibrillar.physics.modes import (  # noqa: F401 (the rules' names for the modes and causes)
+from fibrillar.physics.modes import Cause, Mode
+
+# the mode and cause codes as floats, as the state S and the event rows hold them: numba compiles a
+# rule once for every integer constant it is called with (a literal type), never for a float
+NONE, STABLE, SLIDING, DETACHING, SIDE = (float(m) for m in Mode)
+(
+    TIP_TOUCHED,
+    FRICTION_LIMIT,
     ADHESION_LIMIT,
+    SHAFT_TOUCHED,
+    REENGAGED,
+    SURFACE_LEFT,
+    LIMIT_HOLDS,
+    SWUNG_BACK,
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
-    DETACHING,
-    FRICTION_LIMIT,
-    LIMIT_HOLDS,
-    NONE,
-    REENGAGED,
-    SHAFT_TOUCHED,
-    SIDE,
-    SLIDING,
-    STABLE,
     STEP_LIMIT,
-    SURFACE_LEFT,
-    SWUNG_BACK,
-    TIP_TOUCHED,
-)
+) = (float(c) for c in Cause)
 
 #: the rules allocate nothing, so they are compiled without numba's reference counting (NRT), which
 #: would atomically increment and decrement every array argument at every call: that was about half of
 #: a run's time (perf, fig5-jkr)
 _jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
-#: small helpers, inlined into their callers by numba (no call, no reference counting of the arrays)
-_inline = numba.njit(cache=True, error_model="numpy", inline="always", _nrt=False)
+#: small helpers, inlined into their callers by LLVM (forceinline), not by numba (inline="always"), which
+#: types and lowers a helper again at every call site: the same machine code, in a third of the compile time
+_inline = numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
 
 
 # -- the state S: one row per fibre -------------------------------------------
@@ -275,6 +276,10 @@ def classify(LP, n, t, peel):
 
 # -- side contact geometry (effects.SideContact) ----------------------------------------
 
+#: clearance's ``tip``: the tip sampled too, or the shaft only (floats: a bool would be a literal, and
+#: numba would compile clearance once for each value)
+WITH_TIP, SHAFT_ONLY = 1.0, 0.0
+
 
 @_inline
 def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
@@ -284,10 +289,10 @@ def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
 @_jit
 def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
     """(min clearance, r at the minimum) of a straight shaft sampled at ``frac`` of its length;
-    the tip (r = L) only if ``tip``. SideContact.clearance: the lowest sample (numpy's argmin,
+    the tip (r = L) only if ``tip`` (WITH_TIP or SHAFT_ONLY). SideContact.clearance: the lowest sample (numpy's argmin,
     NaN first), refined by the parabola through it and its neighbours."""
     c, sn = math.cos(theta), math.sin(theta)
-    top = frac.size - 1 if tip else frac.size - 2
+    top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
     k = 0
     for j in range(1, top + 1):
@@ -336,7 +341,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     Returns (theta, r_contact, free); see SideContact.solve_angle.
     """
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    at_rest, _ = clearance(FP, SP, seg, frac, i, theta0, length, s, True)
+    at_rest, _ = clearance(FP, SP, seg, frac, i, theta0, length, s, WITH_TIP)
     if at_rest >= 0:
         return theta0, length, True
     # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
@@ -346,7 +351,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     phi_from = max((theta_from - theta0) * away, 0.0)
     g_from = at_rest
     if phi_from > 0:
-        g_from = clearance(FP, SP, seg, frac, i, theta0 + away * phi_from, length, s, True)[0]
+        g_from = clearance(FP, SP, seg, frac, i, theta0 + away * phi_from, length, s, WITH_TIP)[0]
     outward = g_from < 0
     phi_max = max(1.4, phi_from)  # a shaft turned by up to ~80 deg
     prev, g_prev = phi_from, g_from
@@ -356,7 +361,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     while walking:
         p = phi_from + step if outward else phi_from - step
         p = min(max(p, 0.0), phi_max)
-        g = clearance(FP, SP, seg, frac, i, theta0 + away * p, length, s, True)[0]
+        g = clearance(FP, SP, seg, frac, i, theta0 + away * p, length, s, WITH_TIP)[0]
         prev, g_prev = nxt, g_nxt
         nxt, g_nxt = p, g
         crossed = g >= 0 if outward else g <= 0
@@ -371,11 +376,11 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
         st = il.start(a, b, fa, fb)
         while not il.done(st, 1e-12, 0.0):
             x = il.trial(st)
-            st = il.update(st, x, clearance(FP, SP, seg, frac, i, theta0 + away * x, length, s, True)[0], 0.0,
+            st = il.update(st, x, clearance(FP, SP, seg, frac, i, theta0 + away * x, length, s, WITH_TIP)[0], 0.0,
                            False)  # fmt: skip
         phi = st[1]
     theta = theta0 + away * phi
-    r_c = clearance(FP, SP, seg, frac, i, theta, length, s, True)[1]
+    r_c = clearance(FP, SP, seg, frac, i, theta, length, s, WITH_TIP)[1]
     return theta, r_c, False
 
 
@@ -448,7 +453,7 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         return True, s_touch
     if np.isfinite(s_side):
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE], NONE,
-                   False, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
+                   np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return True, s_side
     return False, t
 
@@ -463,16 +468,16 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     tip_gap = S[i, REST_Y] - height(SP, seg, x0, sb)
     if not (side_candidate(C, theta0, tip_gap, world_angle(SP, seg, x0, sb)) and S[i, EMBED] == 0.0):
         return np.inf
-    gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, False)[0]
+    gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
     if not gap_end <= 0:
         return np.inf
-    g0 = clearance(FP, SP, seg, frac, i, theta0, length, t, False)[0]
+    g0 = clearance(FP, SP, seg, frac, i, theta0, length, t, SHAFT_ONLY)[0]
     if g0 <= 0:
         return t
     st = il.start(t, sb, max(g0, TINY), gap_end)
     while not il.done(st, C[S_TOL], 0.0):
         s = il.trial(st)
-        st = il.update(st, s, clearance(FP, SP, seg, frac, i, theta0, length, s, False)[0], 0.0, False)
+        st = il.update(st, s, clearance(FP, SP, seg, frac, i, theta0, length, s, SHAFT_ONLY)[0], 0.0, False)
     return st[1]
 
 
@@ -710,7 +715,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
     if k_side < k_tip:
         fr = 1.0 if k_side == m else k_side * step
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                   theta_c + (theta0 - theta_c) * fr, DETACHING, False, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
+                   theta_c + (theta0 - theta_c) * fr, DETACHING, np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return
     if k_tip < m:
         # re-engagement: refine the angle where the tip meets the surface
@@ -755,7 +760,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
             continue
         last = k
         fr = 1.0 if k == m else k * step
-        if clearance(FP, SP, seg, frac, i, theta_c + (theta0 - theta_c) * fr, length, s, False)[0] < 0:
+        if clearance(FP, SP, seg, frac, i, theta_c + (theta0 - theta_c) * fr, length, s, SHAFT_ONLY)[0] < 0:
             return k
     return m + 1
 
@@ -789,16 +794,17 @@ def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
 
 
 @_jit
-def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before,
-               has_pre, x, y, fx, fy):  # fmt: skip
+def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x, y, fx, fy):
     """The shaft touches the surface at s: side contact at the angle that just clears it, or tip
-    contact if, turned clear, it rests on its tip. ``has_pre``: (x, y, fx, fy) is the state before."""
+    contact if, turned clear, it rests on its tip. (x, y, fx, fy) is the state before; x NaN where
+    there is none (a free or swinging shaft: then the contact point, with no force). A flag would be
+    a literal argument, and numba would compile the rule once for each value."""
     theta, r_c, is_free = solve_angle(FP, SP, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
         side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before)
         return
-    if not has_pre:
+    if x != x:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
         fx = fy = 0.0
@@ -850,10 +856,9 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
     if not side_candidate(C, theta, 0.0, world_angle(SP, seg, x, sb)):
         return
-    if not clearance(FP, SP, seg, frac, i, theta, length, sb, False)[0] < 0:
+    if not clearance(FP, SP, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
         return
-    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE],
-               True, x, y, fx, fy)  # fmt: skip
+    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE], x, y, fx, fy)
 
 
 # -- one fibre through one step -------------------------------------------------------------------

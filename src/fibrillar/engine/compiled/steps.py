@@ -21,6 +21,7 @@ _jit = numba.njit(cache=True, error_model="numpy")
 #: the per-fibre loops allocate nothing, so they run without numba's reference counting of the arrays
 #: (an atomic increment and decrement of every array argument at every call, else)
 _plain = numba.njit(cache=True, error_model="numpy", _nrt=False)
+_plain_inline = numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)  # as rules._inline
 
 #: rows of room kept free in the step's event buffer before a fibre is advanced: the events one
 #: fibre can raise in one step (a few per round, EVENT_BUDGET rounds) fit in it
@@ -48,8 +49,38 @@ def _grow(a, rows):
     if a.shape[0] >= rows:
         return a
     b = np.empty((max(rows, 2 * a.shape[0]), a.shape[1]), dtype=a.dtype)
-    b[: a.shape[0]] = a
+    for j in range(a.shape[0]):  # a loop: a slice assignment compiles numpy's broadcasting and its errors
+        for c in range(a.shape[1]):
+            b[j, c] = a[j, c]
     return b
+
+
+@_jit
+def _stable_order(keys):
+    """The indices that sort ``keys`` (no NaN), equal keys in their order: ``np.argsort(keys, kind="mergesort")``.
+
+    A bottom-up merge sort; numba's own mergesort takes seconds to compile."""
+    n = keys.size
+    a = np.empty(n, dtype=np.int64)
+    b = np.empty(n, dtype=np.int64)
+    for j in range(n):
+        a[j] = j
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            p, q = lo, mid
+            for k in range(lo, hi):
+                if p < mid and (q >= hi or keys[a[p]] <= keys[a[q]]):  # a tie takes the left one: stable
+                    b[k] = a[p]
+                    p += 1
+                else:
+                    b[k] = a[q]
+                    q += 1
+        a, b = b, a
+        width *= 2
+    return a
 
 
 @_jit
@@ -75,7 +106,10 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
         peak = total_a if total_a.imag >= total_b.imag else total_b
         shear = max(-drag_sign * total_a.real, -drag_sign * total_b.real)
         return peak, 0.5 * (total_a + total_b) * width, shear
-    order = np.argsort(fibre, kind="mergesort")
+    by_fibre = np.empty(n_ev)  # float keys, as _finish_step's: one compiled _stable_order
+    for j in range(n_ev):
+        by_fibre[j] = fibre[j]
+    order = _stable_order(by_fibre)
     change = np.empty(n_ev, dtype=np.complex128)
     quiet = np.ones(start.size, dtype=np.bool_)
     slope0 = 0.0 + 0.0j
@@ -132,7 +166,7 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
     return peak, integral, shear
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always", _nrt=False)
+@_plain_inline
 def _quiet(FP, SP, S, C, seg, i, sb):
     """True for a free fibre to which nothing can happen in this step, so that it need not be advanced:
     passive, or, on a concave surface, with its rest tip above the surface at the step's end and its
@@ -193,7 +227,7 @@ def array_view(FP, SP, S, C, seg, s, out):
 def step_segment(positions, ox, oy, k):
     """The segment of step k (step 0: the start, on the first step's chord)."""
     if k == 0:
-        return segment(positions, ox, oy, 0, min(1, positions.size - 1))
+        return segment(positions, ox, oy, k, min(1, positions.size - 1))
     return segment(positions, ox, oy, k - 1, k)
 
 
@@ -209,7 +243,10 @@ def segment(positions, ox, oy, ka, kb):
 def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kept, n_kept, out, modes, S):
     """Order the step's events, profile the step, count and keep them; returns (kept, n_kept)."""
     n = cnt[r.N_EV]
-    ids = np.argsort(ev[:n, r.E_S], kind="mergesort")  # by position, then the order they were found in
+    where = np.empty(n)
+    for j in range(n):
+        where[j] = ev[j, r.E_S]
+    ids = _stable_order(where)  # by position, then the order they were found in
     moves = 0
     for j in range(n):
         if ev[ids[j], r.E_CAUSE] < r.BUCKLING_ONSET:
@@ -259,7 +296,7 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
     status 0 done, 1 a non-finite force of ``fibre`` at step k (nothing of step k is kept)."""
     n_fibres = S.shape[0]
     f_new = np.empty(n_fibres, dtype=np.complex128)
-    n_kept = 0
+    n_kept = np.int64(0)  # not the literal 0: numba would compile _finish_step for it as well
     for k in range(k0, k1):
         seg = step_segment(positions, ox, oy, k)
         if k == 0:
@@ -272,7 +309,7 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
                              r.TIP_TOUCHED)  # fmt: skip
         else:
             sa, sb = positions[k - 1], positions[k]
-            i = 0
+            i = np.int64(0)
             while i < n_fibres:
                 ev = _grow(ev, cnt[r.N_EV] + ROOM_PER_FIBRE)
                 i = advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i)
@@ -282,5 +319,6 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
                 return 1, k, i, ev, kept, n_kept
         kept, n_kept = _finish_step(k, ev, cnt, sa, sb, f_prev, f_new, drag_sign, counts, keep, kept, n_kept,
                                     out, modes, S)  # fmt: skip
-        f_prev[:] = f_new
+        for i in range(n_fibres):  # a loop, not a slice assignment (see _grow)
+            f_prev[i] = f_new[i]
     return 0, k1, -1, ev, kept, n_kept
