@@ -182,3 +182,53 @@ def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, 
             parse_scene(text + '[numerics]\nengine = "compiled"\n', source="s.toml", registry=registry)
     finally:
         sys.modules.pop("fibrillar_fake_nokernel", None)
+
+
+STEEP_JKR_SINUSOID = {"tip": {"law": "jkr"}, "surface": {"amplitude": 3e-6, "wavelength": 5e-6}}
+
+
+@pytest.mark.parametrize("tables", [{}, STEEP_JKR_SINUSOID], ids=["kendall-sinusoid", "steep-jkr-sinusoid"])
+def test_a_shaft_the_surface_bounds_call_clear_is_clear(tables):
+    """rules.surely_clear, which lets the compiled engine skip sampling a shaft, says so only where the
+    sampled clearance is > 0 (docs/model.md 9.3), for shafts at any angle and length near the surface."""
+    import sys
+
+    from fibrillar.engine.compiled.driver import CompiledEngine
+    from fibrillar.physics.kernels import REST_LENGTH, ROOT_Y
+    from fibrillar.scene.assembly import assemble
+
+    engine = CompiledEngine(assemble(example("sinusoid-kendall.toml", count=5, **tables)))
+    rules = sys.modules[engine.steps.r.__name__]  # the copy bound to the scene's kernels
+    FP, SP, C, frac = engine.fibre_kernel.params, engine.surface_kernel.params, engine.constants, engine.frac
+    rng = np.random.default_rng(7)
+    sure = 0
+    for _ in range(4000):
+        i = int(rng.integers(FP.shape[0]))
+        theta = rng.uniform(0.05, np.pi - 0.05)
+        length = FP[i, REST_LENGTH] * rng.uniform(0.7, 1.3)
+        # the surface's origin placed so that the tip is within a few microns of its mean line
+        oy = FP[i, ROOT_Y] - length * np.sin(theta) + rng.uniform(-4e-6, 4e-6)
+        seg = (0.0, rng.uniform(-1e-5, 1e-5), oy, 0.0, 0.0)
+        tip = rules.WITH_TIP if rng.random() < 0.5 else rules.SHAFT_ONLY
+        if rules.surely_clear(FP, SP, C, seg, frac, i, theta, length, 0.0, tip):
+            sure += 1
+            assert rules.clearance(FP, SP, seg, frac, i, theta, length, 0.0, tip)[0] > 0
+    assert 200 < sure < 3800  # both answers are tested
+
+
+def test_the_surface_bounds_change_no_event(monkeypatch):
+    """The compiled engine gives the same events, bit for bit, with the surface's bounds as without them
+    (they only let it skip sampling shafts that provably clear): a steep JKR sinusoid with side contact."""
+    from fibrillar import Sinusoid
+
+    scene = example("sinusoid-kendall.toml", count=10, numerics={"step": 2e-8}, **STEEP_JKR_SINUSOID)
+    bounded = simulate(on(scene, "compiled"))
+    kernel = Sinusoid.kernel
+    monkeypatch.setattr(
+        Sinusoid, "kernel", lambda self: kernel(self)._replace(height_min=-np.inf, height_max=np.inf, slope_max=np.inf)
+    )
+    unbounded = simulate(on(scene, "compiled"))
+    assert sum(v for k, v in bounded.summary["transitions"].items() if "4" in k) > 0  # side contact happened
+    assert bounded.summary["transitions"] == unbounded.summary["transitions"]
+    assert bounded.events.tobytes() == unbounded.events.tobytes()
+    assert np.array_equal(bounded.trace.normal_force, unbounded.trace.normal_force)

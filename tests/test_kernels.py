@@ -341,6 +341,35 @@ def test_sampled_kernel(case):
     check_surface(*case)
 
 
+@pytest.mark.parametrize("points", [sphere_points, sinusoid_points, sampled_points])
+@settings(deadline=None)
+@given(data=st.data(), apart=st.floats(-1.0, 1.0).map(_flush), scale=log_uniform(1e-12, 1.0))
+def test_surface_kernel_bounds_hold(points, data, apart, scale):
+    """height_min <= h <= height_max and |h(a) - h(b)| <= slope_max |a - b| wherever the kernel has a height,
+    to the rounding of the heights (a few ulps; the engine's own slack is 1e-9 of a shaft)."""
+    surface, a = data.draw(points())
+    kernel = surface.kernel()
+    p = kernel.params
+    b = a + apart * scale * (surface.feature_length or 1e-5)
+    ha, hb = kernel.height(p, a), kernel.height(p, b)
+    ulps = 4 * np.spacing(max(abs(kernel.height_min), abs(kernel.height_max), 1e-300))
+    for h in (ha, hb):
+        if not math.isnan(h):
+            assert kernel.height_min <= h <= kernel.height_max
+    if kernel.slope_max < math.inf and not (math.isnan(ha) or math.isnan(hb)):
+        assert abs(ha - hb) <= kernel.slope_max * abs(a - b) + ulps
+
+
+def test_surface_kernel_bounds_are_stated():
+    """The bundled surfaces state the bounds they have (docs/model.md 9.3); the sphere's slope has none."""
+    wave = Sinusoid(SinusoidParams(amplitude=2e-6, wavelength=10e-6)).kernel()
+    assert (wave.height_min, wave.height_max) == (-1e-6, 1e-6)
+    assert wave.slope_max == pytest.approx(math.pi * 2e-6 / 10e-6, rel=1e-15)
+    assert Flat(FlatParams()).kernel()[3:] == (0.0, 0.0, 0.0)
+    sphere = Sphere(SphereParams(radius=0.02)).kernel()
+    assert (sphere.height_min, sphere.height_max, sphere.slope_max) == (-0.02, 0.0, math.inf)
+
+
 # -- the fibre ---------------------------------------------------------------------------
 
 

@@ -23,6 +23,7 @@ Signatures (all floats are float64; ``p`` is the kernel's ``params``)::
 
     SurfaceKernel.height(p, x) -> h(x)          # NaN outside the domain
     SurfaceKernel.slope(p, x) -> dh/dx          # NaN outside the domain
+    SurfaceKernel.height_min, height_max, slope_max   # optional bounds of h and |h'| (floats)
 
     FibreKernel.tip_state(p, i, tip_x, tip_y) -> (f_x, f_y, theta, length)
 
@@ -35,6 +36,7 @@ swing-back and side contact; a model may append its own after them.
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -57,11 +59,20 @@ class LawKernel(NamedTuple):
 
 
 class SurfaceKernel(NamedTuple):
-    """A surface's profile as compiled scalar functions (see the module docstring)."""
+    """A surface's profile as compiled scalar functions (see the module docstring).
+
+    ``height_min <= height(p, x) <= height_max`` and ``|height(p, a) - height(p, b)| <= slope_max |a - b|``
+    for every x, a, b in the domain, as computed (rounding included): optional bounds, by which the
+    engine skips sampling a shaft that provably clears the surface (docs/model.md 9.3). Leave them
+    infinite unless they are proven: a bound that is wrong is a missed side contact.
+    """
 
     height: Any
     slope: Any
     params: NDArray[np.float64]
+    height_min: float = -math.inf
+    height_max: float = math.inf
+    slope_max: float = math.inf
 
 
 class FibreKernel(NamedTuple):

@@ -158,7 +158,11 @@ class SampledSurface(Surface):
         """
         n = len(self.x)
         params = np.concatenate([[self.x[0], self.spacing, n], self.y, self.x])
-        return SurfaceKernel(_sampled_height, _sampled_slope, as_params(*params))
+        # straight segments: the heights lie between the samples' and the steepest segment bounds the slope
+        steepest = float(np.max(np.abs(np.diff(self.y) / np.diff(self.x))))
+        return SurfaceKernel(
+            _sampled_height, _sampled_slope, as_params(*params), float(self.y.min()), float(self.y.max()), steepest
+        )
 
 
 # The sampled profile's params: [x0, spacing, n, y_0 .. y_(n-1), x_0 .. x_(n-1)].
@@ -261,8 +265,8 @@ class Sphere(Surface):
         return -(self.radius**2) / self._root(x) ** 3
 
     def kernel(self):
-        """params: R."""
-        return SurfaceKernel(_sphere_height, _sphere_slope, as_params(self.radius))
+        """params: R. -R <= h <= 0 (the apex); the slope has no bound (it grows without limit at |x| -> R)."""
+        return SurfaceKernel(_sphere_height, _sphere_slope, as_params(self.radius), -self.radius, 0.0)
 
     @property
     def concave(self):
@@ -339,9 +343,11 @@ class Sinusoid(Surface):
         return -self.half_amplitude * (2 * math.pi / self.wavelength) ** 2 * np.sin(self._angle(x))
 
     def kernel(self):
-        """params: A/2, lambda, phase in turns (phase_deg / 360)."""
+        """params: A/2, lambda, phase in turns (phase_deg / 360). |h| <= A/2 and |h'| <= (A/2)(2 pi / lambda)."""
+        steepest = self.half_amplitude * (2 * math.pi / self.wavelength)
+        params = as_params(self.half_amplitude, self.wavelength, self._phase_turns)
         return SurfaceKernel(
-            _sinusoid_height, _sinusoid_slope, as_params(self.half_amplitude, self.wavelength, self._phase_turns)
+            _sinusoid_height, _sinusoid_slope, params, -self.half_amplitude, self.half_amplitude, steepest
         )
 
     @property
@@ -390,7 +396,7 @@ class Flat(Surface):
 
     def kernel(self):
         """params: none."""
-        return SurfaceKernel(_flat_zero, _flat_zero, as_params())
+        return SurfaceKernel(_flat_zero, _flat_zero, as_params(), 0.0, 0.0, 0.0)
 
     @property
     def concave(self):

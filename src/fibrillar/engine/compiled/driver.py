@@ -103,6 +103,9 @@ class CompiledEngine:
             "force_tol": numerics.FORCE_TOL,
             "gap_tol": numerics.GAP_TOL,
             "stick_tol": numerics.STICK_TOL,
+            "height_min": float(self.surface_kernel.height_min),
+            "height_max": float(self.surface_kernel.height_max),
+            "slope_max": float(self.surface_kernel.slope_max),
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
 

@@ -120,6 +120,9 @@ CONSTANTS = (
     "force_tol",
     "gap_tol",
     "stick_tol",
+    "height_min",  # the surface kernel's bounds (fibrillar.SurfaceKernel; +-inf: none)
+    "height_max",
+    "slope_max",
 )
 (
     LEAN,
@@ -137,6 +140,9 @@ CONSTANTS = (
     FORCE_TOL,
     GAP_TOL,
     STICK_TOL,
+    HEIGHT_MIN,
+    HEIGHT_MAX,
+    SLOPE_MAX,
 ) = range(len(CONSTANTS))
 
 # -- the counters cnt -------------------------------------------------------------
@@ -315,6 +321,38 @@ def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
     return best, length * frac[k] + shift * (length * frac[1] - length * frac[0])
 
 
+#: the margin by which surely_clear's bound must exceed zero, in shaft lengths: it covers the rounding
+#: of the sampled clearances (~1e-16 of the coordinates), nothing else
+CLEAR_SLACK = 1e-9
+
+
+@_inline
+def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
+    """True if the surface's height and slope bounds prove that ``clearance`` (same arguments) is > 0, so that
+    it need not be sampled: one height evaluation, at the shaft's lowest sample (docs/model.md 9.3, "Shafts
+    that cannot touch"). False where the bounds prove nothing."""
+    low, high, steep = C[HEIGHT_MIN], C[HEIGHT_MAX], C[SLOPE_MAX]
+    if not (high - low < np.inf or steep < np.inf):
+        return False
+    c, sn = math.cos(theta), math.sin(theta)
+    top = frac.size - 1 if tip != 0.0 else frac.size - 2
+    r0, r_top = length * frac[0], length * frac[top]
+    g_top = _shaft_gap(FP, SP, seg, i, c, sn, r_top, s)
+    if not g_top == g_top:  # NaN (off the surface's domain): sample it
+        return False
+    # every sample lies above the surface's highest point by at least ...
+    _, oy = offset(seg, s)
+    lowest = min(FP[i, ROOT_Y] - r0 * sn, FP[i, ROOT_Y] - r_top * sn) - (oy + high)
+    if steep < np.inf:
+        # ... and has a clearance of at least g_top + (r_top - r) (sin theta - S |cos theta|) (slope bound S)
+        lowest = max(lowest, g_top + (r_top - r0) * min(sn - steep * abs(c), 0.0))
+    # the parabola through the lowest sample and its neighbours dips at most an eighth of the largest
+    # difference between neighbouring samples below it
+    dr = length * frac[1] - length * frac[0]
+    step = dr * abs(sn) + min(steep * dr * abs(c) if steep < np.inf else np.inf, high - low)
+    return lowest - 0.125 * step > CLEAR_SLACK * length
+
+
 @_inline
 def side_candidate(C, theta, tip_gap, surface_angle_at_tip):
     """A shaft that may touch: any on a non-concave surface; on a concave one, one not above the tangent."""
@@ -467,6 +505,8 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     x0 = S[i, REST_X]
     tip_gap = S[i, REST_Y] - height(SP, seg, x0, sb)
     if not (side_candidate(C, theta0, tip_gap, world_angle(SP, seg, x0, sb)) and S[i, EMBED] == 0.0):
+        return np.inf
+    if surely_clear(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY):
         return np.inf
     gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
     if not gap_end <= 0:
@@ -711,7 +751,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
             g_k, g_k1 = g_prev, g
             break
         g_prev = g
-    k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m)
+    k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip)
     if k_side < k_tip:
         fr = 1.0 if k_side == m else k_side * step
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
@@ -734,12 +774,14 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
 
 
 @_jit
-def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
-    """Index along a swing-back sweep where the shaft first touches the surface (m + 1 if never).
+def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
+    """Index along a swing-back sweep where the shaft first touches the surface before the tip does at
+    index ``k_tip`` (m + 1 if it does not).
 
     On a concave surface a shaft swinging down meets it with its tip first. Otherwise the
     sweep is checked at angles a sixteenth of the surface's feature length of tip travel
-    apart, at most 32 (Simulator._sweep_side)."""
+    apart, at most 32 (Simulator._sweep_side, which checks them all; only a touch before the
+    tip's decides, so those from k_tip on are not checked)."""
     if C[SIDE_ON] == 0.0 or C[CONCAVE] != 0.0:
         return m + 1
     length = FP[i, REST_LENGTH]
@@ -758,9 +800,14 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
             k = int(np.rint(1.0 if j == count - 1 else m + j * d))
         if k == last:
             continue
+        if k >= k_tip:
+            break
         last = k
         fr = 1.0 if k == m else k * step
-        if clearance(FP, SP, seg, frac, i, theta_c + (theta0 - theta_c) * fr, length, s, SHAFT_ONLY)[0] < 0:
+        theta = theta_c + (theta0 - theta_c) * fr
+        if surely_clear(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY):
+            continue
+        if clearance(FP, SP, seg, frac, i, theta, length, s, SHAFT_ONLY)[0] < 0:
             return k
     return m + 1
 
@@ -855,6 +902,8 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
         return
     x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
     if not side_candidate(C, theta, 0.0, world_angle(SP, seg, x, sb)):
+        return
+    if surely_clear(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY):
         return
     if not clearance(FP, SP, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
         return

@@ -167,22 +167,27 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
 
 
 @_plain_inline
-def _quiet(FP, SP, S, C, seg, i, sb):
+def _quiet(FP, SP, S, C, seg, frac, i, sb):
     """True for a free fibre to which nothing can happen in this step, so that it need not be advanced:
-    passive, or, on a concave surface, with its rest tip above the surface at the step's end and its
-    shaft no side-contact candidate. Exactly what ``free`` would find (it would return at once, with
-    no event and no change of state); every other fibre is advanced."""
+    passive, or with its rest tip above the surface at the step's end and its rest shaft sure to clear
+    it (side contact off; on a concave surface, no side-contact candidate; or clear by the surface's
+    bounds, rules.surely_clear). Exactly what ``free`` would find (it would return at once, with no
+    event and no change of state); every other fibre is advanced."""
     if S[i, r.MODE] != r.NONE:
         return False
     if S[i, r.PASSIVE] != 0.0:
         return True
-    if C[r.CONCAVE] == 0.0 or S[i, r.EMBED] != 0.0:
+    if S[i, r.EMBED] != 0.0:
         return False
     x0 = S[i, r.REST_X]
     gap_end = S[i, r.REST_Y] - r.height(SP, seg, x0, sb)
     if not gap_end > 0:
         return False
-    return C[r.SIDE_ON] == 0.0 or not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, r.world_angle(SP, seg, x0, sb))
+    if C[r.SIDE_ON] == 0.0:
+        return True
+    if C[r.CONCAVE] != 0.0 and not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, r.world_angle(SP, seg, x0, sb)):
+        return True
+    return r.surely_clear(FP, SP, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb, r.SHAFT_ONLY)
 
 
 @_plain
@@ -190,7 +195,7 @@ def advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i0):
     """Fibres i0, i0 + 1, ... through the step [sa, sb] while the event buffer has room for one more
     fibre's events; returns the first fibre not advanced (all: S.shape[0])."""
     for i in range(i0, S.shape[0]):
-        if _quiet(FP, SP, S, C, seg, i, sb):
+        if _quiet(FP, SP, S, C, seg, frac, i, sb):
             continue
         if ev.shape[0] - cnt[r.N_EV] < ROOM_PER_FIBRE:
             return i
