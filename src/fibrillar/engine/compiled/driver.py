@@ -116,7 +116,7 @@ class CompiledEngine:
         S[:, r.RC] = f.rest_length
         S[:, r.AWAY] = np.where(np.cos(f.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
         S[:, r.REST_X], S[:, r.REST_Y] = f.rest_tips()
-        S[:, r.MEMO_SA] = np.nan  # nothing remembered yet
+        S[:, r.MEMO_SA] = S[:, r.SURFACE_U] = np.nan  # nothing remembered yet
         return S
 
     def _wants_events(self) -> bool:

@@ -99,9 +99,17 @@ STATE_COLUMNS = (
     "memo_peel",
     "memo_theta",
     "memo_length",
+    # the surface under the last held tip evaluated: u, h(u), its angle atan h'(u) and the angle's cosine
+    # and sine, which stay while the tip is held at u (tip_at)
+    "surface_u",
+    "surface_h",
+    "surface_angle",
+    "surface_cos",
+    "surface_sin",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
+SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
 
 # -- the constants C ------------------------------------------------------------
 CONSTANTS = (
@@ -222,15 +230,9 @@ def world_angle(SP, seg, x, s):
 
 
 @_inline
-def pinned_tip(SP, seg, u, s):
-    ox, oy = offset(seg, s)
-    return ox + u, oy + k_height(SP, u)
-
-
-@_inline
-def law_frame(lean, fx, fy, surface_angle, theta):
-    """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way)."""
-    c, s = math.cos(surface_angle), math.sin(surface_angle)
+def law_frame(lean, fx, fy, surface_angle, c, s, theta):
+    """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way);
+    c, s: the cosine and sine of the surface angle."""
     n = fx * s - fy * c
     t = fx * c + fy * s
     if lean > 0:
@@ -242,16 +244,38 @@ def law_frame(lean, fx, fy, surface_angle, theta):
 def tip_at(FP, SP, S, C, seg, i, u, s):
     """Everything about a tip held at surface position u at path position s:
     (x, y, f_x, f_y, normal, tangential, peel angle, theta, L), remembered for the next ask."""
-    if S[i, MEMO_U] == u and S[i, MEMO_S] == s and S[i, MEMO_SA] == seg[0]:
+    if remembers(S, seg, i, u, s):
         m = S[i, MEMO_X : MEMO_X + 9]
         return m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
-    x, y = pinned_tip(SP, seg, u, s)
+    if S[i, SURFACE_U] != u:  # the surface at u: computed once while the tip is held there
+        angle = math.atan(k_slope(SP, u))
+        S[i, SURFACE_U], S[i, SURFACE_H], S[i, SURFACE_ANGLE] = u, k_height(SP, u), angle
+        S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
+    ox, oy = offset(seg, s)
+    x, y = ox + u, oy + S[i, SURFACE_H]  # the tip, pinned to the surface at u
     fx, fy, theta, length = k_tip_state(FP, i, x, y)
-    n, t, peel = law_frame(C[LEAN], fx, fy, math.atan(k_slope(SP, u)), theta)
+    n, t, peel = law_frame(C[LEAN], fx, fy, S[i, SURFACE_ANGLE], S[i, SURFACE_COS], S[i, SURFACE_SIN], theta)
+    tip = (x, y, fx, fy, n, t, peel, theta, length)
+    remember(S, seg, i, u, s, tip)
+    return tip
+
+
+@_inline
+def remembers(S, seg, i, u, s):
+    """True if the last tip evaluated (tip_at) is the one held at u at s."""
+    return S[i, MEMO_U] == u and S[i, MEMO_S] == s and S[i, MEMO_SA] == seg[0]
+
+
+@_inline
+def remember(S, seg, i, u, s, tip):
+    """Keep ``tip``, tip_at's tuple for the tip held at u at s, as the last one evaluated."""
     S[i, MEMO_SA], S[i, MEMO_U], S[i, MEMO_S] = seg[0], u, s
     m = S[i, MEMO_X : MEMO_X + 9]
-    m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8] = x, y, fx, fy, n, t, peel, theta, length
-    return x, y, fx, fy, n, t, peel, theta, length
+    m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8] = tip
+
+
+#: tip_at's tuple for no tip
+NO_TIP = (np.nan,) * 9
 
 
 @_inline
@@ -440,6 +464,12 @@ def hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded):
     """The margin a held tip is judged by: the law's, plus the stick tolerance where ``banded`` (just stuck) and
     the force is in the law's slide region (Simulator.hold_margin)."""
     _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
+    return banded_margin(LP, C, n, t, peel, banded)
+
+
+@_inline
+def banded_margin(LP, C, n, t, peel, banded):
+    """hold_margin of a tip with force (n, t) and peel angle ``peel``."""
     m = effect_margin(LP, C, n, t, peel)
     if banded and n >= k_slide_floor(LP, peel):
         m = m + C[STICK_TOL]
@@ -527,27 +557,41 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     t0, u = t, S[i, U]
     banded = S[i, STUCK] != 0.0
     mid = 0.5 * (t0 + sb)
-    m_mid = hold_margin(FP, LP, SP, S, C, seg, i, u, mid, banded)
-    m_end = hold_margin(FP, LP, SP, S, C, seg, i, u, sb, banded)
+    # the tip at t0 costs nothing where it was the last one evaluated (a tip that has just re-engaged)
+    tip_0 = tip_at(FP, SP, S, C, seg, i, u, t0) if remembers(S, seg, i, u, t0) else NO_TIP
+    tip_mid = tip_at(FP, SP, S, C, seg, i, u, mid)
+    m_mid = banded_margin(LP, C, tip_mid[4], tip_mid[5], tip_mid[6], banded)
+    tip_end = tip_at(FP, SP, S, C, seg, i, u, sb)
+    m_end = banded_margin(LP, C, tip_end[4], tip_end[5], tip_end[6], banded)
     first_half = m_mid < 0
     if not (first_half or m_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, sb, u, u)
         return False, t
-    a = t0 if first_half else mid
-    b = mid if first_half else sb
     # a held tip starts inside or on the envelope: the margin at t0 is >= 0 up to rounding (it is
     # needed only when the crossing is in the first half)
-    fa = max(hold_margin(FP, LP, SP, S, C, seg, i, u, t0, banded) if first_half else m_mid, TINY)
-    fb = m_mid if first_half else m_end
+    if first_half:
+        if tip_0[0] != tip_0[0]:
+            tip_0 = tip_at(FP, SP, S, C, seg, i, u, t0)
+        a, fa, tip_a = t0, max(banded_margin(LP, C, tip_0[4], tip_0[5], tip_0[6], banded), TINY), tip_0
+        b, fb, tip_b = mid, m_mid, tip_mid
+    else:
+        a, fa, tip_a = mid, max(m_mid, TINY), tip_mid
+        b, fb, tip_b = sb, m_end, tip_end
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
-        st = il.update(st, s, hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded),
-                       C[FORCE_TOL], False)  # fmt: skip
+        tip = tip_at(FP, SP, S, C, seg, i, u, s)
+        st = il.update(st, s, banded_margin(LP, C, tip[4], tip[5], tip[6], banded), C[FORCE_TOL], False)
+        if st[6] > 0:  # the bracket's end that moved (il.update's last mover): keep the tip there
+            tip_b = tip
+        else:
+            tip_a = tip
     lo, hi = st[0], st[1]
     S[i, STUCK] = 0.0
+    remember(S, seg, i, u, lo, tip_a)  # what buckling asks for, evaluated already
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
     # the state just past the crossing: its force differs from the last held one by < the force tolerance
+    remember(S, seg, i, u, hi, tip_b)
     x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u, hi)
     if C[SLIDING_ON] != 0.0 and not (n < k_slide_floor(LP, peel)):
         lower, upper = k_shear_limits(LP, n, peel)
@@ -710,7 +754,12 @@ def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
     """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
     emit(ev, cnt, i, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     set_mode(S, i, DETACHING)
-    theta_c = k_tip_state(FP, i, x, y)[2]
+    # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
+    # function of the tip's position only)
+    if S[i, MEMO_X] == x and S[i, MEMO_X + 1] == y:
+        theta_c = S[i, MEMO_X + 7]
+    else:
+        theta_c = k_tip_state(FP, i, x, y)[2]
     swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c)
 
 
