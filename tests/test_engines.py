@@ -232,3 +232,23 @@ def test_the_surface_bounds_change_no_event(monkeypatch):
     assert bounded.summary["transitions"] == unbounded.summary["transitions"]
     assert bounded.events.tobytes() == unbounded.events.tobytes()
     assert np.array_equal(bounded.trace.normal_force, unbounded.trace.normal_force)
+
+
+def test_the_compiled_engine_hands_over_its_event_rows_unchanged():
+    """as_events (compiled) converts the engine's float rows to EVENT_DTYPE as numpy's casts do."""
+    from fibrillar.engine.compiled import rules
+    from fibrillar.engine.compiled.driver import as_events
+    from fibrillar.engine.events import EVENT_DTYPE
+
+    rng = np.random.default_rng(3)
+    rows = rng.uniform(-1e-5, 1e-5, (500, len(rules.EVENT_COLUMNS)))
+    for col, top in ((rules.E_STEP, 6000), (rules.E_ORDER, 2**40), (rules.E_FIBRE, 10_000)):
+        rows[:, col] = rng.integers(0, top, 500)
+    for col in (rules.E_BEFORE, rules.E_AFTER, rules.E_CAUSE):
+        rows[:, col] = rng.integers(0, 11, 500)
+    want = np.empty(500, dtype=EVENT_DTYPE)
+    for j, name in enumerate(EVENT_DTYPE.names):
+        want[name] = rows[:, j]
+    got = np.empty(500, dtype=EVENT_DTYPE)
+    as_events(rows, got)
+    assert got.tobytes() == want.tobytes()

@@ -36,6 +36,9 @@ class EventLog:
     def fibrillar_events(self, step, events):
         if not self.keep or events.size == 0:
             return
+        if self.fibres is None and self.causes is None:  # every event: kept as handed over, copied once by rows()
+            self.chunks.append(events)
+            return
         mask = np.ones(events.size, dtype=bool)
         if self.fibres is not None:
             mask &= np.isin(events["fibre"], self.fibres)

@@ -20,6 +20,7 @@ import time
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 
 from fibrillar.engine import numerics
@@ -42,6 +43,29 @@ if TYPE_CHECKING:
 
 #: the engine's name in summary.json
 NAME = "compiled"
+
+
+#: the event rows' leading columns are EVENT_DTYPE's fields, in order (as_events)
+assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names
+
+
+@numba.njit(cache=True)
+def as_events(rows, out):
+    """The event rows (rules.EVENT_COLUMNS, floats) into ``out``, an array of EVENT_DTYPE: ten times
+    faster than numpy's column by column casts, which cost 0.1 s in a spatula run's 1.8 M events."""
+    for j in range(rows.shape[0]):
+        e = out[j]
+        e.step = np.int64(rows[j, r.E_STEP])
+        e.order = np.int64(rows[j, r.E_ORDER])
+        e.fibre = np.int32(rows[j, r.E_FIBRE])
+        e.path_position = rows[j, r.E_S]
+        e.before = np.int8(rows[j, r.E_BEFORE])
+        e.after = np.int8(rows[j, r.E_AFTER])
+        e.cause = np.int8(rows[j, r.E_CAUSE])
+        e.tip_x = rows[j, r.E_TX]
+        e.tip_y = rows[j, r.E_TY]
+        e.force_x = rows[j, r.E_FX]
+        e.force_y = rows[j, r.E_FY]
 
 
 class MissingKernel(LookupError):
@@ -267,8 +291,7 @@ class CompiledEngine:
     def _events(rows: np.ndarray) -> np.ndarray:
         """Event rows as the structured array the observers know."""
         events = np.empty(len(rows), dtype=EVENT_DTYPE)
-        for j, name in enumerate(r.EVENT_COLUMNS[:11]):
-            events[name] = rows[:, j]
+        as_events(rows, events)
         return events
 
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
