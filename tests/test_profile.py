@@ -102,3 +102,35 @@ def test_the_compiled_stable_order_is_numpys_mergesort(keys):
 
     a = np.array(keys, dtype=float)
     assert np.array_equal(_stable_order(a), np.argsort(a, kind="mergesort"))
+
+
+@given(
+    st.lists(st.sampled_from([0.0, 0.25, 0.5, 1.0]) | st.floats(0.0, 1.0), max_size=300),
+    st.sampled_from([(0.0, 1.0), (0.25, 0.75), (0.0, 0.0)]),
+)
+def test_the_compiled_order_by_position_is_numpys_mergesort(keys, span):
+    """The step's events by position (buckets, then insertion; a merge sort where a bucket is crowded or a
+    position lies outside the step), ties in the order they were found."""
+    from fibrillar.engine.steps import _order_by_position
+
+    a = np.array(keys, dtype=float)
+    assert np.array_equal(_order_by_position(a, *span), np.argsort(a, kind="mergesort"))
+
+
+@given(st.lists(st.tuples(st.integers(0, 5), st.floats(0.0, 1.0), st.booleans()), max_size=60), st.booleans())
+def test_the_compiled_order_by_fibre_is_numpys_mergesort(found, shuffle):
+    """The transitions by fibre, from the order they were found in (fibre by fibre, or not)."""
+    from fibrillar.engine.steps import _by_fibre, _order_by_position
+
+    if not shuffle:
+        found = sorted(found, key=lambda e: (e[0], e[1]))  # as the engine finds them
+    s = np.array([e[1] for e in found], dtype=float)
+    by_position = _order_by_position(s, 0.0, 1.0)
+    rank = np.full(len(found), -1, dtype=np.int64)
+    fibre = []
+    for e in by_position:
+        if found[e][2]:  # a transition (else a marker: buckling, step limit)
+            rank[e] = len(fibre)
+            fibre.append(found[e][0])
+    fibre = np.array(fibre, dtype=np.int64)
+    assert np.array_equal(_by_fibre(rank, fibre), np.argsort(fibre, kind="mergesort"))

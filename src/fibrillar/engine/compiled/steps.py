@@ -83,6 +83,75 @@ def _stable_order(keys):
     return a
 
 
+#: the most events in one bucket that _order_by_position sorts by insertion (more: a merge sort)
+BUCKET_ROOM = 32
+
+
+@_jit
+def _order_by_position(keys, sa, sb):
+    """``_stable_order(keys)`` for path positions in [sa, sb], in linear time: the events are put in
+    ``keys.size`` buckets of equal width in order (a bucket's index never falls as the position grows),
+    then each bucket is sorted by insertion, equal keys kept in their order. A crowded bucket (more than
+    BUCKET_ROOM events, or a position outside [sa, sb]) falls back to the merge sort."""
+    n = keys.size
+    width = sb - sa
+    if n < 2 or not width > 0:
+        return _stable_order(keys)
+    bucket = np.empty(n, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int64)
+    for j in range(n):
+        q = (keys[j] - sa) / width
+        if not (q >= 0.0 and q <= 1.0):
+            return _stable_order(keys)
+        b = min(int(q * n), n - 1)
+        bucket[j] = b
+        start[b + 1] += 1
+    for b in range(n):
+        if start[b + 1] > BUCKET_ROOM:
+            return _stable_order(keys)
+        start[b + 1] += start[b]
+    out = np.empty(n, dtype=np.int64)
+    fill = np.empty(n, dtype=np.int64)
+    for b in range(n):
+        fill[b] = start[b]
+    for j in range(n):  # in order: each bucket keeps its events' order
+        out[fill[bucket[j]]] = j
+        fill[bucket[j]] += 1
+    for b in range(n):
+        for p in range(start[b] + 1, start[b + 1]):
+            v = out[p]
+            q = p
+            while q > start[b] and keys[out[q - 1]] > keys[v]:  # strictly: equal keys keep their order
+                out[q] = out[q - 1]
+                q -= 1
+            out[q] = v
+    return out
+
+
+@_jit
+def _by_fibre(rank, fibre):
+    """The transitions by fibre, each fibre's by position: ``np.argsort(fibre, kind="mergesort")`` for
+    ``fibre`` in position order. ``rank`` gives each event, in the order it was found, its place by
+    position (-1: not a transition). The events are found fibre by fibre, each fibre's in step order,
+    so that order is the answer; where it is not (checked), the merge sort is."""
+    order = np.empty(fibre.size, dtype=np.int64)
+    m = 0
+    for e in range(rank.size):
+        p = rank[e]
+        if p < 0:
+            continue
+        if m > 0:
+            q = order[m - 1]
+            if fibre[p] < fibre[q] or (fibre[p] == fibre[q] and p < q):
+                keys = np.empty(fibre.size)  # found out of order: sort
+                for j in range(fibre.size):
+                    keys[j] = fibre[j]
+                return _stable_order(keys)
+        order[m] = p
+        m += 1
+    return order
+
+
 @_jit
 def _slope(v1, v0, s1, s0):
     width = s1 - s0
@@ -90,13 +159,15 @@ def _slope(v1, v0, s1, s0):
 
 
 @_jit
-def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
+def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
     """(peak, integral, largest resisting shear among the knots) of the total force over [sa, sb].
 
     ``start`` and ``end`` are every fibre's force (complex, f_x + 1j f_y) at the step's ends;
     ``s``, ``fibre``, ``pre`` and ``post`` the transitions inside it in event order: where, which
-    fibre, its force just before and just after. Between its events a fibre's force is a straight
-    line, so the total is piecewise linear with a jump at each event (docs/model.md, "Peaks and means").
+    fibre, its force just before and just after; ``order`` the transitions by fibre, each fibre's in
+    event order (``np.argsort(fibre, kind="mergesort")``). Between its events a fibre's force is a
+    straight line, so the total is piecewise linear with a jump at each event (docs/model.md, "Peaks
+    and means").
     """
     total_a = start.sum()
     total_b = end.sum()
@@ -106,10 +177,6 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign):
         peak = total_a if total_a.imag >= total_b.imag else total_b
         shear = max(-drag_sign * total_a.real, -drag_sign * total_b.real)
         return peak, 0.5 * (total_a + total_b) * width, shear
-    by_fibre = np.empty(n_ev)  # float keys, as _finish_step's: one compiled _stable_order
-    for j in range(n_ev):
-        by_fibre[j] = fibre[j]
-    order = _stable_order(by_fibre)
     change = np.empty(n_ev, dtype=np.complex128)
     quiet = np.ones(start.size, dtype=np.bool_)
     slope0 = 0.0 + 0.0j
@@ -251,7 +318,7 @@ def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, ke
     where = np.empty(n)
     for j in range(n):
         where[j] = ev[j, r.E_S]
-    ids = _stable_order(where)  # by position, then the order they were found in
+    ids = _order_by_position(where, sa, sb)  # by position, then the order they were found in
     moves = 0
     for j in range(n):
         if ev[ids[j], r.E_CAUSE] < r.BUCKLING_ONSET:
@@ -260,6 +327,9 @@ def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, ke
     fib = np.empty(moves, dtype=np.int64)
     pre = np.empty(moves, dtype=np.complex128)
     post = np.empty(moves, dtype=np.complex128)
+    rank = np.empty(n, dtype=np.int64)  # an event's place among the transitions by position (-1: none)
+    for j in range(n):
+        rank[j] = -1
     m = 0
     for j in range(n):
         e = ids[j]  # rows indexed in place: a row view would be reference counted per event
@@ -270,12 +340,14 @@ def _finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, ke
             fib[m] = int(ev[e, r.E_FIBRE])
             pre[m] = ev[e, r.E_FX] + 1j * ev[e, r.E_FY]
             post[m] = ev[e, r.E_PX] + 1j * ev[e, r.E_PY]
+            rank[e] = m
             m += 1
     if k == 0:  # the start: no step, no profile
         total = f_end.sum()
         peak, integral, shear = total, 0.0 + 0.0j, -drag_sign * total.real
     else:
-        peak, integral, shear = step_profile(sa, sb, f_start, f_end, s, fib, pre, post, drag_sign)
+        order = _by_fibre(rank, fib)
+        peak, integral, shear = step_profile(sa, sb, f_start, f_end, s, fib, pre, post, drag_sign, order)
     total = f_end.sum()
     out[k, O_TOTAL_X], out[k, O_TOTAL_Y] = total.real, total.imag
     out[k, O_PEAK_X], out[k, O_PEAK_Y] = peak.real, peak.imag
