@@ -31,6 +31,7 @@ RUN = textwrap.dedent(
     # rule should be compiled once (only a fresh compilation fills the callees' overloads)
     import sys
     bound = [m for n, m in sys.modules.items() if n.startswith(("fibrillar_rules_", "fibrillar_steps_"))]
+    bound.append(sys.modules["fibrillar.engine.compiled.record"])
     twice = sorted(f"{name} x{len(f.overloads)}" for m in bound for name, f in vars(m).items()
                    if hasattr(f, "overloads") and getattr(f, "__module__", "") == m.__name__ and len(f.overloads) > 1)
     print("compiled more than once:", twice)
@@ -99,3 +100,18 @@ def test_the_rules_are_compiled_without_reference_counting():
     loops = [steps.advance_fibres, steps.forces, steps.array_view, steps._quiet]
     for f in rules_jitted + loops:
         assert f.targetoptions.get("_nrt") is False, f.__name__
+
+
+def test_a_changed_shared_module_gives_a_new_bound_engine(monkeypatch):
+    """The bound copies' disk cache holds the machine code of the modules they call (illinois, record):
+    a change to one must give a fresh copy, not the stale cache."""
+    kernels = kernels_of(assemble(scene_from_dict({"tip": {"law": "jkr"}, "surface": {"kind": "flat"}})))
+    before = build.engine_steps(*kernels).__name__
+    real = build.Path.read_bytes
+
+    def edited(path):
+        data = real(path)
+        return data + b"\n# edited\n" if path.name == "record.py" else data
+
+    monkeypatch.setattr(build.Path, "read_bytes", edited)
+    assert build.engine_steps(*kernels).__name__ != before

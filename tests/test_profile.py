@@ -98,7 +98,7 @@ def test_quiet_step_is_the_trapezoid():
 @given(st.lists(st.sampled_from([0.0, 1.0, 1.5, 2.0, -3.0, 1e-9]), max_size=300))
 def test_the_compiled_stable_order_is_numpys_mergesort(keys):
     """The compiled engine orders a step's events (and its knots by fibre) with its own stable merge sort."""
-    from fibrillar.engine.compiled.steps import _stable_order
+    from fibrillar.engine.compiled.record import stable_order as _stable_order
 
     a = np.array(keys, dtype=float)
     assert np.array_equal(_stable_order(a), np.argsort(a, kind="mergesort"))
@@ -111,7 +111,7 @@ def test_the_compiled_stable_order_is_numpys_mergesort(keys):
 def test_the_compiled_order_by_position_is_numpys_mergesort(keys, span):
     """The step's events by position (buckets, then insertion; a merge sort where a bucket is crowded or a
     position lies outside the step), ties in the order they were found."""
-    from fibrillar.engine.steps import _order_by_position
+    from fibrillar.engine.compiled.record import order_by_position as _order_by_position
 
     a = np.array(keys, dtype=float)
     assert np.array_equal(_order_by_position(a, *span), np.argsort(a, kind="mergesort"))
@@ -120,7 +120,8 @@ def test_the_compiled_order_by_position_is_numpys_mergesort(keys, span):
 @given(st.lists(st.tuples(st.integers(0, 5), st.floats(0.0, 1.0), st.booleans()), max_size=60), st.booleans())
 def test_the_compiled_order_by_fibre_is_numpys_mergesort(found, shuffle):
     """The transitions by fibre, from the order they were found in (fibre by fibre, or not)."""
-    from fibrillar.engine.steps import _by_fibre, _order_by_position
+    from fibrillar.engine.compiled.record import by_fibre as _by_fibre
+    from fibrillar.engine.compiled.record import order_by_position as _order_by_position
 
     if not shuffle:
         found = sorted(found, key=lambda e: (e[0], e[1]))  # as the engine finds them

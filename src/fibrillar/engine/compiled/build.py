@@ -32,6 +32,9 @@ _TEMPLATES = Path(__file__).resolve().parent
 #: kernel role -> the global name the templates call it by
 ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_height", "k_slope")
 _BOUND: dict[str, ModuleType] = {}
+#: the engine's modules that the bound copies call without binding them (numba links their machine code
+#: into the copies' cache, and does not notice when they change)
+SHARED = ("illinois.py", "record.py")
 
 
 def cache_dir() -> Path:
@@ -93,6 +96,9 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
     digest = hashlib.sha256(rules_text.encode() + steps_text.encode())
+    # the compiled modules the copies call are compiled into their cache too, so they are part of the key
+    for shared in SHARED:
+        digest.update((_TEMPLATES / shared).read_bytes())
     for f in functions:
         digest.update(_fingerprint(f))
     key = digest.hexdigest()[:20]

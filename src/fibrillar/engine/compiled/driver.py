@@ -24,8 +24,8 @@ import numba
 import numpy as np
 
 from fibrillar.engine import numerics
+from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
-from fibrillar.engine.compiled import steps as st
 from fibrillar.engine.compiled.build import engine_steps, is_cached
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
@@ -55,17 +55,17 @@ def as_events(rows, out):
     faster than numpy's column by column casts, which cost 0.1 s in a spatula run's 1.8 M events."""
     for j in range(rows.shape[0]):
         e = out[j]
-        e.step = np.int64(rows[j, r.E_STEP])
-        e.order = np.int64(rows[j, r.E_ORDER])
-        e.fibre = np.int32(rows[j, r.E_FIBRE])
-        e.path_position = rows[j, r.E_S]
-        e.before = np.int8(rows[j, r.E_BEFORE])
-        e.after = np.int8(rows[j, r.E_AFTER])
-        e.cause = np.int8(rows[j, r.E_CAUSE])
-        e.tip_x = rows[j, r.E_TX]
-        e.tip_y = rows[j, r.E_TY]
-        e.force_x = rows[j, r.E_FX]
-        e.force_y = rows[j, r.E_FY]
+        e["step"] = np.int64(rows[j, r.E_STEP])
+        e["order"] = np.int64(rows[j, r.E_ORDER])
+        e["fibre"] = np.int32(rows[j, r.E_FIBRE])
+        e["path_position"] = rows[j, r.E_S]
+        e["before"] = np.int8(rows[j, r.E_BEFORE])
+        e["after"] = np.int8(rows[j, r.E_AFTER])
+        e["cause"] = np.int8(rows[j, r.E_CAUSE])
+        e["tip_x"] = rows[j, r.E_TX]
+        e["tip_y"] = rows[j, r.E_TY]
+        e["force_x"] = rows[j, r.E_FX]
+        e["force_y"] = rows[j, r.E_FY]
 
 
 class MissingKernel(LookupError):
@@ -168,7 +168,7 @@ class CompiledEngine:
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(4, dtype=np.int64)
         counts = np.zeros((5, 5, 11), dtype=np.int64)
-        out = np.zeros((n_rows, st.OUT_COLUMNS))
+        out = np.zeros((n_rows, rec.OUT_COLUMNS))
         modes = np.zeros((n_rows, 5), dtype=np.int64)
         f_prev = np.zeros(self.count, dtype=np.complex128)
         keep = self._wants_events()
@@ -244,7 +244,7 @@ class CompiledEngine:
         step, *_, S, cnt, f_prev = self._committed
         S, cnt, f_prev = S.copy(), cnt.copy(), f_prev.copy()
         counts = np.zeros_like(self.counts)
-        out = np.zeros((2, st.OUT_COLUMNS))
+        out = np.zeros((2, rec.OUT_COLUMNS))
         modes = np.zeros((2, 5), dtype=np.int64)
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
@@ -259,8 +259,8 @@ class CompiledEngine:
         events["step"] = step + k
         # run_steps leaves each fibre's force at the step's end in f_prev, the next step's start
         self._pending = (step + k, float(positions[k]), float(ox[k]), float(oy[k]), S, cnt, f_prev, counts, events)
-        total = complex(out[k, st.O_TOTAL_X], out[k, st.O_TOTAL_Y])
-        return array_force(total, self.path.drag_direction, int(out[k, st.O_EVENTS]))
+        total = complex(out[k, rec.O_TOTAL_X], out[k, rec.O_TOTAL_Y])
+        return array_force(total, self.path.drag_direction, int(out[k, rec.O_EVENTS]))
 
     def commit(self) -> None:
         """Keep the last trial: its events reach the observers, and later trials start from it."""
@@ -303,13 +303,13 @@ class CompiledEngine:
 
 
 def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: NDArray) -> Trace:
-    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.compiled.steps`),
+    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.compiled.record`),
     with the same signs and columns as :class:`TraceBuilder` gives."""
     sign = path.drag_direction
     ox, oy = path.offset(positions)
     n = len(positions)
-    normal_integral = -out[:, st.O_INT_Y]
-    shear_integral = -sign * out[:, st.O_INT_X]
+    normal_integral = -out[:, rec.O_INT_Y]
+    shear_integral = -sign * out[:, rec.O_INT_X]
     normal_integral[0] = shear_integral[0] = 0.0
     return Trace(
         step=np.arange(n, dtype=np.int64),
@@ -317,13 +317,13 @@ def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: N
         path_position=np.asarray(positions, dtype=float),
         surface_x=np.asarray(ox, dtype=float),
         surface_y=np.asarray(oy, dtype=float),
-        normal_force=0.0 - out[:, st.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
-        shear_force=0.0 - sign * out[:, st.O_TOTAL_X],
-        peak_tension_in_step=out[:, st.O_PEAK_Y].copy(),
-        shear_at_peak=-sign * out[:, st.O_PEAK_X],
-        max_shear_in_step=out[:, st.O_MAX_SHEAR].copy(),
+        normal_force=0.0 - out[:, rec.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
+        shear_force=0.0 - sign * out[:, rec.O_TOTAL_X],
+        peak_tension_in_step=out[:, rec.O_PEAK_Y].copy(),
+        shear_at_peak=-sign * out[:, rec.O_PEAK_X],
+        max_shear_in_step=out[:, rec.O_MAX_SHEAR].copy(),
         normal_integral=normal_integral,
         shear_integral=shear_integral,
         modes=np.asarray(modes, dtype=np.int64),
-        events_in_step=out[:, st.O_EVENTS].astype(np.int64),
+        events_in_step=out[:, rec.O_EVENTS].astype(np.int64),
     )
