@@ -231,14 +231,16 @@ def _kendall_slide_floor(p, peel_angle):
 @njit(cache=True)
 def _kendall_hold_margin(p, normal, tangential, peel_angle):
     """F(alpha) - |F| in tension (eq. 4.3), the distance to the shear limits in compression; as Kendall.hold_margin."""
+    lower, upper = _kendall_shear_limits(p, normal, peel_angle)
+    slide = min(upper - tangential, tangential - lower)
+    if not normal < 0:  # compressed: the shear limits only (the peel force is not needed)
+        return slide
     by_force = p[_BY_FORCE] != 0.0
     alpha = math.atan2(-normal, tangential) if by_force else peel_angle
     peel = _kendall_peel_force(p, alpha) - math.hypot(normal, tangential)
-    lower, upper = _kendall_shear_limits(p, normal, peel_angle)
-    slide = min(upper - tangential, tangential - lower)
     if by_force:
         peel = min(peel, slide)  # continuous across F_n = 0; see Kendall.hold_margin
-    return peel if normal < 0 else slide
+    return peel
 
 
 @hookimpl
