@@ -6,7 +6,8 @@
 Prints Markdown tables for docs/performance.md. Times are warm (each engine
 has run the scene once before it is timed, so compilation is not counted),
 in one process, of ``simulate`` with the scene's events kept; the best of
-``--repeat`` runs. Peak memory is the resident set of a fresh process that
+``--repeat`` runs, in wall time and in this process's CPU time (on a shared machine the wall time
+includes the other processes' share). Peak memory is the resident set of a fresh process that
 runs one scene (``VmHWM``), so it includes Python, numpy and numba.
 """
 
@@ -37,15 +38,18 @@ def load(name: str, **tables) -> dict:
     return data
 
 
-def timed(data: dict, repeat: int) -> tuple[float, dict]:
+def timed(data: dict, repeat: int) -> tuple[float, dict, float]:
+    """(best wall time, the summary, best CPU time of this process), s: on a shared machine the CPU
+    time is what the run itself cost, the wall time also what the other processes took."""
     scene = scene_from_dict(data)
     simulate(scene)  # warm: compile (or load from the cache) first
-    best, summary = float("inf"), {}
+    best, cpu, summary = float("inf"), float("inf"), {}
     for _ in range(repeat):
-        started = time.perf_counter()
+        started, c0 = time.perf_counter(), time.process_time()
         summary = simulate(scene).summary
         best = min(best, time.perf_counter() - started)
-    return best, summary
+        cpu = min(cpu, time.process_time() - c0)
+    return best, summary, cpu
 
 
 def engine(data: dict, name: str) -> dict:
@@ -54,8 +58,8 @@ def engine(data: dict, name: str) -> dict:
 
 def speed(quick: bool, repeat: int) -> None:
     print("\n### Speed: the examples (250 fibres, 60 um at 10 nm: 6000 steps), warm, best of", repeat, "\n")
-    print("| scene | events | numpy (s) | compiled (s) | ratio | same transitions |")
-    print("| --- | ---: | ---: | ---: | ---: | --- |")
+    print("| scene | events | numpy (s) | compiled (s) | compiled CPU (s) | ratio | same transitions |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
     cases = [
         ("fig5-jkr.toml", load("fig5-jkr.toml")),
         ("fig5-kendall.toml", load("fig5-kendall.toml")),
@@ -65,30 +69,30 @@ def speed(quick: bool, repeat: int) -> None:
         ("sinusoid-kendall, side contact off", load("sinusoid-kendall.toml", effects={"side_contact": False})),
     ]
     for label, data in cases:
-        t_c, s_c = timed(engine(data, "compiled"), repeat)
+        t_c, s_c, cpu = timed(engine(data, "compiled"), repeat)
         assert s_c["engine"] == "compiled"
         events = sum(s_c["transitions"].values())
         if quick and "kendall" in label:
-            print(f"| {label} | {events:,} | – | {t_c:.3f} | – | – |")
+            print(f"| {label} | {events:,} | – | {t_c:.3f} | {cpu:.3f} | – | – |")
         else:
-            t_n, s_n = timed(engine(data, "numpy"), 1 if "kendall" in label else repeat)
+            t_n, s_n, _ = timed(engine(data, "numpy"), 1 if "kendall" in label else repeat)
             same = "yes" if s_n["transitions"] == s_c["transitions"] else "no"
-            print(f"| {label} | {events:,} | {t_n:.2f} | {t_c:.3f} | {t_n / t_c:.0f}x | {same} |")
+            print(f"| {label} | {events:,} | {t_n:.2f} | {t_c:.3f} | {cpu:.3f} | {t_n / t_c:.0f}x | {same} |")
         sys.stdout.flush()
 
 
 def scaling(quick: bool, repeat: int) -> None:
     print("\n### Cost against the number of fibres (fig5-jkr as it is, N fibres at its 3 um pitch; events not kept)\n")
-    print("| fibres | compiled (s) | per fibre (ms) | numpy (s) |")
-    print("| ---: | ---: | ---: | ---: |")
+    print("| fibres | compiled (s) | compiled CPU (s) | per fibre (ms) | numpy (s) |")
+    print("| ---: | ---: | ---: | ---: | ---: |")
     counts = [10, 100, 1000, 10_000] if quick else [10, 30, 100, 300, 1000, 3000, 10_000]
     for n in counts:
         data = load("fig5-jkr.toml", array={"count": n}, output={"events": "none"})
-        t_c, _ = timed(engine(data, "compiled"), repeat if n <= 1000 else 1)
+        t_c, _, cpu = timed(engine(data, "compiled"), repeat if n <= 1000 else 1)
         t_n = ""
         if n <= (100 if quick else 1000):
             t_n = f"{timed(engine(data, 'numpy'), 1)[0]:.2f}"
-        print(f"| {n:,} | {t_c:.3f} | {1e3 * t_c / n:.3f} | {t_n} |")
+        print(f"| {n:,} | {t_c:.3f} | {cpu:.3f} | {1e3 * t_c / n:.3f} | {t_n} |")
         sys.stdout.flush()
 
 

@@ -8,7 +8,7 @@ step's events to the observers and to report progress; nothing runs in Python
 per event or per fibre.
 
 The first run of a fibre/law/surface combination compiles the engine for it
-(15-40 s, said on stderr); numba keeps the machine code on disk
+(15-20 s, said on stderr); numba keeps the machine code on disk
 (:mod:`fibrillar.engine.compiled.build`), so later runs, in any process, start at once.
 """
 

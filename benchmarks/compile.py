@@ -1,0 +1,102 @@
+"""What the compiled engine's compilation costs a user: fresh processes, empty caches.
+
+    python benchmarks/compile.py               # fig5-jkr, then fig5-kendall, then fig5-jkr again (~1 min)
+    python benchmarks/compile.py --functions   # and where the first compilation's time goes, per function
+
+Each run is a new Python process that imports fibrillar and simulates three fibres of an example,
+with ``FIBRILLAR_CACHE_DIR`` (the bound engines) and ``NUMBA_CACHE_DIR`` (numba's cache of every
+other compiled function: the kernels, the shared parts of the engine) in a new temporary directory,
+shared by the three runs: the first compiles everything, the second a second kernel combination
+(the shared parts come from the cache), the third finds everything on disk. Prints wall and CPU
+time (user + system of the child process), in seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_RUN = """
+import sys, tomllib
+from fibrillar import scene_from_dict, simulate
+data = tomllib.loads(open(sys.argv[1]).read())
+data["array"]["count"] = 3
+simulate(scene_from_dict(data))
+"""
+
+_FUNCTIONS = """
+import sys, time, tomllib
+from numba.core import event
+from fibrillar import scene_from_dict, simulate
+
+own, count, stack = {}, {}, []
+
+
+class Listener(event.Listener):
+    # numba:compile events nest (a function compiles its callees): each function's own time
+    def on_start(self, ev):
+        stack.append([ev.data["dispatcher"].py_func.__qualname__, time.process_time(), 0.0])
+
+    def on_end(self, ev):
+        name, t0, inner = stack.pop()
+        spent = time.process_time() - t0
+        own[name] = own.get(name, 0.0) + spent - inner
+        count[name] = count.get(name, 0) + 1
+        if stack:
+            stack[-1][2] += spent
+
+
+data = tomllib.loads(open(sys.argv[1]).read())
+data["array"]["count"] = 3
+with event.install_listener("numba:compile", Listener()):
+    simulate(scene_from_dict(data))
+print(f"{sum(own.values()):.1f} s CPU in numba:compile, {len(own)} functions; the largest (own time, compilations):")
+for name, spent in sorted(own.items(), key=lambda kv: -kv[1])[:15]:
+    print(f"    {spent:6.2f} s  x{count[name]}  {name}")
+"""
+
+
+def child(script: str, scene: str, env: dict) -> tuple[float, float, str]:
+    """(wall, CPU, stdout) of a new process running ``script`` on ``scene``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", script, scene], env=env, capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, done.stdout
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--functions", action="store_true", help="time each compiled function of the first run")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
+        env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
+        print("| run | wall (s) | CPU (s) |")
+        print("| --- | ---: | ---: |")
+        runs = [
+            ("fig5-jkr, nothing cached", "fig5-jkr.toml"),
+            ("fig5-kendall, a second combination", "fig5-kendall.toml"),
+            ("fig5-jkr again, all cached", "fig5-jkr.toml"),
+        ]
+        for label, name in runs:
+            wall, cpu, _ = child(_RUN, str(ROOT / "examples" / name), env)
+            print(f"| {label} | {wall:.1f} | {cpu:.1f} |", flush=True)
+    if args.functions:
+        with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
+            env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
+            print()
+            print(child(_FUNCTIONS, str(ROOT / "examples" / "fig5-jkr.toml"), env)[2])
+
+
+if __name__ == "__main__":
+    main()
