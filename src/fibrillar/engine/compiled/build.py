@@ -34,6 +34,9 @@ ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_h
 #: the law kernels' roles: the copy calls each through a check of its output (CHECKED)
 LAW_ROLES = ("k_hold_margin", "k_slide_floor", "k_shear_limits")
 _BOUND: dict[str, ModuleType] = {}
+#: the engine's modules that the bound copies call without binding them (numba links their machine code
+#: into the copies' cache, and does not notice when they change)
+SHARED = ("illinois.py", "record.py")
 
 #: appended to the copy's imports: a plugin's law kernel that returns NaN or inf from finite arguments is
 #: stopped where its output enters the rules, with a KernelFault naming the kernel and its arguments
@@ -80,7 +83,7 @@ def cache_dir() -> Path:
 
 def _fingerprint(dispatcher) -> bytes:
     """What identifies a kernel's compiled code: its bytecode and constants, and its module file's state."""
-    func = dispatcher.py_func
+    func = getattr(dispatcher, "py_func", dispatcher)  # a plain function under NUMBA_DISABLE_JIT
     parts = [func.__module__.encode(), func.__qualname__.encode(), marshal.dumps(func.__code__)]
     module = sys.modules.get(func.__module__)
     path = getattr(module, "__file__", None)
@@ -128,6 +131,9 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
     digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode())
+    # the compiled modules the copies call are compiled into their cache too, so they are part of the key
+    for shared in SHARED:
+        digest.update((_TEMPLATES / shared).read_bytes())
     for f in functions:
         digest.update(_fingerprint(f))
     key = digest.hexdigest()[:20]
@@ -171,7 +177,7 @@ def _bind(text: str, starts: str, replacement: str) -> str:
 def is_cached(steps: ModuleType) -> bool:
     """True if the bound engine is compiled in this process already or will load from numba's disk cache."""
     run = steps.run_steps
-    if run.signatures:
+    if not hasattr(run, "signatures") or run.signatures:  # a plain function under NUMBA_DISABLE_JIT, or compiled
         return True
     cache = getattr(run, "_cache", None)
     index = getattr(cache, "_cache_path", None)

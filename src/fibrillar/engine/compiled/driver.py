@@ -8,7 +8,7 @@ step's events to the observers and to report progress; nothing runs in Python
 per event or per fibre.
 
 The first run of a fibre/law/surface combination compiles the engine for it
-(15-40 s, said on stderr); numba keeps the machine code on disk
+(15-20 s, said on stderr); numba keeps the machine code on disk
 (:mod:`fibrillar.engine.compiled.build`), so later runs, in any process, start at once.
 """
 
@@ -20,11 +20,12 @@ import time
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 
 from fibrillar.engine import numerics
+from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
-from fibrillar.engine.compiled import steps as st
 from fibrillar.engine.compiled.build import engine_steps, is_cached
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
@@ -43,6 +44,29 @@ if TYPE_CHECKING:
 
 #: the engine's name in summary.json
 NAME = "compiled"
+
+
+#: the event rows' leading columns are EVENT_DTYPE's fields, in order (as_events)
+assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names
+
+
+@numba.njit(cache=True)
+def as_events(rows, out):
+    """The event rows (rules.EVENT_COLUMNS, floats) into ``out``, an array of EVENT_DTYPE: ten times
+    faster than numpy's column by column casts, which cost 0.1 s in a spatula run's 1.8 M events."""
+    for j in range(rows.shape[0]):
+        e = out[j]
+        e["step"] = np.int64(rows[j, r.E_STEP])
+        e["order"] = np.int64(rows[j, r.E_ORDER])
+        e["fibre"] = np.int32(rows[j, r.E_FIBRE])
+        e["path_position"] = rows[j, r.E_S]
+        e["before"] = np.int8(rows[j, r.E_BEFORE])
+        e["after"] = np.int8(rows[j, r.E_AFTER])
+        e["cause"] = np.int8(rows[j, r.E_CAUSE])
+        e["tip_x"] = rows[j, r.E_TX]
+        e["tip_y"] = rows[j, r.E_TY]
+        e["force_x"] = rows[j, r.E_FX]
+        e["force_y"] = rows[j, r.E_FY]
 
 
 class MissingKernel(LookupError):
@@ -116,6 +140,9 @@ class CompiledEngine:
             "force_tol": numerics.FORCE_TOL,
             "gap_tol": numerics.GAP_TOL,
             "stick_tol": numerics.STICK_TOL,
+            "height_min": float(self.surface_kernel.height_min),
+            "height_max": float(self.surface_kernel.height_max),
+            "slope_max": float(self.surface_kernel.slope_max),
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
 
@@ -126,7 +153,7 @@ class CompiledEngine:
         S[:, r.RC] = f.rest_length
         S[:, r.AWAY] = np.where(np.cos(f.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
         S[:, r.REST_X], S[:, r.REST_Y] = f.rest_tips()
-        S[:, r.MEMO_SA] = np.nan  # nothing remembered yet
+        S[:, r.MEMO_SA] = S[:, r.SURFACE_U] = np.nan  # nothing remembered yet
         return S
 
     def _wants_events(self) -> bool:
@@ -156,7 +183,7 @@ class CompiledEngine:
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(4, dtype=np.int64)
         counts = np.zeros((5, 5, 11), dtype=np.int64)
-        out = np.zeros((n_rows, st.OUT_COLUMNS))
+        out = np.zeros((n_rows, rec.OUT_COLUMNS))
         modes = np.zeros((n_rows, 5), dtype=np.int64)
         f_prev = np.zeros(self.count, dtype=np.complex128)
         keep = self._wants_events()
@@ -241,7 +268,7 @@ class CompiledEngine:
         step, *_, S, cnt, f_prev = self._committed
         S, cnt, f_prev = S.copy(), cnt.copy(), f_prev.copy()
         counts = np.zeros_like(self.counts)
-        out = np.zeros((2, st.OUT_COLUMNS))
+        out = np.zeros((2, rec.OUT_COLUMNS))
         modes = np.zeros((2, 5), dtype=np.int64)
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
@@ -261,8 +288,8 @@ class CompiledEngine:
         events["step"] = step + k
         # run_steps leaves each fibre's force at the step's end in f_prev, the next step's start
         self._pending = (step + k, float(positions[k]), float(ox[k]), float(oy[k]), S, cnt, f_prev, counts, events)
-        total = complex(out[k, st.O_TOTAL_X], out[k, st.O_TOTAL_Y])
-        return array_force(total, self.path.drag_direction, int(out[k, st.O_EVENTS]))
+        total = complex(out[k, rec.O_TOTAL_X], out[k, rec.O_TOTAL_Y])
+        return array_force(total, self.path.drag_direction, int(out[k, rec.O_EVENTS]))
 
     def commit(self) -> None:
         """Keep the last trial: its events reach the observers, and later trials start from it."""
@@ -342,8 +369,7 @@ class CompiledEngine:
     def _events(rows: np.ndarray) -> np.ndarray:
         """Event rows as the structured array the observers know."""
         events = np.empty(len(rows), dtype=EVENT_DTYPE)
-        for j, name in enumerate(r.EVENT_COLUMNS[:11]):
-            events[name] = rows[:, j]
+        as_events(rows, events)
         return events
 
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
@@ -355,13 +381,13 @@ class CompiledEngine:
 
 
 def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: NDArray) -> Trace:
-    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.compiled.steps`),
+    """The trace from the compiled engine's per-step outputs (:mod:`fibrillar.engine.compiled.record`),
     with the same signs and columns as :class:`TraceBuilder` gives."""
     sign = path.drag_direction
     ox, oy = path.offset(positions)
     n = len(positions)
-    normal_integral = -out[:, st.O_INT_Y]
-    shear_integral = -sign * out[:, st.O_INT_X]
+    normal_integral = -out[:, rec.O_INT_Y]
+    shear_integral = -sign * out[:, rec.O_INT_X]
     normal_integral[0] = shear_integral[0] = 0.0
     return Trace(
         step=np.arange(n, dtype=np.int64),
@@ -369,13 +395,13 @@ def trace_from_arrays(positions: NDArray, path: LoadPath, out: NDArray, modes: N
         path_position=np.asarray(positions, dtype=float),
         surface_x=np.asarray(ox, dtype=float),
         surface_y=np.asarray(oy, dtype=float),
-        normal_force=0.0 - out[:, st.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
-        shear_force=0.0 - sign * out[:, st.O_TOTAL_X],
-        peak_tension_in_step=out[:, st.O_PEAK_Y].copy(),
-        shear_at_peak=-sign * out[:, st.O_PEAK_X],
-        max_shear_in_step=out[:, st.O_MAX_SHEAR].copy(),
+        normal_force=0.0 - out[:, rec.O_TOTAL_Y],  # 0.0 - x: no -0.0 in the files
+        shear_force=0.0 - sign * out[:, rec.O_TOTAL_X],
+        peak_tension_in_step=out[:, rec.O_PEAK_Y].copy(),
+        shear_at_peak=-sign * out[:, rec.O_PEAK_X],
+        max_shear_in_step=out[:, rec.O_MAX_SHEAR].copy(),
         normal_integral=normal_integral,
         shear_integral=shear_integral,
         modes=np.asarray(modes, dtype=np.int64),
-        events_in_step=out[:, st.O_EVENTS].astype(np.int64),
+        events_in_step=out[:, rec.O_EVENTS].astype(np.int64),
     )

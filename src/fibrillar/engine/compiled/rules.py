@@ -40,28 +40,32 @@ from fibrillar.engine.compiled.unbound import (  # BIND
     k_tip_state,
 )
 from fibrillar.physics.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
-from fibrillar.physics.modes import (  # noqa: F401 (the rules' names for the modes and causes)
+from fibrillar.physics.modes import Cause, Mode
+
+# the mode and cause codes as floats, as the state S and the event rows hold them: numba compiles a
+# rule once for every integer constant it is called with (a literal type), never for a float
+NONE, STABLE, SLIDING, DETACHING, SIDE = (float(m) for m in Mode)
+(
+    TIP_TOUCHED,
+    FRICTION_LIMIT,
     ADHESION_LIMIT,
+    SHAFT_TOUCHED,
+    REENGAGED,
+    SURFACE_LEFT,
+    LIMIT_HOLDS,
+    SWUNG_BACK,
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
-    DETACHING,
-    FRICTION_LIMIT,
-    LIMIT_HOLDS,
-    NONE,
-    REENGAGED,
-    SHAFT_TOUCHED,
-    SIDE,
-    SLIDING,
-    STABLE,
     STEP_LIMIT,
-    SURFACE_LEFT,
-    SWUNG_BACK,
-    TIP_TOUCHED,
-)
+) = (float(c) for c in Cause)
 
-_jit = numba.njit(cache=True, error_model="numpy")
-#: small helpers, inlined into their callers by numba (no call, no reference counting of the arrays)
-_inline = numba.njit(cache=True, error_model="numpy", inline="always")
+#: the rules allocate nothing, so they are compiled without numba's reference counting (NRT), which
+#: would atomically increment and decrement every array argument at every call: that was about half of
+#: a run's time (perf, fig5-jkr)
+_jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
+#: small helpers, inlined into their callers by LLVM (forceinline), not by numba (inline="always"), which
+#: types and lowers a helper again at every call site: the same machine code, in a third of the compile time
+_inline = numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
 
 
 # -- the state S: one row per fibre -------------------------------------------
@@ -95,9 +99,17 @@ STATE_COLUMNS = (
     "memo_peel",
     "memo_theta",
     "memo_length",
+    # the surface under the last held tip evaluated: u, h(u), its angle atan h'(u) and the angle's cosine
+    # and sine, which stay while the tip is held at u (tip_at)
+    "surface_u",
+    "surface_h",
+    "surface_angle",
+    "surface_cos",
+    "surface_sin",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
+SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
 
 # -- the constants C ------------------------------------------------------------
 CONSTANTS = (
@@ -116,6 +128,9 @@ CONSTANTS = (
     "force_tol",
     "gap_tol",
     "stick_tol",
+    "height_min",  # the surface kernel's bounds (fibrillar.SurfaceKernel; +-inf: none)
+    "height_max",
+    "slope_max",
 )
 (
     LEAN,
@@ -133,6 +148,9 @@ CONSTANTS = (
     FORCE_TOL,
     GAP_TOL,
     STICK_TOL,
+    HEIGHT_MIN,
+    HEIGHT_MAX,
+    SLOPE_MAX,
 ) = range(len(CONSTANTS))
 
 # -- the counters cnt -------------------------------------------------------------
@@ -212,15 +230,9 @@ def world_angle(SP, seg, x, s):
 
 
 @_inline
-def pinned_tip(SP, seg, u, s):
-    ox, oy = offset(seg, s)
-    return ox + u, oy + k_height(SP, u)
-
-
-@_inline
-def law_frame(lean, fx, fy, surface_angle, theta):
-    """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way)."""
-    c, s = math.cos(surface_angle), math.sin(surface_angle)
+def law_frame(lean, fx, fy, surface_angle, c, s, theta):
+    """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way);
+    c, s: the cosine and sine of the surface angle."""
     n = fx * s - fy * c
     t = fx * c + fy * s
     if lean > 0:
@@ -232,16 +244,38 @@ def law_frame(lean, fx, fy, surface_angle, theta):
 def tip_at(FP, SP, S, C, seg, i, u, s):
     """Everything about a tip held at surface position u at path position s:
     (x, y, f_x, f_y, normal, tangential, peel angle, theta, L), remembered for the next ask."""
-    if S[i, MEMO_U] == u and S[i, MEMO_S] == s and S[i, MEMO_SA] == seg[0]:
+    if remembers(S, seg, i, u, s):
         m = S[i, MEMO_X : MEMO_X + 9]
         return m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
-    x, y = pinned_tip(SP, seg, u, s)
+    if S[i, SURFACE_U] != u:  # the surface at u: computed once while the tip is held there
+        angle = math.atan(k_slope(SP, u))
+        S[i, SURFACE_U], S[i, SURFACE_H], S[i, SURFACE_ANGLE] = u, k_height(SP, u), angle
+        S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
+    ox, oy = offset(seg, s)
+    x, y = ox + u, oy + S[i, SURFACE_H]  # the tip, pinned to the surface at u
     fx, fy, theta, length = k_tip_state(FP, i, x, y)
-    n, t, peel = law_frame(C[LEAN], fx, fy, math.atan(k_slope(SP, u)), theta)
+    n, t, peel = law_frame(C[LEAN], fx, fy, S[i, SURFACE_ANGLE], S[i, SURFACE_COS], S[i, SURFACE_SIN], theta)
+    tip = (x, y, fx, fy, n, t, peel, theta, length)
+    remember(S, seg, i, u, s, tip)
+    return tip
+
+
+@_inline
+def remembers(S, seg, i, u, s):
+    """True if the last tip evaluated (tip_at) is the one held at u at s."""
+    return S[i, MEMO_U] == u and S[i, MEMO_S] == s and S[i, MEMO_SA] == seg[0]
+
+
+@_inline
+def remember(S, seg, i, u, s, tip):
+    """Keep ``tip``, tip_at's tuple for the tip held at u at s, as the last one evaluated."""
     S[i, MEMO_SA], S[i, MEMO_U], S[i, MEMO_S] = seg[0], u, s
     m = S[i, MEMO_X : MEMO_X + 9]
-    m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8] = x, y, fx, fy, n, t, peel, theta, length
-    return x, y, fx, fy, n, t, peel, theta, length
+    m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8] = tip
+
+
+#: tip_at's tuple for no tip
+NO_TIP = (np.nan,) * 9
 
 
 @_inline
@@ -272,6 +306,10 @@ def classify(LP, n, t, peel):
 
 # -- side contact geometry (effects.SideContact) ----------------------------------------
 
+#: clearance's ``tip``: the tip sampled too, or the shaft only (floats: a bool would be a literal, and
+#: numba would compile clearance once for each value)
+WITH_TIP, SHAFT_ONLY = 1.0, 0.0
+
 
 @_inline
 def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
@@ -281,10 +319,10 @@ def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
 @_jit
 def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
     """(min clearance, r at the minimum) of a straight shaft sampled at ``frac`` of its length;
-    the tip (r = L) only if ``tip``. SideContact.clearance: the lowest sample (numpy's argmin,
+    the tip (r = L) only if ``tip`` (WITH_TIP or SHAFT_ONLY). SideContact.clearance: the lowest sample (numpy's argmin,
     NaN first), refined by the parabola through it and its neighbours."""
     c, sn = math.cos(theta), math.sin(theta)
-    top = frac.size - 1 if tip else frac.size - 2
+    top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
     k = 0
     for j in range(1, top + 1):
@@ -305,6 +343,38 @@ def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
     if k == top:
         return best, length * frac[top]
     return best, length * frac[k] + shift * (length * frac[1] - length * frac[0])
+
+
+#: the margin by which surely_clear's bound must exceed zero, in shaft lengths: it covers the rounding
+#: of the sampled clearances (~1e-16 of the coordinates), nothing else
+CLEAR_SLACK = 1e-9
+
+
+@_inline
+def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
+    """True if the surface's height and slope bounds prove that ``clearance`` (same arguments) is > 0, so that
+    it need not be sampled: one height evaluation, at the shaft's lowest sample (docs/model.md 9.3, "Shafts
+    that cannot touch"). False where the bounds prove nothing."""
+    low, high, steep = C[HEIGHT_MIN], C[HEIGHT_MAX], C[SLOPE_MAX]
+    if not (high - low < np.inf or steep < np.inf):
+        return False
+    c, sn = math.cos(theta), math.sin(theta)
+    top = frac.size - 1 if tip != 0.0 else frac.size - 2
+    r0, r_top = length * frac[0], length * frac[top]
+    g_top = _shaft_gap(FP, SP, seg, i, c, sn, r_top, s)
+    if not g_top == g_top:  # NaN (off the surface's domain): sample it
+        return False
+    # every sample lies above the surface's highest point by at least ...
+    _, oy = offset(seg, s)
+    lowest = min(FP[i, ROOT_Y] - r0 * sn, FP[i, ROOT_Y] - r_top * sn) - (oy + high)
+    if steep < np.inf:
+        # ... and has a clearance of at least g_top + (r_top - r) (sin theta - S |cos theta|) (slope bound S)
+        lowest = max(lowest, g_top + (r_top - r0) * min(sn - steep * abs(c), 0.0))
+    # the parabola through the lowest sample and its neighbours dips at most an eighth of the largest
+    # difference between neighbouring samples below it
+    dr = length * frac[1] - length * frac[0]
+    step = dr * abs(sn) + min(steep * dr * abs(c) if steep < np.inf else np.inf, high - low)
+    return lowest - 0.125 * step > CLEAR_SLACK * length
 
 
 @_inline
@@ -333,7 +403,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     Returns (theta, r_contact, free); see SideContact.solve_angle.
     """
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    at_rest, _ = clearance(FP, SP, seg, frac, i, theta0, length, s, True)
+    at_rest, _ = clearance(FP, SP, seg, frac, i, theta0, length, s, WITH_TIP)
     if at_rest >= 0:
         return theta0, length, True
     # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
@@ -343,7 +413,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     phi_from = max((theta_from - theta0) * away, 0.0)
     g_from = at_rest
     if phi_from > 0:
-        g_from = clearance(FP, SP, seg, frac, i, theta0 + away * phi_from, length, s, True)[0]
+        g_from = clearance(FP, SP, seg, frac, i, theta0 + away * phi_from, length, s, WITH_TIP)[0]
     outward = g_from < 0
     phi_max = max(1.4, phi_from)  # a shaft turned by up to ~80 deg
     prev, g_prev = phi_from, g_from
@@ -353,7 +423,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     while walking:
         p = phi_from + step if outward else phi_from - step
         p = min(max(p, 0.0), phi_max)
-        g = clearance(FP, SP, seg, frac, i, theta0 + away * p, length, s, True)[0]
+        g = clearance(FP, SP, seg, frac, i, theta0 + away * p, length, s, WITH_TIP)[0]
         prev, g_prev = nxt, g_nxt
         nxt, g_nxt = p, g
         crossed = g >= 0 if outward else g <= 0
@@ -368,11 +438,11 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
         st = il.start(a, b, fa, fb)
         while not il.done(st, 1e-12, 0.0):
             x = il.trial(st)
-            st = il.update(st, x, clearance(FP, SP, seg, frac, i, theta0 + away * x, length, s, True)[0], 0.0,
+            st = il.update(st, x, clearance(FP, SP, seg, frac, i, theta0 + away * x, length, s, WITH_TIP)[0], 0.0,
                            False)  # fmt: skip
         phi = st[1]
     theta = theta0 + away * phi
-    r_c = clearance(FP, SP, seg, frac, i, theta, length, s, True)[1]
+    r_c = clearance(FP, SP, seg, frac, i, theta, length, s, WITH_TIP)[1]
     return theta, r_c, False
 
 
@@ -394,6 +464,12 @@ def hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded):
     """The margin a held tip is judged by: the law's, plus the stick tolerance where ``banded`` (just stuck) and
     the force is in the law's slide region (Simulator.hold_margin)."""
     _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
+    return banded_margin(LP, C, n, t, peel, banded)
+
+
+@_inline
+def banded_margin(LP, C, n, t, peel, banded):
+    """hold_margin of a tip with force (n, t) and peel angle ``peel``."""
     m = effect_margin(LP, C, n, t, peel)
     if banded and n >= k_slide_floor(LP, peel):
         m = m + C[STICK_TOL]
@@ -445,7 +521,7 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         return True, s_touch
     if np.isfinite(s_side):
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE], NONE,
-                   False, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
+                   np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return True, s_side
     return False, t
 
@@ -460,16 +536,18 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     tip_gap = S[i, REST_Y] - height(SP, seg, x0, sb)
     if not (side_candidate(C, theta0, tip_gap, world_angle(SP, seg, x0, sb)) and S[i, EMBED] == 0.0):
         return np.inf
-    gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, False)[0]
+    if surely_clear(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY):
+        return np.inf
+    gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
     if not gap_end <= 0:
         return np.inf
-    g0 = clearance(FP, SP, seg, frac, i, theta0, length, t, False)[0]
+    g0 = clearance(FP, SP, seg, frac, i, theta0, length, t, SHAFT_ONLY)[0]
     if g0 <= 0:
         return t
     st = il.start(t, sb, max(g0, TINY), gap_end)
     while not il.done(st, C[S_TOL], 0.0):
         s = il.trial(st)
-        st = il.update(st, s, clearance(FP, SP, seg, frac, i, theta0, length, s, False)[0], 0.0, False)
+        st = il.update(st, s, clearance(FP, SP, seg, frac, i, theta0, length, s, SHAFT_ONLY)[0], 0.0, False)
     return st[1]
 
 
@@ -479,27 +557,41 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     t0, u = t, S[i, U]
     banded = S[i, STUCK] != 0.0
     mid = 0.5 * (t0 + sb)
-    m_mid = hold_margin(FP, LP, SP, S, C, seg, i, u, mid, banded)
-    m_end = hold_margin(FP, LP, SP, S, C, seg, i, u, sb, banded)
+    # the tip at t0 costs nothing where it was the last one evaluated (a tip that has just re-engaged)
+    tip_0 = tip_at(FP, SP, S, C, seg, i, u, t0) if remembers(S, seg, i, u, t0) else NO_TIP
+    tip_mid = tip_at(FP, SP, S, C, seg, i, u, mid)
+    m_mid = banded_margin(LP, C, tip_mid[4], tip_mid[5], tip_mid[6], banded)
+    tip_end = tip_at(FP, SP, S, C, seg, i, u, sb)
+    m_end = banded_margin(LP, C, tip_end[4], tip_end[5], tip_end[6], banded)
     first_half = m_mid < 0
     if not (first_half or m_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, sb, u, u)
         return False, t
-    a = t0 if first_half else mid
-    b = mid if first_half else sb
     # a held tip starts inside or on the envelope: the margin at t0 is >= 0 up to rounding (it is
     # needed only when the crossing is in the first half)
-    fa = max(hold_margin(FP, LP, SP, S, C, seg, i, u, t0, banded) if first_half else m_mid, TINY)
-    fb = m_mid if first_half else m_end
+    if first_half:
+        if tip_0[0] != tip_0[0]:
+            tip_0 = tip_at(FP, SP, S, C, seg, i, u, t0)
+        a, fa, tip_a = t0, max(banded_margin(LP, C, tip_0[4], tip_0[5], tip_0[6], banded), TINY), tip_0
+        b, fb, tip_b = mid, m_mid, tip_mid
+    else:
+        a, fa, tip_a = mid, max(m_mid, TINY), tip_mid
+        b, fb, tip_b = sb, m_end, tip_end
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
-        st = il.update(st, s, hold_margin(FP, LP, SP, S, C, seg, i, u, s, banded),
-                       C[FORCE_TOL], False)  # fmt: skip
+        tip = tip_at(FP, SP, S, C, seg, i, u, s)
+        st = il.update(st, s, banded_margin(LP, C, tip[4], tip[5], tip[6], banded), C[FORCE_TOL], False)
+        if st[6] > 0:  # the bracket's end that moved (il.update's last mover): keep the tip there
+            tip_b = tip
+        else:
+            tip_a = tip
     lo, hi = st[0], st[1]
     S[i, STUCK] = 0.0
+    remember(S, seg, i, u, lo, tip_a)  # what buckling asks for, evaluated already
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
     # the state just past the crossing: its force differs from the last held one by < the force tolerance
+    remember(S, seg, i, u, hi, tip_b)
     x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u, hi)
     if C[SLIDING_ON] != 0.0 and not (n < k_slide_floor(LP, peel)):
         lower, upper = k_shear_limits(LP, n, peel)
@@ -662,7 +754,12 @@ def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
     """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
     emit(ev, cnt, i, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     set_mode(S, i, DETACHING)
-    theta_c = k_tip_state(FP, i, x, y)[2]
+    # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
+    # function of the tip's position only)
+    if S[i, MEMO_X] == x and S[i, MEMO_X + 1] == y:
+        theta_c = S[i, MEMO_X + 7]
+    else:
+        theta_c = k_tip_state(FP, i, x, y)[2]
     swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c)
 
 
@@ -703,11 +800,11 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
             g_k, g_k1 = g_prev, g
             break
         g_prev = g
-    k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m)
+    k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip)
     if k_side < k_tip:
         fr = 1.0 if k_side == m else k_side * step
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                   theta_c + (theta0 - theta_c) * fr, DETACHING, False, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
+                   theta_c + (theta0 - theta_c) * fr, DETACHING, np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return
     if k_tip < m:
         # re-engagement: refine the angle where the tip meets the surface
@@ -726,12 +823,14 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
 
 
 @_jit
-def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
-    """Index along a swing-back sweep where the shaft first touches the surface (m + 1 if never).
+def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
+    """Index along a swing-back sweep where the shaft first touches the surface before the tip does at
+    index ``k_tip`` (m + 1 if it does not).
 
     On a concave surface a shaft swinging down meets it with its tip first. Otherwise the
     sweep is checked at angles a sixteenth of the surface's feature length of tip travel
-    apart, at most 32 (Simulator._sweep_side)."""
+    apart, at most 32 (Simulator._sweep_side, which checks them all; only a touch before the
+    tip's decides, so those from k_tip on are not checked)."""
     if C[SIDE_ON] == 0.0 or C[CONCAVE] != 0.0:
         return m + 1
     length = FP[i, REST_LENGTH]
@@ -739,24 +838,25 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m):
     travel = abs(theta0 - theta_c) * length
     feature = C[FEATURE] if C[FEATURE] > 0 else (travel if travel > 0 else 1.0)
     count = int(min(max(math.ceil(16 * travel / feature), 1), min(m, 32)))
-    # np.unique(np.linspace(m, 1, count).round()): ascending, without repeats
-    ks = np.empty(count, dtype=np.int64)
-    if count == 1:
-        ks[0] = m
-    else:
-        d = (1.0 - m) / (count - 1)
-        for j in range(count):
-            v = 1.0 if j == count - 1 else m + j * d
-            ks[j] = int(np.rint(v))
-    ks = np.sort(ks)
+    # np.unique(np.linspace(m, 1, count).round()): the linspace falls, so it is walked from its end
+    # (ascending) and a repeat is one equal to the last; no array is made
+    d = (1.0 - m) / (count - 1) if count > 1 else 0.0
     last = -1
-    for j in range(count):
-        k = ks[j]
+    for j in range(count - 1, -1, -1):
+        if count == 1:
+            k = m
+        else:
+            k = int(np.rint(1.0 if j == count - 1 else m + j * d))
         if k == last:
             continue
+        if k >= k_tip:
+            break
         last = k
         fr = 1.0 if k == m else k * step
-        if clearance(FP, SP, seg, frac, i, theta_c + (theta0 - theta_c) * fr, length, s, False)[0] < 0:
+        theta = theta_c + (theta0 - theta_c) * fr
+        if surely_clear(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY):
+            continue
+        if clearance(FP, SP, seg, frac, i, theta, length, s, SHAFT_ONLY)[0] < 0:
             return k
     return m + 1
 
@@ -790,16 +890,17 @@ def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
 
 
 @_jit
-def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before,
-               has_pre, x, y, fx, fy):  # fmt: skip
+def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x, y, fx, fy):
     """The shaft touches the surface at s: side contact at the angle that just clears it, or tip
-    contact if, turned clear, it rests on its tip. ``has_pre``: (x, y, fx, fy) is the state before."""
+    contact if, turned clear, it rests on its tip. (x, y, fx, fy) is the state before; x NaN where
+    there is none (a free or swinging shaft: then the contact point, with no force). A flag would be
+    a literal argument, and numba would compile the rule once for each value."""
     theta, r_c, is_free = solve_angle(FP, SP, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
         side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before)
         return
-    if not has_pre:
+    if x != x:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
         fx = fy = 0.0
@@ -851,10 +952,11 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
     if not side_candidate(C, theta, 0.0, world_angle(SP, seg, x, sb)):
         return
-    if not clearance(FP, SP, seg, frac, i, theta, length, sb, False)[0] < 0:
+    if surely_clear(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY):
         return
-    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE],
-               True, x, y, fx, fy)  # fmt: skip
+    if not clearance(FP, SP, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
+        return
+    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE], x, y, fx, fy)
 
 
 # -- one fibre through one step -------------------------------------------------------------------
