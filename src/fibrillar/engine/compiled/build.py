@@ -39,7 +39,8 @@ _BOUND: dict[str, ModuleType] = {}
 SHARED = ("illinois.py", "record.py")
 
 #: appended to the copy's imports: a plugin's law kernel that returns NaN or inf from finite arguments is
-#: stopped where its output enters the rules, with a KernelFault naming the kernel and its arguments
+#: stopped where its output enters the rules, with a KernelFault naming the kernel (its arguments are not
+#: carried: an exception with run-time values needs numba's reference counting, which the engine runs without)
 #: (fibrillar.plugins.faults); the driver then finds the step and the fibre. A non-finite argument is not
 #: the law's doing: it passes, and the fibre's non-finite force stops the run at the step's end. One
 #: comparison per call.
@@ -51,7 +52,7 @@ from fibrillar.plugins.faults import KernelFault as _KernelFault
 def k_hold_margin(p, normal, tangential, peel):
     m = _unchecked_k_hold_margin(p, normal, tangential, peel)
     if not math.isfinite(m) and math.isfinite(normal + tangential + peel):
-        raise _KernelFault("hold_margin", m, normal, tangential, peel)
+        raise _KernelFault("hold_margin")
     return m
 
 
@@ -59,7 +60,7 @@ def k_hold_margin(p, normal, tangential, peel):
 def k_slide_floor(p, peel):
     f = _unchecked_k_slide_floor(p, peel)
     if not math.isfinite(f) and math.isfinite(peel):
-        raise _KernelFault("slide_floor", f, peel)
+        raise _KernelFault("slide_floor")
     return f
 
 
@@ -67,7 +68,7 @@ def k_slide_floor(p, peel):
 def k_shear_limits(p, normal, peel):
     lower, upper = _unchecked_k_shear_limits(p, normal, peel)
     if not math.isfinite(lower + upper) and math.isfinite(normal + peel):
-        raise _KernelFault("shear_limits", lower if not math.isfinite(lower) else upper, normal, peel)
+        raise _KernelFault("shear_limits")
     return lower, upper
 """
 

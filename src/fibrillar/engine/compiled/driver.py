@@ -88,11 +88,8 @@ def kernels_of(parts):
 def _kernel_fault(exc: Exception, parts) -> str:
     """What went wrong in a kernel, naming the plugin: a law kernel's non-finite output, or what a kernel raised."""
     if isinstance(exc, KernelFault):
-        method, value, *inputs = exc.args
-        names = {"hold_margin": ("normal", "tangential", "peel_angle"), "slide_floor": ("peel_angle",),
-                 "shear_limits": ("normal", "peel_angle")}[method]  # fmt: skip
-        shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, inputs, strict=True))
-        return f"{describe_part(parts.law)} returned {value} from its compiled {method}({shown})"
+        (method,) = exc.args
+        return f"{describe_part(parts.law)} returned NaN or inf from its compiled {method} (for finite arguments)"
     kernels = f"{describe_part(parts.law)}, {describe_part(parts.surface)} or the fibre model"
     return f"a compiled kernel ({kernels}) raised {type(exc).__name__}: {exc}"
 
@@ -324,7 +321,7 @@ class CompiledEngine:
                     FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
                     np.zeros((1024, len(r.EVENT_COLUMNS))), np.zeros(4, dtype=np.int64),
                     np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
-                    np.zeros((positions.size, st.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
+                    np.zeros((positions.size, rec.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
                 )  # fmt: skip
             except (KernelFault, ArithmeticError) as again:
                 return again
