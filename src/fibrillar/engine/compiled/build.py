@@ -48,7 +48,7 @@ CHECKED = """
 from fibrillar.plugins.faults import KernelFault as _KernelFault
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
 def k_hold_margin(p, normal, tangential, peel):
     m = _unchecked_k_hold_margin(p, normal, tangential, peel)
     if not math.isfinite(m) and math.isfinite(normal + tangential + peel):
@@ -56,7 +56,7 @@ def k_hold_margin(p, normal, tangential, peel):
     return m
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
 def k_slide_floor(p, peel):
     f = _unchecked_k_slide_floor(p, peel)
     if not math.isfinite(f) and math.isfinite(peel):
@@ -64,7 +64,7 @@ def k_slide_floor(p, peel):
     return f
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
 def k_shear_limits(p, normal, peel):
     lower, upper = _unchecked_k_shear_limits(p, normal, peel)
     if not math.isfinite(lower + upper) and math.isfinite(normal + peel):
