@@ -394,7 +394,7 @@ def test_a_working_scene_warns_once_about_a_broken_plugin(broken_site, tmp_path)
     [
         ("margin", "numpy", "raised ZeroDivisionError: no margin today in hold_margin"),
         ("nan", "numpy", "returned nan from hold_margin(normal="),
-        ("nan_kernel", "compiled", "returned NaN or inf from its compiled hold_margin (for finite arguments)"),
+        ("nan_kernel", "compiled", "returned nan from its compiled hold_margin(normal="),
     ],
 )
 def test_a_law_that_fails_during_a_run_stops_it_naming_step_fibre_mode_and_plugin(

@@ -39,36 +39,38 @@ _BOUND: dict[str, ModuleType] = {}
 SHARED = ("illinois.py", "record.py")
 
 #: appended to the copy's imports: a plugin's law kernel that returns NaN or inf from finite arguments is
-#: stopped where its output enters the rules, with a KernelFault naming the kernel (its arguments are not
-#: carried: an exception with run-time values needs numba's reference counting, which the engine runs without)
+#: stopped where its output enters the rules, with a KernelFault naming the kernel and its arguments
 #: (fibrillar.plugins.faults); the driver then finds the step and the fibre. A non-finite argument is not
 #: the law's doing: it passes, and the fibre's non-finite force stops the run at the step's end. One
-#: comparison per call.
+#: comparison per call. Raising an exception that carries values needs numba's runtime (NRT), which the
+#: rules are compiled without (rules._jit) and which a function called from them inherits unless it asks
+#: for it: so these ask (_nrt=True), and are inlined by LLVM (forceinline), not by numba, which would put
+#: the raise into the rules themselves
 CHECKED = """
 from fibrillar.plugins.faults import KernelFault as _KernelFault
 
 
-@numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=True)
 def k_hold_margin(p, normal, tangential, peel):
     m = _unchecked_k_hold_margin(p, normal, tangential, peel)
     if not math.isfinite(m) and math.isfinite(normal + tangential + peel):
-        raise _KernelFault("hold_margin")
+        raise _KernelFault("hold_margin", m, normal, tangential, peel)
     return m
 
 
-@numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=True)
 def k_slide_floor(p, peel):
     f = _unchecked_k_slide_floor(p, peel)
     if not math.isfinite(f) and math.isfinite(peel):
-        raise _KernelFault("slide_floor")
+        raise _KernelFault("slide_floor", f, peel)
     return f
 
 
-@numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=True)
 def k_shear_limits(p, normal, peel):
     lower, upper = _unchecked_k_shear_limits(p, normal, peel)
     if not math.isfinite(lower + upper) and math.isfinite(normal + peel):
-        raise _KernelFault("shear_limits")
+        raise _KernelFault("shear_limits", lower if not math.isfinite(lower) else upper, normal, peel)
     return lower, upper
 """
 

@@ -88,8 +88,11 @@ def kernels_of(parts):
 def _kernel_fault(exc: Exception, parts) -> str:
     """What went wrong in a kernel, naming the plugin: a law kernel's non-finite output, or what a kernel raised."""
     if isinstance(exc, KernelFault):
-        (method,) = exc.args
-        return f"{describe_part(parts.law)} returned NaN or inf from its compiled {method} (for finite arguments)"
+        method, value, *inputs = exc.args
+        names = {"hold_margin": ("normal", "tangential", "peel_angle"), "slide_floor": ("peel_angle",),
+                 "shear_limits": ("normal", "peel_angle")}[method]  # fmt: skip
+        shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, inputs, strict=True))
+        return f"{describe_part(parts.law)} returned {value} from its compiled {method}({shown})"
     kernels = f"{describe_part(parts.law)}, {describe_part(parts.surface)} or the fibre model"
     return f"a compiled kernel ({kernels}) raised {type(exc).__name__}: {exc}"
 
