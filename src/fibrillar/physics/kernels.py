@@ -13,7 +13,10 @@ A part whose ``kernel()`` returns ``None`` (the default) runs on the numpy
 engine. The kernels compute exactly what the part's numpy methods compute,
 operation for operation where it can be done, so that both engines agree to
 rounding (``tests/test_kernels.py``). Compile them with ``cache=True``: numba
-then keeps the machine code on disk, and a later run starts at once.
+then keeps the machine code on disk, and a later run starts at once. Compute
+with scalars: the engine's rules run without numba's reference counting, which
+a kernel inherits, and which making an array needs (a kernel that must allocate
+declares ``_nrt=True``).
 
 Signatures (all floats are float64; ``p`` is the kernel's ``params``)::
 
