@@ -27,6 +27,26 @@ def test_table1_adhesive_offset_is_three_pull_offs():
     assert LAW.adhesive_offset == approx(63.6e-9, rel=1e-3)
 
 
+def test_adhesive_offset_is_where_the_zero_load_tangent_of_the_jkr_area_vanishes():
+    # JKR (1971): a^3 = (R/K)(P + 3 pi W R + sqrt(6 pi W R P + (3 pi W R)^2)); the area pi a^2,
+    # linearised about P = 0, is proportional to F_o + P. K only scales the area.
+    def area(load, k=1e9):
+        c = 3 * math.pi * W * R_T
+        return math.pi * ((R_T / k) * (load + c + math.sqrt(2 * c * load + c * c))) ** (2 / 3)
+
+    h = 1e-6 * LAW.pull_off
+    slope = (area(h) - area(-h)) / (2 * h)
+    assert area(0.0) / slope == approx(LAW.adhesive_offset, rel=1e-8)
+
+
+def test_adhesive_offset_ratio_sets_f_o_and_the_compiled_params():
+    for ratio in (1.0, 2.0, 3.0, 7.5):
+        law = JKR(JKRParams(adhesive_offset_ratio=ratio), FibreConfig())
+        assert law.adhesive_offset == approx(ratio * law.pull_off, rel=1e-12)
+        assert law.kernel().params[1] == law.adhesive_offset
+        assert law.shear_limits(-law.pull_off, 0.0)[1] == approx(MU * (ratio - 1) * law.pull_off, rel=1e-12, abs=0)
+
+
 def test_friction_limits_of_model_notes():
     assert LAW.shear_limits(0.0, 0.0)[1] == approx(MU * 4.5 * math.pi * R_T * W, rel=1e-12)
     assert LAW.shear_limits(-LAW.pull_off, 0.0)[1] == approx(8.48e-9, rel=1e-3)

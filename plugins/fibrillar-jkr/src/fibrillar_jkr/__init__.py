@@ -7,7 +7,12 @@ area gives the friction limit (Schubert et al. 2008; eq. 4.2)::
     |F_t| <= mu (F_o + F_n),      F_o   = 9/2 pi R_t W     (adhesive offset)
     F_n   >= -F_JKR,              F_JKR = 3/2 pi R_t W     (pull-off, JKR 1971)
 
-with ``F_n`` compressive-positive. Only these linearised limits are used, so
+with ``F_n`` compressive-positive. F_o is where the tangent of the JKR area at
+zero load meets A = 0: with ``a^3 = (R/K)(P + 3 pi W R + sqrt(6 pi W R P + (3 pi W R)^2))``,
+``A'(0)/A(0) = 2 / (9 pi W R)``, so ``A ~ F_o + P`` with F_o = 3 F_JKR. The
+ratio F_o / F_JKR is a parameter (``adhesive_offset_ratio``) so that other readings
+can be run: 2 is LAMMPS' granular JKR, 1 closes the friction wedge at pull-off
+(docs/model.md §4, JKR). Only these linearised limits are used, so
 neither the Poisson ratio nor the tip modulus enters (docs/model.md §4, JKR). A tip
 whose force leaves the region slides if ``F_n >= -F_JKR`` and detaches
 otherwise.
@@ -31,9 +36,9 @@ def jkr_pull_off_force(tip_radius: float, work_of_adhesion: float) -> float:
     return 1.5 * math.pi * tip_radius * work_of_adhesion
 
 
-def jkr_adhesive_offset(tip_radius: float, work_of_adhesion: float) -> float:
-    """F_o = 9/2 pi R_t W, the zero-load adhesive term of eq. 4.2, N."""
-    return 4.5 * math.pi * tip_radius * work_of_adhesion
+def jkr_adhesive_offset(tip_radius: float, work_of_adhesion: float, ratio: float = 3.0) -> float:
+    """F_o = ratio F_JKR, the zero-load adhesive term of eq. 4.2 (ratio 3: 9/2 pi R_t W), N."""
+    return ratio * jkr_pull_off_force(tip_radius, work_of_adhesion)
 
 
 class JKRParams(KindParams):
@@ -43,6 +48,13 @@ class JKRParams(KindParams):
     tip_radius: float = Field(150e-9, ge=1e-9, le=1e-3, description="hemispherical tip radius R_t, m")
     friction_coefficient: float = Field(
         0.2, ge=0, le=10, description="mu = tau dA_t/dF_n at zero load, eq. 4.2 (dimensionless)"
+    )
+    adhesive_offset_ratio: float = Field(
+        3.0,
+        ge=1,
+        le=100,
+        description="F_o / F_JKR in the friction limit mu (F_o + F_n): 3 is the tangent of the JKR area at "
+        "zero load (eq. 4.2), 2 LAMMPS' granular JKR, 1 a wedge closing at pull-off",
     )
 
 
@@ -55,7 +67,9 @@ class JKR(TipContactLaw):
     def __init__(self, params: JKRParams, fibre) -> None:
         super().__init__(params, fibre)
         self.pull_off = jkr_pull_off_force(params.tip_radius, params.work_of_adhesion)
-        self.adhesive_offset = jkr_adhesive_offset(params.tip_radius, params.work_of_adhesion)
+        self.adhesive_offset = jkr_adhesive_offset(
+            params.tip_radius, params.work_of_adhesion, params.adhesive_offset_ratio
+        )
         self.mu = params.friction_coefficient
 
     def hold_margin(self, normal, tangential, peel_angle):
