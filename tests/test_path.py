@@ -85,6 +85,20 @@ def test_apex_under_the_array_centre_at_mid_drag():
     assert float(x) == approx(x_ref, abs=1e-18)
 
 
+@pytest.mark.parametrize(("apex_at", "s"), [("drag_start", 25e-6), ("drag_middle", 30e-6), ("drag_end", 35e-6)])
+@pytest.mark.parametrize("direction", ["with_grain", "against_grain"])
+def test_apex_at_puts_the_apex_under_the_centre_there(apex_at, s, direction):
+    path, fibres = make(apex_at=apex_at, direction=direction)
+    x_ref, y_ref = nominal_tip(fibres, ARRAY)
+    x, y = path.offset(s)
+    assert float(x) == approx(x_ref, abs=1e-18)
+    assert float(y) == approx(y_ref + 2e-6, rel=1e-12)  # the drag is level: Delta holds throughout
+    # the whole path is the default one moved along the drag: only where it sits changes
+    default, _ = make(direction=direction)
+    shift = np.subtract(path.offset(np.linspace(0, 60e-6, 13))[0], default.offset(np.linspace(0, 60e-6, 13))[0])
+    assert shift == approx(np.full(13, float(x) - float(default.offset(s)[0])), abs=1e-18)
+
+
 @pytest.mark.parametrize("reference", ["nominal", "lowest", "mean"])
 def test_indentation_references(reference):
     path, fibres = make(indentation_reference=reference)

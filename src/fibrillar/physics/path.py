@@ -130,6 +130,11 @@ class LoadDragPullParams(KindParams):
     load_distance: float = Field(25e-6, gt=0, le=1e-2, description="length of the loading path, m")
     drag_distance: float = Field(10e-6, ge=0, le=1e-2, description="length of the drag, m; 0 for load-pull")
     unload_distance: float = Field(25e-6, gt=0, le=1e-2, description="length of the unloading path, m")
+    apex_at: Literal["drag_middle", "drag_start", "drag_end"] = Field(
+        "drag_middle",
+        description="where on the path the surface origin (a sphere's apex) passes under the array's "
+        "nominal tip centre",
+    )
     direction: Literal["with_grain", "against_grain"] = Field(
         "with_grain",
         description="with_grain drags attached tips away from under their roots (fibres flatten); "
@@ -179,10 +184,10 @@ class LoadDragPull(LoadPath):
 
     The surface origin (a sphere's apex) reaches height ``reference_y + Delta``
     at the end of loading and passes under ``reference_x`` at the middle of the
-    drag. The x-motion is in the drag direction throughout, as in an LDP test
-    rig (Autumn et al. 2006): in the y-up world the surface rises towards the
-    backing while loading, moves parallel to it while dragging, and falls away
-    while unloading.
+    drag (``apex_at``: or at its start or end; docs/model.md §6). The x-motion
+    is in the drag direction throughout, as in an LDP test rig (Autumn et al.
+    2006): in the y-up world the surface rises towards the backing while
+    loading, moves parallel to it while dragging, and falls away while unloading.
     """
 
     name = "ldp"
@@ -198,7 +203,8 @@ class LoadDragPull(LoadPath):
         self._approach = np.array([self.drag_sign * math.cos(a), math.sin(a)])
         self._drag = np.array([self.drag_sign, 0.0])
         self._unload = np.array([self.drag_sign * math.cos(b), -math.sin(b)])
-        self._loaded = np.array([reference_x - self.drag_sign * p.drag_distance / 2, reference_y + p.indentation])
+        before = {"drag_start": 0.0, "drag_middle": 0.5, "drag_end": 1.0}[p.apex_at] * p.drag_distance
+        self._loaded = np.array([reference_x - self.drag_sign * before, reference_y + p.indentation])
         self._dragged = self._loaded + p.drag_distance * self._drag
         self._start = self._loaded - p.load_distance * self._approach
         self._ends = np.cumsum([p.load_distance, p.drag_distance, p.unload_distance])
