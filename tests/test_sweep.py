@@ -151,6 +151,25 @@ def test_a_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
     assert [r["status"] for r in table(out)] == ["ok"] * 3
 
 
+def test_a_run_that_hit_a_bound_is_marked_and_a_pressed_start_is_not(tmp_path, monkeypatch):
+    import fibrillar.engine.select as select
+
+    real = select.simulate
+    extra = {1: {}, 2: {"pressed_at_start": 3}, 3: {"event_budget_hits": 1}, 4: {"slid_off": 2}}
+
+    def counted(scene, *args, **kwargs):
+        result = real(scene, *args, **kwargs)
+        result.summary["diagnostics"].update(extra[scene.seed])
+        return result
+
+    monkeypatch.setattr(select, "simulate", counted)
+    out = tmp_path / "out"
+    run_sweep(load_sweep(write_sweep(tmp_path, "seeds = [1, 2, 3, 4]\n")), out, executor="serial")
+    rows = table(out)
+    assert [r["hit_bound"] for r in rows] == ["false", "false", "true", "true"]
+    assert rows[1]["diagnostics.pressed_at_start"] == "3"
+
+
 def test_every_executor_gives_the_same_values(tmp_path):
     """Serial, local processes and a local Dask cluster: identical tables, wall times aside. The default
     (compiled) engine, as users run it."""

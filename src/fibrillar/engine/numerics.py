@@ -27,6 +27,17 @@ GAP_TOL = 1e-15
 STICK_TOL = 1e-11
 
 
+#: the diagnostics that count a bound of the simulation reached (docs/model.md 9.12): a run with any of
+#: them is marked ``hit_bound`` in a study and never averaged in. ``pressed_at_start`` is not one: it
+#: counts tips the path did not bring into contact, which the run then handles exactly (9.3).
+BOUND_DIAGNOSTICS = ("event_budget_hits", "slid_off", "paper_oscillations")
+
+
+def hit_bound(diagnostics: dict) -> bool:
+    """True if a run's ``summary["diagnostics"]`` counts a bound reached."""
+    return any(diagnostics.get(k) for k in BOUND_DIAGNOSTICS)
+
+
 def pressed_at_start(gap) -> int:
     """How many rest tips the surface overlaps at s = 0 (``gap``: each rest tip's height above it, m). Such a
     tip is in contact from the start, pressed onto the surface at once rather than by the path

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from fibrillar.engine.numerics import hit_bound
 from fibrillar.engine.select import simulate
 from fibrillar.scene.files import dump_scene, scene_from_dict
 from fibrillar.scene.models import Scene
@@ -134,7 +135,7 @@ def run_accuracy(
                 "default": math.isclose(config.step, scene.numerics.step) and n > 0,
                 "reference": n == 0,
                 "wall_time_s": wall,
-                "hit_bound": any(v for v in summary["diagnostics"].values()),
+                "hit_bound": hit_bound(summary["diagnostics"]),
                 **{m: summary[m] for m in METRICS},
                 **{f"error_{m}": errors[m] for m in METRICS},
             }

@@ -1,8 +1,9 @@
 """A sweep's results drawn as the paper draws its maps: a metric against one varied key, one line per
 value of another, the mean over seeds with their spread (one standard deviation) as error bars.
 
-Runs that hit a bound of the simulation (``hit_bound``: a diagnostic counted) are drawn on their own,
-as red crosses, and left out of the means; runs that failed are left out and counted in the title.
+Runs that hit a bound of the simulation (``hit_bound``: one of ``engine.numerics.BOUND_DIAGNOSTICS``
+counted) are drawn on their own, as red crosses, and left out of the means; runs that failed are left
+out and counted in the title.
 Keys that vary but are neither on the x axis nor the hue give one panel per combination.
 """
 

@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from fibrillar.engine.numerics import hit_bound
 from fibrillar.scene.files import dump_scene
 from fibrillar.studies.files import atomic_write
 from fibrillar.studies.sweep import Point, Sweep, format_value
@@ -122,7 +123,7 @@ def results_table(sweep: Sweep, records: dict[str, dict | None]) -> str:
             status, bound = "error: " + record["error"]["error"].splitlines()[0], None
         else:
             status = "ok"
-            bound = any(v for k, v in flat.items() if k.startswith("diagnostics.") and isinstance(v, int | float))
+            bound = hit_bound(record["summary"].get("diagnostics", {}))
         if status == "ok":  # a count that summary.json leaves out (none of that kind) is a zero here
             flat = {**dict.fromkeys(nested, 0), **flat}
         row = {**{k: format_value(v) for k, v in p.values.items()}, "seed": p.seed, "status": status}
