@@ -39,6 +39,11 @@ def test_every_figure_is_drawn_with_its_table_and_a_rerun_resumes(tmp_path, monk
     assert all(float(r["max_adhesion_mean"]) > 0 for r in rows)
     with (out / "fig10.csv").open() as f:
         assert {r["surface.wavelength"] for r in csv.DictReader(f)} == {"5e-06", "2e-05", "flat"}
+    claims = (out / "claims.md").read_text()  # every claim judged, or said to need points the grid lacks
+    assert (
+        claims.count("**reproduced**") + claims.count("**not reproduced**") + claims.count("**not on this grid**") == 24
+    )
+    assert "| 8.1 |" in claims and "not on this grid** |" in claims.split("| 9.1 |")[1].splitlines()[0]
     report = json.loads((out / "paper.json").read_text())
     assert report["timing"]["sphere"]["runs"] == 2 * 2 * 1 * 1
     assert main(["paper", "-o", str(out), "--quick", "--executor", "serial", "-q"]) == 0

@@ -11,7 +11,8 @@ resumes after a crash like any sweep:
 The paper gives no Delta for its sinusoid runs; we take 2 um, as ``examples/sinusoid-kendall.toml``
 does (``docs/model.md`` section 5). Figure 5 is two runs at theta0 = 51 deg, Delta = 2 um; figure 4 a
 snapshot of one sinusoid run at mid-drag (a fibre in contact red, the others blue); figure 3 the two
-envelopes. Every figure comes with the CSV of what it draws. Each point is the mean over the seeds
+envelopes. Every figure comes with the CSV of what it draws, and ``claims.md`` checks each of the
+paper's claims against the studies (:mod:`fibrillar.studies.claims`). Each point is the mean over the seeds
 with one standard deviation as its bar; a run that hit a bound of the simulation (``hit_bound``) is
 drawn as a red cross and never averaged in.
 """
@@ -29,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
+from fibrillar.studies.claims import check_claims, claims_csv, claims_markdown
 from fibrillar.studies.files import atomic_write
 from fibrillar.studies.plot import read_results
 from fibrillar.studies.runner import run_sweep
@@ -475,6 +477,12 @@ def run_paper(
     written += figure8(directory, grid, directory / "sphere")
     written += figure9_10(directory, grid, directory / "sinusoid", directory / "flat")
     timing["figures"] = {"wall_time_s": time.perf_counter() - t0}
+    claims = check_claims(directory)
+    note = (
+        f"The paper's claims on the {'quick' if quick else 'full'} grid: {grid['count']} fibres, seeds {grid['seeds']}."
+    )
+    written.append(atomic_write(directory / "claims.md", claims_markdown(claims, note)))
+    written.append(atomic_write(directory / "claims.csv", claims_csv(claims)))
     report = {"grid": "quick" if quick else "full", "timing": timing, "wall_time_s": time.perf_counter() - started,
               "files": [str(p.relative_to(directory)) for p in written]}  # fmt: skip
     atomic_write(directory / "paper.json", json.dumps(report, indent=2) + "\n")
