@@ -317,20 +317,42 @@ def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
 
 
 @_jit
-def clearance(FP, SP, seg, frac, i, theta, length, s, tip):
+def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip):
     """(min clearance, r at the minimum) of a straight shaft sampled at ``frac`` of its length;
     the tip (r = L) only if ``tip`` (WITH_TIP or SHAFT_ONLY). SideContact.clearance: the lowest sample (numpy's argmin,
-    NaN first), refined by the parabola through it and its neighbours."""
+    NaN first), refined by the parabola through it and its neighbours.
+
+    Where the surface states a slope bound S, samples that cannot be the lowest are not evaluated (docs/model.md
+    9.3, "Samples that cannot be the lowest"): the clearance changes along the shaft by at most
+    ``|sin theta| + S |cos theta|`` per unit of r, so a sample whose distance from an evaluated one proves it
+    higher than a sample already known (the tip's end) is skipped. The result is the same, bit for bit."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
+    g_top = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[top], s)
+    # the rate bound, or inf where nothing may be skipped: no slope bound, or an end of the shaft off the
+    # surface's domain (NaN), where a skipped sample could have been the first NaN (both ends in the
+    # domain put every sample in it: a domain is an interval)
+    rate = abs(sn) + C[SLOPE_MAX] * abs(c) if C[SLOPE_MAX] < np.inf and best == best and g_top == g_top else np.inf
+    dr = length * (frac[1] - frac[0])
+    slack = CLEAR_SLACK * length
     k = 0
-    for j in range(1, top + 1):
+    j = 1
+    g = best
+    while j <= top:
         if best != best:  # NaN: argmin stops at the first
             break
-        g = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s)
+        if rate < np.inf and j < top:
+            # samples j .. j + n - 1 lie within n dr of the last one evaluated (j - 1, clearance g), so theirs
+            # exceeds g - n dr rate; while that is above min(best, g_top), which the lowest sample cannot
+            # exceed, none of them can be the lowest
+            room = (g - min(best, g_top) - slack) / (rate * dr)
+            if room > 1.0:
+                j = min(j + int(room * (1.0 - 1e-9)), top)
+        g = g_top if j == top else _shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s)
         if g < best or g != g:
             best, k = g, j
+        j += 1
     shift = 0.0
     if 0 < k < top:
         g0 = best
@@ -397,13 +419,13 @@ def side_force(FP, SP, S, seg, i, s):
 
 
 @_jit
-def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
+def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
     """The angle nearest theta_from at which the L0 shaft, tip included, just clears the surface.
 
     Returns (theta, r_contact, free); see SideContact.solve_angle.
     """
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    at_rest, _ = clearance(FP, SP, seg, frac, i, theta0, length, s, WITH_TIP)
+    at_rest, _ = clearance(FP, SP, C, seg, frac, i, theta0, length, s, WITH_TIP)
     if at_rest >= 0:
         return theta0, length, True
     # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
@@ -413,7 +435,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     phi_from = max((theta_from - theta0) * away, 0.0)
     g_from = at_rest
     if phi_from > 0:
-        g_from = clearance(FP, SP, seg, frac, i, theta0 + away * phi_from, length, s, WITH_TIP)[0]
+        g_from = clearance(FP, SP, C, seg, frac, i, theta0 + away * phi_from, length, s, WITH_TIP)[0]
     outward = g_from < 0
     phi_max = max(1.4, phi_from)  # a shaft turned by up to ~80 deg
     prev, g_prev = phi_from, g_from
@@ -423,7 +445,7 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
     while walking:
         p = phi_from + step if outward else phi_from - step
         p = min(max(p, 0.0), phi_max)
-        g = clearance(FP, SP, seg, frac, i, theta0 + away * p, length, s, WITH_TIP)[0]
+        g = clearance(FP, SP, C, seg, frac, i, theta0 + away * p, length, s, WITH_TIP)[0]
         prev, g_prev = nxt, g_nxt
         nxt, g_nxt = p, g
         crossed = g >= 0 if outward else g <= 0
@@ -438,11 +460,11 @@ def solve_angle(FP, SP, seg, frac, i, theta_from, away, s):
         st = il.start(a, b, fa, fb)
         while not il.done(st, 1e-12, 0.0):
             x = il.trial(st)
-            st = il.update(st, x, clearance(FP, SP, seg, frac, i, theta0 + away * x, length, s, WITH_TIP)[0], 0.0,
+            st = il.update(st, x, clearance(FP, SP, C, seg, frac, i, theta0 + away * x, length, s, WITH_TIP)[0], 0.0,
                            False)  # fmt: skip
         phi = st[1]
     theta = theta0 + away * phi
-    r_c = clearance(FP, SP, seg, frac, i, theta, length, s, WITH_TIP)[1]
+    r_c = clearance(FP, SP, C, seg, frac, i, theta, length, s, WITH_TIP)[1]
     return theta, r_c, False
 
 
@@ -538,16 +560,16 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
         return np.inf
     if surely_clear(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY):
         return np.inf
-    gap_end = clearance(FP, SP, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
+    gap_end = clearance(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
     if not gap_end <= 0:
         return np.inf
-    g0 = clearance(FP, SP, seg, frac, i, theta0, length, t, SHAFT_ONLY)[0]
+    g0 = clearance(FP, SP, C, seg, frac, i, theta0, length, t, SHAFT_ONLY)[0]
     if g0 <= 0:
         return t
     st = il.start(t, sb, max(g0, TINY), gap_end)
     while not il.done(st, C[S_TOL], 0.0):
         s = il.trial(st)
-        st = il.update(st, s, clearance(FP, SP, seg, frac, i, theta0, length, s, SHAFT_ONLY)[0], 0.0, False)
+        st = il.update(st, s, clearance(FP, SP, C, seg, frac, i, theta0, length, s, SHAFT_ONLY)[0], 0.0, False)
     return st[1]
 
 
@@ -856,7 +878,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
         theta = theta_c + (theta0 - theta_c) * fr
         if surely_clear(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY):
             continue
-        if clearance(FP, SP, seg, frac, i, theta, length, s, SHAFT_ONLY)[0] < 0:
+        if clearance(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY)[0] < 0:
             return k
     return m + 1
 
@@ -895,7 +917,7 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x
     contact if, turned clear, it rests on its tip. (x, y, fx, fy) is the state before; x NaN where
     there is none (a free or swinging shaft: then the contact point, with no force). A flag would be
     a literal argument, and numba would compile the rule once for each value."""
-    theta, r_c, is_free = solve_angle(FP, SP, seg, frac, i, theta_from, S[i, AWAY], s)
+    theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
         side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before)
@@ -927,7 +949,7 @@ def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before):
 @_jit
 def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 4: the shaft rests on the surface until it comes free or its tip touches (at step ends)."""
-    theta, r_c, is_free = solve_angle(FP, SP, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
+    theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
     fx0, fy0 = side_force(FP, SP, S, seg, i, t)
     if is_free:
         S[i, THETA] = FP[i, REST_ANGLE]
@@ -954,7 +976,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
         return
     if surely_clear(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY):
         return
-    if not clearance(FP, SP, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
+    if not clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
         return
     enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE], x, y, fx, fy)
 
