@@ -54,3 +54,23 @@ def test_every_figure_is_drawn_with_its_table_and_a_rerun_resumes(tmp_path, monk
 @pytest.mark.slow
 def test_the_quick_grid_runs(tmp_path):
     assert main(["paper", "-o", str(tmp_path / "paper"), "--quick", "-q"]) == 0
+
+
+def test_a_run_that_hit_a_bound_is_counted_once_in_a_figure_title(tmp_path, monkeypatch):
+    from test_claims import make_study
+
+    folder = make_study(tmp_path)
+    path = folder / "sinusoid" / "results.csv"
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    for r in rows[:3]:
+        r["hit_bound"] = "true"
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    counts = []
+    title = paper._title
+    monkeypatch.setattr(paper, "_title", lambda text, grid, bounded: counts.append(bounded) or title(text, grid, bounded))
+    paper.figure9_10(tmp_path, {"count": 250, "seeds": [1, 2, 3]}, folder / "sinusoid", folder / "flat")
+    assert counts == [3, 3]  # figure 9 (JKR: the three are JKR runs) and figure 10

@@ -315,8 +315,8 @@ def _by_angle(ax_max, ax_mean, rows, agg, where: dict, hue: str, hues: list, lab
         )
         _line(ax_mean, *_series(agg, w, "array.angle_deg", "mean_normal_drag"), f"{label(h)}: normal", **style)
         _line(ax_mean, *_series(agg, w, "array.angle_deg", "mean_shear_drag"), f"{label(h)}: shear", ls="--", **style)
-        for ax, metric in ((ax_max, "max_adhesion"), (ax_mean, "mean_normal_drag")):
-            bounded += _crosses(ax, rows, w, "array.angle_deg", metric)
+        bounded += _crosses(ax_max, rows, w, "array.angle_deg", "max_adhesion")  # each run counted once
+        _crosses(ax_mean, rows, w, "array.angle_deg", "mean_normal_drag")
     _finish(ax_max, "theta0 (deg)", "max adhesion, shear there (nN)")
     _finish(ax_mean, "theta0 (deg)", "mean force during drag (nN), compressive > 0")
     return bounded
@@ -402,8 +402,8 @@ def _by_wavelength(ax_mean, ax_max, rows, agg, laws, amplitudes, shear=True):
                 _line(ax_mean, *_series(agg, w, "surface.wavelength", "mean_shear_drag"), f"{name}: shear", MICRO,
                       **{**style, "ls": "--"})  # fmt: skip
             _line(ax_max, *_series(agg, w, "surface.wavelength", "max_adhesion"), name, MICRO, **style)
-            bounded += _crosses(ax_mean, rows, w, "surface.wavelength", "mean_normal_drag", MICRO)
-            bounded += _crosses(ax_max, rows, w, "surface.wavelength", "max_adhesion", MICRO)
+            _crosses(ax_mean, rows, w, "surface.wavelength", "mean_normal_drag", MICRO)
+            bounded += _crosses(ax_max, rows, w, "surface.wavelength", "max_adhesion", MICRO)  # each run once
     _finish(ax_mean, "wavelength lambda (um)", "mean force during drag (nN), compressive > 0")
     _finish(ax_max, "wavelength lambda (um)", "max adhesion (nN)")
     ax_mean.set_title("(a) mean forces during drag")
