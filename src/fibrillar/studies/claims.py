@@ -112,12 +112,14 @@ def _relative_range(values: list[float], scale: float) -> float:
 
 
 def _figure5(directory: Path) -> list[Claim]:
+    """From the two traces figure 5 draws (the step-end forces of each row)."""
     out = []
     stats = {}
     for law in ("kendall", "jkr"):
         path = directory / f"fig5-{law}-trace.csv"
         if not path.exists():
-            return []
+            return [_absent("5.1", "Loading is compressive and the drag tensile."),
+                    _absent("5.2", "Maximum tension: spatulas in the drag, hemispheres in the pull.")]  # fmt: skip
         with path.open(newline="") as f:
             rows = list(csv.DictReader(f))
         normal = {ph: np.array([float(r["normal_force"]) for r in rows if r["phase"] == ph]) for ph in ("load", "drag")}
