@@ -234,3 +234,68 @@ def test_files_a_sweep_writes_follow_the_umask(tmp_path):
     finally:
         os.umask(old)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+class _Engine:
+    """A stand-in for a compiled engine in the gate's tests: built once ``done`` is set."""
+
+    def __init__(self):
+        import threading
+
+        self.done = threading.Event()
+
+
+def test_each_engine_is_compiled_by_one_run_while_other_engines_go_on():
+    """gated: the first run needing an uncompiled engine goes first; the others needing it are held until
+    it is compiled (here: when that run ends), and runs of other engines are not held."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from fibrillar.studies.runner import gated
+
+    a, b = _Engine(), _Engine()
+    needs = {"a1": a, "a2": a, "a3": a, "b1": b, "b2": b, "x": None}
+    log, lock = [], threading.Lock()
+
+    def run(name):
+        with lock:
+            log.append(("start", name))
+        needs[name] and needs[name].done.set()  # the run compiles its engine
+        with lock:
+            log.append(("end", name))
+        return name
+
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        tasks = [(name, (name,)) for name in needs]
+        out = dict(gated(tasks, lambda payload: pool.submit(run, *payload), needs.get, lambda e: False, poll=0.01))
+    assert out == {n: n for n in needs}  # every run once, its outcome with its point
+    starts = [n for what, n in log if what == "start"]
+    ends = [n for what, n in log if what == "end"]
+    for late, first in (("a2", "a1"), ("a3", "a1"), ("b2", "b1")):
+        assert ends.index(first) < starts.index(late), log
+
+
+def test_held_runs_start_as_soon_as_their_engine_is_built():
+    """... and no later: the held runs of an engine start once it is in the cache, while the run that
+    compiled it is still going."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from fibrillar.studies.runner import gated
+
+    engine = _Engine()
+    others_started = threading.Event()
+
+    def run(name):
+        if name == "first":
+            engine.done.set()
+            assert others_started.wait(5), "the held runs waited for the first run to end"
+        else:
+            others_started.set()
+        return name
+
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        tasks = [(n, (n,)) for n in ("first", "second", "third")]
+        out = list(gated(tasks, lambda payload: pool.submit(run, *payload), lambda _: engine,
+                         lambda e: e.done.is_set(), poll=0.01))  # fmt: skip
+    assert sorted(p for p, _ in out) == ["first", "second", "third"]

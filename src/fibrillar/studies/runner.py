@@ -152,17 +152,75 @@ def _serial(tasks, workers, scheduler):
         yield point, run_one(*payload)
 
 
+def engine_to_build(scene_toml: str):
+    """The compiled engine (its module) this scene runs on if it is not compiled yet on this
+    machine's disk cache; None if the scene runs on numpy or its engine is compiled already."""
+    from fibrillar.engine.compiled.build import engine_steps, is_cached
+    from fibrillar.engine.compiled.driver import CompiledEngine, kernels_of
+    from fibrillar.engine.select import engine_for
+    from fibrillar.scene.assembly import assemble
+    from fibrillar.scene.files import parse_scene
+
+    try:
+        parts = assemble(parse_scene(scene_toml))
+        if engine_for(parts) is not CompiledEngine:
+            return None
+        steps = engine_steps(*kernels_of(parts))
+    except Exception:  # the run itself will report it, with the sweep's other failures
+        return None
+    return None if is_cached(steps) else steps
+
+
+def _engine_built(steps) -> bool:
+    from fibrillar.engine.compiled.build import is_cached
+
+    return is_cached(steps)
+
+
+def gated(tasks, submit, to_build=engine_to_build, built=_engine_built, poll: float = 0.5):
+    """Run ``tasks`` through ``submit`` (payload -> future) so that each engine not yet compiled is
+    compiled once, not by every worker at once: the first run needing it goes first, the others
+    needing it wait until it is in the disk cache (``built``, asked every ``poll`` seconds) or that
+    run has finished, and runs of other engines go on meanwhile, so distinct engines compile in
+    parallel. Yields (point, outcome) as runs finish."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    first, held, ready = {}, {}, []
+    for point, payload in tasks:
+        engine = to_build(payload[0])
+        key = None if engine is None else id(engine)
+        if key is None:
+            ready.append((point, payload))
+        elif key not in first:
+            first[key] = (engine, point, payload)
+            held[key] = []
+        else:
+            held[key].append((point, payload))
+    futures = {submit(payload): (point, key) for key, (_, point, payload) in first.items()}
+    futures.update({submit(payload): (point, None) for point, payload in ready})
+
+    def release(key):
+        for p, payload in held.pop(key, []):
+            futures[submit(payload)] = (p, None)
+
+    while futures:
+        done, _ = wait(futures, timeout=poll if held else None, return_when=FIRST_COMPLETED)
+        for key in [k for k in held if built(first[k][0])]:
+            release(key)
+        for future in done:
+            point, key = futures.pop(future)
+            release(key)
+            yield point, future.result()
+
+
 def _local(tasks, workers, scheduler):
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
 
     context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked locks or threads
-    with _environment(ONE_THREAD):
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
-        futures = {pool.submit(run_one, *payload): point for point, payload in tasks}  # starts the workers
-    with pool:
-        for future in as_completed(futures):
-            yield futures[future], future.result()
+    # workers start as runs are submitted, and inherit the environment then
+    with _environment(ONE_THREAD), ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        yield from gated(tasks, lambda payload: pool.submit(run_one, *payload))
 
 
 def _dask(tasks, workers, scheduler):
