@@ -71,6 +71,8 @@ def test_a_run_that_hit_a_bound_is_counted_once_in_a_figure_title(tmp_path, monk
         writer.writerows(rows)
     counts = []
     title = paper._title
-    monkeypatch.setattr(paper, "_title", lambda text, grid, bounded: counts.append(bounded) or title(text, grid, bounded))
+    monkeypatch.setattr(
+        paper, "_title", lambda text, grid, bounded: counts.append(bounded) or title(text, grid, bounded)
+    )
     paper.figure9_10(tmp_path, {"count": 250, "seeds": [1, 2, 3]}, folder / "sinusoid", folder / "flat")
     assert counts == [3, 3]  # figure 9 (JKR: the three are JKR runs) and figure 10
