@@ -14,7 +14,9 @@ differs from the continuous scheme (:class:`~fibrillar.engine.numpy_engine.Conti
   element of eq. 5.1's delta is negative) and is put on the nearest sample;
 * a sliding tip moves one index at a time in the direction of its tangential
   force, ``n -> n + sgn(F_t)`` (section 5; the paper's ``n - sgn(F_x)`` is
-  the same move in its sign convention), until the law says hold or detach.
+  the same move in its sign convention on a flat and on gentle slopes, not on
+  flanks steeper than the force's angle: docs/model.md §9.13), until the law
+  says hold or detach.
   That can oscillate between two indices that are both outside the envelope
   (docs/model.md §9.13): after :data:`MAX_SLIDE_MOVES` moves, or when the tip comes
   back to an index it left in the same step, the slide stops there, and
