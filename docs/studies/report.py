@@ -147,7 +147,26 @@ def scheme(paper_dir: Path, scheme_dir: Path) -> str:
     ]
     head2 = ["", "| scheme | points | median Kendall / JKR max adhesion | range | points above 2.5 |",
              "| --- | ---: | ---: | ---: | ---: |"]  # fmt: skip
-    return "\n".join(head + lines + head2 + k_over_j) + "\n"
+    # point by point: the ratio and the drag means in both schemes
+    index_theirs = {tuple(r[a] for a in axes): r for r in theirs if r["status"] == "ok"}
+    points = list(dict.fromkeys(tuple(r[a] for a in rest) for r in theirs))
+    detail = [
+        "",
+        "| " + " | ".join(rest) + " | K/J continuous | K/J paper's | JKR drag mean, continuous / paper's "
+        "| Kendall drag mean, continuous / paper's |",
+        "| " + " --- |" * len(rest) + " ---: | ---: | ---: | ---: |",
+    ]
+    for pt in points:
+        cells = []
+        for source in (index, index_theirs):
+            k, j = source.get(("kendall", *pt)), source.get(("jkr", *pt))
+            ok = k and j and float(j["max_adhesion"]) > 0
+            cells.append(f"{float(k['max_adhesion']) / float(j['max_adhesion']):.2f}" if ok else "n/a")
+        for law in ("jkr", "kendall"):
+            a, b = index.get((law, *pt)), index_theirs.get((law, *pt))
+            cells.append(" / ".join(f"{float(r['mean_normal_drag']) * NANO:+.0f}" if r else "n/a" for r in (a, b)))
+        detail.append("| " + " | ".join(_point(v) for v in pt) + " | " + " | ".join(cells) + " |")
+    return "\n".join(head + lines + head2 + k_over_j + detail) + "\n"
 
 
 if __name__ == "__main__":
