@@ -11,8 +11,8 @@ with ``F_n`` compressive-positive. F_o is where the tangent of the JKR area at
 zero load meets A = 0: with ``a^3 = (R/K)(P + 3 pi W R + sqrt(6 pi W R P + (3 pi W R)^2))``,
 ``A'(0)/A(0) = 2 / (9 pi W R)``, so ``A ~ F_o + P`` with F_o = 3 F_JKR. The
 ratio F_o / F_JKR is a parameter (``adhesive_offset_ratio``) so that other readings
-can be run: 2 is LAMMPS' granular JKR, 1 closes the friction wedge at pull-off
-(docs/model.md §4, JKR). Only these linearised limits are used, so
+can be run: 2 is LAMMPS' granular JKR, 1 closes the friction wedge at pull-off.
+Only these linearised limits are used, so
 neither the Poisson ratio nor the tip modulus enters (docs/model.md §4, JKR). A tip
 whose force leaves the region slides if ``F_n >= -F_JKR`` and detaches
 otherwise.
