@@ -9,12 +9,12 @@ resumes after a crash like any sweep:
 - the flat surface at theta0 = 60 deg, both laws: the smooth limit figure 10 marks on its right.
 
 The paper gives no Delta for its sinusoid runs; we take 2 um, as ``examples/sinusoid-kendall.toml``
-does (``docs/model.md`` section 6, "Δ on sinusoids"). Figure 5 is two runs at theta0 = 51 deg, Delta = 2 um; figure 4 a
-snapshot of one sinusoid run at mid-drag (a fibre in contact red, the others blue); figure 3 the two
-envelopes. Every figure comes with the CSV of what it draws, and ``claims.md`` checks each of the
-paper's claims against the studies (:mod:`fibrillar.studies.claims`). Each point is the mean over the seeds
-with one standard deviation as its bar; a run that hit a bound of the simulation (``hit_bound``) is
-drawn as a red cross and never averaged in.
+does (``docs/model.md`` section 6, "Δ on sinusoids"). Figure 5 is two runs at theta0 = 51 deg,
+Delta = 2 um; figure 4 a snapshot of one sinusoid run at mid-drag (a fibre in contact red, the others
+blue); figure 3 the two envelopes. Every figure comes with the CSV of what it draws, and
+``claims.md`` checks each of the paper's claims against the studies (:mod:`fibrillar.studies.claims`).
+Each point is the mean over the seeds with one standard deviation as its bar; a run that hit a bound
+of the simulation (``hit_bound``) is drawn as a red cross and never averaged in.
 """
 
 from __future__ import annotations
