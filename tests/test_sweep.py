@@ -299,3 +299,12 @@ def test_held_runs_start_as_soon_as_their_engine_is_built():
         out = list(gated(tasks, lambda payload: pool.submit(run, *payload), lambda _: engine,
                          lambda e: e.done.is_set(), poll=0.01))  # fmt: skip
     assert sorted(p for p, _ in out) == ["first", "second", "third"]
+
+
+@pytest.mark.parametrize(
+    "path", sorted((Path(__file__).parents[1] / "docs" / "studies").glob("*.toml")), ids=lambda p: p.name
+)
+def test_every_committed_study_validates(path):
+    """The studies docs/validation.md cites still load, and every point validates (nothing is run)."""
+    sweep = load_sweep(path)
+    assert len(sweep.points) >= 6
