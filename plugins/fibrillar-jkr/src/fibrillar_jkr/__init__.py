@@ -53,8 +53,8 @@ class JKRParams(KindParams):
         3.0,
         ge=1,
         le=100,
-        description="F_o / F_JKR in the friction limit mu (F_o + F_n): 3 is the tangent of the JKR area at "
-        "zero load (eq. 4.2), 2 LAMMPS' granular JKR, 1 a wedge closing at pull-off",
+        description="F_o / F_JKR in the friction limit mu (F_o + F_n), dimensionless: 3 is the tangent of the "
+        "JKR area at zero load (eq. 4.2), 2 LAMMPS' granular JKR, 1 a wedge closing at pull-off",
     )
 
 
