@@ -1,7 +1,7 @@
 """The total force between samples, from the located events (peaks and means of the trace)."""
 
 import numpy as np
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from fibrillar.engine.profile import step_profile
@@ -42,6 +42,9 @@ forces = st.builds(complex, part, part)
             st.lists(st.tuples(st.integers(0, n - 1), st.floats(0.01, 0.99), forces, forces), max_size=6),
         )
     )
+)
+@example(  # found by hypothesis in CI: a fibre's force changing by 1e-4 N over 2e-18 of the step
+    ([0.0001 + 0j], [0j], [(0, 0.5, 0j, 0j), (0, 0.010000000000000002, 0.0001 + 0j, 0j), (0, 0.01, 0j, 0j)])
 )
 def test_integral_and_peak_match_a_fine_sum(data):
     start, end, events = data
@@ -135,3 +138,22 @@ def test_the_compiled_order_by_fibre_is_numpys_mergesort(found, shuffle):
             fibre.append(found[e][0])
     fibre = np.array(fibre, dtype=np.int64)
     assert np.array_equal(_by_fibre(rank, fibre), np.argsort(fibre, kind="mergesort"))
+
+
+def test_a_near_vertical_segment_leaves_no_rounding_behind():
+    """A fibre whose force changes by 1e-4 N between two events 2e-18 of the step apart (the example
+    hypothesis found): the change joins the later event's jump, so the total after it, and the
+    integral, keep their digits; the compiled engine's profile (engine/compiled/record.py) agrees."""
+    from fibrillar.engine.compiled.record import step_profile as compiled_profile
+
+    start, end = np.array([1e-4 + 0j]), np.array([0j])
+    s = np.array([0.01, 0.010000000000000002, 0.5])
+    fibre = np.array([0, 0, 0])
+    pre = np.array([0j, 1e-4 + 0j, 0j])
+    post = np.array([0j, 0j, 0j])
+    profile = step_profile(0.0, 1.0, start, end, s, fibre, pre, post)
+    # 1e-4 falling to 0 over [0, 0.01], then 0 (the sliver at 1e-4 has no area)
+    assert profile.integral == approx(0.5e-4 * 0.01 + 0j, rel=1e-12, abs=1e-20)
+    assert profile.knots[-1] == 0j and np.abs(profile.knots).max() == approx(1e-4, rel=1e-12)
+    peak, integral, _ = compiled_profile(0.0, 1.0, start, end, s, fibre, pre, post, -1.0, np.array([0, 1, 2]))
+    assert integral == profile.integral and peak == profile.peak

@@ -27,10 +27,17 @@ class StepProfile(NamedTuple):
     knots: NDArray[np.complex128]  #: the total at every knot (step start, each event's two sides, step end)
 
 
-def _slopes(v1: NDArray, v0: NDArray, s1: NDArray, s0: NDArray) -> NDArray:
+#: a fibre's segment between two of its knots shorter than this fraction of the step is taken as part
+#: of the jump at its end, not as a slope: a near-vertical slope (a change of force over a few ulps of
+#: path) would enter the running sum of slopes and, leaving it, leave its rounding behind in every later
+#: interval. Its area, at most its change of force times 1e-9 of the step, is dropped with it.
+TINY_SEGMENT = 1e-9
+
+
+def _slopes(v1: NDArray, v0: NDArray, s1: NDArray, s0: NDArray, tiny: float) -> NDArray:
     width = s1 - s0
-    safe = np.where(width > 0, width, 1.0)
-    return np.where(width > 0, (v1 - v0) / safe, 0.0)
+    sloped = width >= tiny
+    return np.where(sloped, (v1 - v0) / np.where(sloped, width, 1.0), 0.0)
 
 
 def step_profile(
@@ -65,10 +72,14 @@ def step_profile(
     prev_v = np.where(first, start[f_o], np.roll(post_o, 1))
     next_s = np.where(last, sb, np.roll(s_o, -1))
     next_v = np.where(last, end[f_o], np.roll(pre_o, -1))
-    slope_in = _slopes(pre_o, prev_v, s_o, prev_s)  # the fibre's slope just before this event
-    slope_out = _slopes(next_v, post_o, next_s, s_o)  # and just after
+    tiny = TINY_SEGMENT * width
+    slope_in = _slopes(pre_o, prev_v, s_o, prev_s, tiny)  # the fibre's slope just before this event
+    slope_out = _slopes(next_v, post_o, next_s, s_o, tiny)  # and just after
     change = np.empty_like(slope_in)
     change[order] = slope_out - slope_in
+    # a tiny segment into an event: its change of force joins that event's jump
+    into = np.empty_like(slope_in)
+    into[order] = np.where(s_o - prev_s < tiny, pre_o - prev_v, 0.0)
 
     quiet = np.ones(len(start), dtype=bool)
     quiet[f_o] = False
@@ -76,7 +87,7 @@ def step_profile(
 
     gaps = np.diff(np.r_[sa, s, sb])  # E + 1 intervals
     slope = slope0 + np.r_[0.0, np.cumsum(change)]  # slope of the total on each interval
-    jump = post - pre
+    jump = post - pre + into
     rise = slope * gaps
     left = total_a + np.cumsum(rise[:-1]) + np.r_[0.0, np.cumsum(jump[:-1])]  # just before each event
     right = left + jump

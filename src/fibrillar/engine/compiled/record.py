@@ -142,10 +142,15 @@ def by_fibre(rank, fibre):
     return order
 
 
+#: fibrillar.engine.profile.TINY_SEGMENT: a segment shorter than this fraction of the step joins the
+#: jump at its end
+TINY_SEGMENT = 1e-9
+
+
 @_jit
-def _slope(v1, v0, s1, s0):
+def _slope(v1, v0, s1, s0, tiny):
     width = s1 - s0
-    return (v1 - v0) / width if width > 0 else 0.0 * v1
+    return (v1 - v0) / width if width >= tiny else 0.0 * v1
 
 
 @_jit
@@ -168,6 +173,8 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
         shear = max(-drag_sign * total_a.real, -drag_sign * total_b.real)
         return peak, 0.5 * (total_a + total_b) * width, shear
     change = np.empty(n_ev, dtype=np.complex128)
+    into = np.empty(n_ev, dtype=np.complex128)  # a tiny segment's change of force, joining the jump it ends at
+    tiny = TINY_SEGMENT * width
     quiet = np.ones(start.size, dtype=np.bool_)
     slope0 = 0.0 + 0.0j
     for j in range(n_ev):
@@ -180,9 +187,10 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
         prev_v = start[f] if first else post[order[j - 1]]
         next_s = sb if last else s[order[j + 1]]
         next_v = end[f] if last else pre[order[j + 1]]
-        slope_in = _slope(pre[e], prev_v, s[e], prev_s)  # the fibre's slope just before this event
-        slope_out = _slope(next_v, post[e], next_s, s[e])  # and just after
+        slope_in = _slope(pre[e], prev_v, s[e], prev_s, tiny)  # the fibre's slope just before this event
+        slope_out = _slope(next_v, post[e], next_s, s[e], tiny)  # and just after
         change[e] = slope_out - slope_in
+        into[e] = pre[e] - prev_v if s[e] - prev_s < tiny else 0.0 * prev_v
         if first:
             slope0 += slope_in
     quiet_sum = 0.0 + 0.0j
@@ -212,7 +220,7 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
             peak = left
         shear = max(shear, -drag_sign * left.real)
         if j < n_ev:
-            jump = post[j] - pre[j]
+            jump = post[j] - pre[j] + into[j]
             jump_sum += jump
             right = left + jump
             if right.imag > peak.imag:
