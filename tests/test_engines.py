@@ -187,10 +187,10 @@ def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, 
 STEEP_JKR_SINUSOID = {"tip": {"law": "jkr"}, "surface": {"amplitude": 3e-6, "wavelength": 5e-6}}
 
 
-@pytest.mark.parametrize("tables", [{}, STEEP_JKR_SINUSOID], ids=["kendall-sinusoid", "steep-jkr-sinusoid"])
-def test_a_shaft_the_surface_bounds_call_clear_is_clear(tables):
-    """rules.surely_clear, which lets the compiled engine skip sampling a shaft, says so only where the
-    sampled clearance is > 0 (docs/model.md 9.3), for shafts at any angle and length near the surface."""
+def _shafts_near_the_surface(tables, seed, n=4000):
+    """The bound copy of the rules for a 5-fibre sinusoid scene, its parameter arrays, and ``n`` random
+    shafts (fibre, angle, length from 0.7 to 1.3 of its own, the tip within a few microns of the
+    surface's mean line, tip sampled or not) as ``clearance``'s trailing arguments."""
     import sys
 
     from fibrillar.engine.compiled.driver import CompiledEngine
@@ -200,19 +200,29 @@ def test_a_shaft_the_surface_bounds_call_clear_is_clear(tables):
     engine = CompiledEngine(assemble(example("sinusoid-kendall.toml", count=5, **tables)))
     rules = sys.modules[engine.steps.r.__name__]  # the copy bound to the scene's kernels
     FP, SP, C, frac = engine.fibre_kernel.params, engine.surface_kernel.params, engine.constants, engine.frac
-    rng = np.random.default_rng(7)
-    sure = 0
-    for _ in range(4000):
+    rng = np.random.default_rng(seed)
+    shafts = []
+    for _ in range(n):
         i = int(rng.integers(FP.shape[0]))
         theta = rng.uniform(0.05, np.pi - 0.05)
         length = FP[i, REST_LENGTH] * rng.uniform(0.7, 1.3)
-        # the surface's origin placed so that the tip is within a few microns of its mean line
         oy = FP[i, ROOT_Y] - length * np.sin(theta) + rng.uniform(-4e-6, 4e-6)
         seg = (0.0, rng.uniform(-1e-5, 1e-5), oy, 0.0, 0.0)
         tip = rules.WITH_TIP if rng.random() < 0.5 else rules.SHAFT_ONLY
-        if rules.surely_clear(FP, SP, C, seg, frac, i, theta, length, 0.0, tip):
+        shafts.append((seg, frac, i, theta, length, 0.0, tip))
+    return rules, FP, SP, C, shafts
+
+
+@pytest.mark.parametrize("tables", [{}, STEEP_JKR_SINUSOID], ids=["kendall-sinusoid", "steep-jkr-sinusoid"])
+def test_a_shaft_the_surface_bounds_call_clear_is_clear(tables):
+    """rules.surely_clear, which lets the compiled engine skip sampling a shaft, says so only where the
+    sampled clearance is > 0 (docs/model.md 9.3), for shafts at any angle and length near the surface."""
+    rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=7)
+    sure = 0
+    for shaft in shafts:
+        if rules.surely_clear(FP, SP, C, *shaft):
             sure += 1
-            assert rules.clearance(FP, SP, C, seg, frac, i, theta, length, 0.0, tip)[0] > 0
+            assert rules.clearance(FP, SP, C, *shaft)[0] > 0
     assert 200 < sure < 3800  # both answers are tested
 
 
@@ -221,30 +231,16 @@ def test_skipping_the_samples_that_cannot_be_lowest_changes_no_clearance(tables)
     """rules.clearance, which skips the samples the slope bound proves higher than the lowest, returns what
     the full scan (no slope bound) returns, bit for bit (docs/model.md 9.3), for shafts above, touching and
     inside the surface."""
-    import sys
-
     from fibrillar.engine.compiled import rules as template
-    from fibrillar.engine.compiled.driver import CompiledEngine
-    from fibrillar.physics.kernels import REST_LENGTH, ROOT_Y
-    from fibrillar.scene.assembly import assemble
 
-    engine = CompiledEngine(assemble(example("sinusoid-kendall.toml", count=5, **tables)))
-    rules = sys.modules[engine.steps.r.__name__]
-    FP, SP, C, frac = engine.fibre_kernel.params, engine.surface_kernel.params, engine.constants, engine.frac
+    rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=11)
     full = C.copy()
     full[template.SLOPE_MAX] = np.inf
     assert np.isfinite(C[template.SLOPE_MAX])
-    rng = np.random.default_rng(11)
     touching = 0
-    for _ in range(4000):
-        i = int(rng.integers(FP.shape[0]))
-        theta = rng.uniform(0.05, np.pi - 0.05)
-        length = FP[i, REST_LENGTH] * rng.uniform(0.7, 1.3)
-        oy = FP[i, ROOT_Y] - length * np.sin(theta) + rng.uniform(-4e-6, 4e-6)
-        seg = (0.0, rng.uniform(-1e-5, 1e-5), oy, 0.0, 0.0)
-        tip = rules.WITH_TIP if rng.random() < 0.5 else rules.SHAFT_ONLY
-        skipped = rules.clearance(FP, SP, C, seg, frac, i, theta, length, 0.0, tip)
-        scanned = rules.clearance(FP, SP, full, seg, frac, i, theta, length, 0.0, tip)
+    for shaft in shafts:
+        skipped = rules.clearance(FP, SP, C, *shaft)
+        scanned = rules.clearance(FP, SP, full, *shaft)
         assert np.array(skipped).tobytes() == np.array(scanned).tobytes()
         touching += skipped[0] <= 0
     assert 200 < touching < 3800  # shafts in contact and clear both tested
