@@ -1,11 +1,25 @@
-"""The total force between samples, from the located events (peaks and means of the trace)."""
+"""The total force between samples, from the located events (peaks and means of the trace, docs/model.md 9.9)."""
+
+from typing import NamedTuple
 
 import numpy as np
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from fibrillar.engine.profile import step_profile
+from fibrillar.engine.compiled import record
 from strategies.approx import approx
+
+
+class Profile(NamedTuple):
+    peak: complex
+    integral: complex
+    shear: float
+
+
+def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign=-1.0):
+    """The step profile the engine computes (engine/compiled/record.py), transitions given in event order."""
+    order = np.argsort(fibre, kind="mergesort")
+    return Profile(*record.step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order))
 
 
 def _brute(sa, sb, start, end, s, fibre, pre, post, points=20001):
@@ -66,7 +80,6 @@ def test_integral_and_peak_match_a_fine_sum(data):
     assert profile.integral == approx(integral, abs=2 * smear + 1e-12)
     # the peak is at a knot, so it is at least as tensile as anything on the grid
     assert profile.peak.imag >= total.imag.max() - 1e-9
-    assert profile.peak in set(profile.knots.tolist())
 
 
 def test_a_single_pull_off_peak_between_samples_is_kept():
@@ -143,9 +156,7 @@ def test_the_compiled_order_by_fibre_is_numpys_mergesort(found, shuffle):
 def test_a_near_vertical_segment_leaves_no_rounding_behind():
     """A fibre whose force changes by 1e-4 N between two events 2e-18 of the step apart (the example
     hypothesis found): the change joins the later event's jump, so the total after it, and the
-    integral, keep their digits; the compiled engine's profile (engine/compiled/record.py) agrees."""
-    from fibrillar.engine.compiled.record import step_profile as compiled_profile
-
+    integral, keep their digits."""
     start, end = np.array([1e-4 + 0j]), np.array([0j])
     s = np.array([0.01, 0.010000000000000002, 0.5])
     fibre = np.array([0, 0, 0])
@@ -154,6 +165,5 @@ def test_a_near_vertical_segment_leaves_no_rounding_behind():
     profile = step_profile(0.0, 1.0, start, end, s, fibre, pre, post)
     # 1e-4 falling to 0 over [0, 0.01], then 0 (the sliver at 1e-4 has no area)
     assert profile.integral == approx(0.5e-4 * 0.01 + 0j, rel=1e-12, abs=1e-20)
-    assert profile.knots[-1] == 0j and np.abs(profile.knots).max() == approx(1e-4, rel=1e-12)
-    peak, integral, _ = compiled_profile(0.0, 1.0, start, end, s, fibre, pre, post, -1.0, np.array([0, 1, 2]))
-    assert integral == profile.integral and peak == profile.peak
+    assert profile.peak == approx(1e-4 + 0j, rel=1e-12)
+    assert profile.shear == approx(1e-4, rel=1e-12)  # the largest resisting shear, -drag_sign f_x

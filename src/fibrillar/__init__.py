@@ -5,14 +5,13 @@ Built on the model of Gillies & Fearing (2014), J. R. Soc. Interface 11:20140021
 The names below are the public API, the one plugins import from; the subpackages are laid out as
 the architecture is (``README.md``, "Layout"): ``physics`` (fibres, the array, tip
 laws, surfaces, load paths, modes, kernels), ``scene`` (models, files, assembly), ``plugins`` (hooks,
-kinds, registry, built-ins) and ``engine`` (the numpy and compiled engines, the paper's scheme,
-effects, root finding, step profiles, events, observers).
+kinds, registry, built-ins) and ``engine`` (the one set of rules, compiled by numba, both schemes, its
+driver, events, observers).
 """
 
 from fibrillar.engine.events import EventArray
 from fibrillar.engine.numerics import SimulationError
-from fibrillar.engine.numpy_engine import Simulator
-from fibrillar.engine.select import simulate
+from fibrillar.engine.select import Simulator, simulate
 from fibrillar.physics.control import ArrayForce, ControlledPath, Stepper
 from fibrillar.physics.fibre import Fibre, PseudoRigidFibre
 from fibrillar.physics.kernels import FibreKernel, LawKernel, SurfaceKernel, as_params

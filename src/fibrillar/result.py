@@ -32,8 +32,6 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from fibrillar.engine.events import Event
-    from fibrillar.engine.profile import StepProfile
-    from fibrillar.physics.path import LoadPath
     from fibrillar.scene.models import Scene
 
 #: trace.csv's columns, in order
@@ -88,47 +86,6 @@ class Trace:
         if name.startswith("mode") and name[4:].isdigit():
             return self.modes[:, int(name[4:])]
         return getattr(self, name)
-
-
-class TraceBuilder:
-    """Fills a :class:`Trace` row by row (preallocated)."""
-
-    def __init__(self, rows: int) -> None:
-        self.n = 0
-        self.cols = {
-            f.name: np.zeros((rows, 5) if f.name == "modes" else rows, dtype=_dtype(f.name))
-            for f in dataclasses.fields(Trace)
-        }
-
-    def add(self, k: int, s: float, path: LoadPath, forces: NDArray, profile: StepProfile | None, modes, events: int):
-        c, i = self.cols, self.n
-        sign = path.drag_direction
-        total = complex(forces.sum())
-        ox, oy = path.offset(s)
-        c["step"][i], c["phase"][i], c["path_position"][i] = k, int(path.phase(s)), s
-        c["surface_x"][i], c["surface_y"][i] = float(ox), float(oy)
-        c["normal_force"][i] = 0.0 - total.imag  # 0.0 - x: no -0.0 in the files
-        c["shear_force"][i] = 0.0 - sign * total.real
-        if profile is None:
-            c["peak_tension_in_step"][i] = total.imag
-            c["shear_at_peak"][i] = -sign * total.real
-            c["max_shear_in_step"][i] = -sign * total.real
-        else:
-            c["peak_tension_in_step"][i] = profile.peak.imag
-            c["shear_at_peak"][i] = -sign * profile.peak.real
-            c["max_shear_in_step"][i] = float(np.max(-sign * profile.knots.real))
-            c["normal_integral"][i] = -profile.integral.imag
-            c["shear_integral"][i] = -sign * profile.integral.real
-        c["modes"][i] = np.bincount(modes, minlength=5)
-        c["events_in_step"][i] = events
-        self.n += 1
-
-    def finish(self) -> Trace:
-        return Trace(**{k: v[: self.n] for k, v in self.cols.items()})
-
-
-def _dtype(name: str):
-    return {"step": np.int64, "phase": np.int8, "modes": np.int64, "events_in_step": np.int64}.get(name, float)
 
 
 __all__ = ["IncompleteRun", "Result", "SavedRun", "Trace", "read_events", "read_run"]

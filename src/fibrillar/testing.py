@@ -215,7 +215,7 @@ def check_law(
     def contract(law, data):
         note(f"law: {type(law).__name__}({law.params!r}), fibre {law.fibre!r}")
         plain = law
-        # every output the properties below ask for is checked finite, as the numpy engine checks it in a run
+        # every output the properties below ask for is checked finite, as the engine checks a kernel's output in a run
         law = CheckedLaw(law)
         with np.errstate(all="raise"):
             with _property("the boundary has an extent"):

@@ -1,4 +1,4 @@
-"""The numerical constants of the continuous scheme, one source for both engines, and the error a run
+"""The numerical constants of the continuous scheme, one source for the rules and the driver, and the error a run
 stops with. Each tolerance is stated, with its reason, in ``docs/model.md`` section 9."""
 
 from __future__ import annotations

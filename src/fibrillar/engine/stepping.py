@@ -1,4 +1,4 @@
-"""Trial steps: the interface a force-controlled path is built on (both engines provide it; a
+"""Trial steps: the interface a force-controlled path is built on (the Simulator provides it; a
 :class:`fibrillar.physics.control.ControlledPath` drives the compiled one through it).
 
 A displacement-controlled run (:meth:`run`) knows every surface position in advance. A force-controlled

@@ -187,7 +187,7 @@ class Fibre(ABC):
         return np.zeros(np.shape(np.asarray(tip_x)), dtype=bool)
 
     def kernel(self) -> FibreKernel | None:
-        """This model's tip force as a compiled scalar function, or None (the default) for the numpy engine.
+        """This model's tip force as a compiled scalar function, or None (the default: the model cannot run).
 
         The :class:`fibrillar.physics.kernels.FibreKernel`'s ``tip_state`` must compute
         what :meth:`tip_state` and :meth:`length` compute; its params rows
@@ -319,7 +319,7 @@ class PseudoRigidFibre(Fibre):
         """params: one row per fibre, :data:`~fibrillar.physics.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
 
         F_E is inf and the onset -inf when buckling is off; a subclass with
-        another axial spring gets None (the numpy engine).
+        another axial spring gets None (it must provide its own).
         """
         if type(self.axial) is EulerCappedAxial:
             euler_load = self.axial.euler_load

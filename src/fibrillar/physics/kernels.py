@@ -9,10 +9,11 @@ array first. A part provides them from an optional ``kernel()`` method:
 * :meth:`fibrillar.physics.surface.Surface.kernel` returns a :class:`SurfaceKernel`,
 * :meth:`fibrillar.physics.fibre.Fibre.kernel` returns a :class:`FibreKernel`.
 
-A part whose ``kernel()`` returns ``None`` (the default) runs on the numpy
-engine. The kernels compute exactly what the part's numpy methods compute,
-operation for operation where it can be done, so that both engines agree to
-rounding (``tests/test_kernels.py``). Compile them with ``cache=True``: numba
+A part whose ``kernel()`` returns ``None`` (the default) still runs: the engine's
+rules then run as Python and call its numpy methods on scalars (:func:`method_hold_margin`
+and the others below), 100-1000 times slower. The kernels compute what the part's numpy
+methods compute (``tests/test_kernels.py``). A tip law written on scalars
+(:mod:`fibrillar.physics.scalar`) gets its kernel without writing one. Compile them with ``cache=True``: numba
 then keeps the machine code on disk, and a later run starts at once. Compute
 with scalars: the engine's rules run without numba's reference counting, which
 a kernel inherits, and which making an array needs (a kernel that must allocate
@@ -88,3 +89,47 @@ class FibreKernel(NamedTuple):
 def as_params(*values: float) -> NDArray[np.float64]:
     """A kernel's parameter array (contiguous float64, as the compiled engine wants it)."""
     return np.ascontiguousarray(np.array(values, dtype=np.float64))
+
+
+# -- the uncompiled forms: the rules run as Python (``[numerics] engine = "python"``) -----------------
+# A part numba cannot compile, or written with numpy methods only, still runs: the engine's rules run as
+# Python and call these, which call the part's own methods on scalars. ``p`` is then the part itself.
+
+
+def method_hold_margin(law: Any, normal: float, tangential: float, peel_angle: float) -> float:
+    """A numpy-method law's ``hold_margin`` on scalars."""
+    return float(law.hold_margin(normal, tangential, peel_angle))
+
+
+def method_slide_floor(law: Any, peel_angle: float) -> float:
+    """A numpy-method law's ``slide_floor`` on scalars."""
+    return float(law.slide_floor(peel_angle))
+
+
+def method_shear_limits(law: Any, normal: float, peel_angle: float) -> tuple[float, float]:
+    """A numpy-method law's ``shear_limits`` on scalars."""
+    lower, upper = law.shear_limits(normal, peel_angle)
+    return float(lower), float(upper)
+
+
+def method_height(surface: Any, x: float) -> float:
+    """A numpy-method surface's ``height`` on scalars; NaN outside its domain, as a kernel's."""
+    if not bool(surface.contains(x)):
+        return math.nan
+    return float(surface.height(x))
+
+
+def method_slope(surface: Any, x: float) -> float:
+    """A numpy-method surface's ``slope`` on scalars; NaN outside its domain, as a kernel's."""
+    if not bool(surface.contains(x)):
+        return math.nan
+    return float(surface.slope(x))
+
+
+def uncompiled(kernel: Any) -> Any:
+    """A compiled kernel's functions as the Python they were written in (``py_func``), for the rules run as Python."""
+    fields = kernel._asdict()
+    for name, value in fields.items():
+        if callable(value) and hasattr(value, "py_func"):
+            fields[name] = value.py_func
+    return type(kernel)(**fields)

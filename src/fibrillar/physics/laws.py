@@ -211,7 +211,7 @@ class TipContactLaw(ABC):
         return np.where(inside, Contact.HOLD, np.where(detach, Contact.DETACH, Contact.SLIDE)).astype(np.int8)
 
     def kernel(self) -> LawKernel | None:
-        """This envelope as compiled scalar functions, or None to run on the numpy engine.
+        """This envelope as compiled scalar functions, or None: the rules then run as Python (:meth:`python_kernel`).
 
         A law written on scalars gets its kernel from them (compiled by numba; None, with a warning saying
         why, if numba cannot compile them). A law of numpy methods may return a hand-written
@@ -228,6 +228,21 @@ class TipContactLaw(ABC):
         # under NUMBA_DISABLE_JIT the rules run as Python, which reads the constants from the NamedTuple
         params = constants if sc.jit_disabled() else record
         return LawKernel(compiled["hold_margin"], compiled["slide_floor"], compiled["shear_limits"], params)
+
+    def python_kernel(self) -> LawKernel:
+        """This envelope as the engine's rules call it when they run as Python (``[numerics] engine =
+        "python"``, or a law numba cannot compile): the scalar functions as written, with the constants as
+        the NamedTuple; a law of numpy methods through its methods, on scalars."""
+        from fibrillar.physics import kernels as k
+
+        if self.on_scalars:
+            constants = self._scalar_state[0]
+            fn = self.scalar_functions
+            return k.LawKernel(fn["hold_margin"], fn["slide_floor"], fn["shear_limits"], constants)
+        kernel = self.kernel()  # a hand-written kernel: its functions uncompiled
+        if kernel is not None:
+            return k.uncompiled(kernel)
+        return k.LawKernel(k.method_hold_margin, k.method_slide_floor, k.method_shear_limits, self)
 
     def describe(self) -> dict[str, float]:
         """Named characteristic forces (N) for reports."""
@@ -252,7 +267,7 @@ def compile_problem(cls: type, record: np.void) -> str:
 def _compiled(cls: type, record: np.void) -> dict[str, Any] | None:
     """The law's scalar functions compiled by numba (``cache=True``: kept on disk for the next process), each
     for the record of its constants and floats; None, with a one-line warning naming the reason, if numba
-    cannot compile one of them (the law then runs on the numpy engine, its array forms in Python)."""
+    cannot compile one of them (the rules then run as Python with it)."""
     key = (cls, record.dtype)
     if key not in _COMPILED:
         import numba
@@ -273,7 +288,7 @@ def _compiled(cls: type, record: np.void) -> dict[str, Any] | None:
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
                 problem = f"numba cannot compile {name}: {first}"
                 logger.warning(
-                    "tip law %r: %s; it runs in Python on the numpy engine, 10-100 times slower "
+                    "tip law %r: %s; the engine's rules run as Python with it, 100-1000 times slower "
                     "(docs/extending.md, section 2)",
                     getattr(cls, "name", cls.__qualname__),
                     problem,

@@ -5,7 +5,7 @@ floats, with the ``math`` module, taking first a record of the part's named cons
 ``c.mu``), computed once from its parameters. From that one source the framework derives
 
 * the compiled form the engine calls (``numba.njit``, cached on disk), and
-* the array form that plots, ``fibrillar envelope``, the numpy engine and the property tests call,
+* the array form that plots, ``fibrillar envelope`` and the property tests call,
   broadcasting its arguments as numpy does (a compiled loop over the elements, or, for a function
   numba cannot compile, the Python function itself on each element),
 

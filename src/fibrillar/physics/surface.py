@@ -73,13 +73,23 @@ class Surface(ABC):
         return np.zeros(np.shape(x))
 
     def kernel(self) -> SurfaceKernel | None:
-        """This profile as compiled scalar functions, or None (the default) to run on the numpy engine.
+        """This profile as compiled scalar functions, or None (the default): the rules then run as Python with it.
 
         The functions of a :class:`fibrillar.physics.kernels.SurfaceKernel` must compute
         what :meth:`height` and :meth:`slope` compute, and return NaN where
         those raise :class:`SurfaceDomainError`. See :mod:`fibrillar.physics.kernels`.
         """
         return None
+
+    def python_kernel(self) -> SurfaceKernel:
+        """This profile as the engine's rules call it when they run as Python (``[numerics] engine =
+        "python"``): its kernel's functions uncompiled, or, without a kernel, its methods on scalars."""
+        from fibrillar.physics import kernels as k
+
+        kernel = self.kernel()
+        if kernel is not None:
+            return k.uncompiled(kernel)
+        return SurfaceKernel(k.method_height, k.method_slope, self)  # type: ignore[arg-type]
 
     @property
     def concave(self) -> bool:

@@ -3,7 +3,7 @@
 A tip law or a surface is a plugin's code. Every value it hands the engine
 must be finite (``docs/extending.md`` section 1): a NaN margin compares false
 with everything, so a tip whose law returns NaN would hold for ever and the run
-would report adhesion no envelope allows. The numpy engine therefore calls the
+would report adhesion no envelope allows. fibrillar.testing therefore calls the
 scene's law and surface through :class:`CheckedLaw` and :class:`CheckedSurface`,
 which turn an exception or a non-finite output into a :class:`PluginFault`
 (one vectorised ``isfinite`` per call); the compiled engine checks each law
@@ -102,7 +102,7 @@ def _raise(fault: PluginFault | None) -> None:
 
 
 class CheckedLaw:
-    """The scene's tip law as the numpy engine calls it: every margin, floor and limit checked finite.
+    """The scene's tip law as check_law calls it: every margin, floor and limit checked finite.
 
     Everything else (``name``, ``params``, ``kernel()``, ...) is the law's own.
     """
@@ -154,7 +154,7 @@ class CheckedLaw:
 
 
 class CheckedSurface:
-    """The scene's surface as the numpy engine calls it: every height and angle checked finite."""
+    """The scene's surface as check_law calls it: every height and angle checked finite."""
 
     def __init__(self, surface) -> None:
         self.surface = surface

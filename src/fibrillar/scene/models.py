@@ -25,6 +25,7 @@ from pydantic import (
     TypeAdapter,
     ValidationError,
     create_model,
+    field_validator,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -54,11 +55,23 @@ class NumericsConfig(FrozenModel):
     )
     step: float = Field(10e-9, ge=1e-11, le=1e-6, description="path increment i (sampling interval), m")
     surface_spacing: float = Field(5e-9, ge=1e-11, le=1e-6, description="surface sampling spacing e of section 3, m")
-    engine: Literal["auto", "compiled", "numpy"] = Field(
+    engine: Literal["auto", "compiled", "python"] = Field(
         "auto",
-        description="'compiled': the numba engine (every part needs a kernel); 'numpy': the vectorised one; "
-        "'auto': compiled wherever the fibres, tip law and surface have kernels (the paper's scheme runs on numpy)",
+        description="'compiled': the rules compiled by numba (every part must compile); 'python': the same rules "
+        "run as Python, uncompiled (10-100 times slower: to debug or profile a part); 'auto': compiled wherever "
+        "the fibres, tip law and surface compile, else python, with a warning saying why",
     )
+
+    @field_validator("engine", mode="before")
+    @classmethod
+    def _retired_engine(cls, value: object) -> object:
+        if value == "numpy":
+            raise PydanticCustomError(
+                "retired",
+                "the numpy engine was retired (one set of rules, docs/model.md 9.12a): use 'auto', 'compiled' "
+                "or 'python' (the same rules, uncompiled)",
+            )
+        return value
 
 
 class EffectsConfig(FrozenModel):
@@ -203,16 +216,10 @@ class Scene(FrozenModel):
                 if missing:
                     raise PydanticCustomError(
                         "conflict",
-                        f"the {PLUGGABLE[table].what} {owner.name!r} has no compiled kernel; use engine = 'auto' or "
-                        "'numpy'",
+                        f"the {PLUGGABLE[table].what} {owner.name!r} does not compile; use engine = 'auto' or "
+                        "'python' (the same rules, uncompiled)",
                         {"key": "numerics.engine", "value": "compiled"},
                     )
-            if self.numerics.scheme == "paper":
-                raise PydanticCustomError(
-                    "conflict",
-                    "the paper's scheme runs on the numpy engine only; use engine = 'auto' or 'numpy'",
-                    {"key": "numerics.engine", "value": "compiled"},
-                )
         return self
 
 

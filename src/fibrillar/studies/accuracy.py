@@ -1,8 +1,8 @@
 """What accuracy costs in time, for any scene: ``fibrillar accuracy SCENE -o DIR``.
 
 The scene is run on a ladder of steps i (for the paper's scheme, with its surface spacing e = i / 2,
-the paper's own ratio of 10 to 5 nm), by each scheme on each engine that can run it, and every run is
-compared with a reference: the continuous scheme on the compiled engine at a step finer than any
+the paper's own ratio of 10 to 5 nm), by each scheme, and every run is
+compared with a reference: the continuous scheme at a step finer than any
 on the ladder (the scene's step / ``REFINE``). The error of a value v is ``|v - v_ref| / s``,
 relative to the scale ``s = max(|v_ref|, FLOOR * max adhesion_ref)``, so that a drag mean near zero
 is not divided by nothing. Runs are one at a time, in this process, so that their wall times are
@@ -34,8 +34,6 @@ LADDER = (8.0, 4.0, 2.0, 1.0, 0.5, 0.25)
 QUICK_LADDER = (8.0, 4.0, 2.0, 1.0)
 #: the reference's step is the scene's divided by this
 REFINE = 16.0
-#: the numpy engine is run only at steps no finer than this multiple (it costs 5-90x the compiled one)
-NUMPY_FINEST = 1.0
 #: the paper's scheme is run only at steps no finer than this multiple (its grid of e = i/2 grows as 1/i^2)
 PAPER_FINEST = 1.0
 #: error scale floor, as a fraction of the reference's max adhesion
@@ -45,7 +43,7 @@ FLOOR = 1e-3
 @dataclass(frozen=True)
 class Config:
     scheme: str  #: "continuous" or "paper"
-    engine: str  #: "compiled" or "numpy"
+    engine: str  #: "compiled" (or "python": the same rules, uncompiled)
     step: float  #: i, m
     spacing: float | None  #: e, m (the paper's scheme)
 
@@ -59,8 +57,7 @@ def ladder(scene: Scene, quick: bool = False) -> list[Config]:
     base = scene.numerics.step
     steps = [base * f for f in (QUICK_LADDER if quick else LADDER)]
     out = [Config("continuous", "compiled", i, None) for i in steps]
-    out += [Config("continuous", "numpy", i, None) for i in steps if i >= base * NUMPY_FINEST * (1 - 1e-9)]
-    out += [Config("paper", "numpy", i, i / 2) for i in steps if i >= base * PAPER_FINEST * (1 - 1e-9)]
+    out += [Config("paper", "compiled", i, i / 2) for i in steps if i >= base * PAPER_FINEST * (1 - 1e-9)]
     return out
 
 

@@ -28,6 +28,8 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
+import numba
+
 from fibrillar.engine.compiled import bound
 
 _TEMPLATES = Path(__file__).resolve().parent
@@ -168,8 +170,11 @@ def _load(name: str, path: Path) -> ModuleType:
     return module
 
 
-def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
-    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels (built, or found on disk)."""
+def engine_steps(fibre_kernel, law_kernel, surface_kernel, python: bool = False) -> ModuleType:
+    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels (built, or found on disk).
+
+    ``python``: the same copies loaded with numba's JIT off, so that the rules run as Python, calling
+    the kernels as they are (plain functions: a part numba cannot compile, ``[numerics] engine = "python"``)."""
     functions = (
         fibre_kernel.tip_state,
         law_kernel.hold_margin,
@@ -180,7 +185,7 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     )
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
-    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode())
+    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + b"py" * python)
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
     for path in imported_sources(rules_text + steps_text):
@@ -206,8 +211,13 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
     _write(directory / f"{rules_name}.py", rules_copy)
     _write(directory / f"{steps_name}.py", steps_copy)
-    _load(rules_name, directory / f"{rules_name}.py")
-    steps = _load(steps_name, directory / f"{steps_name}.py")
+    jit_was = numba.config.DISABLE_JIT
+    numba.config.DISABLE_JIT = jit_was or python  # read by numba's decorators as the copies are executed
+    try:
+        _load(rules_name, directory / f"{rules_name}.py")
+        steps = _load(steps_name, directory / f"{steps_name}.py")
+    finally:
+        numba.config.DISABLE_JIT = jit_was
     _BOUND[key] = steps
     return steps
 

@@ -1,11 +1,11 @@
-"""The compiled engine: the continuous scheme with every fibre advanced in numba-compiled code.
+"""The driver: the :class:`Simulator` that runs the rules over a scene, and the one place they are run from.
 
-It runs the rules of :mod:`fibrillar.engine.compiled.rules` (the numpy engine's,
-:class:`fibrillar.engine.numpy_engine.Simulator`, one fibre at a time) through the
-scalar kernels of the scene's tip law, surface and fibres
-(:mod:`fibrillar.physics.kernels`). Python runs once per chunk of steps, to hand each
-step's events to the observers and to report progress; nothing runs in Python
-per event or per fibre.
+It runs the rules of :mod:`fibrillar.engine.compiled.rules` (one fibre at a time, either scheme) through
+the scalar kernels of the scene's tip law, surface and fibres (:mod:`fibrillar.physics.kernels`), for a
+whole path (:meth:`Simulator.run`) or a trial step at a time (:meth:`Simulator.trial`, for a controlled
+path), and locates a kernel's fault to a step and a fibre. Python runs once per chunk of steps, to hand
+each step's events to the observers and to report progress; nothing runs in Python per event or per
+fibre, unless a part does not compile and the rules run as Python (``[numerics] engine = "python"``).
 
 The first run of a fibre/law/surface combination compiles the engine for it
 (15-20 s, said on stderr); numba keeps the machine code on disk
@@ -14,6 +14,7 @@ The first run of a fibre/law/surface combination compiles the engine for it
 
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import time
@@ -34,6 +35,7 @@ from fibrillar.engine.observers import EventLog
 from fibrillar.engine.stepping import ArrayForce, array_force
 from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.control import ControlError
+from fibrillar.physics.kernels import uncompiled
 from fibrillar.physics.modes import Mode
 from fibrillar.plugins.faults import KernelFault, describe_part
 from fibrillar.result import Result, Trace
@@ -42,8 +44,10 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
 
-#: the engine's name in summary.json
+#: the engine's name in summary.json ("python" where the rules ran uncompiled)
 NAME = "compiled"
+
+logger = logging.getLogger("fibrillar")
 
 
 #: the event rows' leading columns are EVENT_DTYPE's fields, in order (as_events)
@@ -93,6 +97,53 @@ def kernels_of(parts):
     return tuple(found)
 
 
+def python_kernels_of(parts):
+    """(fibre, law, surface) kernels for the rules run as Python: each part's uncompiled form (a law's
+    ``python_kernel()``, a surface's); the fibre model must provide a kernel."""
+    fibre = parts.fibres.kernel() if hasattr(parts.fibres, "kernel") else None
+    if fibre is None:
+        raise MissingKernel(f"the fibre model {type(parts.fibres).__name__} has no kernel (docs/extending.md)")
+    return uncompiled(fibre), parts.law.python_kernel(), parts.surface.python_kernel()
+
+
+def choose_kernels(parts) -> tuple[tuple, bool]:
+    """(the kernels, True if the rules run as Python) for a scene's parts and its ``[numerics] engine``:
+    'compiled' needs every part compiled (MissingKernel otherwise), 'python' runs every part uncompiled,
+    'auto' compiles wherever it can, and says on the log why it cannot."""
+    engine = parts.scene.numerics.engine
+    if engine == "python":
+        return python_kernels_of(parts), True
+    try:
+        return kernels_of(parts), False
+    except MissingKernel as exc:
+        if engine == "compiled":
+            raise
+        law = parts.law
+        if not getattr(law, "on_scalars", False) and law.kernel() is None:  # a law of numpy methods
+            logger.warning(
+                "%s: the engine's rules run as Python with it, 100-1000 times slower; write its envelope on "
+                "scalars (@fibrillar.scalar functions, docs/extending.md section 2) for compiled speed",
+                exc,
+            )
+        elif parts.surface.kernel() is None:
+            logger.warning("%s: the engine's rules run as Python with it, 100-1000 times slower", exc)
+        return python_kernels_of(parts), True
+
+
+def paper_grid(parts, step: float):
+    """The surface sampled every ``surface_spacing`` (e, section 3) over every surface-frame x a fibre can reach
+    along the path: what the paper's scheme sees (docs/model.md 9.13)."""
+    fibres, path = parts.fibres, parts.path
+    reach = float(np.max(fibres.rest_length)) * 1.5
+    ox, _ = path.offset(path.positions(step))
+    lo = float(np.min(fibres.root_x)) - reach - float(np.max(ox))
+    hi = float(np.max(fibres.root_x)) + reach - float(np.min(ox))
+    d_lo, d_hi = parts.surface.domain
+    spacing = parts.scene.numerics.surface_spacing
+    lo, hi = max(lo, d_lo + spacing), min(hi, d_hi - spacing)
+    return parts.surface.sampled(lo, hi, spacing)
+
+
 def _kernel_fault(exc: Exception, parts) -> str:
     """What went wrong in a kernel, naming the plugin: a law kernel's non-finite output, or what a kernel raised."""
     if isinstance(exc, KernelFault):
@@ -105,28 +156,40 @@ def _kernel_fault(exc: Exception, parts) -> str:
     return f"a compiled kernel ({kernels}) raised {type(exc).__name__}: {exc}"
 
 
-class CompiledEngine:
-    """Runs one scene along its load path in compiled code; the same interface as :class:`Simulator`."""
-
-    located = True
-    name = NAME
+class Simulator:
+    """Runs one scene along its load path: every fibre advanced by the rules of
+    :mod:`fibrillar.engine.compiled.rules` (compiled, or run as Python), the events handed to the observers."""
 
     def __init__(self, parts, observers: Iterable[object] = ()) -> None:
         self.parts = parts
         self.scene = scene = parts.scene
         self.fibres = parts.fibres
         self.path = parts.path
-        self.fibre_kernel, self.law_kernel, self.surface_kernel = kernels_of(parts)
-        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel)
+        self.paper = scene.numerics.scheme == "paper"
+        #: events are located inside their step (the continuous scheme), or carry the step's end (the paper's)
+        self.located = not self.paper
+        if self.paper and getattr(self.path, "controlled", False):
+            raise MissingKernel(
+                f"the load path {self.path.name!r} is a controlled path: it runs with the continuous scheme only"
+            )
+        (self.fibre_kernel, self.law_kernel, self.surface_kernel), self.python = choose_kernels(parts)
+        self.name = "python" if self.python else NAME
+        surface = parts.surface
+        feature = surface.feature_length
+        self.grid = np.zeros(2)  # the paper's scheme's sample positions (a dummy for the continuous scheme)
+        if self.paper:  # the rules see the surface sampled every e (docs/model.md 9.13)
+            sampled = paper_grid(parts, scene.numerics.step)
+            self.grid = np.ascontiguousarray(sampled.x, dtype=float)
+            kernel = sampled.kernel()
+            self.surface_kernel = uncompiled(kernel) if self.python else kernel
+        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.python)
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count
         self.step = scene.numerics.step
         effects = scene.effects
-        surface = parts.surface
-        feature = surface.feature_length
         rest_length = np.asarray(self.fibres.rest_length, dtype=float)
-        # side contact samples the shaft at these fractions of its length (effects.SideContact)
+        # side contact samples the shaft at these fractions of its length (docs/model.md 9.7)
         longest = float(rest_length.max())
         samples = 16 if feature is None else int(np.clip(math.ceil(16 * longest / feature), 16, 2048))
         self.frac = np.linspace(0.02, 1.0, samples + 1)
@@ -136,14 +199,16 @@ class CompiledEngine:
             "s_tol": self.step * numerics.S_TOL_STEPS,
             "u_tol": numerics.U_TOL,
             "sweep_spacing": spacing if feature is None else min(spacing, feature / 64),
-            "feature_length": 0.0 if feature is None else float(feature),
+            # the paper's scheme checks a swing-back's shaft against the sampled profile's feature, e
+            "feature_length": float(self.grid[1] - self.grid[0])
+            if self.paper
+            else (0.0 if feature is None else float(feature)),
             "max_rest_length": float(rest_length.max()),
             "sliding": float(effects.sliding),
             "buckling": float(effects.buckling),
             "side_contact": float(effects.side_contact),
             "reattachment": float(effects.reattachment),
             "concave": float(surface.concave),
-            # the tolerances and bounds are the numpy engine's, so that both locate the same events
             "event_budget": float(numerics.EVENT_BUDGET),
             "force_tol": numerics.FORCE_TOL,
             "gap_tol": numerics.GAP_TOL,
@@ -152,6 +217,7 @@ class CompiledEngine:
             "height_max": float(self.surface_kernel.height_max),
             "slope_max": float(self.surface_kernel.slope_max),
             "slide_scan": float(numerics.SLIDE_SCAN),
+            "paper": float(self.paper),
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
 
@@ -206,7 +272,7 @@ class CompiledEngine:
             start = (S.copy(), f_prev.copy())
             try:
                 status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
-                    FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k1, f_prev,
+                    FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k1, f_prev,
                     ev, cnt, counts, keep, kept, out, modes, sign,
                 )  # fmt: skip
             except (KernelFault, ArithmeticError) as exc:  # a plugin's kernel: NaN or inf, or an error it raised
@@ -245,9 +311,10 @@ class CompiledEngine:
             diagnostics={
                 "event_budget_hits": int(cnt[r.BUDGET_HITS]),
                 "slid_off": int(cnt[r.SLID_OFF]),
+                **({"paper_oscillations": int(cnt[r.PAPER_OSCILLATIONS])} if self.paper else {}),
                 "pressed_at_start": pressed,
             },
-            engine=NAME,
+            engine=self.name,
             law=self.parts.law,
         )
         result.summary.update(extra or {})
@@ -313,7 +380,7 @@ class CompiledEngine:
         start = (self._state[0], self._state[2])  # the committed state and forces: the step's start, untouched
         try:
             status, _, fibre, self._ev, self._kept, n_kept = self.steps.run_steps(
-                FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
+                FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k + 1, f_prev,
                 self._ev, cnt, self._trial_counts, True, self._kept, self._out, self._modes, sign,
             )  # fmt: skip
         except (KernelFault, ArithmeticError) as exc:
@@ -403,7 +470,7 @@ class CompiledEngine:
         def faults(S, f_prev, k):  # the error of step k from state S, or None (S is advanced)
             try:
                 self.steps.run_steps(
-                    FP, LP, SP, S, self.constants, self.frac, positions, ox, oy, k, k + 1, f_prev,
+                    FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k + 1, f_prev,
                     np.zeros((1024, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, dtype=np.int64),
                     np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
                     np.zeros((positions.size, rec.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
@@ -495,3 +562,7 @@ def trace_from_arrays(
         modes=np.asarray(modes, dtype=np.int64),
         events_in_step=out[:, rec.O_EVENTS].astype(np.int64),
     )
+
+
+#: the name this class had while a second, vectorised engine existed
+CompiledEngine = Simulator

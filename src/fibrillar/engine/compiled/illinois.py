@@ -1,5 +1,4 @@
-"""Scalar Illinois root finding for the compiled engine: :func:`fibrillar.engine.solve.bracketed_root`,
-one problem at a time.
+"""Scalar Illinois root finding for the compiled engine: one problem at a time.
 
 numba cannot pass closures, so a search is written at its call site as a loop
 over three small functions that carry the bracket in a tuple::
@@ -10,10 +9,8 @@ over three small functions that carry the bracket in a tuple::
         st = update(st, x, f(x), ftol, either_side)
     lo, hi, f_lo, f_hi = st[0], st[1], st[2], st[3]
 
-Every arithmetic step is the vectorised version's (the Illinois variant of
-regula falsi, Dowell & Jarratt 1971; a trial point not strictly inside the
-bracket is replaced by the midpoint), so both engines place an event at the
-same position to rounding. ``MAXITER`` bounds the loop as there.
+The Illinois variant of regula falsi (Dowell & Jarratt 1971): a trial point not strictly inside
+the bracket is replaced by the midpoint. ``MAXITER`` bounds the loop.
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 
 :func:`finish_step` is what :func:`fibrillar.engine.compiled.steps.run_steps` does at each step's end: it
 orders the step's events by path position (then by the order they were found in), computes the
-total force's peak and integral over the step from them (:func:`step_profile`, the same algebra
-as :func:`fibrillar.engine.profile.step_profile`), counts the events by kind and keeps them. None of it
+total force's peak and integral over the step from them (:func:`step_profile`, ``docs/model.md`` 9.9),
+counts the events by kind and keeps them. None of it
 calls a scene's kernels, so this module is compiled once (and cached beside it) for every bound
 engine, not once per combination of kernels (:mod:`fibrillar.engine.compiled.build`).
 """
@@ -142,7 +142,7 @@ def by_fibre(rank, fibre):
     return order
 
 
-#: fibrillar.engine.profile.TINY_SEGMENT: a segment shorter than this fraction of the step joins the
+#: a segment shorter than this fraction of the step joins the
 #: jump at its end
 TINY_SEGMENT = 1e-9
 
@@ -232,8 +232,10 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
 
 
 @_jit
-def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kept, n_kept, out, modes, S):
-    """Order the step's events, profile the step, count and keep them; returns (kept, n_kept)."""
+def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kept, n_kept, out, modes, S, located):
+    """Order the step's events, profile the step, count and keep them; returns (kept, n_kept). ``located``:
+    the events were located inside the step and enter its profile (the paper's scheme: they do not, its
+    forces are summed at the step's end only, docs/model.md 9.13)."""
     n = cnt[r.N_EV]
     where = np.empty(n)
     for j in range(n):
@@ -241,7 +243,7 @@ def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kep
     ids = order_by_position(where, sa, sb)  # by position, then the order they were found in
     moves = 0
     for j in range(n):
-        if ev[ids[j], r.E_CAUSE] < r.BUCKLING_ONSET:
+        if located and ev[ids[j], r.E_CAUSE] < r.BUCKLING_ONSET:
             moves += 1
     s = np.empty(moves)
     fib = np.empty(moves, dtype=np.int64)
@@ -255,7 +257,7 @@ def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kep
         e = ids[j]  # rows indexed in place: a row view would be reference counted per event
         ev[e, r.E_STEP] = k
         counts[int(ev[e, r.E_BEFORE]), int(ev[e, r.E_AFTER]), int(ev[e, r.E_CAUSE])] += 1
-        if ev[e, r.E_CAUSE] < r.BUCKLING_ONSET:
+        if located and ev[e, r.E_CAUSE] < r.BUCKLING_ONSET:
             s[m] = ev[e, r.E_S]
             fib[m] = int(ev[e, r.E_FIBRE])
             pre[m] = ev[e, r.E_FX] + 1j * ev[e, r.E_FY]

@@ -1,12 +1,12 @@
 """The simulator's rules for one fibre, compiled with numba: the compiled engine's core.
 
-This is :class:`fibrillar.engine.numpy_engine.Simulator`'s continuous scheme written
-for one fibre at a time (``docs/model.md`` section 9 states every rule and
-why). A fibre is advanced through a step from event to event (:func:`advance`),
-each round handled by its mode's rule, exactly as the numpy engine's rounds
-handle it: the fibres of an array do not interact, so the numpy engine's
-vectorised rounds and this per-fibre loop take the same decisions, with the
-same root finding (:mod:`fibrillar.engine.compiled.illinois`) and the same tolerances.
+These are the model's rules, written once, for one fibre at a time (``docs/model.md``
+section 9 states every rule and why): the fibres of an array do not interact, so each is
+advanced on its own. In the continuous scheme a fibre goes through a step from event to
+event (:func:`advance`), each round handled by its mode's rule, every event located by
+root finding (:mod:`fibrillar.engine.compiled.illinois`); in the paper's discrete scheme
+(:func:`paper_advance`, 9.13) each mode's rule is applied once, at the step's end, on the
+sampled surface.
 
 Every function takes the same leading arguments, the *environment*::
 
@@ -20,7 +20,7 @@ Every function takes the same leading arguments, the *environment*::
     ev, cnt           the step's event rows and counters (see :func:`emit`)
 
 Forces are ``-grad U`` of the fibre (eq. 2.3 corrected, in the fibre kernel);
-the law frame, hysteresis and bounds are those of the numpy engine.
+the law frame, hysteresis and bounds are those of docs/model.md 9.2-9.12.
 """
 
 from __future__ import annotations
@@ -132,6 +132,7 @@ CONSTANTS = (
     "height_max",
     "slope_max",
     "slide_scan",
+    "paper",  # 1: the paper's discrete scheme (paper_advance), 0: the continuous one (advance)
 )
 (
     LEAN,
@@ -153,13 +154,15 @@ CONSTANTS = (
     HEIGHT_MAX,
     SLOPE_MAX,
     SLIDE_SCAN,
+    PAPER,
 ) = range(len(CONSTANTS))
 
 # -- the counters cnt -------------------------------------------------------------
-#: events in ev, the run's event counter (the ``order`` column), budget hits, slides off, and the fibre
-#: (plus one) whose event found the buffer full (0: none; emit)
-N_EV, ORDER, BUDGET_HITS, SLID_OFF, OVERFLOW = range(5)
-N_COUNTERS = 5
+#: events in ev, the run's event counter (the ``order`` column), budget hits, slides off, the fibre
+#: (plus one) whose event found the buffer full (0: none; emit), and the paper's scheme's stopped slides
+#: (paper_slide)
+N_EV, ORDER, BUDGET_HITS, SLID_OFF, OVERFLOW, PAPER_OSCILLATIONS = range(6)
+N_COUNTERS = 6
 
 #: the most events one round of a rule (free, hold, slide or side, and what it calls: a detachment,
 #: its swing-back, a re-engagement, buckling onset and release) can emit, and the most the end of a
@@ -190,7 +193,7 @@ E_STEP, E_ORDER, E_FIBRE, E_S, E_BEFORE, E_AFTER, E_CAUSE, E_TX, E_TY, E_FX, E_F
     len(EVENT_COLUMNS)
 )
 
-#: a positive stand-in for a margin of exactly zero at a bracket's start (fibrillar.engine.numpy_engine.TINY)
+#: a positive stand-in for a margin of exactly zero at a bracket's start
 TINY = 1e-300
 
 
@@ -298,7 +301,7 @@ NO_TIP = (np.nan,) * 9
 
 @_inline
 def held(FP, SP, S, C, seg, i, u, s):
-    """(x, y, f_x, f_y, normal, tangential, peel angle) of a tip held at u at s (the numpy engine's Held)."""
+    """(x, y, f_x, f_y, normal, tangential, peel angle) of a tip held at u at s."""
     x, y, fx, fy, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     return x, y, fx, fy, n, t, peel
 
@@ -546,7 +549,7 @@ def banded_margin(LP, C, n, t, peel, banded):
 @_jit
 def buckling(FP, SP, S, C, seg, ev, cnt, i, s0, s1, u0, u1):
     """A buckling onset or release event if the tip crossed the Euler load on [s0, s1] (placed by
-    linear interpolation of the axial excess, as Simulator._buckling)."""
+    linear interpolation of the axial excess, docs/model.md 9.8)."""
     if C[BUCKLING_ON] == 0.0:
         return
     onset = FP[i, 6]
@@ -765,7 +768,7 @@ def slide_end(FP, LP, SP, S, C, seg, i, u0, s):
 @_jit
 def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 2: the tip is kept on the envelope boundary until it detaches or its force is back inside
-    (Simulator._slide: to the step's end if the held tip would pass its limit at the middle and at
+    (to the step's end if the held tip would pass its limit at the middle and at
     the end of the rest of the step, else to the middle; hysteresis of the stick tolerance)."""
     t0, u0 = t, S[i, U]
     mid = 0.5 * (t0 + sb)
@@ -812,7 +815,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     hi = st[1]
     if st[3] < -C[FORCE_TOL]:
         # the floor was found off the limit, on states the tip passes only in a snap: slid again from
-        # where the tip is at lo, on its limit, over the bracket's width (Simulator._slide)
+        # where the tip is at lo, on its limit, over the bracket's width
         u_lo = slide_end(FP, LP, SP, S, C, seg, i, u0, st[0])[0]
         u_hi, v_hi, _ = slide_end(FP, LP, SP, S, C, seg, i, u_lo, hi)
         if v_hi >= C[FORCE_TOL]:  # the floor lay on states the tip never passes: it slides on from hi
@@ -911,7 +914,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
 
     On a concave surface a shaft swinging down meets it with its tip first. Otherwise the
     sweep is checked at angles a sixteenth of the surface's feature length of tip travel
-    apart, at most 32 (Simulator._sweep_side, which checks them all; only a touch before the
+    apart, at most 32 (only a touch before the
     tip's decides, so those from k_tip on are not checked)."""
     if C[SIDE_ON] == 0.0 or C[CONCAVE] != 0.0:
         return m + 1
@@ -1039,6 +1042,161 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     if not clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
         return
     enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE], x, y, fx, fy)
+
+
+# -- the paper's discrete scheme (docs/model.md 9.13) ----------------------------------------------
+# The same modes and rules, applied once per step at the step's end (no event is located inside a step),
+# to a surface sampled every e (the surface kernel is then that of the sampled profile) with every held tip
+# on a sample point: G holds the sample positions (the surface frame's x), evenly spaced.
+
+#: sliding moves one tip may make in one step before the paper's scheme stops it (counted, reported)
+MAX_SLIDE_MOVES = 20_000
+
+
+@_inline
+def grid_index(G, u):
+    """The index of the sample nearest u (SampledSurface.index_of)."""
+    n = G.shape[0]
+    return min(max(int(np.rint((u - G[0]) / (G[1] - G[0]))), 0), n - 1)
+
+
+@_inline
+def paper_verdict(LP, C, n, t, peel):
+    """0 hold, 1 slide, 2 detach: the law's classification, or with sliding off hold or detach only."""
+    if C[SLIDING_ON] == 0.0:
+        return 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
+    return classify(LP, n, t, peel)
+
+
+@_jit
+def paper_touch(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
+    """Mode 0 at the step's end: a rest tip below the sampled surface is put on the nearest sample and held;
+    else a rest shaft that crosses the surface enters side contact."""
+    x0, y0 = S[i, REST_X], S[i, REST_Y]
+    gap = y0 - height(SP, seg, x0, sb)
+    embedded = S[i, EMBED] != 0.0
+    if embedded and gap > 0:
+        S[i, EMBED] = 0.0  # the rest tip has come out of the surface
+    if not embedded and gap < 0:
+        ox, _ = offset(seg, sb)
+        S[i, U] = G[grid_index(G, x0 - ox)]
+        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], sb)
+        set_mode(S, i, STABLE)
+        emit(ev, cnt, i, sb, NONE, STABLE, TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
+        return
+    if np.isfinite(free_side(FP, SP, S, C, seg, frac, i, sb, sb)):
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, FP[i, REST_ANGLE], NONE,
+                   np.nan, 0.0, 0.0, 0.0)  # fmt: skip
+
+
+@_jit
+def paper_judge(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
+    """Mode 1 at the step's end: the held tip's force against the envelope; it holds, slides (one index at a
+    time, paper_slide) or detaches."""
+    x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, S[i, U], sb)
+    verdict = paper_verdict(LP, C, n, t, peel)
+    if verdict == 1:
+        set_mode(S, i, SLIDING)
+        emit(ev, cnt, i, sb, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+        paper_slide(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb)
+    elif verdict == 2:
+        paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, STABLE, x, y, fx, fy)
+
+
+@_jit
+def paper_slide(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
+    """Mode 2 at the step's end: the tip moves one sample at a time the way its tangential force pulls it
+    (n -> n + sgn F_t, docs/model.md 9.13) until the law says hold or detach. A tip that would move straight
+    back to the sample it just left is between two samples both outside the envelope: it stops (still
+    sliding), and so does one past MAX_SLIDE_MOVES moves; both are counted (cnt[PAPER_OSCILLATIONS])."""
+    visited_from = -1  # the index the tip last left
+    last_move = 0
+    last = G.shape[0] - 1
+    for _ in range(MAX_SLIDE_MOVES):
+        x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, S[i, U], sb)
+        verdict = paper_verdict(LP, C, n, t, peel)
+        if verdict == 0:
+            set_mode(S, i, STABLE)
+            emit(ev, cnt, i, sb, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
+            return
+        if verdict == 2:
+            paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, SLIDING, x, y, fx, fy)
+            return
+        # the tangential force in world terms points the way the tip is pulled
+        move = 1 if t * C[LEAN] > 0 else -1
+        k = grid_index(G, S[i, U])
+        if last_move == -move and visited_from == k + move:
+            cnt[PAPER_OSCILLATIONS] += 1
+            return
+        visited_from, last_move = k, move
+        S[i, U] = G[min(max(k + move, 0), last)]
+    cnt[PAPER_OSCILLATIONS] += 1
+
+
+@_jit
+def paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, before, x, y, fx, fy):
+    """The tip pulls off or peels at the step's end and swings back (paper_swing)."""
+    emit(ev, cnt, i, sb, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
+    set_mode(S, i, DETACHING)
+    theta_c = k_tip_state(FP, i, x, y)[2]
+    paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, theta_c)
+
+
+@_jit
+def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
+    """Swing-back from theta_c towards theta0 at L0 (eq. 5.2) sampled so that the tip moves about e between
+    samples; the tip re-engages at the first sample inside the surface, put on the nearest grid point,
+    unless the shaft touches first. Each fibre's sweep is sampled at its own count."""
+    if C[REATTACH_ON] == 0.0:
+        S[i, PASSIVE] = 1.0
+        swung_back(S, ev, cnt, i, s)
+        return
+    theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
+    travel = abs(theta0 - theta_c) * length
+    m = int(min(max(math.ceil(travel / (G[1] - G[0])), 1), 20_000))
+    step = 1.0 / m  # the sweep's fractions as numpy's linspace(0, 1, m + 1) computes them
+    k_tip = m + 1  # the first sample inside the surface (m + 1: none)
+    g_prev = _swing_tip_gap(FP, SP, seg, i, theta_c, s)
+    g_last = g_prev
+    for j in range(1, m + 1):
+        g = _swing_tip_gap(FP, SP, seg, i, theta_c + (theta0 - theta_c) * (1.0 if j == m else j * step), s)
+        g_last = g
+        if g < 0 and g_prev >= 0:
+            k_tip = j
+            break
+        g_prev = g
+    k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip)
+    if k_side < k_tip:
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
+                   theta_c + (theta0 - theta_c) * (1.0 if k_side >= m else k_side * step), DETACHING,
+                   np.nan, 0.0, 0.0, 0.0)  # fmt: skip
+        return
+    if k_tip <= m:
+        th = theta_c + (theta0 - theta_c) * (1.0 if k_tip == m else k_tip * step)
+        ox, _ = offset(seg, s)
+        u = G[grid_index(G, FP[i, ROOT_X] - length * math.cos(th) - ox)]
+        reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, u + ox)
+        return
+    S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
+    swung_back(S, ev, cnt, i, s)
+
+
+@_jit
+def paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
+    """Fibre i through the step [sa, sb] by the paper's scheme: each mode's rule once, at sb, in the order
+    touch, hold, slide, side contact; then the shaft of a tip in contact, and buckling over the step."""
+    if S[i, MODE] == NONE and S[i, PASSIVE] == 0.0:
+        paper_touch(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb)
+    if S[i, MODE] == STABLE:
+        paper_judge(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb)
+    if S[i, MODE] == SLIDING:
+        paper_slide(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb)
+    if S[i, MODE] == SIDE:
+        side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, sb)
+    if S[i, MODE] == STABLE or S[i, MODE] == SLIDING:
+        shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb)
+    if S[i, MODE] == STABLE or S[i, MODE] == SLIDING:  # a tip still held: buckling over the step
+        buckling(FP, SP, S, C, seg, ev, cnt, i, sa, sb, S[i, U], S[i, U])
 
 
 # -- one fibre through one step -------------------------------------------------------------------

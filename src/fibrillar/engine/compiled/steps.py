@@ -55,15 +55,19 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
 
 
 @_plain
-def advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i0):
+def advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i0):
     """Fibres i0, i0 + 1, ... through the step [sa, sb] while the event buffer has room for one more
-    fibre's events; returns the first fibre not advanced (all: S.shape[0])."""
+    fibre's events, by the continuous scheme or (C[PAPER]; G: the grid) the paper's; returns the first
+    fibre not advanced (all: S.shape[0])."""
     for i in range(i0, S.shape[0]):
         if _quiet(FP, SP, S, C, seg, frac, i, sb):
             continue
         if ev.shape[0] - cnt[r.N_EV] < room(C):
             return i
-        r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+        if C[r.PAPER] != 0.0:
+            r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
+        else:
+            r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
         if cnt[r.OVERFLOW]:
             return S.shape[0]
     return S.shape[0]
@@ -104,18 +108,19 @@ def step_segment(positions, ox, oy, k):
 
 @_jit
 def segment(positions, ox, oy, ka, kb):
-    """The path between samples ka and kb as its chord (the numpy engine's StepFrame.chord)."""
+    """The path between samples ka and kb as its chord (docs/model.md 9.2)."""
     sa, sb = positions[ka], positions[kb]
     width = sb - sa if sb > sa else 1.0
     return (sa, ox[ka], oy[ka], (ox[kb] - ox[ka]) / width, (oy[kb] - oy[ka]) / width)
 
 
 @_jit
-def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
+def run_steps(FP, LP, SP, S, C, frac, G, positions, ox, oy, k0, k1, f_prev,
               ev, cnt, counts, keep, kept, out, modes, drag_sign):  # fmt: skip
     """Steps k0 .. k1 - 1 (step 0 is the start: initial contact). Returns (status, k, fibre, ev, kept, n_kept):
     status 0 done, 1 a non-finite force of ``fibre`` at step k (nothing of step k is kept), 2 ``fibre``'s
-    events overflowed the event buffer at step k (rules.EVENTS_PER_ROUND is wrong: a bug)."""
+    events overflowed the event buffer at step k (rules.EVENTS_PER_ROUND is wrong: a bug). G: the paper's
+    scheme's grid (any array of two or more floats for the continuous scheme)."""
     n_fibres = S.shape[0]
     f_new = np.empty(n_fibres, dtype=np.complex128)
     n_kept = np.int64(0)  # not the literal 0: numba would compile finish_step for it as well
@@ -134,7 +139,7 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
             i = np.int64(0)
             while i < n_fibres:
                 ev = rec.grow(ev, cnt[r.N_EV] + room(C))
-                i = advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i)
+                i = advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i)
             if cnt[r.OVERFLOW]:
                 return 2, k, cnt[r.OVERFLOW] - 1, ev, kept, n_kept
         forces(FP, SP, S, C, seg, sb, f_new)
@@ -142,7 +147,7 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
             if not (np.isfinite(f_new[i].real) and np.isfinite(f_new[i].imag)):
                 return 1, k, i, ev, kept, n_kept
         kept, n_kept = rec.finish_step(k, ev, cnt, sa, sb, f_prev, f_new, drag_sign, counts, keep, kept, n_kept,
-                                    out, modes, S)  # fmt: skip
+                                    out, modes, S, C[r.PAPER] == 0.0)  # fmt: skip
         for i in range(n_fibres):  # a loop, not a slice assignment (see record.grow)
             f_prev[i] = f_new[i]
     return 0, k1, -1, ev, kept, n_kept
