@@ -12,7 +12,7 @@ from fibrillar import Cause, Mode, hookimpl, simulate
 from fibrillar.cli import main
 from fibrillar.engine.events import EVENT_DTYPE, replay
 from fibrillar.engine.numerics import SimulationError
-from fibrillar.engine.numpy_engine import Simulator, StepFrame
+from fibrillar import Simulator
 from fibrillar.result import TRACE_COLUMNS
 from fibrillar.scene.files import dump_scene, scene_from_dict
 
@@ -129,8 +129,7 @@ def test_pulloff_angle_is_null_without_meaningful_adhesion(jkr_run):
         assert (summary["pulloff_angle_deg"] is None) == (angle is None), peak
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
-def test_tips_pressed_into_the_surface_at_the_start_are_diagnosed(engine, tmp_path, capsys):
+def test_tips_pressed_into_the_surface_at_the_start_are_diagnosed(tmp_path, capsys):
     """Issue 8: with no indentation and a 1 um load leg the sphere starts above the lowest rest tips: they are
     in contact from s = 0, pressed on at once (and buckled) rather than by the path. The run says so."""
     from fibrillar.scene.assembly import assemble
@@ -139,7 +138,7 @@ def test_tips_pressed_into_the_surface_at_the_start_are_diagnosed(engine, tmp_pa
         {
             "array": {"count": 20},
             "path": {"indentation": 0.0, "load_distance": 1e-6},
-            "numerics": {"step": 1e-6, "engine": engine},
+            "numerics": {"step": 1e-6},
         }
     )
     parts = assemble(sc)
@@ -263,61 +262,33 @@ def test_replay_refuses_a_broken_log(jkr_run):
 # -- a NaN never reaches a result ------------------------------------------------
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_a_non_finite_force_stops_the_run_naming_step_fibre_and_mode(engine, monkeypatch, tmp_path, capsys):
+    """The fibre's force turns NaN once pressed (an axial stiffness of NaN): the run stops at that step, naming
+    the fibre and its mode, and does not blame the tip law that was handed the NaN."""
     from fibrillar.physics.fibre import PseudoRigidFibre
+    from fibrillar.physics.kernels import K_A
 
-    if engine == "numpy":
-        real = PseudoRigidFibre.tip_force
+    real_kernel = PseudoRigidFibre.kernel
 
-        def poisoned(self, tip_x, tip_y, idx=slice(None)):
-            fx, fy = real(self, tip_x, tip_y, idx)
-            return fx, np.where(np.asarray(tip_y) > -17.5e-6, np.nan, fy)  # once pressed 1 um in
+    def poisoned(self):  # the same compiled kernels (no new compilation), an axial stiffness of NaN
+        kernel = real_kernel(self)
+        params = kernel.params.copy()
+        params[:, K_A] = np.nan
+        return kernel._replace(params=params)
 
-        monkeypatch.setattr(PseudoRigidFibre, "tip_force", poisoned)
-    else:
-        from fibrillar.physics.kernels import K_A
-
-        real_kernel = PseudoRigidFibre.kernel
-
-        def poisoned(self):  # the same compiled kernels (no new compilation), an axial stiffness of NaN
-            kernel = real_kernel(self)
-            params = kernel.params.copy()
-            params[:, K_A] = np.nan
-            return kernel._replace(params=params)
-
-        monkeypatch.setattr(PseudoRigidFibre, "kernel", poisoned)
+    monkeypatch.setattr(PseudoRigidFibre, "kernel", poisoned)
     shape = {"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}
     sc = scene(count=1, array=shape, numerics={"engine": engine})
-    with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match=r"step \d+ .*fibre \d+ in mode 1"):
+    with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match=r"step \d+ .*fibre \d+ in mode 1") as info:
         simulate(sc)
+    assert "non-finite force" in str(info.value) and "tip law" not in str(info.value)
     path = write_scene(tmp_path, sc)
     with np.errstate(invalid="ignore"):
         assert main(["run", str(path), "-o", str(tmp_path / "out"), "-q"]) == 1
     err = capsys.readouterr().err
     assert "non-finite force" in err and "Traceback" not in err
     assert not (tmp_path / "out" / "summary.json").exists()
-
-
-def test_a_nan_the_law_is_given_is_not_blamed_on_it(monkeypatch):
-    """The fibre hands the law a NaN force: the law's NaN margin is not the law's fault, and the run stops at
-    the fibre's non-finite force (the compiled engine's case is the test above: a NaN axial stiffness)."""
-    from fibrillar.physics.fibre import PseudoRigidFibre
-
-    real = PseudoRigidFibre.tip_state
-
-    def poisoned(self, tip_x, tip_y, idx=slice(None)):
-        fx, fy, theta = real(self, tip_x, tip_y, idx)
-        return fx, np.where(np.asarray(tip_y) > -17.5e-6, np.nan, fy), theta
-
-    monkeypatch.setattr(PseudoRigidFibre, "tip_state", poisoned)
-    monkeypatch.setattr(
-        PseudoRigidFibre, "tip_force", lambda self, x, y, idx=slice(None): poisoned(self, x, y, idx)[:2]
-    )
-    shape = {"angle_deg": 90.0, "length_spread": 0.0, "angle_spread_deg": 0.0}
-    with np.errstate(invalid="ignore"), pytest.raises(SimulationError, match="non-finite force") as info:
-        simulate(scene(count=1, array=shape, numerics={"engine": "numpy"}))
-    assert "tip law" not in str(info.value)
 
 
 # -- the paper's discrete scheme ------------------------------------------------------
@@ -342,22 +313,26 @@ def test_paper_scheme_runs_bounded_and_misses_the_peak_between_samples():
 
 
 def test_paper_scheme_puts_tips_on_the_grid():
-    sim_scene = scene(count=3, numerics={"scheme": "paper", "step": 2e-8, "surface_spacing": 5e-9})
+    """Every held or sliding tip sits on a sample of the e-spaced grid, at every step (docs/model.md 9.13)."""
     from fibrillar.scene.assembly import assemble
 
+    sim_scene = scene(count=3, numerics={"scheme": "paper", "step": 2e-8, "surface_spacing": 5e-9})
     sim = Simulator(assemble(sim_scene))
-    grid = sim.scheme.grid
+    grid = sim.grid
     seen = []
 
     class Check:
         @hookimpl
-        def fibrillar_events(self, step, events):
-            held = np.flatnonzero((sim.state.mode == 1) | (sim.state.mode == 2))
-            seen.append(np.allclose(sim.state.u[held], grid.x[grid.index_of(sim.state.u[held])], rtol=0, atol=1e-18))
+        def fibrillar_array(self, step, path_position, array):
+            held = (array["mode"] == 1) | (array["mode"] == 2)
+            ox, _ = sim.path.offset(path_position)
+            u = array["tip_x"][held] - ox  # the tip in the surface's frame
+            nearest = grid[np.clip(np.rint((u - grid[0]) / (grid[1] - grid[0])).astype(int), 0, grid.size - 1)]
+            seen.append((int(held.sum()), bool(np.allclose(u, nearest, rtol=0, atol=1e-15))))
 
     sim.hooks.register(Check())
     sim.run()
-    assert seen and all(seen)
+    assert sum(n for n, _ in seen) > 0 and all(ok for _, ok in seen)
 
 
 # -- side contact (mode 4) -----------------------------------------------------------------
@@ -380,25 +355,30 @@ def test_shafts_touch_a_steep_sinusoid(steep_run):
 
 
 def test_side_contact_pushes_along_the_surface_normal():
-    """The force of a shaft in side contact presses into the surface along its normal (9.7)."""
+    """The force of a shaft in side contact presses into the surface along its normal, with the magnitude of
+    the torsional spring's work, K_t |theta - theta0| / r_c (9.7): so r_c = K_t |theta - theta0| / |f| puts
+    the contact point on the shaft, and the force is normal to the surface there."""
     from fibrillar.physics.laws import local_components
     from fibrillar.scene.assembly import assemble
 
-    sim = Simulator(assemble(scene(count=8, array={"angle_deg": 35.0}, surface=STEEP, path={"drag_distance": 6e-6})))
+    parts = assemble(scene(count=8, array={"angle_deg": 35.0}, surface=STEEP, path={"drag_distance": 6e-6}))
+    sim = Simulator(parts)
+    f = parts.fibres
     checked = []
 
     class Check:
         @hookimpl
-        def fibrillar_events(self, step, events):
-            side = np.flatnonzero(sim.state.mode == Mode.SIDE)
-            if side.size and step > 0:
-                s = sim.path.positions(sim.step)[step]
-                sim.frame = StepFrame.chord(sim.path, sim.surface, s, s)
-                fx, fy = sim._side_force(side, s)
-                th, r_c = sim.state.theta[side], sim.state.r_contact[side]
-                x = sim.fibres.root_x[side] - r_c * np.cos(th)
-                n, t = local_components(fx, fy, sim.frame.world_angle(x, s))
-                checked.append(bool(np.all(n >= 0) and np.allclose(t, 0, atol=1e-18)))
+        def fibrillar_array(self, step, path_position, array):
+            side = np.flatnonzero(array["mode"] == Mode.SIDE)
+            if side.size == 0:
+                return
+            fx, fy, th = array["force_x"][side], array["force_y"][side], array["theta"][side]
+            r_c = f.torsional_stiffness[side] * np.abs(th - f.rest_angle[side]) / np.hypot(fx, fy)
+            x = f.root_x[side] - r_c * np.cos(th)
+            ox, _ = parts.path.offset(path_position)
+            n, t = local_components(fx, fy, parts.surface.local_angle(x - ox))
+            assert np.all(r_c <= f.rest_length[side] * (1 + 1e-12))
+            checked.append(bool(np.all(n >= 0) and np.allclose(t, 0, atol=1e-12 * np.hypot(fx, fy).max())))
 
     sim.hooks.register(Check())
     sim.run()

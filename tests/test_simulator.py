@@ -38,9 +38,10 @@ import pytest
 from fibrillar import hookimpl
 from fibrillar.engine.events import count_kinds, replay
 from fibrillar.engine.numerics import FORCE_TOL, STICK_TOL
-from fibrillar.engine.numpy_engine import Simulator
+from fibrillar.engine.select import Simulator
 from fibrillar.engine.observers import default_observers
 from fibrillar.engine.select import simulate
+from fibrillar.physics.laws import local_components
 from fibrillar.physics.modes import MARKERS, Cause, Mode
 from fibrillar.physics.path import Phase
 from fibrillar.scene.assembly import assemble
@@ -119,26 +120,29 @@ def scene(**tables):
 
 
 class StateProbe:
-    """Observer with a handle on its simulator: after every step it checks the state the trace came from.
+    """Observer of every step's end: from the array's view (the ``fibrillar_array`` hook: each fibre's mode,
+    tip, shaft angle and force) it checks the state the trace came from, independently of the engine.
 
-    ``fibrillar_events`` is called once per step, after the step's trace row is
-    written, with the simulator positioned at the step's end ``s_k``. There the
+    ``fibrillar_array`` is called once per step, after the step's events (``fibrillar_events``). There the
     probe computes, for every tip in contact (modes 1 and 2):
 
-    * the force as ``-grad U`` by central finite differences of ``fibres.energy``
-      at the pinned tip, and its difference from ``fibres.tip_force``;
+    * the force as ``-grad U`` by central finite differences of ``fibres.energy`` at the tip, and its
+      difference from the force the engine reports;
     * the sum over the array, for comparison with the trace row;
-    * the law's hold margin of held tips (must not be negative: a held tip
-      outside its envelope is a missed event) and how far sliding tips are
-      past the limit they push against (must not be positive);
-    * whether a tip held (mode 1) through a step without events moved on the
-      surface (it must not: a held tip is pinned);
+    * the law's hold margin of held tips (must not be negative: a held tip outside its envelope is a
+      missed event), and how far sliding tips are outside their shear limits (must not be positive);
+    * whether a tip held (mode 1) through a step without events moved on the surface (it must not: a
+      held tip is pinned);
     * whether any free fibre (mode 0) has its rest tip inside the surface.
     """
 
     def __init__(self, sim: Simulator) -> None:
         self.sim = sim
-        self.positions = sim.path.positions(sim.step)
+        parts = sim.parts
+        self.fibres, self.law, self.surface, self.path = parts.fibres, parts.law, parts.surface, parts.path
+        self.surface_height = parts.surface_height
+        self.lean = 1.0 if math.cos(math.radians(parts.scene.array.angle_deg)) >= 0 else -1.0
+        self.rest_x, self.rest_y = self.fibres.rest_tips()
         self.totals: list[complex] = []
         self.fd_error = 0.0
         self.held_margin = math.inf
@@ -148,48 +152,60 @@ class StateProbe:
         self.inside_while_free: list[tuple[int, int, float]] = []  # (step, fibre, depth)
         self._last_u = None
         self._last_mode = None
+        self._moved = np.empty(0, dtype=np.int64)
 
     @hookimpl
     def fibrillar_events(self, step, events):
-        sim, s = self.sim, float(self.positions[step])
-        mode = sim.state.mode
+        self._moved = events["fibre"]
+
+    def law_frame(self, fx, fy, u, theta):
+        """(normal, tangential, peel angle) as the law sees a tip at surface position u (docs/model.md 9.4)."""
+        angle = self.surface.local_angle(u)
+        n, t = local_components(fx, fy, angle)
+        if self.lean > 0:
+            return n, t, theta - angle
+        return n, -t, math.pi - theta + angle
+
+    @hookimpl
+    def fibrillar_array(self, step, path_position, array):
+        s = float(path_position)
+        ox, _ = self.path.offset(s)
+        mode = array["mode"].astype(np.int64)
+        u = array["tip_x"] - ox  # the tip in the surface's frame
         total = 0j
         contact = np.flatnonzero((mode == Mode.STABLE) | (mode == Mode.SLIDING))
         if contact.size:
-            x, y = sim.frame.pinned_tip(sim.state.u[contact], s)
+            x, y = array["tip_x"][contact], array["tip_y"][contact]
             h = 1e-12  # m: the energy is smooth on this scale (1e-7 of a fibre length)
-            energy = sim.fibres.energy
+            energy = self.fibres.energy
             fx = -(energy(x + h, y, contact) - energy(x - h, y, contact)) / (2 * h)
             fy = -(energy(x, y + h, contact) - energy(x, y - h, contact)) / (2 * h)
-            gx, gy = sim.fibres.tip_force(x, y, contact)
+            gx, gy = array["force_x"][contact], array["force_y"][contact]
             self.fd_error = max(self.fd_error, float(np.max(np.hypot(fx - gx, fy - gy))))
             total = complex(fx.sum(), fy.sum())
-            *_, n, t, peel = sim.held(sim.state.u[contact], s, contact)
+            n, t, peel = self.law_frame(gx, gy, u[contact], array["theta"][contact])
             held = mode[contact] == Mode.STABLE
             if held.any():
-                margin = sim.law.hold_margin(n[held], t[held], peel[held])
+                margin = self.law.hold_margin(n[held], t[held], peel[held])
                 self.held_margin = min(self.held_margin, float(margin.min()))
             sliding = ~held
-            if sliding.any():
-                lower, upper = sim.law.shear_limits(n[sliding], peel[sliding])
-                pushes_up = sim.state.slide_dir[contact[sliding]] * sim.lean > 0
-                excess = np.where(pushes_up, t[sliding] - upper, lower - t[sliding])
+            if sliding.any():  # a sliding tip is on the limit it pushes against, so within both
+                lower, upper = self.law.shear_limits(n[sliding], peel[sliding])
+                excess = np.maximum(t[sliding] - upper, lower - t[sliding])
                 self.slide_excess = max(self.slide_excess, float(excess.max()))
         self.totals.append(total)
         self.side_rows += int(np.count_nonzero(mode == Mode.SIDE))
         free = np.flatnonzero(mode == Mode.NONE)
         if free.size:
-            depth = sim.frame.height(sim.rest_x[free], s) - sim.rest_y[free]
+            depth = self.surface_height(self.rest_x[free], s) - self.rest_y[free]
             for i in np.flatnonzero(depth > 1e-9):
                 self.inside_while_free.append((step, int(free[i]), float(depth[i])))
         if self._last_u is not None:
             quiet = (mode == Mode.STABLE) & (self._last_mode == Mode.STABLE)
-            quiet[events["fibre"]] = False
+            quiet[self._moved] = False
             if quiet.any():
-                self.pinned_drift = max(
-                    self.pinned_drift, float(np.max(np.abs(sim.state.u[quiet] - self._last_u[quiet])))
-                )
-        self._last_u, self._last_mode = sim.state.u.copy(), mode.copy()
+                self.pinned_drift = max(self.pinned_drift, float(np.max(np.abs(u[quiet] - self._last_u[quiet]))))
+        self._last_u, self._last_mode = u.copy(), mode.copy()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -456,7 +472,7 @@ def test_held_tips_exert_minus_grad_u_and_respect_the_envelope(name):
     np.testing.assert_allclose(trace.shear_force, -sign * total.real, rtol=0, atol=1e-13)
     assert probe.held_margin >= -ENVELOPE_TOL
     assert probe.slide_excess <= ENVELOPE_TOL
-    assert probe.pinned_drift == 0.0
+    assert probe.pinned_drift <= 1e-18  # m: u = tip_x - offset, to rounding of the world position (~1e-21)
 
 
 @pytest.mark.parametrize("name", list(SHARED))

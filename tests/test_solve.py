@@ -1,69 +1,61 @@
-"""The vectorised bracketed root finder that locates every event inside a step."""
+"""The scalar Illinois search (engine/compiled/illinois.py) that locates every event inside a step."""
 
-import numpy as np
-import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fibrillar.engine.solve import bracketed_root, expand_bracket
+from fibrillar.engine.compiled import illinois as il
 
 
-def _cubic(roots):
-    # f(x) = (x - r) (1 + (x - r)^2): one real root per problem, steep and curved
-    def f(x, sel):
-        d = x - roots[sel]
+def _cubic(root):
+    # f(x) = (x - r) (1 + (x - r)^2): one real root, steep and curved
+    def f(x):
+        d = x - root
         return d * (1 + d * d)
 
     return f
 
 
-@given(st.lists(st.integers(-900, 900).map(lambda k: k / 1000), min_size=1, max_size=20))
-def test_finds_every_root_to_tolerance(roots):
-    roots = np.array(roots)
-    f = _cubic(roots)
-    a, b = np.full(roots.size, -1.0), np.full(roots.size, 1.0)
-    lo, hi, f_lo, f_hi = bracketed_root(f, a, b, f(a, np.arange(roots.size)), f(b, np.arange(roots.size)), 1e-12)
+def search(f, a, b, xtol, ftol=0.0, either_side=False):
+    """The loop the rules write at each call site (the module's docstring); returns (lo, hi, f_lo, f_hi, calls)."""
+    st_ = il.start(a, b, f(a), f(b))
+    calls = 2
+    while not il.done(st_, xtol, ftol):
+        x = il.trial(st_)
+        st_ = il.update(st_, x, f(x), ftol, either_side)
+        calls += 1
+    return st_[0], st_[1], st_[2], st_[3], calls
+
+
+@given(st.integers(-900, 900).map(lambda k: k / 1000))
+def test_finds_the_root_to_tolerance(root):
+    f = _cubic(root)
+    lo, hi, f_lo, f_hi, _ = search(f, -1.0, 1.0, 1e-12)
     # converged: a bracket 1e-12 wide, or the root itself hit exactly
-    assert np.all((np.abs(hi - lo) <= 1e-12) | (f_hi == 0))
+    assert abs(hi - lo) <= 1e-12 or f_hi == 0
     # the root lies between the two ends, lo on a's side and hi on b's (or at the root)
-    assert np.all((lo - roots) * (hi - roots) <= 0)
-    assert np.all(f_lo < 0) and np.all(f_hi >= 0)
+    assert (lo - root) * (hi - root) <= 0
+    assert f_lo < 0 and f_hi >= 0
 
 
 def test_reversed_bracket_and_function_tolerance():
-    roots = np.array([0.3, -0.2])
-    f = _cubic(roots)
-    a, b = np.array([1.0, 1.0]), np.array([-1.0, -1.0])  # a > b
-    lo, hi, _, f_hi = bracketed_root(f, a, b, f(a, np.arange(2)), f(b, np.arange(2)), xtol=0.0, ftol=1e-9)
-    assert np.all(np.abs(f_hi) <= 1e-9)
-    assert np.all(lo > roots) and np.all(hi <= roots)
+    for root in (0.3, -0.2):
+        lo, hi, _, f_hi, _ = search(_cubic(root), 1.0, -1.0, 0.0, ftol=1e-9)  # a > b
+        assert abs(f_hi) <= 1e-9
+        assert lo > root and hi <= root
 
 
 def test_converges_fast_on_nearly_linear_functions():
     """Events are zeros of functions that are nearly linear over a step: a few evaluations each."""
-    calls = []
-    roots = np.linspace(0.1, 0.9, 50)
-
-    def f(x, sel):
-        calls.append(sel.size)
-        return (x - roots[sel]) * (1 + 1e-3 * x)
-
-    a, b = np.zeros(50), np.ones(50)
-    bracketed_root(f, a, b, f(a, np.arange(50)), f(b, np.arange(50)), 1e-14)
-    assert len(calls) - 2 <= 8
+    for k in range(1, 10):
+        root = k / 10
+        *_, calls = search(lambda x, r=root: (x - r) * (1 + 1e-3 * x), 0.0, 1.0, 1e-14)
+        assert calls - 2 <= 8
 
 
-def test_refuses_a_bracket_without_a_sign_change():
-    f = _cubic(np.array([5.0]))
-    with pytest.raises(ValueError, match="other sign"):
-        bracketed_root(f, np.array([0.0]), np.array([1.0]), np.array([-5.0]), np.array([-4.0]), 1e-12)
-
-
-def test_expand_bracket_walks_until_the_sign_changes():
-    roots = np.array([3.0, -7.0, 100.0])
-    f = _cubic(roots)
-    a = np.zeros(3)
-    b, fb, found = expand_bracket(f, a, f(a, np.arange(3)), np.array([1.0, -1.0, 1.0]), np.full(3, 0.1), limit=10.0)
-    assert found.tolist() == [True, True, False]
-    assert b[0] > 3.0 and b[1] < -7.0 and b[2] == 10.0
-    assert np.all(np.sign(fb[:2]) != np.sign(f(a, np.arange(3))[:2]))
+def test_the_search_is_bounded():
+    """A function with no root in the bracket, and no tolerance: the search ends within MAXITER trials (the
+    bracket collapses onto one end), never loops for ever."""
+    for f in (lambda x: 1.0, lambda x: x * x + 1e-300):
+        lo, hi, _, _, calls = search(f, 0.0, 1.0, 0.0)
+        assert calls - 2 <= il.MAXITER
+        assert hi - lo < 1e-12
