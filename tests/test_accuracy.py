@@ -22,7 +22,7 @@ SCENE = {
 def test_the_ladder_has_each_scheme_and_engine_and_marks_the_scenes_step(tmp_path):
     scene = scene_from_dict(SCENE)
     configs = ladder(scene, quick=True)
-    assert {c.curve for c in configs} == {"continuous, compiled", "continuous, numpy", "paper, numpy"}
+    assert {c.curve for c in configs} == {"continuous, compiled", "paper, compiled"}
     assert all(c.spacing == pytest.approx(c.step / 2) for c in configs if c.scheme == "paper")
     folder = run_accuracy(scene, tmp_path / "acc", fibres=2, quick=True)
     with (folder / "accuracy.csv").open() as f:
@@ -31,14 +31,10 @@ def test_the_ladder_has_each_scheme_and_engine_and_marks_the_scenes_step(tmp_pat
     reference = rows[0]
     assert reference["reference"] == "True" and float(reference["step"]) == pytest.approx(5e-8 / REFINE)
     assert all(float(reference[f"error_{m}"]) == 0.0 for m in METRICS)
-    assert sum(r["default"] == "True" for r in rows) == 3  # the scene's step, once per curve
+    assert sum(r["default"] == "True" for r in rows) == 2  # the scene's step, once per curve
     by = {(r["scheme"], r["engine"], float(r["step"])): r for r in rows[1:]}
-    for (scheme, engine, step), row in by.items():
+    for row in by.values():
         assert float(row["wall_time_s"]) > 0
-        if (scheme, engine) == ("continuous", "numpy"):  # the same physics as the compiled engine
-            twin = by[("continuous", "compiled", step)]
-            for m in METRICS:
-                assert float(row[m]) == pytest.approx(float(twin[m]), rel=1e-6, abs=1e-15)
     assert (folder / "accuracy.png").stat().st_size > 10_000
 
 

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from fibrillar import ControlledPath, Phase, scene_from_dict
-from fibrillar.engine.compiled.driver import CompiledEngine, MissingKernel
-from fibrillar.engine.select import engine_for
+from fibrillar.engine.compiled.driver import MissingKernel, Simulator
 from fibrillar.plugins.registry import Entry, build_registry
 from fibrillar.scene.assembly import assemble
 
@@ -38,10 +37,7 @@ def registry():
 
 
 def run(registry, scene):
-    parts = assemble(scene, registry)
-    engine = engine_for(parts)
-    assert engine is CompiledEngine
-    return engine(parts).run()
+    return Simulator(assemble(scene, registry)).run()
 
 
 def test_identical_vertical_jkr_fibres_press_to_the_force_then_let_go_at_n_f_jkr(registry):
@@ -68,12 +64,12 @@ def test_identical_vertical_jkr_fibres_press_to_the_force_then_let_go_at_n_f_jkr
     assert summary["engine"] == "compiled"
 
 
-def test_a_controlled_path_runs_on_the_compiled_engine_only(registry):
+def test_a_controlled_path_runs_with_the_continuous_scheme_only(registry):
     data = tomllib.loads((EXAMPLE / "scene.toml").read_text())
-    data["numerics"] = {"engine": "numpy"}
+    data["numerics"] = {"scheme": "paper"}
     scene = scene_from_dict(data, registry=registry)
-    with pytest.raises(MissingKernel, match="controlled path: it runs on the compiled engine"):
-        engine_for(assemble(scene, registry))
+    with pytest.raises(MissingKernel, match="controlled path: it runs with the continuous scheme only"):
+        Simulator(assemble(scene, registry))
 
 
 def test_a_controlled_path_is_a_load_path_that_sits_at_its_start():

@@ -20,7 +20,7 @@ import pytest
 
 from fibrillar.cli import main
 
-#: two fibres, a short load-drag-pull on a flat, the numpy engine (nothing to compile): a run takes well under a second
+#: two fibres, a short load-drag-pull on a flat (compiled once per machine): a run takes well under a second
 SMALL = """\
 [array]
 count = 2
@@ -36,7 +36,6 @@ drag_distance = 3e-6
 unload_distance = 6e-6
 [numerics]
 step = 1e-7
-engine = "numpy"
 """
 
 

@@ -1,7 +1,7 @@
 """Trial steps (fibrillar.engine.stepping): the interface a force-controlled path is built on.
 
 Stepping through a path's own positions with trial and commit must give exactly the run's forces and
-events, on both engines; a trial that is taken back must leave no trace."""
+events, whether the rules are compiled or run as Python; a trial that is taken back must leave no trace."""
 
 from __future__ import annotations
 
@@ -9,10 +9,9 @@ import numpy as np
 import pytest
 
 from fibrillar import Simulator, hookimpl, scene_from_dict
-from fibrillar.engine.compiled.driver import CompiledEngine
 from fibrillar.scene.assembly import assemble
 
-ENGINES = {"numpy": Simulator, "compiled": CompiledEngine}
+ENGINES = ("compiled", "python")  # [numerics] engine: the rules compiled, or run as Python
 
 
 def small(law: str = "kendall", **numerics):
@@ -55,13 +54,13 @@ def step_through(engine, positions, detour: bool):
 
 @pytest.mark.parametrize(
     "engine_name, law, detour",
-    [("numpy", "jkr", False), ("numpy", "kendall", True), ("compiled", "jkr", True), ("compiled", "kendall", False)],
+    [("python", "jkr", False), ("compiled", "jkr", True), ("compiled", "kendall", False)],
 )
 def test_trial_and_commit_reproduce_the_run(engine_name, law, detour):
-    scene = small(law)
+    scene = small(law, engine=engine_name)
     run_log, step_log = Steps(), Steps()
-    result = ENGINES[engine_name](assemble(scene), observers=[run_log]).run()
-    engine = ENGINES[engine_name](assemble(scene), observers=[step_log])
+    result = Simulator(assemble(scene), observers=[run_log]).run()
+    engine = Simulator(assemble(scene), observers=[step_log])
     positions = engine.path.positions(engine.step)
     forces = step_through(engine, positions, detour)
     normal = np.array([f.normal_force for f in forces])
@@ -73,15 +72,15 @@ def test_trial_and_commit_reproduce_the_run(engine_name, law, detour):
     assert run_log.by_step.keys() == step_log.by_step.keys()
     for k, events in run_log.by_step.items():
         np.testing.assert_array_equal(events, step_log.by_step[k])
-    if engine_name == "compiled":  # the committed steps are the samples of a controlled run's trace
-        np.testing.assert_array_equal(engine.modes, result.final_modes)  # each fibre's mode, as committed
-        np.testing.assert_array_equal([row[5] for row in engine._rows], result.trace.modes)
-        np.testing.assert_array_equal([row[3] for row in engine._rows], result.trace.phase)
+    # the committed steps are the samples of a controlled run's trace
+    np.testing.assert_array_equal(engine.modes, result.final_modes)  # each fibre's mode, as committed
+    np.testing.assert_array_equal([row[5] for row in engine._rows], result.trace.modes)
+    np.testing.assert_array_equal([row[3] for row in engine._rows], result.trace.phase)
 
 
 @pytest.mark.parametrize("engine_name", ENGINES)
 def test_a_trial_taken_back_changes_nothing(engine_name):
-    engine = ENGINES[engine_name](assemble(small("kendall")))
+    engine = Simulator(assemble(small("kendall", engine=engine_name)))
     path = engine.path
     positions = engine.path.positions(engine.step)
     engine.start()
@@ -101,7 +100,7 @@ def test_a_trial_taken_back_changes_nothing(engine_name):
 
 @pytest.mark.parametrize("engine_name", ENGINES)
 def test_a_trial_must_move_forward(engine_name):
-    engine = ENGINES[engine_name](assemble(small()))
+    engine = Simulator(assemble(small(engine=engine_name)))
     engine.start()
     with pytest.raises(ValueError, match="forward"):
         engine.trial(engine.path.positions(engine.step)[0], 0.0, 0.0)
@@ -110,7 +109,7 @@ def test_a_trial_must_move_forward(engine_name):
 
 
 def test_the_papers_scheme_steps_too():
-    """The paper's scheme keeps state of its own (grid indices): a trial taken back restores it."""
+    """The paper's scheme (tips on the grid, docs/model.md 9.13) steps as the continuous one does."""
     scene = small("jkr", scheme="paper", surface_spacing=5e-9)
     result = Simulator(assemble(scene)).run()
     engine = Simulator(assemble(scene))

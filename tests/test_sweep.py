@@ -31,7 +31,6 @@ drag_distance = 3e-6
 unload_distance = 3e-6
 [numerics]
 step = 2e-7
-engine = "numpy"
 """
 
 
@@ -177,7 +176,7 @@ def test_every_executor_gives_the_same_values(tmp_path):
     path = write_sweep(
         tmp_path,
         'seeds = [1, 2]\n[grid]\ntip = [{law = "jkr"}, {law = "kendall"}]\n',
-        BASE.replace('engine = "numpy"', ""),
+        BASE,
     )
     sweep = load_sweep(path)
     tables = {}
