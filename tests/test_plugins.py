@@ -269,7 +269,7 @@ BROKEN = {
         def fibrillar_tip_laws():
             return [Law]
         """,
-    # hold_margin raises during a run (numpy engine: no kernel)
+    # hold_margin raises during a run (no kernel: the rules run as Python with it)
     "margin": """
         from fibrillar import hookimpl
         from fibrillar_jkr import JKR
@@ -287,7 +287,7 @@ BROKEN = {
         def fibrillar_tip_laws():
             return [Law]
         """,
-    # returns NaN for every margin (numpy engine: no kernel)
+    # returns NaN for every margin (no kernel: the rules run as Python with it)
     "nan": """
         import numpy as np
         from fibrillar import hookimpl
@@ -342,7 +342,7 @@ def fibrillar(site: Path, *args: str, cwd: Path | None = None):
     )
 
 
-def scene_file(where: Path, law: str, engine: str = "numpy") -> Path:
+def scene_file(where: Path, law: str, engine: str = "auto") -> Path:
     path = where / f"{law}.toml"
     path.write_text(f'[array]\ncount = 3\n[tip]\nlaw = "{law}"\n[numerics]\nengine = "{engine}"\n')
     return path
@@ -391,8 +391,8 @@ def test_a_working_scene_warns_once_about_a_broken_plugin(broken_site, tmp_path)
 @pytest.mark.parametrize(
     ("tag", "engine", "what"),
     [
-        ("margin", "numpy", "raised ZeroDivisionError: no margin today in hold_margin"),
-        ("nan", "numpy", "returned nan from hold_margin(normal="),
+        ("margin", "auto", "raised ZeroDivisionError: no margin today in hold_margin"),
+        ("nan", "auto", "returned nan from hold_margin(normal="),
         ("nan_kernel", "compiled", "returned nan from its compiled hold_margin(normal="),
     ],
 )
@@ -432,7 +432,7 @@ def test_the_fault_names_the_fibre_that_met_it():
             m = super().hold_margin(normal, tangential, peel_angle)
             return np.where(np.asarray(normal) > limit, np.nan, m)
 
-    scene = scene_from_dict({"array": {"count": 8}, "numerics": {"engine": "numpy"}})
+    scene = scene_from_dict({"array": {"count": 8}, "numerics": {"engine": "python"}})
     parts = assemble(scene)
     with pytest.raises(SimulationError) as info:
         Simulator(dataclasses.replace(parts, law=Picky(scene.tip, scene.fibre))).run()

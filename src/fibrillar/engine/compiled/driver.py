@@ -76,7 +76,9 @@ def as_events(rows, out):
 def _packed(params):
     """A kernel's parameters as the rules take them: a part's record of named constants as it is
     (fibrillar.physics.scalar), or a float64 array, contiguous."""
-    if isinstance(params, np.void | tuple):  # a record, or (NUMBA_DISABLE_JIT) the NamedTuple itself
+    if isinstance(params, np.void | tuple):  # a record, or (the rules as Python) the NamedTuple itself
+        return params
+    if not isinstance(params, np.ndarray | list):  # the rules as Python: a part called through its own methods
         return params
     return np.ascontiguousarray(params, dtype=float)
 
@@ -144,16 +146,39 @@ def paper_grid(parts, step: float):
     return parts.surface.sampled(lo, hi, spacing)
 
 
-def _kernel_fault(exc: Exception, parts) -> str:
+#: the parts' functions the rules call, by the name a traceback shows them under (_raised_in)
+_LAW_FUNCTIONS = ("hold_margin", "slide_floor", "shear_limits")
+_SURFACE_FUNCTIONS = ("height", "slope")
+
+
+def _raised_in(exc: BaseException) -> str | None:
+    """The innermost law or surface function in ``exc``'s traceback (the rules run as Python), or None."""
+    found, tb = None, exc.__traceback__
+    while tb is not None:
+        name = tb.tb_frame.f_code.co_name.removeprefix("method_")
+        if name in _LAW_FUNCTIONS + _SURFACE_FUNCTIONS:
+            found = name
+        tb = tb.tb_next
+    return found
+
+
+def _kernel_fault(exc: Exception, parts, python: bool = False) -> str:
     """What went wrong in a kernel, naming the plugin: a law kernel's non-finite output, or what a kernel raised."""
+    compiled = "" if python else "compiled "
     if isinstance(exc, KernelFault):
         method, value, *inputs = exc.args
         names = {"hold_margin": ("normal", "tangential", "peel_angle"), "slide_floor": ("peel_angle",),
                  "shear_limits": ("normal", "peel_angle")}[method]  # fmt: skip
         shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, inputs, strict=True))
-        return f"{describe_part(parts.law)} returned {value} from its compiled {method}({shown})"
+        called = method if python else f"its compiled {method}"
+        return f"{describe_part(parts.law)} returned {value} from {called}({shown})"
+    where = _raised_in(exc) if python else None
+    if where in _LAW_FUNCTIONS:
+        return f"{describe_part(parts.law)} raised {type(exc).__name__}: {exc} in {where}"
+    if where in _SURFACE_FUNCTIONS:
+        return f"{describe_part(parts.surface)} raised {type(exc).__name__}: {exc} in {where}"
     kernels = f"{describe_part(parts.law)}, {describe_part(parts.surface)} or the fibre model"
-    return f"a compiled kernel ({kernels}) raised {type(exc).__name__}: {exc}"
+    return f"a {compiled}kernel ({kernels}) raised {type(exc).__name__}: {exc}"
 
 
 class Simulator:
@@ -174,6 +199,9 @@ class Simulator:
             )
         (self.fibre_kernel, self.law_kernel, self.surface_kernel), self.python = choose_kernels(parts)
         self.name = "python" if self.python else NAME
+        # what a part's code can raise inside the rules: compiled, a KernelFault or an arithmetic error; as
+        # Python, anything (a plugin's own bug), which is then named with the function it came from
+        self._faults = (Exception,) if self.python else (KernelFault, ArithmeticError)
         surface = parts.surface
         feature = surface.feature_length
         self.grid = np.zeros(2)  # the paper's scheme's sample positions (a dummy for the continuous scheme)
@@ -275,7 +303,7 @@ class Simulator:
                     FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k1, f_prev,
                     ev, cnt, counts, keep, kept, out, modes, sign,
                 )  # fmt: skip
-            except (KernelFault, ArithmeticError) as exc:  # a plugin's kernel: NaN or inf, or an error it raised
+            except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
                 raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
             if keep:
                 self._deliver(kept[:n_kept], k, k_end)
@@ -383,7 +411,7 @@ class Simulator:
                 FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k + 1, f_prev,
                 self._ev, cnt, self._trial_counts, True, self._kept, self._out, self._modes, sign,
             )  # fmt: skip
-        except (KernelFault, ArithmeticError) as exc:
+        except self._faults as exc:
             raise self._located(exc, k, k + 1, start, positions, ox, oy, self._params, sign, step + 1) from exc
         if status:
             self._non_finite(step + 1, positions[k], S, fibre, status)
@@ -475,7 +503,7 @@ class Simulator:
                     np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
                     np.zeros((positions.size, rec.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
                 )  # fmt: skip
-            except (KernelFault, ArithmeticError) as again:
+            except self._faults as again:
                 return again
             return None
 
@@ -500,11 +528,11 @@ class Simulator:
         again, trial = alone(candidates) if candidates.size else (None, None)
         where = f"step {k - k0 + (k0 if first is None else first)} (path position {positions[k]:.6g} m)"
         if again is None:
-            return SimulationError(f"{where}: {_kernel_fault(exc, self.parts)}")
+            return SimulationError(f"{where}: {_kernel_fault(exc, self.parts, self.python)}")
         i = int(candidates[0])
         mode = int(trial[i, r.MODE])
         return SimulationError(
-            f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {_kernel_fault(again, self.parts)}"
+            f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {_kernel_fault(again, self.parts, self.python)}"
         )
 
     def _non_finite(self, step: int, s: float, S: np.ndarray, fibre: int, status: int = 1):
