@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from fibrillar import Boundary, KindParams, Simulator, TipContactLaw, scalar, scene_from_dict
-from fibrillar.engine.select import engine_for
 from fibrillar.physics.laws import ScalarMethod, compile_problem
 from fibrillar.physics.scalar import record_of
 from fibrillar.plugins.registry import Entry, build_registry
@@ -101,28 +100,40 @@ def test_a_law_numba_cannot_compile_still_runs_and_says_why(caplog):
         assert law.kernel() is None
     [record] = [r for r in caplog.records if "uncompilable" in r.getMessage()]
     message = record.getMessage()
-    assert "numba cannot compile hold_margin" in message and "runs in Python on the numpy engine" in message
+    assert "numba cannot compile hold_margin" in message and "the engine's rules run as Python with it" in message
     assert "\n" not in message  # one line
     # its array forms are the Python functions, element by element
     assert float(law.hold_margin(1e-9, 2e-9, 0.0)) == Uncompilable.hold_margin(law.constants(), 1e-9, 2e-9, 0.0)
 
 
-def test_a_scene_with_a_law_numba_cannot_compile_runs_on_the_numpy_engine(caplog):
+def test_a_scene_with_a_law_numba_cannot_compile_runs_its_rules_as_python(caplog):
+    """The same rules, uncompiled, with the law's scalar functions as written: the same result as a law that
+    computes the same margin and compiles, run as Python too (``engine = "python"``: no compilation in the test;
+    the rules compiled and as Python agree, tests/test_view.py)."""
+
     class Registered(Uncompilable):
         name = "uncompilable_registered"
 
+    class Compiles(Wedge):
+        name = "wedge_registered"
+
     registry = build_registry()
     registry.laws["uncompilable_registered"] = Entry("uncompilable_registered", Registered, "test", "tests 0")
-    scene = scene_from_dict(
-        {"array": {"count": 3}, "tip": {"law": "uncompilable_registered"}, "surface": {"kind": "flat"},
-         "path": {"drag_distance": 1e-6}},
-        registry=registry,
-    )  # fmt: skip
-    with caplog.at_level(logging.WARNING, logger="fibrillar"):
-        parts = assemble(scene, registry)
-        engine = engine_for(parts)
-        result = engine(parts).run()
-    assert engine is Simulator and result.summary["engine"] == "numpy" and result.summary["max_adhesion"] >= 0.0
+    registry.laws["wedge_registered"] = Entry("wedge_registered", Compiles, "test", "tests 0")
+    results = {}
+    for law in ("uncompilable_registered", "wedge_registered"):
+        scene = scene_from_dict(
+            {"array": {"count": 3}, "tip": {"law": law}, "surface": {"kind": "flat"}, "path": {"drag_distance": 1e-6}}
+            | ({} if law == "uncompilable_registered" else {"numerics": {"engine": "python"}}),
+            registry=registry,
+        )
+        with caplog.at_level(logging.WARNING, logger="fibrillar"):
+            results[law] = Simulator(assemble(scene, registry)).run()
+    python, compiled = results["uncompilable_registered"], results["wedge_registered"]
+    assert python.summary["engine"] == compiled.summary["engine"] == "python"  # the first as 'auto' decided
+    assert python.summary["max_adhesion"] > 0.0
+    for key in ("max_adhesion", "mean_normal_drag", "mean_shear_drag", "transitions"):
+        assert python.summary[key] == pytest.approx(compiled.summary[key], rel=1e-12), key
     assert any("numba cannot compile hold_margin" in r.getMessage() for r in caplog.records)
 
 

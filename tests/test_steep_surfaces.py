@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 from fibrillar import Cause
-from fibrillar.engine.effects import SideContact
 from fibrillar.engine.select import simulate
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import SceneError, scene_from_dict
@@ -28,37 +27,74 @@ def _bump(x, centre, top, width, floor=-30e-6):
     return floor + (top - floor) * np.exp(-(((x - centre) / width) ** 2))
 
 
+class Bumps:
+    """A crest and a ridge (two Gaussian bumps, the higher one wins), called through its methods by the rules
+    run as Python (fibrillar.physics.kernels.method_height)."""
+
+    def __init__(self, bumps):
+        self.bumps = bumps  # (centre, top, width)
+
+    def contains(self, x):
+        return True
+
+    def _each(self, x):
+        return [(_bump(x, c, top, w), c, w) for c, top, w in self.bumps]
+
+    def height(self, x):
+        return max(h for h, _, _ in self._each(float(x)))
+
+    def slope(self, x):
+        x = float(x)
+        h, c, w = max(self._each(x))
+        return (h + 30e-6) * (-2 * (x - c) / w**2)  # d/dx of floor + (top - floor) exp(-((x - c)/w)^2)
+
+
 @pytest.fixture(scope="module")
 def crest_and_ridge():
     """One fibre (theta0 = 60 deg, L0 = 18.5 um) over a crest under the middle of its rest shaft and a
     ridge its tip runs into when the shaft turns flatter: clear for theta in (52.6, 59.0) deg,
-    touching the ridge in (51.2, 52.6) deg, clear again below."""
+    touching the ridge in (51.2, 52.6) deg, clear again below. The rules (docs/model.md 9.7) are those the
+    engine runs, here as Python (the surface is no kernel)."""
+    from fibrillar import Simulator
+    from fibrillar.engine.compiled.build import engine_steps
+    from fibrillar.physics.kernels import SurfaceKernel, method_height, method_slope
+
     scene = scene_from_dict(
         {
             "array": {"count": 1, "angle_deg": 60.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
             "tip": {"law": "jkr"},
             "surface": {"kind": "sinusoid", "amplitude": 0.5e-6, "wavelength": 1e-6},  # 1 um: fine shaft samples
+            "numerics": {"engine": "python"},
         }
     )
     parts = assemble(scene)
+    sim = Simulator(parts)
     f = parts.fibres
-    side = SideContact(f, parts.surface)
     length, theta0, rx = float(f.rest_length[0]), float(f.rest_angle[0]), float(f.root_x[0])
     x1, y1 = rx - 9e-6 * math.cos(theta0), -9e-6 * math.sin(theta0) + 0.3e-6
     t2 = math.radians(52)
     x2, y2 = rx - length * math.cos(t2), -length * math.sin(t2) + 0.4e-6
+    surface = Bumps([(x1, y1, 0.5e-6), (x2, y2, 0.8e-6)])
+    steps = engine_steps(sim.fibre_kernel, sim.law_kernel, SurfaceKernel(method_height, method_slope, surface), True)
+    r = steps.r
+    C = sim.constants.copy()
+    C[r.HEIGHT_MIN], C[r.HEIGHT_MAX], C[r.SLOPE_MAX] = -np.inf, np.inf, np.inf  # no bounds: these are not a sinusoid
+    seg = (0.0, 0.0, 0.0, 0.0, 0.0)  # the surface's origin at the world's, still
+    FP = sim.fibre_kernel.params
 
-    def height(x, s):
-        x = np.asarray(x, dtype=float)
-        return np.maximum(_bump(x, x1, y1, 0.5e-6), _bump(x, x2, y2, 0.8e-6))
+    def clearance(theta):
+        return r.clearance(FP, surface, C, seg, sim.frac, 0, theta, length, 0.0, r.WITH_TIP)
+
+    def solve_angle(theta_from):
+        return r.solve_angle(FP, surface, C, seg, sim.frac, 0, theta_from, -1.0, 0.0)
 
     # the clearance's roots, from a fine scan (the test's own reference)
     phis = np.radians(np.linspace(0.0, 25.0, 2501))
-    gap, _ = side.clearance(theta0 - phis, np.full(phis.size, length), 0.0, np.zeros(phis.size, int), height, tip=True)
+    gap = np.array([clearance(theta0 - phi)[0] for phi in phis])
     sign = np.sign(gap)
     roots = np.degrees(theta0 - phis[np.flatnonzero(sign[1:] != sign[:-1])])
     assert roots.size == 3  # crest, ridge (tip side), ridge (far side)
-    return side, height, length, roots
+    return solve_angle, clearance, roots
 
 
 @pytest.mark.parametrize(
@@ -72,17 +108,14 @@ def crest_and_ridge():
     ],
 )
 def test_side_contact_takes_the_clearing_angle_nearest_the_shaft(crest_and_ridge, theta_from, which):
-    side, height, length, roots = crest_and_ridge
-    theta, r_c, free = side.solve_angle(
-        np.array([math.radians(theta_from)]), np.array([-1.0]), 0.0, np.array([0]), height
-    )
-    assert not free[0]
-    assert math.degrees(theta[0]) == pytest.approx(roots[which], abs=0.02)
-    g, _ = side.clearance(theta, np.array([length]), 0.0, np.array([0]), height, tip=True)
-    assert abs(g[0]) < 1e-12  # just clear: touching, not inside
+    solve_angle, clearance, roots = crest_and_ridge
+    theta, r_c, free = solve_angle(math.radians(theta_from))
+    assert not free
+    assert math.degrees(theta) == pytest.approx(roots[which], abs=0.02)
+    assert abs(clearance(theta)[0]) < 1e-12  # just clear: touching, not inside
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("engine", ["compiled"])
 def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget(engine):
     """The smallest reported case: one hemispherical tip, A = 3 um, lambda = 5 um. Before the fix it
     hit the budget twice in the drag (steps 2590 and 3090), after 250 slide-detach-touch cycles each."""
@@ -106,7 +139,7 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget(engine):
     assert repeats.max(initial=0) <= 2
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("engine", ["compiled"])
 def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place(engine):
     """Regression: a hemispherical tip sliding at the friction limit 0.3 nN above the slide floor
     (fibre 94 of the 100-fibre A = 3 um, lambda = 5 um scene, alone: same length, angle and surface
@@ -204,7 +237,7 @@ def _alone(law, amplitude, wavelength, seed, fibre, alone, engine):
     )
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("engine", ["compiled"])
 @pytest.mark.parametrize(
     "case",
     [c for c in PAPER_BOUNDS if c[-1] is not None],
@@ -219,44 +252,30 @@ def test_the_paper_grids_bounded_fibres_alone_hit_no_bound(case, engine):
     assert not np.any(result.events["cause"] == Cause.STEP_LIMIT)
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
-def test_a_shaft_clear_of_a_crest_rests_on_it_not_on_a_tip_above_the_surface(engine):
+def test_a_shaft_clear_of_a_crest_rests_on_it_not_on_a_tip_above_the_surface():
     """Fibre 173 of the JKR run A = 2 um, lambda = 2 um, seed 2 (and of the Kendall run: the geometry is the
     law's business only after contact), at the end of step 2208: its rest shaft touches the surface; the angle
     nearest theta0 at which the L0 shaft clears it is where a shaft sample 0.9 L0 from the root meets it, with
     the tip 2 nm above the surface. Before the fix the clearance with the tip jumped there from -0.1 to +2 nm
     (the lowest sample changing from a refined shaft sample to the tip), and the solve returned r_c = L0: the
     tip, put on the surface 2 nm below the shaft's end, pulled 26 nN and detached; 500 times at one position."""
-    from fibrillar.engine.compiled.driver import CompiledEngine
-    from fibrillar.engine.numpy_engine import StepFrame
+    from fibrillar import Simulator
 
     parts = assemble(_paper_run("jkr", 2e-6, 2e-6, 2))
     i, k = 173, 2208
-    compiled = CompiledEngine(parts)
+    compiled = Simulator(parts)
     positions = parts.path.positions(parts.scene.numerics.step)
     sb = float(positions[k])
     f = parts.fibres
     theta0, length = float(f.rest_angle[i]), float(f.rest_length[i])
     away = -1.0  # theta0 < 90 deg: turned flatter
-    if engine == "compiled":
-        ox, oy = (np.ascontiguousarray(v, dtype=float) for v in parts.path.offset(positions))
-        seg = compiled.steps.step_segment(np.ascontiguousarray(positions, dtype=float), ox, oy, k)
-        r = compiled.steps.r
-        FP, SP, C = compiled.fibre_kernel.params, compiled.surface_kernel.params, compiled.constants
-        theta, r_c, free = r.solve_angle(FP, SP, C, seg, compiled.frac, i, theta0, away, sb)
-        tip_gap = r._swing_tip_gap(FP, SP, seg, i, theta, sb)
-        gap_at, r_at = r.clearance(FP, SP, C, seg, compiled.frac, i, theta, length, sb, r.WITH_TIP)
-    else:
-        side = SideContact(f, parts.surface)
-        frame = StepFrame.chord(parts.path, parts.surface, float(positions[k - 1]), sb)
-        sel = np.array([i])
-        th, rc, fr = side.solve_angle(np.array([theta0]), np.array([away]), sb, sel, frame.height)
-        theta, r_c, free = float(th[0]), float(rc[0]), bool(fr[0])
-        tip_gap = float(
-            f.root_y[i] - length * math.sin(theta) - frame.height(f.root_x[i] - length * math.cos(theta), sb)
-        )
-        g, rr = side.clearance(np.array([theta]), np.array([length]), sb, sel, frame.height, tip=True)
-        gap_at, r_at = float(g[0]), float(rr[0])
+    ox, oy = (np.ascontiguousarray(v, dtype=float) for v in parts.path.offset(positions))
+    seg = compiled.steps.step_segment(np.ascontiguousarray(positions, dtype=float), ox, oy, k)
+    r = compiled.steps.r
+    FP, SP, C = compiled.fibre_kernel.params, compiled.surface_kernel.params, compiled.constants
+    theta, r_c, free = r.solve_angle(FP, SP, C, seg, compiled.frac, i, theta0, away, sb)
+    tip_gap = r._swing_tip_gap(FP, SP, seg, i, theta, sb)
+    gap_at, r_at = r.clearance(FP, SP, C, seg, compiled.frac, i, theta, length, sb, r.WITH_TIP)
     assert not free
     assert math.degrees(theta0 - theta) == pytest.approx(0.0443, abs=0.001)  # turned 0.77 mrad flatter
     assert r_c == pytest.approx(0.899 * length, rel=2e-3)  # side contact, not tip contact
@@ -283,7 +302,7 @@ ROUGHEST = {
 }
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("engine", ["compiled"])
 @pytest.mark.parametrize("which", sorted(ROUGHEST))
 @pytest.mark.parametrize("law", ["jkr", "kendall"])
 def test_the_roughest_self_affine_profiles_run_finite_and_within_budget(law, which, engine):
@@ -337,10 +356,8 @@ def test_a_spike_wall_is_refused_and_its_steepest_admitted_version_runs():
                 "seed": 0}  # fmt: skip
     with pytest.raises(SceneError, match=r"rms slope of 15.8 \(86.4 deg\).*at most 10"):
         scene_from_dict({**base, "surface": {**spectrum, "rms_height": 3.783778322726496e-07}})
-    for engine in ("numpy", "compiled"):
-        scene = scene_from_dict({**base, "surface": {**spectrum, "rms_slope": 10.0}, "numerics": {**base["numerics"],
-                                 "engine": engine}})  # fmt: skip
-        assert simulate(scene).summary["diagnostics"]["event_budget_hits"] == 0
+    scene = scene_from_dict({**base, "surface": {**spectrum, "rms_slope": 10.0}})
+    assert simulate(scene).summary["diagnostics"]["event_budget_hits"] == 0
 
 
 @pytest.mark.xfail(

@@ -25,8 +25,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
 from fibrillar import Mode, simulate
-from fibrillar.engine.compiled.driver import CompiledEngine
-from fibrillar.engine.numpy_engine import Simulator
+from fibrillar.engine.compiled.driver import Simulator
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import scene_from_dict
 from test_stability import rough_scenes, scenes
@@ -58,15 +57,13 @@ def assert_within_bound(scene) -> None:
     parts = assemble(scene)
     bound = one_tip_bound(scene, parts.law)
     assert bound is not None, "the bound does not apply to this scene"
-    for engine in (Simulator, CompiledEngine):  # both engines follow the same rules
-        trace = engine(parts).run().trace
-        tension = np.maximum(trace.peak_tension_in_step, -trace.normal_force)
-        limit = scene.array.count * (bound * (1 + 1e-9) + 1e-12)
-        worst = int(np.argmax(tension))
-        assert tension[worst] <= limit, (
-            f"{engine.__name__}: {tension[worst] * 1e9:.3f} nN of tension at step {worst}, "
-            f"more than {scene.array.count} x {bound * 1e9:.3f} nN"
-        )
+    trace = Simulator(parts).run().trace
+    tension = np.maximum(trace.peak_tension_in_step, -trace.normal_force)
+    limit = scene.array.count * (bound * (1 + 1e-9) + 1e-12)
+    worst = int(np.argmax(tension))
+    assert tension[worst] <= limit, (
+        f"{tension[worst] * 1e9:.3f} nN of tension at step {worst}, more than {scene.array.count} x {bound * 1e9:.3f} nN"
+    )
 
 
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -89,7 +86,7 @@ ROUGH = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthC
 @given(rough_scenes())
 def test_array_tension_within_the_bound_on_self_affine_surfaces(scene):
     """The same bound on random self-affine profiles no steeper than atan(1/mu) (JKR), any (Kendall);
-    8 scenes here (both engines each), 100 fresh ones under ``pytest -m slow``."""
+    8 scenes here, 100 fresh ones under ``pytest -m slow``."""
     assume(scene.numerics.scheme == "continuous" and one_tip_bound(scene, assemble(scene).law) is not None)
     assert_within_bound(scene)
 
@@ -179,7 +176,7 @@ def test_a_slide_from_side_contact_stays_within_the_bound():
     assert_within_bound(slide_from_side_contact(8e-8))
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+@pytest.mark.parametrize("engine", ["compiled"])
 def test_a_slide_detaches_where_finer_steps_put_it(engine):
     """The same tip at 40 nm steps slides out of side contact and detaches once, where and as it does
     at 5 nm steps (at 9.71 um, 11.4 nN). With the floor watched through states the tip never passes

@@ -36,7 +36,7 @@ def scene(engine, **surface):
     )
 
 
-@pytest.mark.parametrize("engine", ["compiled", "numpy"])
+@pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_the_view_is_the_array_the_trace_sums(engine):
     snap = Snapshots()
     result = simulate(scene(engine), observers=[snap])
@@ -63,14 +63,16 @@ def test_the_view_is_the_array_the_trace_sums(engine):
             assert np.allclose(view["tip_y"][held], h, rtol=0, atol=1e-15)
 
 
-def test_the_engines_give_the_same_view():
+def test_the_rules_compiled_and_as_python_give_the_same_view():
     views = {}
-    for engine in ("compiled", "numpy"):
+    for engine in ("compiled", "python"):
         snap = Snapshots()
         simulate(scene(engine), observers=[snap])
         views[engine] = snap.views
-    for k in views["numpy"]:
-        a, b = views["compiled"][k], views["numpy"][k]
+    for k in views["python"]:
+        a, b = views["compiled"][k], views["python"][k]
         assert np.array_equal(a["mode"], b["mode"])
+        # the same decisions; the values to the root finder's tolerance (numba's and Python's math functions
+        # may differ in the last bit, and a located event then sits elsewhere within it)
         for name in ("tip_x", "tip_y", "theta", "force_x", "force_y"):
-            assert np.allclose(a[name], b[name], rtol=1e-9, atol=1e-18), (k, name)
+            assert np.allclose(a[name], b[name], rtol=1e-6, atol=1e-15), (k, name)
