@@ -8,11 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from fibrillar import Cause, Mode, hookimpl, simulate
+from fibrillar import Cause, Mode, Simulator, hookimpl, simulate
 from fibrillar.cli import main
 from fibrillar.engine.events import EVENT_DTYPE, replay
 from fibrillar.engine.numerics import SimulationError
-from fibrillar import Simulator
 from fibrillar.result import TRACE_COLUMNS
 from fibrillar.scene.files import dump_scene, scene_from_dict
 

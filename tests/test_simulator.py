@@ -38,9 +38,8 @@ import pytest
 from fibrillar import hookimpl
 from fibrillar.engine.events import count_kinds, replay
 from fibrillar.engine.numerics import FORCE_TOL, STICK_TOL
-from fibrillar.engine.select import Simulator
 from fibrillar.engine.observers import default_observers
-from fibrillar.engine.select import simulate
+from fibrillar.engine.select import Simulator, simulate
 from fibrillar.physics.laws import local_components
 from fibrillar.physics.modes import MARKERS, Cause, Mode
 from fibrillar.physics.path import Phase

@@ -121,14 +121,19 @@ def choose_kernels(parts) -> tuple[tuple, bool]:
         if engine == "compiled":
             raise
         law = parts.law
-        if not getattr(law, "on_scalars", False) and law.kernel() is None:  # a law of numpy methods
+        on_scalars = getattr(law, "on_scalars", False)
+        if on_scalars and law.kernel() is None and law._scalar_state[2] is None:
+            pass  # numba could not compile its scalar functions: the law said why, once (physics/laws.py)
+        elif not on_scalars and law.kernel() is None:  # a law of numpy methods
             logger.warning(
                 "%s: the engine's rules run as Python with it, 100-1000 times slower; write its envelope on "
                 "scalars (@fibrillar.scalar functions, docs/extending.md section 2) for compiled speed",
                 exc,
             )
-        elif parts.surface.kernel() is None:
-            logger.warning("%s: the engine's rules run as Python with it, 100-1000 times slower", exc)
+        else:
+            logger.warning(
+                "%s: the engine's rules run as Python with it, 100-1000 times slower (docs/extending.md)", exc
+            )
         return python_kernels_of(parts), True
 
 

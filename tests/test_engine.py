@@ -1,15 +1,6 @@
-"""The compiled engine against the numpy engine: the same physics, scene for scene.
-
-The compiled engine (:mod:`fibrillar.engine`) applies the numpy engine's rules
-one fibre at a time, with the same root finding and tolerances. Both must
-give the same transitions by kind (at most 1 in 10 000 events may differ) and
-the same summary values. Each event is located to the engines' tolerance (a
-force within 1e-13 N of the boundary, a position within 1e-6 of a step), and
-the two engines' roots can part in their last iterations where numpy's and the
-C library's atan2 differ by an ulp; the integrated values (drag means) agree to
-~1e-8 and the located peaks (maximum adhesion, and the shear and angle there)
-to better than 1e-6 (``docs/performance.md``, "Agreement of the engines").
-"""
+"""The one engine: what it hands over, how it runs a part that does not compile, and the surface bounds
+that let it skip shafts that provably clear (docs/model.md 9.3). Its physics is checked by the analytic
+tests (tests/test_simulator.py and others) and against recorded results (tests/test_regression.py)."""
 
 from __future__ import annotations
 
@@ -18,58 +9,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
 
 from fibrillar import simulate
 from fibrillar.scene.files import scene_from_dict
 from fibrillar.scene.models import Scene
-from test_stability import scenes
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-
-#: relative agreement of the integrated summary values (drag means)
-INTEGRATED = 1e-6
-#: relative agreement of the located peaks (maximum adhesion, the shear there, the largest shear): the
-#: issue's 1e-6; measured 7.6e-7 on the Kendall sphere at 40 fibres, 1e-13 on the Kendall sinusoid
-PEAK = 1e-6
-#: absolute floor of the force comparisons, N (the event force tolerance times a few fibres)
-FORCE_FLOOR = 1e-12
 
 
 def on(scene: Scene, engine: str) -> Scene:
     data = scene.model_dump(mode="json")
     data["numerics"]["engine"] = engine
     return scene_from_dict(data)
-
-
-def agree(scene: Scene) -> tuple[dict, dict]:
-    """Run ``scene`` on both engines; assert they agree; return the two summaries."""
-    compiled = simulate(on(scene, "compiled"))
-    numpy = simulate(on(scene, "numpy"))
-    a, b = compiled.summary, numpy.summary
-    assert a["engine"] == "compiled" and b["engine"] == "numpy"
-    kinds = set(a["transitions"]) | set(b["transitions"])
-    differ = sum(abs(a["transitions"].get(k, 0) - b["transitions"].get(k, 0)) for k in kinds)
-    assert differ <= sum(b["transitions"].values()) / 10_000, (a["transitions"], b["transitions"])
-    assert a["diagnostics"] == b["diagnostics"]
-    assert a["final_modes"] == b["final_modes"]
-    for key in ("mean_normal_drag", "mean_shear_drag"):
-        if b[key] is None:
-            assert a[key] is None
-        else:
-            assert a[key] == pytest.approx(b[key], rel=INTEGRATED, abs=FORCE_FLOOR), key
-    for key in ("max_adhesion", "shear_at_max_adhesion", "max_shear"):
-        assert a[key] == pytest.approx(b[key], rel=PEAK, abs=FORCE_FLOOR), key
-    if differ == 0:  # then each fibre's events are the same, in the same order
-        ea, eb = compiled.events, numpy.events
-        ka, kb = np.lexsort((ea["order"], ea["fibre"])), np.lexsort((eb["order"], eb["fibre"]))
-        for name in ("fibre", "before", "after", "cause"):
-            assert np.array_equal(ea[name][ka], eb[name][kb]), name
-        assert np.allclose(ea["path_position"][ka], eb["path_position"][kb], rtol=0, atol=1e-12)
-    # the mode counts of the trace: a row may differ only where an event sits at a sample, within tolerance
-    rows = np.any(compiled.trace.modes != numpy.trace.modes, axis=1)
-    assert rows.sum() <= max(1, len(rows) // 1000)
-    return a, b
 
 
 def example(name: str, count: int = 40, **tables) -> Scene:
@@ -80,64 +31,20 @@ def example(name: str, count: int = 40, **tables) -> Scene:
     return scene_from_dict(data)
 
 
-def test_engines_agree_on_the_jkr_sphere_example():
-    a, b = agree(example("fig5-jkr.toml"))
-    # no stick-slip: every peak is one located pull-off or slide, to rounding
-    assert a["max_adhesion"] == pytest.approx(b["max_adhesion"], rel=1e-9)
-
-
-def test_engines_agree_on_the_kendall_sphere_example():
-    agree(example("fig5-kendall.toml", numerics={"step": 2e-8}))
-
-
-def test_engines_agree_on_the_kendall_sinusoid_example():
-    agree(example("sinusoid-kendall.toml", numerics={"step": 2e-8}))
-
-
-def test_engines_agree_with_every_effect_off():
-    effects = {"sliding": False, "buckling": False, "side_contact": False, "reattachment": False}
-    agree(example("fig5-jkr.toml", count=10, effects=effects))
-    agree(example("fig5-kendall.toml", count=10, effects=effects, numerics={"step": 2e-8}))
-
-
-def test_engines_agree_on_a_steep_jkr_sinusoid_with_side_contact():
-    scene = example(
-        "sinusoid-kendall.toml",
-        count=10,
-        tip={"law": "jkr"},
-        surface={"amplitude": 3e-6, "wavelength": 5e-6},
-        numerics={"step": 2e-8},
-    )
-    a, _ = agree(scene)
-    assert sum(v for k, v in a["transitions"].items() if "4" in k) > 0  # side contact happened
-
-
-@settings(
-    max_examples=12,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-@given(scenes(schemes=("continuous",)))  # the paper's scheme runs on numpy only
-def test_engines_agree_on_random_scenes(scene):
-    agree(scene)
-
-
-def test_either_engine_run_returns_the_events_it_kept():
+def test_a_run_returns_the_events_it_kept():
     """Simulator(parts).run() once returned no events (only simulate() attached its log)."""
-    from fibrillar.engine.compiled.driver import CompiledEngine
-    from fibrillar.engine.numpy_engine import Simulator
+    from fibrillar import Simulator
     from fibrillar.scene.assembly import assemble
 
     parts = assemble(example("fig5-jkr.toml", count=5))
-    for engine in (Simulator, CompiledEngine):
-        result = engine(parts).run()
-        assert result.events.size == sum(result.summary["transitions"].values()), engine.__name__
+    result = Simulator(parts).run()
+    assert result.events.size == sum(result.summary["transitions"].values())
 
 
-def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, monkeypatch):
-    """engine = "auto" takes the numpy engine for a plugin law without a kernel; "compiled" is a
-    validation error naming the law and the key."""
+def test_a_law_without_a_kernel_runs_as_python_and_compiled_refuses_it(tmp_path, monkeypatch, caplog):
+    """engine = "auto" runs the rules as Python for a plugin law without a kernel, saying so once; "compiled"
+    is a validation error naming the law and the key; "numpy" (the retired engine) says what to use."""
+    import logging
     import sys
     import textwrap
 
@@ -171,13 +78,18 @@ def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, 
         registry = build_registry()
         text = '[array]\ncount = 2\n[tip]\nlaw = "nokernel"\n[path]\ndrag_distance = 1e-6\n'
         auto = parse_scene(text, registry=registry)
-        from fibrillar.engine.numpy_engine import Simulator
-        from fibrillar.engine.select import engine_for
+        from fibrillar import Simulator
         from fibrillar.scene.assembly import assemble
 
-        assert engine_for(assemble(auto, registry)) is Simulator
-        with pytest.raises(SceneError, match=r"numerics\.engine: the tip law 'nokernel' has no compiled kernel"):
+        with caplog.at_level(logging.WARNING, logger="fibrillar"):
+            engine = Simulator(assemble(auto, registry))
+        assert engine.python and engine.name == "python"
+        [warning] = [r.getMessage() for r in caplog.records if "nokernel" in r.getMessage()]
+        assert "rules run as Python" in warning and "docs/extending.md" in warning
+        with pytest.raises(SceneError, match=r"numerics\.engine: the tip law 'nokernel' does not compile"):
             parse_scene(text + '[numerics]\nengine = "compiled"\n', source="s.toml", registry=registry)
+        with pytest.raises(SceneError, match=r"numerics\.engine: the numpy engine was retired"):
+            parse_scene(text + '[numerics]\nengine = "numpy"\n', source="s.toml", registry=registry)
     finally:
         sys.modules.pop("fibrillar_fake_nokernel", None)
 
@@ -191,11 +103,11 @@ def _shafts_near_the_surface(tables, seed, n=4000):
     surface's mean line, tip sampled or not) as ``clearance``'s trailing arguments."""
     import sys
 
-    from fibrillar.engine.compiled.driver import CompiledEngine
+    from fibrillar import Simulator
     from fibrillar.physics.kernels import REST_LENGTH, ROOT_Y
     from fibrillar.scene.assembly import assemble
 
-    engine = CompiledEngine(assemble(example("sinusoid-kendall.toml", count=5, **tables)))
+    engine = Simulator(assemble(example("sinusoid-kendall.toml", count=5, **tables)))
     rules = sys.modules[engine.steps.r.__name__]  # the copy bound to the scene's kernels
     FP, SP, C, frac = engine.fibre_kernel.params, engine.surface_kernel.params, engine.constants, engine.frac
     rng = np.random.default_rng(seed)
