@@ -1,10 +1,11 @@
-"""The compiled engine against the numpy engine: speed, scaling with the array, memory, and effects off.
+"""The engine's speed: the rules compiled and run as Python, scaling with the array, memory, effects off.
 
-    python benchmarks/engines.py            # everything (~10 min: the numpy engine is the slow part)
-    python benchmarks/engines.py --quick    # the compiled engine's figures, numpy on the JKR scene only
+    python benchmarks/engines.py            # everything (~6 min: the rules as Python are the slow part)
+    python benchmarks/engines.py --quick    # the compiled figures, as Python on the one-fibre scene only
 
-Prints Markdown tables for docs/performance.md. Times are warm (each engine
-has run the scene once before it is timed, so compilation is not counted),
+The Python column is what a part numba cannot compile costs (``[numerics] engine = "python"``: the same
+rules, uncompiled; docs/model.md 9.12a). Prints Markdown tables for docs/performance.md. Times are warm
+(each scene has run once before it is timed, so compilation is not counted),
 in one process, of ``simulate`` with the scene's events kept; the best of
 ``--repeat`` runs, in wall time and in this process's CPU time (on a shared machine the wall time
 includes the other processes' share). Peak memory is the resident set of a fresh process that
@@ -58,7 +59,7 @@ def engine(data: dict, name: str) -> dict:
 
 def speed(quick: bool, repeat: int) -> None:
     print("\n### Speed: the examples (250 fibres, 60 um at 10 nm: 6000 steps), warm, best of", repeat, "\n")
-    print("| scene | events | numpy (s) | compiled (s) | compiled CPU (s) | ratio | same transitions |")
+    print("| scene | events | as Python (s) | compiled (s) | compiled CPU (s) | ratio | same transitions |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
     cases = [
         ("fig5-jkr.toml", load("fig5-jkr.toml")),
@@ -72,10 +73,10 @@ def speed(quick: bool, repeat: int) -> None:
         t_c, s_c, cpu = timed(engine(data, "compiled"), repeat)
         assert s_c["engine"] == "compiled"
         events = sum(s_c["transitions"].values())
-        if quick and "kendall" in label:
+        if "kendall" in label or (quick and "one fibre" not in label):  # as Python: hours for 1.8 M events
             print(f"| {label} | {events:,} | – | {t_c:.3f} | {cpu:.3f} | – | – |")
         else:
-            t_n, s_n, _ = timed(engine(data, "numpy"), 1 if "kendall" in label else repeat)
+            t_n, s_n, _ = timed(engine(data, "python"), 1)
             same = "yes" if s_n["transitions"] == s_c["transitions"] else "no"
             print(f"| {label} | {events:,} | {t_n:.2f} | {t_c:.3f} | {cpu:.3f} | {t_n / t_c:.0f}x | {same} |")
         sys.stdout.flush()
@@ -83,15 +84,15 @@ def speed(quick: bool, repeat: int) -> None:
 
 def scaling(quick: bool, repeat: int) -> None:
     print("\n### Cost against the number of fibres (fig5-jkr as it is, N fibres at its 3 um pitch; events not kept)\n")
-    print("| fibres | compiled (s) | compiled CPU (s) | per fibre (ms) | numpy (s) |")
+    print("| fibres | compiled (s) | compiled CPU (s) | per fibre (ms) | as Python (s) |")
     print("| ---: | ---: | ---: | ---: | ---: |")
     counts = [10, 100, 1000, 10_000] if quick else [10, 30, 100, 300, 1000, 3000, 10_000]
     for n in counts:
         data = load("fig5-jkr.toml", array={"count": n}, output={"events": "none"})
         t_c, _, cpu = timed(engine(data, "compiled"), repeat if n <= 1000 else 1)
         t_n = ""
-        if n <= (100 if quick else 1000):
-            t_n = f"{timed(engine(data, 'numpy'), 1)[0]:.2f}"
+        if n <= (10 if quick else 100):
+            t_n = f"{timed(engine(data, 'python'), 1)[0]:.2f}"
         print(f"| {n:,} | {t_c:.3f} | {cpu:.3f} | {1e3 * t_c / n:.3f} | {t_n} |")
         sys.stdout.flush()
 
@@ -113,7 +114,7 @@ def memory() -> None:
     print("\n### Peak memory of one run (fig5-kendall, 250 fibres; resident set of a fresh process)\n")
     print("| engine | [output] events | events | peak RSS (MB) |")
     print("| --- | --- | ---: | ---: |")
-    for name in ("compiled", "numpy"):
+    for name in ("compiled",):
         for keep in ("all", "none"):
             data = engine(load("fig5-kendall.toml", output={"events": keep}), name)
             out = subprocess.run(
@@ -126,7 +127,7 @@ def memory() -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="skip the slow numpy runs of the spatula scenes")
+    parser.add_argument("--quick", action="store_true", help="the compiled rows, as Python on one fibre only")
     parser.add_argument("--repeat", type=int, default=3, help="runs per case (the best is shown)")
     parser.add_argument("--memory-only", action="store_true", help="only the peak-memory table")
     args = parser.parse_args()
