@@ -7,7 +7,8 @@ script runs each paper-scheme scene of ``results.json`` twice on the numpy engin
 ``swing`` called one fibre at a time (each at its own count; nothing else changed), and prints the
 differences by the regression test's rule (``record.differences``). A scene whose results differ is one
 the port of the paper's scheme onto the per-fibre rules is expected to change: ``tests/test_regression.py``
-marks it ``xfail(strict=False)`` with the figures printed here.
+marks it ``xfail(strict=False)`` with the figures printed here (and accepts the ``per_fibre_swing`` record
+that ``record.py`` keeps, the same run as here). The patch is ``record.per_fibre_swing``.
 
 Usage: ``python tests/regression/batch_dependence.py [NAME ...]`` (every paper-scheme scene by default).
 """
@@ -23,20 +24,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import record  # noqa: E402
 
 
-def per_fibre_swing():
-    """Patch the paper scheme's swing-back to sample each fibre at its own count; return the undo."""
-    from fibrillar.engine import paper_scheme
-
-    batched = paper_scheme.PaperScheme.swing
-
-    def swing(self, sel, s, theta_c):
-        for j in range(len(sel)):
-            batched(self, sel[j : j + 1], s[j : j + 1], theta_c[j : j + 1])
-
-    paper_scheme.PaperScheme.swing = swing
-    return lambda: setattr(paper_scheme.PaperScheme, "swing", batched)
-
-
 def main(names: list[str]) -> int:
     runs = [r for r in record.load() if r["scene"].get("numerics", {}).get("scheme") == "paper"]
     runs = [r for r in runs if not names or r["name"] in names]
@@ -44,11 +31,7 @@ def main(names: list[str]) -> int:
     for r in runs:
         start = time.perf_counter()
         batched, _ = record.run(r["scene"])
-        undo = per_fibre_swing()
-        try:
-            alone, _ = record.run(r["scene"])
-        finally:
-            undo()
+        alone, _ = record.run(r["scene"], per_fibre=True)
         problems = record.differences(batched, alone)
         moved = {k: (alone[k] - batched[k]) / abs(batched[k]) for k in record.PEAKS + record.INTEGRALS if batched[k]}
         same_as_file = not record.differences(r, batched)

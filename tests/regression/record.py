@@ -22,7 +22,10 @@ What a record holds (small: summaries, not events): the scene's name, the scene 
 that recorded it), ``engine`` (from the summary), ``slow`` (the test runs it under ``pytest -m slow``
 only), and from the run ``max_adhesion``, ``shear_at_max_adhesion``, ``max_shear``, ``mean_normal_drag``,
 ``mean_shear_drag``, ``transitions``, ``final_modes`` and ``diagnostics`` (the summary's), and a digest of
-the event log: ``events_by_kind`` (count by ``"before->after cause"``) and ``events_per_fibre``.
+the event log: ``events_by_kind`` (count by ``"before->after cause"``) and ``events_per_fibre``. A
+paper-scheme scene with reattachment, recorded on the numpy engine, also holds ``per_fibre_swing``: the
+same record of the run with each fibre's swing-back sampled at its own count (:func:`per_fibre_swing`),
+which is what a scheme written per fibre should give; the test accepts either.
 
 The scenes (:func:`scene_list`):
 
@@ -88,8 +91,11 @@ EXACT = ("final_modes", "diagnostics")
 #: relative agreement of the peaks and of the drag means (the issue-8 engine agreement, tests/test_engines.py)
 PEAK = 1e-6
 INTEGRATED = 1e-6
-#: absolute floor of the force comparisons, N (the event force tolerance times a few fibres)
+#: absolute floor of the drag means' comparison, N (test_engines.py's: the event force tolerance times a
+#: few fibres; on drag means of 3e-9 to 5e-7 N it is the looser bound, 2e-6 to 3e-4 relative)
 FORCE_FLOOR = 1e-12
+#: absolute floor of the peaks' comparison, N: only a recorded zero (no adhesion) needs one
+PEAK_FLOOR = 1e-18
 #: counts may differ in total (summed over kinds) by at most this fraction of the recorded total,
 #: rounded down: exact below 10 000 events
 COUNT_FRACTION = 1e-4
@@ -312,16 +318,55 @@ def summarise(result) -> dict[str, Any]:
     return record
 
 
-def run(tables: dict[str, Any]) -> tuple[dict[str, Any], float]:
-    """Run one scene (in a worker): its record and the CPU time it took, s (the machine may be shared)."""
+def swings_sampled(tables: dict[str, Any]) -> bool:
+    """The paper's scheme with reattachment on: a scene whose swing-backs (eq. 5.2) are sampled."""
+    return tables.get("numerics", {}).get("scheme") == "paper" and tables.get("effects", {}).get("reattachment", True)
+
+
+def per_fibre_swing():
+    """Patch the numpy engine's paper scheme to sample each fibre's swing-back at its own count (it samples
+    the fibres that detach in one step at the count of the longest sweep among them); returns the undo.
+    Splitting a batch into one-fibre calls that keep the batch's count gives the batched run exactly
+    (checked on 2026-12-20), so the count is all this changes."""
+    from fibrillar.engine import paper_scheme
+
+    batched = paper_scheme.PaperScheme.swing
+
+    def swing(self, sel, s, theta_c):
+        for j in range(len(sel)):
+            batched(self, sel[j : j + 1], s[j : j + 1], theta_c[j : j + 1])
+
+    paper_scheme.PaperScheme.swing = swing
+    return lambda: setattr(paper_scheme.PaperScheme, "swing", batched)
+
+
+def run(tables: dict[str, Any], per_fibre: bool = False) -> tuple[dict[str, Any], float]:
+    """Run one scene: its record and the CPU time it took, s (the machine may be shared); ``per_fibre``:
+    with :func:`per_fibre_swing`."""
     from fibrillar import simulate
     from fibrillar.scene.files import scene_from_dict
 
     start = time.process_time()
-    result = simulate(scene_from_dict(tables))
+    undo = per_fibre_swing() if per_fibre else None
+    try:
+        result = simulate(scene_from_dict(tables))
+    finally:
+        if undo:
+            undo()
     if result.events.size != sum(result.summary["transitions"].values()):
         raise RuntimeError("the event log was filtered: the digest needs every event ([output] events, kinds)")
     return summarise(result), time.process_time() - start
+
+
+def run_recorded(tables: dict[str, Any]) -> tuple[dict[str, Any], float]:
+    """Run one scene (in a worker) as recorded; a paper-scheme scene whose swing-backs are sampled is run
+    on the numpy engine a second time with :func:`per_fibre_swing`, kept as ``per_fibre_swing``: what a
+    scheme written per fibre should give (tests/test_regression.py accepts either)."""
+    record, seconds = run(tables)
+    if swings_sampled(tables) and tables["numerics"].get("engine") == "numpy":
+        record["per_fibre_swing"], more = run(tables, per_fibre=True)
+        seconds += more
+    return record, seconds
 
 
 def _counts_differ(name: str, old: dict | list, new: dict | list) -> str | None:
@@ -337,10 +382,10 @@ def _counts_differ(name: str, old: dict | list, new: dict | list) -> str | None:
     return None
 
 
-def _close(old: float | None, new: float | None, rel: float) -> bool:
+def _close(old: float | None, new: float | None, rel: float, floor: float) -> bool:
     if old is None or new is None:
         return old is new
-    return abs(new - old) <= max(rel * abs(old), FORCE_FLOOR)
+    return abs(new - old) <= max(rel * abs(old), floor)
 
 
 def differences(recorded: dict[str, Any], now: dict[str, Any]) -> list[str]:
@@ -349,9 +394,10 @@ def differences(recorded: dict[str, Any], now: dict[str, Any]) -> list[str]:
 
     The rule: transitions by kind (and the event digest by before, after and cause, and per fibre) may
     differ in total by at most ``floor(total / 10 000)`` of the recorded total (so exactly below 10 000
-    events); final modes and diagnostics are equal; the drag means within 1e-6 relative and the peaks
-    (max adhesion, the shear there, the largest shear) within 1e-6 relative, each with an absolute floor
-    of 1e-12 N; a drag mean that was None (no drag) stays None."""
+    events); final modes and diagnostics are equal; the drag means within 1e-6 relative or 1e-12 N, whichever
+    is larger (test_engines.py's floor), and the peaks (max adhesion, the shear there, the largest shear)
+    within 1e-6 relative (1e-18 N absolute, for a recorded zero); a drag mean that was None (no drag) stays
+    None."""
     out = []
     for key in ("transitions", "events_by_kind", "events_per_fibre"):
         problem = _counts_differ(key, recorded[key], now[key])
@@ -360,9 +406,9 @@ def differences(recorded: dict[str, Any], now: dict[str, Any]) -> list[str]:
     for key in EXACT:
         if recorded[key] != now[key]:
             out.append(f"{key}: {recorded[key]} recorded, now {now[key]}")
-    for key, rel in [(k, INTEGRATED) for k in INTEGRALS] + [(k, PEAK) for k in PEAKS]:
+    for key, rel, floor in [(k, INTEGRATED, FORCE_FLOOR) for k in INTEGRALS] + [(k, PEAK, PEAK_FLOOR) for k in PEAKS]:
         old, new = recorded[key], now[key]
-        if not _close(old, new, rel):
+        if not _close(old, new, rel, floor):
             ratio = "" if old is None or new is None or old == 0 else f" ({(new - old) / abs(old):+.2e} relative)"
             out.append(f"{key}: {old!r} recorded, now {new!r}{ratio}")
     return out
@@ -392,7 +438,7 @@ def record_all(entries: list[dict[str, Any]], workers: int) -> dict[str, tuple[d
     context = multiprocessing.get_context("spawn")
     with _environment(ONE_THREAD), ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         bar = tqdm(total=len(tasks), unit="run")
-        for name, outcome in gated(tasks, lambda payload: pool.submit(run, *payload), to_build=to_build):
+        for name, outcome in gated(tasks, lambda payload: pool.submit(run_recorded, *payload), to_build=to_build):
             out[name] = outcome
             bar.set_postfix_str(name)
             bar.update()
@@ -436,6 +482,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{seconds:7.1f} s CPU  {now['engine']:8s}  {e['name']}")
             if e["name"] in old:
                 problems = differences(old[e["name"]], now)
+                if "per_fibre_swing" in old[e["name"]] and "per_fibre_swing" in now:
+                    alone = differences(old[e["name"]]["per_fibre_swing"], now["per_fibre_swing"])
+                    problems += [f"per_fibre_swing {p}" for p in alone]
                 if old[e["name"]]["scene"] != e["scene"]:
                     problems.insert(0, "the scene itself changed")
                 if problems:
