@@ -22,7 +22,7 @@ measures them), so a per-fibre port is expected to move them; it must still pass
 those scenes the file also holds ``per_fibre_swing``, the numpy engine's run with each swing at its own
 count, and a run that matches either record passes (an XPASS then says the port matches one of them).
 
-Scenes recorded as ``slow`` (the paper's scheme at 40 fibres, 10-35 s each) run under ``pytest -m slow``;
+Scenes recorded as ``slow`` (the paper's scheme at 40 fibres, 3-19 s of CPU each) run under ``pytest -m slow``;
 the others take 24-27 s of CPU in all with a warm engine cache (``pytest tests/test_regression.py -n 0``,
 measured with ``/usr/bin/time`` on 2026-12-20), so about 15 s on 2 cores; a cold cache first compiles the
 six law and surface combinations, as the rest of the suite does.

@@ -10,7 +10,7 @@ Usage (from the repository root, in the project's environment)::
 
     python tests/regression/record.py                  # re-run the scenes stored in results.json, rewrite it
     python tests/regression/record.py --only NAME ...  # re-run only these scenes (the others are kept)
-    python tests/regression/record.py --draw           # rebuild the scene list from SCENES below first
+    python tests/regression/record.py --draw           # rebuild the scene list (scene_list below) first
     python tests/regression/record.py --check          # re-run and list the differences; write nothing
 
 Options: ``--workers N`` (2 by default: local processes, each engine compiled once, as a sweep does).
@@ -41,8 +41,9 @@ The scenes (:func:`scene_list`):
   surface, effect switch, both directions, steps 5-80 nm), drawn by ``numpy.random.default_rng(SEED)``;
   the drawn dicts are what is stored, so the file fixes them;
 - the paper's scheme (``[numerics] scheme = "paper"``) on the three examples at 40 fibres, on a flat
-  (Kendall) and with every effect off (JKR), 40 fibres each (``slow``: 10-35 s each on the numpy engine,
-  whatever the fibre count: its cost is per step and per sliding move), and the same five at 8 fibres on
+  (Kendall) and with every effect off (JKR), 40 fibres each (``slow``: 3-19 s of CPU each on the numpy
+  engine, whatever the fibre count: its cost is per step and per sliding move; the per-fibre-swing rerun
+  adds 40-70 s), and the same five at 8 fibres on
   a short path (:data:`SHORT_PATH`) at a 20 nm step and 10 nm surface spacing (a few seconds each), so
   that the default test run checks the paper's scheme too.
 
@@ -55,7 +56,13 @@ the change is meant to move. The script prints, by the test's rule, every run wh
 how; the commit that rewrites ``results.json`` must list those runs and say why each changed (the
 physics change, with its ``docs/model.md`` section). A run that changed and is not explained is a bug,
 not a re-record. ``--draw`` changes the scene list itself (new scenes, a new draw of the random
-ones): do it in a commit of its own, with no change of the physics.
+ones): do it in a commit of its own, with no change of the physics. Once the numpy engine is retired, set
+``RECORD_ENGINE["paper"] = "auto"``: the paper's scheme is then recorded on the engine that runs it, and
+no ``per_fibre_swing`` record is written (the patch it needs is the numpy engine's).
+
+The whole recording takes about 300 s of CPU (2026-12-20: 71 s without the per-fibre-swing reruns, which
+take 283 s for the eight scenes that have them), so 2.5-3 minutes on 2 idle cores with a warm engine
+cache; each law and surface combination compiles once (15-20 s) on a cold one.
 """
 
 from __future__ import annotations
