@@ -5,6 +5,9 @@ chooses, and compares its summary with the recorded one (the rule is :func:`diff
 first recorded (issue 14) from the two engines of that day: the continuous scheme on the compiled engine,
 the paper's discrete scheme on the numpy engine (the only one that ran it), so that the port of the
 paper's scheme onto the compiled rules and the retirement of the numpy engine can be checked run by run.
+The continuous scenes still pass as first recorded; the paper's were re-recorded on the rules once they
+were shown to match the numpy engine run with each fibre's swing-back sampled at its own count (the
+port's one intended change, docs/model.md 9.13).
 
 Usage (from the repository root, in the project's environment)::
 
@@ -22,10 +25,7 @@ What a record holds (small: summaries, not events): the scene's name, the scene 
 that recorded it), ``engine`` (from the summary), ``slow`` (the test runs it under ``pytest -m slow``
 only), and from the run ``max_adhesion``, ``shear_at_max_adhesion``, ``max_shear``, ``mean_normal_drag``,
 ``mean_shear_drag``, ``transitions``, ``final_modes`` and ``diagnostics`` (the summary's), and a digest of
-the event log: ``events_by_kind`` (count by ``"before->after cause"``) and ``events_per_fibre``. A
-paper-scheme scene with reattachment, recorded on the numpy engine, also holds ``per_fibre_swing``: the
-same record of the run with each fibre's swing-back sampled at its own count (:func:`per_fibre_swing`),
-which is what a scheme written per fibre should give; the test accepts either.
+the event log: ``events_by_kind`` (count by ``"before->after cause"``) and ``events_per_fibre``.
 
 The scenes (:func:`scene_list`):
 
@@ -41,9 +41,7 @@ The scenes (:func:`scene_list`):
   surface, effect switch, both directions, steps 5-80 nm), drawn by ``numpy.random.default_rng(SEED)``;
   the drawn dicts are what is stored, so the file fixes them;
 - the paper's scheme (``[numerics] scheme = "paper"``) on the three examples at 40 fibres, on a flat
-  (Kendall) and with every effect off (JKR), 40 fibres each (``slow``: 3-19 s of CPU each on the numpy
-  engine, whatever the fibre count: its cost is per step and per sliding move; the per-fibre-swing rerun
-  adds 40-70 s), and the same five at 8 fibres on
+  (Kendall) and with every effect off (JKR), 40 fibres each (``slow``), and the same five at 8 fibres on
   a short path (:data:`SHORT_PATH`) at a 20 nm step and 10 nm surface spacing (a few seconds each), so
   that the default test run checks the paper's scheme too.
 
@@ -60,9 +58,8 @@ ones): do it in a commit of its own, with no change of the physics. Once the num
 ``RECORD_ENGINE["paper"] = "auto"``: the paper's scheme is then recorded on the engine that runs it, and
 no ``per_fibre_swing`` record is written (the patch it needs is the numpy engine's).
 
-The whole recording takes about 300 s of CPU (2026-12-20: 71 s without the per-fibre-swing reruns, which
-take 283 s for the eight scenes that have them), so 2.5-3 minutes on 2 idle cores with a warm engine
-cache; each law and surface combination compiles once (15-20 s) on a cold one.
+The whole recording takes about 70 s of CPU (2026-12-20), so under a minute on 2 idle cores with a warm
+engine cache; each law and surface combination compiles once (15-20 s) on a cold one.
 """
 
 from __future__ import annotations
@@ -107,9 +104,8 @@ PEAK_FLOOR = 1e-18
 #: rounded down: exact below 10 000 events
 COUNT_FRACTION = 1e-4
 
-#: the engine each scheme is recorded on (``numerics.engine`` in the stored dict): the paper's scheme ran on
-#: the numpy engine only when this was first recorded; once that engine is retired, record on "auto"
-RECORD_ENGINE = {"continuous": "compiled", "paper": "numpy"}
+#: the engine each scheme is recorded on (``numerics.engine`` in the stored dict)
+RECORD_ENGINE = {"continuous": "compiled", "paper": "auto"}
 EFFECTS_OFF = {"sliding": False, "buckling": False, "side_contact": False, "reattachment": False}
 KENDALL_STEP = {"step": 2e-8}
 #: a shorter load-drag-pull path (18 um, the random scenes' legs): the short paper-scheme scenes
@@ -325,55 +321,21 @@ def summarise(result) -> dict[str, Any]:
     return record
 
 
-def swings_sampled(tables: dict[str, Any]) -> bool:
-    """The paper's scheme with reattachment on: a scene whose swing-backs (eq. 5.2) are sampled."""
-    return tables.get("numerics", {}).get("scheme") == "paper" and tables.get("effects", {}).get("reattachment", True)
-
-
-def per_fibre_swing():
-    """Patch the numpy engine's paper scheme to sample each fibre's swing-back at its own count (it samples
-    the fibres that detach in one step at the count of the longest sweep among them); returns the undo.
-    Splitting a batch into one-fibre calls that keep the batch's count gives the batched run exactly
-    (checked on 2026-12-20), so the count is all this changes."""
-    from fibrillar.engine import paper_scheme
-
-    batched = paper_scheme.PaperScheme.swing
-
-    def swing(self, sel, s, theta_c):
-        for j in range(len(sel)):
-            batched(self, sel[j : j + 1], s[j : j + 1], theta_c[j : j + 1])
-
-    paper_scheme.PaperScheme.swing = swing
-    return lambda: setattr(paper_scheme.PaperScheme, "swing", batched)
-
-
-def run(tables: dict[str, Any], per_fibre: bool = False) -> tuple[dict[str, Any], float]:
-    """Run one scene: its record and the CPU time it took, s (the machine may be shared); ``per_fibre``:
-    with :func:`per_fibre_swing`."""
+def run(tables: dict[str, Any]) -> tuple[dict[str, Any], float]:
+    """Run one scene: its record and the CPU time it took, s (the machine may be shared)."""
     from fibrillar import simulate
     from fibrillar.scene.files import scene_from_dict
 
     start = time.process_time()
-    undo = per_fibre_swing() if per_fibre else None
-    try:
-        result = simulate(scene_from_dict(tables))
-    finally:
-        if undo:
-            undo()
+    result = simulate(scene_from_dict(tables))
     if result.events.size != sum(result.summary["transitions"].values()):
         raise RuntimeError("the event log was filtered: the digest needs every event ([output] events, kinds)")
     return summarise(result), time.process_time() - start
 
 
 def run_recorded(tables: dict[str, Any]) -> tuple[dict[str, Any], float]:
-    """Run one scene (in a worker) as recorded; a paper-scheme scene whose swing-backs are sampled is run
-    on the numpy engine a second time with :func:`per_fibre_swing`, kept as ``per_fibre_swing``: what a
-    scheme written per fibre should give (tests/test_regression.py accepts either)."""
-    record, seconds = run(tables)
-    if swings_sampled(tables) and tables["numerics"].get("engine") == "numpy":
-        record["per_fibre_swing"], more = run(tables, per_fibre=True)
-        seconds += more
-    return record, seconds
+    """Run one scene (in a worker) as recorded."""
+    return run(tables)
 
 
 def _counts_differ(name: str, old: dict | list, new: dict | list) -> str | None:
@@ -489,9 +451,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{seconds:7.1f} s CPU  {now['engine']:8s}  {e['name']}")
             if e["name"] in old:
                 problems = differences(old[e["name"]], now)
-                if "per_fibre_swing" in old[e["name"]] and "per_fibre_swing" in now:
-                    alone = differences(old[e["name"]]["per_fibre_swing"], now["per_fibre_swing"])
-                    problems += [f"per_fibre_swing {p}" for p in alone]
                 if old[e["name"]]["scene"] != e["scene"]:
                     problems.insert(0, "the scene itself changed")
                 if problems:
