@@ -536,9 +536,8 @@ class Simulator:
             return SimulationError(f"{where}: {_kernel_fault(exc, self.parts, self.python)}")
         i = int(candidates[0])
         mode = int(trial[i, r.MODE])
-        return SimulationError(
-            f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {_kernel_fault(again, self.parts, self.python)}"
-        )
+        fault = _kernel_fault(again, self.parts, self.python)
+        return SimulationError(f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {fault}")
 
     def _non_finite(self, step: int, s: float, S: np.ndarray, fibre: int, status: int = 1):
         """Stop the run at a step's failed status (run_steps): a non-finite force (1), or (2) more events
