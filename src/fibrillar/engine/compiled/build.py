@@ -170,11 +170,12 @@ def _load(name: str, path: Path) -> ModuleType:
     return module
 
 
-def engine_steps(fibre_kernel, law_kernel, surface_kernel, python: bool = False) -> ModuleType:
+def engine_steps(fibre_kernel, law_kernel, surface_kernel, python: bool = False, paper: bool = False) -> ModuleType:
     """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels (built, or found on disk).
 
     ``python``: the same copies loaded with numba's JIT off, so that the rules run as Python, calling
-    the kernels as they are (plain functions: a part numba cannot compile, ``[numerics] engine = "python"``)."""
+    the kernels as they are (plain functions: a part numba cannot compile, ``[numerics] engine = "python"``).
+    ``paper``: the step loop runs the paper's scheme (``steps.advance`` bound to ``steps.paper``)."""
     functions = (
         fibre_kernel.tip_state,
         law_kernel.hold_margin,
@@ -185,7 +186,9 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel, python: bool = False)
     )
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
-    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + b"py" * python)
+    digest = hashlib.sha256(
+        rules_text.encode() + steps_text.encode() + CHECKED.encode() + b"py" * python + b"paper" * paper
+    )
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
     for path in imported_sources(rules_text + steps_text):
@@ -209,6 +212,8 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel, python: bool = False)
     rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
     rules_copy = f"{KERNELS_LINE} {described}\n{rules_copy}"
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
+    if paper:
+        steps_copy = steps_copy.replace("advance = continuous  # SCHEME", "advance = paper  # SCHEME (build)", 1)
     _write(directory / f"{rules_name}.py", rules_copy)
     _write(directory / f"{steps_name}.py", steps_copy)
     jit_was = numba.config.DISABLE_JIT

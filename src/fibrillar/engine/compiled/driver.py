@@ -215,7 +215,7 @@ class Simulator:
             self.grid = np.ascontiguousarray(sampled.x, dtype=float)
             kernel = sampled.kernel()
             self.surface_kernel = uncompiled(kernel) if self.python else kernel
-        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.python)
+        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.python, self.paper)
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count

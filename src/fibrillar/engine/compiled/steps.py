@@ -54,6 +54,24 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
     return r.surely_clear(FP, SP, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb, r.SHAFT_ONLY)
 
 
+@_plain_inline
+def continuous(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
+    """One fibre through a step by the continuous scheme (rules.advance)."""
+    r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+
+
+@_plain_inline
+def paper(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
+    """One fibre through a step by the paper's scheme (rules.paper_advance; G: the grid)."""
+    r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
+
+
+#: the scheme's rule for one fibre through a step: a module global, so that numba compiles only the scheme a
+#: run uses (the paper's would add a quarter to every first compilation); build.engine_steps binds ``paper``
+#: in the copy of this file for the paper's scheme
+advance = continuous  # SCHEME
+
+
 @_plain
 def advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i0):
     """Fibres i0, i0 + 1, ... through the step [sa, sb] while the event buffer has room for one more
@@ -64,10 +82,7 @@ def advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i0):
             continue
         if ev.shape[0] - cnt[r.N_EV] < room(C):
             return i
-        if C[r.PAPER] != 0.0:
-            r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
-        else:
-            r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
+        advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
         if cnt[r.OVERFLOW]:
             return S.shape[0]
     return S.shape[0]
