@@ -3,6 +3,7 @@
     python benchmarks/surfaces.py              # 250 fibres, both tips, 3 realisations (~2 min)
     python benchmarks/surfaces.py --repeat 3
     python benchmarks/surfaces.py --bounds     # what the kernel's bounds and the side-contact sampling buy
+    python benchmarks/surfaces.py --local      # the bounds over each shaft's stretch against the global ones
 
 The self-affine profile is the issue's: rms height 1 um, H = 0.8, cut-offs 0.5 and 50 um (spacing
 62.5 nm). The sinusoid has its rms slope and its rms height (A/2 = sqrt(2) h_rms, lambda =
@@ -45,7 +46,7 @@ def scene(tip: str, surface: dict, seed: int, **extra) -> dict:
     return {"seed": seed, "tip": TIPS[tip], "surface": surface, "output": {"events": "none"}, **extra}
 
 
-def bounds(repeat: int) -> None:
+def bounds(repeat: int, quick: bool = False) -> None:
     """The JKR self-affine scene (seed 1) with the kernel's bounds removed or replaced, and with side contact
     sampled at multiples of the short cut-off: where its time goes. The replaced bounds are NOT proven (a
     wrong bound can miss a side contact): they show what a tighter, local bound would buy, nothing else."""
@@ -56,13 +57,16 @@ def bounds(repeat: int) -> None:
     print("\n| JKR, self-affine, seed 1 | CPU (s) | max adhesion (nN) |")
     print("| --- | ---: | ---: |")
     cases = [
-        ("the proven bounds (steepest segment 1.36)", {}, 1),
+        ("the proven bounds, global and over each shaft's stretch", {}, 1),
+        ("the global bounds only (steepest segment 1.36)", {"bounds": None}, 1),
         ("no slope bound", {"slope_max": math.inf}, 1),
         ("no bounds", {"slope_max": math.inf, "height_min": -math.inf, "height_max": math.inf}, 1),
         ("slope bound 0.5 (NOT proven)", {"slope_max": 0.5}, 1),
         ("side contact sampled at 2 x the short cut-off", {}, 2),
         ("side contact sampled at 4 x the short cut-off", {}, 4),
     ]
+    if quick:  # the first two: what the local bounds buy
+        cases = cases[:2]
     try:
         for label, change, factor in cases:
             rough.PeriodicSampled.kernel = lambda self, c=change: kernel(self)._replace(**c)
@@ -79,10 +83,11 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--side-contact-off", action="store_true", help="also time every scene without side contact")
     parser.add_argument("--bounds", action="store_true", help="only the experiment on the bounds (see bounds())")
+    parser.add_argument("--local", action="store_true", help="--bounds' first two cases only: what the local bounds buy")
     args = parser.parse_args()
     print(f"# numpy {np.__version__}, numba {numba.__version__}, Python {platform.python_version()}")
-    if args.bounds:
-        bounds(args.repeat)
+    if args.bounds or args.local:
+        bounds(args.repeat, quick=args.local)
         return
     print("\n| tip | surface | seed | events | wall (s) | CPU (s) | ratio to the sinusoid |")
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")

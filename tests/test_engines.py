@@ -74,7 +74,7 @@ def agree(scene: Scene) -> tuple[dict, dict]:
 
 def example(name: str, count: int = 40, **tables) -> Scene:
     data = tomllib.loads((EXAMPLES / name).read_text())
-    data["array"]["count"] = count
+    data.setdefault("array", {})["count"] = count
     for table, values in tables.items():
         data.setdefault(table, {}).update(values)
     return scene_from_dict(data)
@@ -185,17 +185,17 @@ def test_a_law_without_a_kernel_runs_on_numpy_and_compiled_refuses_it(tmp_path, 
 STEEP_JKR_SINUSOID = {"tip": {"law": "jkr"}, "surface": {"amplitude": 3e-6, "wavelength": 5e-6}}
 
 
-def _shafts_near_the_surface(tables, seed, n=4000):
-    """The bound copy of the rules for a 5-fibre sinusoid scene, its parameter arrays, and ``n`` random
-    shafts (fibre, angle, length from 0.7 to 1.3 of its own, the tip within a few microns of the
-    surface's mean line, tip sampled or not) as ``clearance``'s trailing arguments."""
+def _shafts_near_the_surface(tables, seed, n=4000, name="sinusoid-kendall.toml"):
+    """The bound copy of the rules for a 5-fibre scene (the sinusoid example's, else ``name``'s), its
+    parameter arrays, and ``n`` random shafts (fibre, angle, length from 0.7 to 1.3 of its own, the tip
+    within a few microns of the surface's mean line, tip sampled or not) as ``clearance``'s trailing arguments."""
     import sys
 
     from fibrillar.engine.compiled.driver import CompiledEngine
     from fibrillar.physics.kernels import REST_LENGTH, ROOT_Y
     from fibrillar.scene.assembly import assemble
 
-    engine = CompiledEngine(assemble(example("sinusoid-kendall.toml", count=5, **tables)))
+    engine = CompiledEngine(assemble(example(name, count=5, **tables)))
     rules = sys.modules[engine.steps.r.__name__]  # the copy bound to the scene's kernels
     FP, SP, C, frac = engine.fibre_kernel.params, engine.surface_kernel.params, engine.constants, engine.frac
     rng = np.random.default_rng(seed)
@@ -222,6 +222,49 @@ def test_a_shaft_the_surface_bounds_call_clear_is_clear(tables):
             sure += 1
             assert rules.clearance(FP, SP, C, *shaft)[0] > 0
     assert 200 < sure < 3800  # both answers are tested
+
+
+def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
+    """On a self-affine profile, rules.surely_clear with the surface's bounds over the stretch under the shaft
+    (SurfaceKernel.bounds, docs/model.md 9.3, "Local bounds") says clear only where the sampled clearance is
+    > 0, and proves far more shafts clear than the profile's global bounds do (its highest crest and steepest
+    segment; the same rules with every block of the table holding those)."""
+    from fibrillar.physics.surface import _SAMPLED_Y
+
+    rules, FP, SP, C, shafts = _shafts_near_the_surface({}, seed=5, name="self-affine-jkr.toml")
+    n = int(SP[2])
+    table, nb = _SAMPLED_Y + 2 * n, int(SP[_SAMPLED_Y + 2 * n])
+    flat = SP.copy()  # the block table with the global bounds in every block
+    for k, value in enumerate((C[rules.HEIGHT_MIN], C[rules.HEIGHT_MAX], C[rules.SLOPE_MAX])):
+        flat[table + 1 + k * nb : table + 1 + (k + 1) * nb] = value
+    sure = sure_globally = 0
+    for shaft in shafts:
+        if rules.surely_clear(FP, SP, C, *shaft):
+            sure += 1
+            assert rules.clearance(FP, SP, C, *shaft)[0] > 0
+        if rules.surely_clear(FP, flat, C, *shaft):
+            sure_globally += 1
+            assert rules.surely_clear(FP, SP, C, *shaft)  # the local bounds are never looser
+    # measured: 1,537 against 960, of the 1,579 shafts whose clearance is > 0
+    assert sure > 1.3 * sure_globally and sure < 3800, (sure, sure_globally)
+
+
+def test_the_local_bounds_change_no_event():
+    """The compiled engine gives the same events, bit for bit, on a self-affine profile with the surface's
+    bounds (global and local: docs/model.md 9.3) as with none (every shaft sampled), side contact included."""
+    from fibrillar.scene.rough import PeriodicSampled
+
+    scene = example("self-affine-jkr.toml", count=12)
+    bounded = simulate(on(scene, "compiled"))
+    kernel = PeriodicSampled.kernel
+    none = {"height_min": -np.inf, "height_max": np.inf, "slope_max": np.inf}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(PeriodicSampled, "kernel", lambda self: kernel(self)._replace(**none))
+        unbounded = simulate(on(scene, "compiled"))
+    assert sum(v for k, v in bounded.summary["transitions"].items() if "4" in k) > 0  # side contact happened
+    assert bounded.summary["transitions"] == unbounded.summary["transitions"]
+    assert bounded.events.tobytes() == unbounded.events.tobytes()
+    assert np.array_equal(bounded.trace.normal_force, unbounded.trace.normal_force)
 
 
 @pytest.mark.parametrize("tables", [{}, STEEP_JKR_SINUSOID], ids=["kendall-sinusoid", "steep-jkr-sinusoid"])

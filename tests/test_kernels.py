@@ -396,12 +396,56 @@ def test_surface_kernel_bounds_hold(points, data, apart, scale):
         assert abs(ha - hb) <= kernel.slope_max * abs(a - b) + ulps
 
 
+@pytest.mark.parametrize("points", [sampled_points, self_affine_points])
+@settings(deadline=None)
+@given(
+    data=st.data(),
+    apart=st.floats(0.0, 1.0).map(_flush),
+    scale=log_uniform(1e-6, 200.0),
+    inner=st.lists(st.floats(0.0, 1.0).map(_flush), min_size=1, max_size=6),
+)
+def test_surface_kernel_local_bounds_hold(points, data, apart, scale, inner):
+    """SurfaceKernel.bounds(p, a, b) bounds the height and the slope over a <= x <= b wherever the kernel has a
+    height (to the rounding of the heights), and is no looser than the global bounds (docs/model.md 9.3,
+    "Local bounds"): over stretches within a block of samples, across blocks and, periodic, across the wrap."""
+    surface, a = data.draw(points())
+    kernel = surface.kernel()
+    p = kernel.params
+    b = a + apart * scale * (surface.feature_length or 1e-5)
+    lo, hi, steep = kernel.bounds(p, a, b)
+    if lo == -math.inf:  # nothing known: a stretch off the domain
+        assert (hi, steep) == (math.inf, math.inf) and all(math.isnan(kernel.height(p, x)) for x in (a, b))
+    else:
+        assert kernel.height_min <= lo <= hi <= kernel.height_max and steep <= kernel.slope_max
+    ulps = 4 * np.spacing(max(abs(kernel.height_min), abs(kernel.height_max), 1e-300))
+    xs = [a, b, *(a + f * (b - a) for f in inner)]
+    hs = [kernel.height(p, x) for x in xs]
+    for x, h in zip(xs, hs, strict=True):
+        if not math.isnan(h):
+            assert lo - ulps <= h <= hi + ulps
+            for x2, h2 in zip(xs, hs, strict=True):
+                if not math.isnan(h2):
+                    assert abs(h - h2) <= steep * abs(x - x2) + ulps
+
+
+def test_a_self_affine_profile_is_far_gentler_under_a_shaft_than_at_its_steepest():
+    """The local bounds over a shaft's stretch (12 um) of the issue's profile are tighter than the global ones:
+    the median steepest segment under a shaft is below 0.75 of the steepest anywhere."""
+    from fibrillar.scene.rough import SelfAffine, SelfAffineParams
+
+    surface = SelfAffine(SelfAffineParams(rms_height=1e-6, seed=1, length=400e-6, spacing=62.5e-9))
+    kernel = surface.kernel()
+    starts = np.linspace(-300e-6, 300e-6, 101)
+    steep = np.array([kernel.bounds(kernel.params, x, x + 12e-6)[2] for x in starts])
+    assert np.median(steep) < 0.75 * kernel.slope_max
+
+
 def test_surface_kernel_bounds_are_stated():
     """The bundled surfaces state the bounds they have (docs/model.md 9.3); the sphere's slope has none."""
     wave = Sinusoid(SinusoidParams(amplitude=2e-6, wavelength=10e-6)).kernel()
     assert (wave.height_min, wave.height_max) == (-1e-6, 1e-6)
     assert wave.slope_max == pytest.approx(math.pi * 2e-6 / 10e-6, rel=1e-15)
-    assert Flat(FlatParams()).kernel()[3:] == (0.0, 0.0, 0.0)
+    assert Flat(FlatParams()).kernel()[3:6] == (0.0, 0.0, 0.0)
     sphere = Sphere(SphereParams(radius=0.02)).kernel()
     assert (sphere.height_min, sphere.height_max, sphere.slope_max) == (-0.02, 0.0, math.inf)
 

@@ -27,6 +27,7 @@ Signatures (all floats are float64; ``p`` is the kernel's ``params``)::
     SurfaceKernel.height(p, x) -> h(x)          # NaN outside the domain
     SurfaceKernel.slope(p, x) -> dh/dx          # NaN outside the domain
     SurfaceKernel.height_min, height_max, slope_max   # optional bounds of h and |h'| (floats)
+    SurfaceKernel.bounds(p, a, b) -> (h_lo, h_hi, steep)  # optional: the same bounds over a <= x <= b
 
     FibreKernel.tip_state(p, i, tip_x, tip_y) -> (f_x, f_y, theta, length)
 
@@ -43,6 +44,7 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 #: the leading columns of every FibreKernel.params row: root (x, y), rest length L0 and angle theta0,
@@ -68,6 +70,12 @@ class SurfaceKernel(NamedTuple):
     for every x, a, b in the domain, as computed (rounding included): optional bounds, by which the
     engine skips sampling a shaft that provably clears the surface (docs/model.md 9.3). Leave them
     infinite unless they are proven: a bound that is wrong is a missed side contact.
+
+    ``bounds(p, a, b)``, optional, states them over the stretch ``a <= x <= b`` only (a rough profile's
+    global bounds are set by its highest crest and steepest segment, far from most shafts): for every x,
+    x' in the stretch and in the domain, ``h_lo <= height(p, x) <= h_hi`` and ``|height(p, x) -
+    height(p, x')| <= steep |x - x'|``, as computed; ``(-inf, inf, inf)`` where it knows nothing (the
+    default, :func:`no_local_bounds`). The engine uses the tighter of these and the global ones.
     """
 
     height: Any
@@ -76,6 +84,7 @@ class SurfaceKernel(NamedTuple):
     height_min: float = -math.inf
     height_max: float = math.inf
     slope_max: float = math.inf
+    bounds: Any = None
 
 
 class FibreKernel(NamedTuple):
@@ -88,3 +97,9 @@ class FibreKernel(NamedTuple):
 def as_params(*values: float) -> NDArray[np.float64]:
     """A kernel's parameter array (contiguous float64, as the compiled engine wants it)."""
     return np.ascontiguousarray(np.array(values, dtype=np.float64))
+
+
+@njit(cache=True)
+def no_local_bounds(p, a, b):
+    """SurfaceKernel.bounds of a surface that states none over a stretch: (-inf, inf, inf)."""
+    return -math.inf, math.inf, math.inf

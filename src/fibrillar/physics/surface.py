@@ -151,22 +151,75 @@ class SampledSurface(Surface):
         return (self.y[k + 1] - self.y[k]) / (self.x[k + 1] - self.x[k])
 
     def kernel(self):
-        """params: x0, spacing, n, the n samples y_k, then the n sample positions x_k.
+        """params: x0, spacing, n, the n samples y_k, the n sample positions x_k, then the block table
+        (:func:`sampled_blocks`).
 
         The positions are kept (not rebuilt as x0 + k spacing) so that the
         kernel brackets x between the very same numbers as :meth:`height`.
         """
         n = len(self.x)
-        params = np.concatenate([[self.x[0], self.spacing, n], self.y, self.x])
+        steepness = np.abs(np.diff(self.y) / np.diff(self.x))
+        params = np.concatenate([[self.x[0], self.spacing, n], self.y, self.x, sampled_blocks(self.y, steepness)])
         # straight segments: the heights lie between the samples' and the steepest segment bounds the slope
-        steepest = float(np.max(np.abs(np.diff(self.y) / np.diff(self.x))))
+        steepest = float(np.max(steepness))
         return SurfaceKernel(
-            _sampled_height, _sampled_slope, as_params(*params), float(self.y.min()), float(self.y.max()), steepest
+            _sampled_height,
+            _sampled_slope,
+            as_params(*params),
+            float(self.y.min()),
+            float(self.y.max()),
+            steepest,
+            _sampled_bounds,
         )
 
 
-# The sampled profile's params: [x0, spacing, n, y_0 .. y_(n-1), x_0 .. x_(n-1)].
+# The sampled profile's params: [x0, spacing, n, y_0 .. y_(n-1), x_0 .. x_(n-1), nb, lo_0 .. lo_(nb-1),
+# hi_0 .. hi_(nb-1), steep_0 .. steep_(nb-1)] (the block table, sampled_blocks).
 _SAMPLED_Y = 3
+#: segments per block of the block table: a shaft's stretch of a rough profile (~12 um, 200 segments at
+#: 62.5 nm) spans about a dozen blocks, and the table adds 3/16 of a value per sample
+BLOCK = 16
+
+
+def sampled_blocks(y: NDArray, steepness: NDArray) -> NDArray:
+    """The block table of a sampled profile with heights ``y`` and segment steepnesses ``|slope|``: nb, then
+    per block of BLOCK segments (block m holds segments m BLOCK .. m BLOCK + BLOCK - 1, and so samples
+    m BLOCK .. m BLOCK + BLOCK) its lowest and highest sample and its steepest segment (docs/model.md 9.3,
+    "Local bounds"). A straight segment lies between its samples, so these bound the profile over the block."""
+    starts = np.arange(0, len(y) - 1, BLOCK)
+    lo = np.minimum.reduceat(np.minimum(y[:-1], y[1:]), starts)
+    hi = np.maximum.reduceat(np.maximum(y[:-1], y[1:]), starts)
+    steep = np.maximum.reduceat(steepness, starts)
+    return np.concatenate([[len(starts)], lo, hi, steep])
+
+
+@njit(cache=True)
+def _sampled_block_end(p):
+    """The index just past the sampled params' block table (where a kind may append its own)."""
+    n = int(p[2])
+    return _SAMPLED_Y + 2 * n + 1 + 3 * int(p[_SAMPLED_Y + 2 * n])
+
+
+@njit(cache=True)
+def _sampled_bounds(p, a, b):
+    """SurfaceKernel.bounds of a sampled profile: the block table's lowest and highest sample and steepest
+    segment over the blocks holding the segments of a <= x <= b within the samples (docs/model.md 9.3,
+    "Local bounds"): O(blocks spanned). (-inf, inf, inf) for an empty or NaN stretch."""
+    n = int(p[2])
+    xs = _SAMPLED_Y + n
+    a, b = max(a, p[xs]), min(b, p[xs + n - 1])
+    if not a <= b:
+        return -math.inf, math.inf, math.inf
+    table = _SAMPLED_Y + 2 * n
+    nb = int(p[table])
+    first = min(_sampled_bracket(p, a), n - 2) // BLOCK
+    last = min(_sampled_bracket(p, b), n - 2) // BLOCK
+    lo, hi, steep = math.inf, -math.inf, 0.0
+    for m in range(first, last + 1):
+        lo = min(lo, p[table + 1 + m])
+        hi = max(hi, p[table + 1 + nb + m])
+        steep = max(steep, p[table + 1 + 2 * nb + m])
+    return lo, hi, steep
 
 
 @njit(cache=True)

@@ -32,7 +32,15 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from fibrillar.physics import roughness
 from fibrillar.physics.kernels import SurfaceKernel, as_params
-from fibrillar.physics.surface import _SAMPLED_Y, SampledSurface, Surface, _sampled_height, _sampled_slope
+from fibrillar.physics.surface import (
+    _SAMPLED_Y,
+    SampledSurface,
+    Surface,
+    _sampled_block_end,
+    _sampled_bounds,
+    _sampled_height,
+    _sampled_slope,
+)
 from fibrillar.scene.models import KindParams, SceneConflict, conflict, scene_number
 
 #: at most this many samples in a generated or resampled profile
@@ -288,12 +296,19 @@ class PeriodicSampled(Surface):
         return self.line.slope(self.wrap(x))
 
     def kernel(self):
-        """params: the sampled line's ([x0, spacing, n, y_k, x_k]), then the period. The bounds are the line's:
-        its samples' extremes and its steepest segment, the wrap's included (the closing sample is the first)."""
+        """params: the sampled line's ([x0, spacing, n, y_k, x_k, its block table]), then the period. The bounds
+        are the line's: its samples' extremes and its steepest segment, the wrap's included (the closing sample
+        is the first); over a stretch, the line's over the stretch wrapped (_periodic_bounds)."""
         inner = self.line.kernel()
         params = as_params(*inner.params, self.period)
         return SurfaceKernel(
-            _periodic_height, _periodic_slope, params, inner.height_min, inner.height_max, inner.slope_max
+            _periodic_height,
+            _periodic_slope,
+            params,
+            inner.height_min,
+            inner.height_max,
+            inner.slope_max,
+            _periodic_bounds,
         )
 
 
@@ -301,9 +316,30 @@ class PeriodicSampled(Surface):
 def _periodic_wrap(p, x):
     """x0 + ((x - x0) mod P) as :meth:`PeriodicSampled.wrap` computes it; NaN stays NaN."""
     n = int(p[2])
-    x0, period = p[_SAMPLED_Y + n], p[_SAMPLED_Y + 2 * n]
+    x0, period = p[_SAMPLED_Y + n], p[_sampled_block_end(p)]
     u = x - period * math.floor((x - x0) / period)
     return min(max(u, x0), p[_SAMPLED_Y + 2 * n - 1])
+
+
+@njit(cache=True)
+def _periodic_bounds(p, a, b):
+    """SurfaceKernel.bounds of the periodic line over a <= x <= b (docs/model.md 9.3, "Local bounds"). The wrap
+    subtracts a whole number of periods, the same for every x of one period (floor((x - x0) / P) does not fall
+    as x grows), and within one it keeps their order: so a stretch within one period is the line's over
+    [wrap(a), wrap(b)], one across a period's end the line's over [wrap(a), end] and [start, wrap(b)], and a
+    longer one the whole line's."""
+    n = int(p[2])
+    x0, x_end, period = p[_SAMPLED_Y + n], p[_SAMPLED_Y + 2 * n - 1], p[_sampled_block_end(p)]
+    if not (a <= b and b - a < period):  # NaN, or a period or more: the whole line
+        return _sampled_bounds(p, x0, x_end)
+    turns = math.floor((b - x0) / period) - math.floor((a - x0) / period)
+    if turns == 0:
+        return _sampled_bounds(p, _periodic_wrap(p, a), _periodic_wrap(p, b))
+    if turns != 1:
+        return _sampled_bounds(p, x0, x_end)
+    lo, hi, steep = _sampled_bounds(p, _periodic_wrap(p, a), x_end)
+    lo2, hi2, steep2 = _sampled_bounds(p, x0, _periodic_wrap(p, b))
+    return min(lo, lo2), max(hi, hi2), max(steep, steep2)
 
 
 @njit(cache=True)

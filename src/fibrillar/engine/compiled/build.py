@@ -29,10 +29,11 @@ from pathlib import Path
 from types import ModuleType
 
 from fibrillar.engine.compiled import bound
+from fibrillar.physics.kernels import no_local_bounds
 
 _TEMPLATES = Path(__file__).resolve().parent
 #: kernel role -> the global name the templates call it by
-ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_height", "k_slope")
+ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_height", "k_slope", "k_bounds")
 #: the law kernels' roles: the copy calls each through a check of its output (CHECKED)
 LAW_ROLES = ("k_hold_margin", "k_slide_floor", "k_shear_limits")
 _BOUND: dict[str, ModuleType] = {}
@@ -177,6 +178,8 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
         law_kernel.shear_limits,
         surface_kernel.height,
         surface_kernel.slope,
+        # a surface's bounds over a stretch (optional: SurfaceKernel.bounds)
+        getattr(surface_kernel, "bounds", None) or no_local_bounds,
     )
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()

@@ -32,6 +32,7 @@ import numpy as np
 
 from fibrillar.engine.compiled import illinois as il
 from fibrillar.engine.compiled.unbound import (  # BIND
+    k_bounds,
     k_height,
     k_hold_margin,
     k_shear_limits,
@@ -421,7 +422,8 @@ CLEAR_SLACK = 1e-9
 def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
     """True if the surface's height and slope bounds prove that ``clearance`` (same arguments) is > 0, so that
     it need not be sampled: one height evaluation, at the shaft's lowest sample (docs/model.md 9.3, "Shafts
-    that cannot touch"). False where the bounds prove nothing."""
+    that cannot touch"), and where the surface states its bounds over a stretch, those under the shaft and
+    then under each piece of it ("Local bounds"). False where the bounds prove nothing."""
     low, high, steep = C[HEIGHT_MIN], C[HEIGHT_MAX], C[SLOPE_MAX]
     if not (high - low < np.inf or steep < np.inf):
         return False
@@ -431,8 +433,13 @@ def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
     g_top = _shaft_gap(FP, SP, seg, i, c, sn, r_top, s)
     if not g_top == g_top:  # NaN (off the surface's domain): sample it
         return False
+    # the surface's bounds over the stretch under the shaft, where it states them (SurfaceKernel.bounds):
+    # every sample's x lies between its ends' (computed as _shaft_gap does: each operation is monotone in r)
+    ox, oy = offset(seg, s)
+    x_a, x_b = FP[i, ROOT_X] - r0 * c - ox, FP[i, ROOT_X] - r_top * c - ox
+    local_low, local_high, local_steep = k_bounds(SP, min(x_a, x_b), max(x_a, x_b))
+    low, high, steep = max(low, local_low), min(high, local_high), min(steep, local_steep)
     # every sample lies above the surface's highest point by at least ...
-    _, oy = offset(seg, s)
     lowest = min(FP[i, ROOT_Y] - r0 * sn, FP[i, ROOT_Y] - r_top * sn) - (oy + high)
     if steep < np.inf:
         # ... and has a clearance of at least g_top + (r_top - r) (sin theta - S |cos theta|) (slope bound S)
@@ -441,7 +448,25 @@ def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
     # difference between neighbouring samples below it
     dr = length * frac[1] - length * frac[0]
     step = dr * abs(sn) + min(steep * dr * abs(c) if steep < np.inf else np.inf, high - low)
-    return lowest - 0.125 * step > CLEAR_SLACK * length
+    margin = CLEAR_SLACK * length + 0.125 * step
+    if lowest > margin or not local_high < np.inf:
+        return lowest > margin
+    # ... and, piece by piece of the shaft, above the surface's highest point under that piece
+    # (docs/model.md 9.3, "Local bounds"): pieces of about two feature lengths of x
+    width, span = dr * abs(c), 2.0 * C[FEATURE]
+    per = max(int(span / width), 1) if span > 0 and width * top > span else top
+    pieces = np.inf
+    j0 = 0
+    while j0 < top:
+        j1 = min(j0 + per, top)
+        ra, rb = length * frac[j0], length * frac[j1]
+        x_a, x_b = FP[i, ROOT_X] - ra * c - ox, FP[i, ROOT_X] - rb * c - ox
+        _, piece_high, _ = k_bounds(SP, min(x_a, x_b), max(x_a, x_b))
+        pieces = min(pieces, min(FP[i, ROOT_Y] - ra * sn, FP[i, ROOT_Y] - rb * sn) - (oy + piece_high))
+        if not pieces > margin:
+            return False
+        j0 = j1
+    return True
 
 
 @_inline

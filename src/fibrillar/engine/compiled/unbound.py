@@ -44,3 +44,9 @@ def k_height(p, x):
 def k_slope(p, x):
     raise RuntimeError("unbound surface kernel: run the engine through fibrillar.engine.compiled.build")
     return 0.0
+
+
+@numba.njit(cache=True)
+def k_bounds(p, a, b):
+    raise RuntimeError("unbound surface kernel: run the engine through fibrillar.engine.compiled.build")
+    return 0.0, 0.0, 0.0
