@@ -2,11 +2,14 @@
 
     python benchmarks/pad.py --rows 1 3 10 30 100 300     # cost against rows (~8 min on 2 cores)
     python benchmarks/pad.py --rows 333                   # the 1 mm^2 pad: 333 x 333 fibres (~5 min)
+    python benchmarks/pad.py --rows 24 --executor dask --workers 1 2   # a local Dask cluster's scaling
 
 Each pad is JKR fibres at 3 um pitch both ways, ``count`` per row (333 by default: 1 mm), over an isotropic
 2-D self-affine map (rms height 1 um, H = 0.8, cut-offs 0.5 and 50 um), events off, run by
-``fibrillar.studies.pad.run_pad`` on local processes (``--workers``, default every core) into a fresh
-temporary folder, so nothing is resumed. The engine is compiled (warm) before the first pad. Prints a
+``fibrillar.studies.pad.run_pad`` on local processes (``--workers``, default every core; several: one pad per
+count) or on a local Dask cluster (``--executor dask``: ``distributed.LocalCluster``, one thread per worker,
+started and closed by each pad, which its wall time includes) into a fresh temporary folder, so nothing is
+resumed. The engine is compiled (warm) before the first pad. Prints a
 Markdown table: rows, fibres, wall time, the lines' synthesis, the CPU time of the workers (``os.times``
 of the finished worker processes: on a shared machine the wall time also holds the others' share), the
 CPU time per row and per fibre, and the load average before the pad.
@@ -42,31 +45,37 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rows", type=int, nargs="+", default=[1, 3, 10, 30, 100, 300])
     parser.add_argument("--count", type=int, default=333, help="fibres per row (default 333: 1 mm at 3 um)")
-    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--workers", type=int, nargs="+", default=None, help="one pad per count (default every core)")
+    parser.add_argument("--executor", choices=("local", "dask"), default="local")
     args = parser.parse_args()
-    workers = args.workers or len(os.sched_getaffinity(0))
+    counts = args.workers or [len(os.sched_getaffinity(0))]
     print(f"# numpy {np.__version__}, numba {numba.__version__}, Python {platform.python_version()}, "
-          f"{workers} workers, {args.count} fibres per row")  # fmt: skip
+          f"executor {args.executor}, {args.count} fibres per row")  # fmt: skip
     # warm: compile the JKR / sampled-profile engine once (the rows' surfaces are measured lines)
     warm = scene_from_dict({**pad_scene(1, 5), "array": {"count": 5}, "surface": {"kind": "self_affine"}})
     simulate(warm)
-    print("\n| rows | fibres | wall (s) | lines (s) | workers' CPU (s) | CPU per row (s) | CPU per fibre (ms) | load |")
-    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("\n| workers | rows | fibres | wall (s) | lines (s) | workers' CPU (s) | CPU per row (s) | "
+          "CPU per fibre (ms) "
+          "| load |")  # fmt: skip
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     width = max(args.rows) * 3e-6 + 30e-6
-    for rows in args.rows:
-        scene = scene_from_dict(pad_scene(rows, args.count, width))
-        folder = tempfile.mkdtemp(prefix="fibrillar-pad-")
-        load = os.getloadavg()[0]
-        try:
-            t0, c0 = time.perf_counter(), os.times()
-            summary = run_pad(scene, folder, workers=workers)
-            wall, c1 = time.perf_counter() - t0, os.times()
-        finally:
-            shutil.rmtree(folder, ignore_errors=True)
-        assert summary["complete"], summary
-        cpu = (c1.children_user + c1.children_system) - (c0.children_user + c0.children_system)
-        print(f"| {rows} | {rows * args.count:,} | {wall:.1f} | {summary['lines_wall_time_s']:.1f} | {cpu:.1f} | "
-              f"{cpu / rows:.2f} | {cpu / rows / args.count * 1e3:.2f} | {load:.1f} |", flush=True)  # fmt: skip
+    for workers in counts:
+        for rows in args.rows:
+            scene = scene_from_dict(pad_scene(rows, args.count, width))
+            folder = tempfile.mkdtemp(prefix="fibrillar-pad-")
+            load = os.getloadavg()[0]
+            try:
+                t0, c0 = time.perf_counter(), os.times()
+                summary = run_pad(scene, folder, executor=args.executor, workers=workers)
+                wall, c1 = time.perf_counter() - t0, os.times()
+            finally:
+                shutil.rmtree(folder, ignore_errors=True)
+            assert summary["complete"], summary
+            # the finished worker processes' (a Dask worker's through its nanny, which waits for it)
+            cpu = (c1.children_user + c1.children_system) - (c0.children_user + c0.children_system)
+            print(f"| {workers} | {rows} | {rows * args.count:,} | {wall:.1f} | {summary['lines_wall_time_s']:.1f} | "
+                  f"{cpu:.1f} | {cpu / rows:.2f} | {cpu / rows / args.count * 1e3:.2f} | {load:.1f} |",
+                  flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -83,7 +83,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--side-contact-off", action="store_true", help="also time every scene without side contact")
     parser.add_argument("--bounds", action="store_true", help="only the experiment on the bounds (see bounds())")
-    parser.add_argument("--local", action="store_true", help="--bounds' first two cases only: what the local bounds buy")
+    parser.add_argument("--local", action="store_true", help="--bounds' first two cases: what the local bounds buy")
     args = parser.parse_args()
     print(f"# numpy {np.__version__}, numba {numba.__version__}, Python {platform.python_version()}")
     if args.bounds or args.local:

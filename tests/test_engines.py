@@ -267,14 +267,18 @@ def test_the_local_bounds_change_no_event():
     assert np.array_equal(bounded.trace.normal_force, unbounded.trace.normal_force)
 
 
-@pytest.mark.parametrize("tables", [{}, STEEP_JKR_SINUSOID], ids=["kendall-sinusoid", "steep-jkr-sinusoid"])
-def test_skipping_the_samples_that_cannot_be_lowest_changes_no_clearance(tables):
+@pytest.mark.parametrize(
+    ("tables", "name"),
+    [({}, "sinusoid-kendall.toml"), (STEEP_JKR_SINUSOID, "sinusoid-kendall.toml"), ({}, "self-affine-jkr.toml")],
+    ids=["kendall-sinusoid", "steep-jkr-sinusoid", "jkr-self-affine"],
+)
+def test_skipping_the_samples_that_cannot_be_lowest_changes_no_clearance(tables, name):
     """rules.clearance, which skips the samples the slope bound proves higher than the lowest, returns what
     the full scan (no slope bound) returns, bit for bit (docs/model.md 9.3), for shafts above, touching and
-    inside the surface."""
+    inside the surface; on a self-affine profile with the slope bound over the shaft's stretch ("Local bounds")."""
     from fibrillar.engine.compiled import rules as template
 
-    rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=11)
+    rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=11, name=name)
     full = C.copy()
     full[template.SLOPE_MAX] = np.inf
     assert np.isfinite(C[template.SLOPE_MAX])

@@ -102,6 +102,22 @@ def test_line_of_2d_map_has_the_1d_spectrum():
     assert wide[0] == pytest.approx(closed, rel=2e-3)
 
 
+def test_the_fft_sum_over_qy_is_the_direct_sum():
+    """roughness.sum_over_qy by the chirp z-transform (evenly spaced lines, a pad's rows) gives the direct
+    sum's lines to 1e-11 of their scale (docs/model.md 5.1), for any first line, pitch and count of rows,
+    so a pad's lines are the realisation its seed gives, whichever way they are summed."""
+    rng = np.random.default_rng(3)
+    for j_max, width, y0, pitch, rows in ((40, 50e-6, 0.0, 3e-6, 3), (300, 400e-6, 7.3e-6, 2.9e-6, 97),
+                                          (1200, 1e-3, 0.2e-6, 3e-6, 333)):  # fmt: skip
+        amplitude = rng.normal(size=(5, 2 * j_max + 1)) + 1j * rng.normal(size=(5, 2 * j_max + 1))
+        ys = y0 + pitch * np.arange(rows)
+        direct = R.sum_over_qy(amplitude, j_max, width, ys, fft=False)
+        fast = R.sum_over_qy(amplitude, j_max, width, ys, fft=True)
+        assert np.max(np.abs(fast - direct)) <= 1e-11 * np.max(np.abs(direct))
+    with pytest.raises(ValueError, match="evenly spaced"):
+        R.sum_over_qy(amplitude, j_max, width, np.array([0.0, 1e-6, 3e-6]), fft=True)
+
+
 def test_seed_defaults_to_the_scenes_and_fixes_the_realisation():
     a = scene_from_dict({"seed": 7, "surface": {"kind": "self_affine"}})
     b = scene_from_dict({"seed": 7, "surface": {"kind": "self_affine", "seed": 8}})

@@ -94,9 +94,10 @@ def synthesise_lines_2d(
     ``count * spacing`` by ``width``, and its 2-D spectrum's prefactor K (m^4).
 
     The map is ``sum c cos(q_x x + q_y y + phi)`` over the half plane of modes with |q| <= q_s, never
-    formed whole: the modes are summed over q_y at the lines' y, CHUNK rows of q_x at a time, with the
-    phases drawn in one fixed order, so the lines are the same whichever are asked for. ``rms_slope``
-    is that of the lines' segments along x (the drag's direction; the gradient's rms is sqrt(2) times it)."""
+    formed whole: the modes are summed over q_y at the lines' y (:func:`sum_over_qy`: by FFT for evenly
+    spaced lines), CHUNK rows of q_x at a time, with the phases drawn in one fixed order, so the lines are
+    the same, to rounding, whichever are asked for. ``rms_slope`` is that of the lines' segments along x
+    (the drag's direction; the gradient's rms is sqrt(2) times it)."""
     if count % 2 or count < 4:
         raise ValueError(f"count must be even and at least 4, got {count}")
     ys = np.atleast_1d(np.asarray(ys, dtype=float))
@@ -119,13 +120,64 @@ def synthesise_lines_2d(
         power += float(np.sum(c2 / 2))
         slope_power += float(np.sum(_slope_factor(qx, spacing)[:, None] * c2 / 2))
         amplitude = np.sqrt(c2) * np.exp(1j * phase)
-        for r0 in range(0, ys.size, CHUNK):
-            rows = slice(r0, r0 + CHUNK)
-            half[rows, start : start + qx.size] = (amplitude @ np.exp(1j * np.outer(qy, ys[rows]))).T
+        half[:, start : start + qx.size] = sum_over_qy(amplitude, j_max, width, ys).T
     scale = _scale(np.array([power]), np.array([slope_power]), rms_height, rms_slope)
     coeffs = half * (count * scale / 2)
     coeffs[:, 0] = count * scale * half[:, 0].real  # Re sum e^{i q.r}: the q_x = 0 column enters once
     return np.fft.irfft(coeffs, count, axis=1), scale**2
+
+
+def sum_over_qy(amplitude: NDArray, j_max: int, width: float, ys: NDArray, fft: bool | None = None) -> NDArray:
+    """``S[k, r] = sum_m amplitude[k, m] exp(i q_m ys[r])`` with q_m = 2 pi m / width, m = -j_max .. j_max
+    (the columns): a chunk of the 2-D map's modes summed over q_y at the lines' y.
+
+    Evenly spaced lines (y_r = y_0 + r p, as a pad's rows; ``fft`` None: wherever they are, to 1e-9 of p)
+    by the chirp z-transform (Bluestein 1970; docs/model.md 5.1): with z = exp(2 pi i p / width),
+    ``m r = (m^2 + r^2 - (r - m)^2) / 2`` turns the sum into a convolution, ``S_r = z^(r^2/2) sum_m
+    (b_m z^(m^2/2)) z^(-(r - m)^2/2)`` with ``b_m = amplitude_m exp(i q_m y_0)``, done by FFTs of
+    length >= 2 j_max + rows: O(modes log modes) per q_x, where the direct sum is O(modes x rows). Other
+    lines (or ``fft`` False) by the direct sum, CHUNK lines at a time. The two agree to ~1e-12 of the
+    heights' scale (``tests/test_rough.py``): the chirp's phases, pi p m^2 / width, are ~1e6 rad."""
+    ys = np.asarray(ys, dtype=float)
+    m = np.arange(-j_max, j_max + 1, dtype=float)
+    rows = ys.size
+    pitch = (ys[-1] - ys[0]) / (rows - 1) if rows > 1 else 0.0
+    even = rows > 2 and pitch > 0 and np.all(np.abs(ys - (ys[0] + pitch * np.arange(rows))) <= 1e-9 * pitch)
+    if fft is None:
+        fft = bool(even)
+    elif fft and not even:
+        raise ValueError("the FFT sum needs evenly spaced lines")
+    if not fft:
+        out = np.empty((amplitude.shape[0], rows), dtype=complex)
+        for r0 in range(0, rows, CHUNK):
+            part = slice(r0, r0 + CHUNK)
+            out[:, part] = amplitude @ np.exp(1j * np.outer(2 * math.pi * m / width, ys[part]))
+        return out
+    half_turn = math.pi * pitch / width  # z^(k^2 / 2) = exp(i half_turn k^2)
+    size = _fast_length(2 * j_max + rows)
+    u = np.zeros((amplitude.shape[0], size), dtype=complex)
+    u[:, : m.size] = amplitude * np.exp(1j * (2 * math.pi * m * ys[0] / width + half_turn * m**2))
+    k = np.arange(size, dtype=float) - j_max  # g[s] = z^(-(s - j_max)^2 / 2): k = r - m from -j_max up
+    g = np.exp(-1j * half_turn * k**2)
+    conv = np.fft.ifft(np.fft.fft(u, axis=1) * np.fft.fft(g)[None, :], axis=1)
+    r = np.arange(rows, dtype=float)
+    return conv[:, 2 * j_max : 2 * j_max + rows] * np.exp(1j * half_turn * r**2)[None, :]
+
+
+def _fast_length(n: int) -> int:
+    """The smallest 2^a 3^b 5^c >= n (numpy's FFT is fastest on such lengths)."""
+    best = 1 << max(n - 1, 0).bit_length()
+    f5 = 1
+    while f5 < best:
+        f3 = f5
+        while f3 < best:
+            f2 = f3
+            while f2 < n:
+                f2 *= 2
+            best = min(best, f2)
+            f3 *= 3
+        f5 *= 5
+    return best
 
 
 def line_from_2d_prefactor(q: NDArray, prefactor: float, hurst: float, long_cutoff: float, short_cutoff: float):

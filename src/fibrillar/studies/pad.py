@@ -35,8 +35,12 @@ from fibrillar.studies.files import atomic_write
 from fibrillar.studies.runner import RESULTS, RUNS, run_sweep
 from fibrillar.studies.sweep import RUN_OUTPUT, Point, Sweep, scene_key
 
-#: rows of a 2-D self-affine map synthesised at once (bounds this process's memory)
+#: at least this many rows of a 2-D self-affine map are synthesised at once
 LINES_AT_ONCE = 64
+#: and as many more as fit this many bytes of the synthesis' arrays (about three complex half-spectra a row):
+#: every batch draws and sums the whole map's modes again, so the fewer batches the better (the 1 mm^2
+#: pad's 333 lines: 7.0 CPU s in batches of 64, 1.6 s in one, with the FFT sum of roughness.sum_over_qy)
+LINES_MEMORY = 512e6
 #: trace.csv columns that add across rows
 ADDED = ("normal_force", "shear_force", "peak_tension_in_step", "mode0", "mode1", "mode2", "mode3", "mode4",
          "events_in_step")  # fmt: skip
@@ -84,8 +88,9 @@ def write_lines(scene: Scene, folder: Path, progress: Callable[[int, int], None]
         width = surface.width or surface.length
         need = default_span(json.loads(scene.model_dump_json())) or surface.length
         table = {"kind": "measured", "spacing": surface.resolved_spacing, "short_cutoff": surface.short_cutoff}
-        for start in range(0, ys.size, LINES_AT_ONCE):
-            rows = range(start, min(start + LINES_AT_ONCE, ys.size))
+        at_once = max(LINES_AT_ONCE, int(LINES_MEMORY / (3 * 16 * (surface.length / surface.resolved_spacing / 2))))
+        for start in range(0, ys.size, at_once):
+            rows = range(start, min(start + at_once, ys.size))
             if all(_line_file(folder, j).exists() for j in rows):
                 continue
             x, lines = self_affine_lines(surface, (surface.line_y + ys[list(rows)]) % width)

@@ -346,7 +346,8 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip):
     Where the surface states a slope bound S, samples that cannot be the lowest are not evaluated (docs/model.md
     9.3, "Samples that cannot be the lowest"): the clearance changes along the shaft by at most
     ``|sin theta| + S |cos theta|`` per unit of r, so a sample whose distance from an evaluated one proves it
-    higher than a sample already known (the tip's end) is skipped. The result is the same, bit for bit."""
+    higher than a sample already known (the tip's end) is skipped; S is the tighter of the global bound and the
+    surface's over the shaft's stretch (9.3, "Local bounds"). The result is the same, bit for bit."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
@@ -354,7 +355,12 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip):
     # the rate bound, or inf where nothing may be skipped: no slope bound, or an end of the shaft off the
     # surface's domain (NaN), where a skipped sample could have been the first NaN (both ends in the
     # domain put every sample in it: a domain is an interval)
-    rate = abs(sn) + C[SLOPE_MAX] * abs(c) if C[SLOPE_MAX] < np.inf and best == best and g_top == g_top else np.inf
+    steep = C[SLOPE_MAX]
+    if steep < np.inf:  # the tighter of it and the surface's own over the shaft's stretch ("Local bounds")
+        ox = offset(seg, s)[0]
+        x_a, x_b = FP[i, ROOT_X] - length * frac[0] * c - ox, FP[i, ROOT_X] - length * frac[top] * c - ox
+        steep = min(steep, k_bounds(SP, min(x_a, x_b), max(x_a, x_b))[2])
+    rate = abs(sn) + steep * abs(c) if steep < np.inf and best == best and g_top == g_top else np.inf
     dr = length * (frac[1] - frac[0])
     slack = CLEAR_SLACK * length
     # with the tip, a skipped shaft sample must also be proven unable to dip below the tip by its parabola,
