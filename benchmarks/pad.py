@@ -3,6 +3,7 @@
     python benchmarks/pad.py --rows 1 3 10 30 100 300     # cost against rows (~8 min on 2 cores)
     python benchmarks/pad.py --rows 333                   # the 1 mm^2 pad: 333 x 333 fibres (~5 min)
     python benchmarks/pad.py --rows 24 --executor dask --workers 1 2   # a local Dask cluster's scaling
+    python benchmarks/pad.py --rows 333 1000 --lines      # the lines' synthesis only (--direct: as before the FFT)
 
 Each pad is JKR fibres at 3 um pitch both ways, ``count`` per row (333 by default: 1 mm), over an isotropic
 2-D self-affine map (rms height 1 um, H = 0.8, cut-offs 0.5 and 50 um), events off, run by
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import pathlib
 import platform
 import shutil
 import tempfile
@@ -27,7 +29,6 @@ import time
 import numba
 import numpy as np
 
-from fibrillar.engine.select import simulate
 from fibrillar.scene.files import scene_from_dict
 from fibrillar.studies.pad import run_pad
 
@@ -41,19 +42,51 @@ def pad_scene(rows: int, count: int, width: float | None = None) -> dict:
             "surface": surface, "output": {"events": "none"}}  # fmt: skip
 
 
+def lines(rows_list: list[int], count: int, direct: bool) -> None:
+    """CPU time of the parent's part of a pad: its rows' lines (fibrillar.studies.pad.write_lines)."""
+    from fibrillar.physics import roughness
+    from fibrillar.studies import pad
+
+    if direct:  # the sum and the batches before the FFT (issue 15's first version)
+        fft_sum = roughness.sum_over_qy
+        roughness.sum_over_qy = lambda a, j, w, ys, fft=None: fft_sum(a, j, w, ys, fft=False)
+        pad.LINES_MEMORY = 0.0
+    print(f"\n| rows | fibres per row | lines' CPU (s){' (direct sum, batches of 64)' if direct else ''} |")
+    print("| ---: | ---: | ---: |")
+    for rows in rows_list:
+        scene = scene_from_dict(pad_scene(rows, count, rows * 3e-6 + 30e-6))
+        folder = tempfile.mkdtemp(prefix="fibrillar-pad-lines-")
+        try:
+            c0 = time.process_time()
+            pad.write_lines(scene, pathlib.Path(folder))
+            cpu = time.process_time() - c0
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        print(f"| {rows} | {count} | {cpu:.1f} |", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rows", type=int, nargs="+", default=[1, 3, 10, 30, 100, 300])
     parser.add_argument("--count", type=int, default=333, help="fibres per row (default 333: 1 mm at 3 um)")
     parser.add_argument("--workers", type=int, nargs="+", default=None, help="one pad per count (default every core)")
     parser.add_argument("--executor", choices=("local", "dask"), default="local")
+    parser.add_argument("--lines", action="store_true", help="time only the rows' lines (write_lines), in CPU s")
+    parser.add_argument("--direct", action="store_true", help="with --lines: the direct sum, batches of 64 (as before)")
     args = parser.parse_args()
+    if args.lines:
+        lines(args.rows, args.count, args.direct)
+        return
     counts = args.workers or [len(os.sched_getaffinity(0))]
     print(f"# numpy {np.__version__}, numba {numba.__version__}, Python {platform.python_version()}, "
           f"executor {args.executor}, {args.count} fibres per row")  # fmt: skip
-    # warm: compile the JKR / sampled-profile engine once (the rows' surfaces are measured lines)
-    warm = scene_from_dict({**pad_scene(1, 5), "array": {"count": 5}, "surface": {"kind": "self_affine"}})
-    simulate(warm)
+    # warm: compile the engine the rows run (JKR on a measured line: each row's surface) once, serially, into
+    # the disk cache that every worker process then loads it from
+    folder = tempfile.mkdtemp(prefix="fibrillar-pad-warm-")
+    try:
+        run_pad(scene_from_dict(pad_scene(1, 5)), folder, executor="serial")
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
     print("\n| workers | rows | fibres | wall (s) | lines (s) | workers' CPU (s) | CPU per row (s) | "
           "CPU per fibre (ms) "
           "| load |")  # fmt: skip

@@ -345,9 +345,12 @@ def test_a_spike_wall_is_refused_and_its_steepest_admitted_version_runs():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known: on this profile (H = 0.3, rms slope 1.66, steepest segment 80 deg, beyond atan(1/mu)) eight "
-    "JKR fibres (56, 58, 101, 123, 132, 133, 178, 236) run out of events in a step, 10 times in the drag; left to "
-    "the work on the engine's bound hits. Remove this mark when it passes.",
+    reason="known: on this profile (H = 0.3, rms slope 1.66, steepest segment 80 deg, beyond atan(1/mu)) four "
+    "JKR fibres (58, 133, 132, 56, at steps 2886, 3035, 3405, 3478) run out of events in a step, each in the same "
+    "cycle at one path position, 248 times: held, it slides (1->2, friction_limit) 16-95 nm down a flank and "
+    "detaches there (2->3, adhesion_limit); its swing-back's shaft meets the surface and, turned clear, rests on "
+    "its tip at the very point the slide began (3->1, tip_touched: side_to_tip), held again with the same force. "
+    "Remove this mark when it passes.",
 )
 def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
     """Found by the roughness study (docs/validation.md, "Rough surfaces"): 250 JKR fibres, rms height 1 um,
