@@ -393,7 +393,10 @@ def test_surface_kernel_bounds_hold(points, data, apart, scale):
         if not math.isnan(h):
             assert kernel.height_min <= h <= kernel.height_max
     if kernel.slope_max < math.inf and not (math.isnan(ha) or math.isnan(hb)):
-        assert abs(ha - hb) <= kernel.slope_max * abs(a - b) + ulps
+        # and the rounding of the positions inside the kernel (a sinusoid's phase 2 pi x / lambda: an ulp or so
+        # of x, which at x = 0.2 m moved h by 3e-20 m past the bound, more than the heights' ulps)
+        moved = kernel.slope_max * 4 * np.spacing(max(abs(a), abs(b), 1e-200))
+        assert abs(ha - hb) <= kernel.slope_max * abs(a - b) + ulps + moved
 
 
 @pytest.mark.parametrize("points", [sampled_points, self_affine_points])
