@@ -63,6 +63,13 @@ class Stepper(Protocol):
         """Forget the last trial."""
         ...
 
+    # Optional: an engine that can keep its committed state and take it up again (a controller that runs one
+    # preload for several continuations). A controller asks with getattr and does without if they are absent.
+    #
+    # scene: the scene being run (a controller keys what it keeps by it)
+    # def save(self) -> object | None: a copy of the committed state, or None if the engine cannot now
+    # def restore(self, saved) -> None: the array as saved, as if it had committed those steps itself
+
 
 class ControlledPath(LoadPath):
     """A path that drives the array through trial steps (see the module docstring).

@@ -30,11 +30,14 @@ position holds is a failure, located within the step and reported with the large
 
 from __future__ import annotations
 
+import copy
+import hashlib
+import json
 import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, Field, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
 from fibrillar.physics.control import ArrayForce, ControlError, ControlledPath, Stepper
@@ -78,6 +81,15 @@ class Target(FrozenModel):
                 + (f" (got {', '.join(named)})" if named else ""),
             )
         return self
+
+    @model_serializer(mode="wrap")
+    def _as_written(self, handler) -> Any:
+        """As a protocol writes it: ``"detached"``, or the one component (so a dumped scene reads as its file)."""
+        if self.detached:
+            return "detached"
+        data = handler(self)
+        data.pop("detached", None)
+        return data
 
     @property
     def component(self) -> str:
@@ -229,10 +241,19 @@ class ProtocolParams(KindParams):
         le=1e-3,
         description="start of the surface origin below the lowest (or nominal: gap_reference) rest tip, m",
     )
-    gap_reference: Literal["lowest", "nominal"] = Field(
+    gap_reference: Literal["lowest", "nominal", "mean"] = Field(
         "lowest",
-        description="the tip height gap is measured from: the lowest rest tip (no tip starts pressed) or the "
-        "nominal fibre's (the same place for every seed; an approach of gap + D then indents D past it)",
+        description="the tip height gap is measured from: the lowest rest tip (no tip starts pressed), the "
+        "nominal fibre's (the same place for every seed; an approach of gap + D then indents D past it) or the "
+        "mean rest tip (as the ldp path's indentation_reference)",
+    )
+    start_x: float = Field(
+        0.0,
+        ge=-1e-2,
+        le=1e-2,
+        description="where the surface origin (a sphere's apex) starts along the backing, from under the "
+        "nominal rest tip, m, > 0 ahead in the drag direction (an ldp path's start is its load and half its drag "
+        "behind: fibrillar limit on an ldp scene sets it so)",
     )
     tilt_deg: float = Field(
         0.0,
@@ -654,7 +675,7 @@ class Protocol(ControlledPath):
         if params.gap_reference == "nominal":
             return x, y
         _, tip_y = fibres.rest_tips()
-        return x, float(np.min(tip_y))
+        return x, float(np.min(tip_y) if params.gap_reference == "lowest" else np.mean(tip_y))
 
     @property
     def length(self) -> float:
@@ -666,16 +687,26 @@ class Protocol(ControlledPath):
         return self.drag_sign
 
     def start(self) -> tuple[float, float]:
-        return self.reference_x, self.reference_y - self.params.gap
+        return self.reference_x + self.drag_sign * self.params.start_x, self.reference_y - self.params.gap
 
     def drive(self, array, start, progress=None) -> None:
         run = _Run(self, array, start, progress)
-        self.held_steps = run.held_steps
+        key = _preload_key(array, self.params)
+        kept = _PRELOADS.get(key) if key is not None else None
         cycles = []
         for cycle in range(1, self.params.repeat + 1):
             steps = []
             run.max_tension = max(0.0, -run.force.normal_force)
+            if kept is not None:  # this process ran these steps for this scene already: go on from there
+                saved, state, reports = kept
+                array.restore(saved)
+                run.__dict__.update(copy.deepcopy(state))
+                steps = copy.deepcopy(reports)
             for number, step in enumerate(self.params.steps, start=1):
+                if number <= len(steps):
+                    continue
+                if key is not None and kept is None and number == len(self.params.steps):
+                    _keep_preload(key, array, run, steps)
                 report = {"cycle": cycle, "step": number, "move": step.move, "control": step.control,
                           "ended": None, "jumps": 0}  # fmt: skip
                 s0, trials0, n0, held0 = run.s, run.trials, run.committed, len(run.held_steps)
@@ -690,6 +721,7 @@ class Protocol(ControlledPath):
                     "largest_relative_force_error": max(errors) if errors else None,
                 })  # fmt: skip
                 steps.append(_jsonable(report))
+            self.held_steps = run.held_steps
             failures = [s["failure"] for s in steps if "failure" in s]
             cycles.append({"cycle": cycle, "max_tension_committed": run.max_tension,
                            "limit": failures[0] if failures else None, "steps": steps})  # fmt: skip
@@ -698,6 +730,35 @@ class Protocol(ControlledPath):
 
     def summary_tables(self) -> dict[str, Any]:
         return self._tables
+
+
+#: the preload a process ran last, for protocols that differ only in their last step (fibrillar limit's
+#: directions, docs/model.md 9.17): key -> (the engine's saved state, the run's, the reports of the steps)
+_PRELOADS: dict[str, tuple] = {}
+#: the run's attributes that are not its state
+_NOT_STATE = ("path", "array", "progress")
+
+
+def _preload_key(array, params: ProtocolParams) -> str | None:
+    """The name of a protocol's steps but its last, on this scene and engine; None if they cannot be kept (one
+    step, cycles, or an engine that cannot save and restore its committed state)."""
+    scene = getattr(array, "scene", None)
+    if scene is None or not hasattr(array, "save") or params.repeat != 1 or len(params.steps) < 2:
+        return None
+    data = scene.model_dump(mode="json")
+    data["path"]["steps"] = data["path"]["steps"][:-1]
+    text = json.dumps([type(array).__qualname__, data], sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _keep_preload(key: str, array, run: _Run, reports: list) -> None:
+    """Keep the committed state before the last step (one preload kept per process: the newest)."""
+    saved = array.save() if run.last is None else None
+    if saved is None:
+        return
+    state = {k: v for k, v in vars(run).items() if k not in _NOT_STATE}
+    _PRELOADS.clear()
+    _PRELOADS[key] = (saved, copy.deepcopy(state), copy.deepcopy(reports))
 
 
 def _jsonable(report: dict) -> dict:

@@ -57,15 +57,45 @@ def parse_angles(text: str) -> list[float]:
     return sorted(set(angles))
 
 
+def ldp_as_protocol(params, pull: bool = False) -> dict[str, Any]:
+    """The ``[path]`` table of a protocol that moves the surface as an ldp path (docs/model.md 6) does, from its
+    validated parameters: the same start, the approach at its angle and length, the drag (if any), and with
+    ``pull`` its unloading at its angle and length, each under displacement control (docs/model.md 9.17)."""
+    a = math.radians(params.approach_angle_deg)
+    before = {"drag_start": 0.0, "drag_middle": 0.5, "drag_end": 1.0}[params.apex_at] * params.drag_distance
+    steps: list[dict[str, Any]] = [
+        {"move": "approach", "angle_deg": params.approach_angle_deg, "distance": params.load_distance}
+    ]
+    if params.drag_distance > 0:
+        steps.append({"move": "drag", "distance": params.drag_distance})
+    if pull:
+        steps.append({"move": "pull", "angle_deg": params.unload_angle_deg, "distance":
+                      params.unload_distance})  # fmt: skip
+    return {
+        "kind": "protocol",
+        # the ldp path is loaded (indentation past the reference tip) at the approach's end
+        "gap": params.load_distance * math.sin(a) - params.indentation,
+        "gap_reference": params.indentation_reference,
+        "start_x": -(before + params.load_distance * math.cos(a)),
+        "direction": params.direction,
+        "steps": steps,
+    }
+
+
 def limit_sweep(scene_path: str | Path, angles: list[float]) -> Sweep:
-    """One point per pull angle: the scene's protocol up to its pull, then a force-controlled pull at it."""
+    """One point per pull angle: the scene's protocol up to its pull (or an ldp scene's load and drag, as a
+    protocol), then a force-controlled pull at it."""
     data = load_scene_data(scene_path)
     path = data.get("path")
-    if not isinstance(path, dict) or path.get("kind") != "protocol":
+    kind = path.get("kind", "ldp") if isinstance(path, dict) else "ldp" if path is None else None
+    if kind == "ldp":
+        path = ldp_as_protocol(scene_from_dict(data, source=str(scene_path)).path)
+        data = {**data, "path": path}
+    elif kind != "protocol":
         raise SceneError(
             [
-                f'{scene_path}: path.kind: fibrillar limit needs a protocol scene ([path] kind = "protocol"): its '
-                "steps are the preload and drag, after which each direction is pulled"
+                f'{scene_path}: path.kind: fibrillar limit needs a protocol scene ([path] kind = "protocol", its '
+                "steps the preload and drag) or an ldp one (its load and drag), after which each direction is pulled"
             ]  # fmt: skip
         )
     steps = list(path.get("steps") or [])

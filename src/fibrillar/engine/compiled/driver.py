@@ -350,6 +350,25 @@ class CompiledEngine:
         """Forget the last trial: the array is again as committed."""
         self._pending = None
 
+    # -- the committed state kept and taken up again (a controller that forks: fibrillar limit's directions) --
+
+    def save(self):
+        """A copy of everything committed (the fibres' state, counters, counts, the trace's rows), to
+        :meth:`restore` in this engine or another one of the same scene; None while a trial is pending, or if
+        an observer would miss the steps a restore skips (it listens to events, or watches the array)."""
+        if self._pending is not None or self._view or self._wants_events():
+            return None
+        return (tuple(a.copy() for a in self._state), self.counts.copy(), self._committed, list(self._rows))
+
+    def restore(self, saved) -> None:
+        """The array as :meth:`save` kept it: later trials go on from there, as if this engine had committed
+        those steps itself (the same forces, events and trace)."""
+        state, counts, committed, rows = saved
+        for mine, kept in zip(self._state, state, strict=True):
+            np.copyto(mine, kept)
+        np.copyto(self.counts, counts)
+        self._committed, self._pending, self._rows = committed, None, list(rows)
+
     # -- a controlled path: the array driven through trial steps (fibrillar.physics.control) ----------
 
     def _run_controlled(self, progress: Callable[[float], None] | None) -> Result:
