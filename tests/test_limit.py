@@ -7,17 +7,19 @@ import math
 import shutil
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fibrillar.engine.select import simulate
+from fibrillar.physics import protocol
 from fibrillar.plugins.registry import get_registry
-from fibrillar.scene.files import load_scene
-from fibrillar.studies.limit import COLUMNS, LimitUsageError, parse_angles, run_limit
+from fibrillar.scene.files import load_scene, scene_from_dict
+from fibrillar.studies.limit import COLUMNS, LimitUsageError, ldp_as_protocol, parse_angles, run_limit
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "protocols" / "limit-jkr.toml"
@@ -137,9 +139,67 @@ def test_angles_parse_and_bad_ones_exit_2(tmp_path):
     assert result.returncode == 2 and "Traceback" not in result.stderr and "--angles" in result.stderr
 
 
-def test_a_scene_that_is_not_a_protocol_exits_2(tmp_path):
-    data = tomllib.loads((ROOT / "examples" / "fig5-jkr.toml").read_text())
+def test_a_protocol_of_cycles_exits_2(tmp_path):
+    data = preload("jkr", 3, 60.0)
+    data["path"]["repeat"] = 2
     scene = write(tmp_path, data)
     result = fibrillar("limit", str(scene), "-o", str(tmp_path / "x"))
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert f"{scene}: path.kind: fibrillar limit needs a protocol scene" in result.stderr
+    assert f"{scene}: path.repeat: the limit surface is of one stroke" in result.stderr
+
+
+def small_ldp(surface: str) -> dict:
+    return {
+        "seed": 3,
+        "array": {"count": 12},
+        "tip": {"law": "jkr"},
+        "surface": {"kind": surface},
+        "path": {"load_distance": 6e-6, "drag_distance": 3e-6, "unload_distance": 6e-6, "apex_at": "drag_start"},
+        "output": {"events": "none"},
+    }
+
+
+@pytest.mark.parametrize("surface", ["flat", "sphere"])
+def test_an_ldp_path_is_the_protocol_limit_runs_on_it(surface):
+    """The protocol fibrillar limit makes of an ldp scene (with its pull) moves the surface as the ldp path
+    does: the same positions and forces to rounding, the same transitions."""
+    ldp = scene_from_dict(small_ldp(surface))
+    protocol = scene_from_dict({**small_ldp(surface), "path": ldp_as_protocol(ldp.path, pull=True)})
+    a, b = simulate(ldp), simulate(protocol)
+    for column in ("surface_x", "surface_y", "normal_force", "shear_force"):
+        x, y = getattr(a.trace, column), getattr(b.trace, column)
+        assert x.shape == y.shape
+        assert np.abs(x - y).max() <= 1e-10 * np.abs(x).max()
+    assert a.summary["transitions"] == b.summary["transitions"]
+
+
+def test_limit_runs_on_an_ldp_scene_from_the_command_line(tmp_path):
+    scene = write(tmp_path, small_ldp("flat"))
+    out = tmp_path / "limit"
+    result = fibrillar("limit", str(scene), "-o", str(out), "--angles", "45,135", "--executor", "serial", "-q")
+    assert result.returncode == 0, result.stderr
+    with (out / "limit.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert all(float(r["magnitude"]) > 0 for r in rows)
+    run = next((out / "runs").iterdir())
+    assert 'kind = "protocol"' in (run / "scene.toml").read_text()  # each direction's scene says what ran
+
+
+def test_directions_started_from_one_preload_are_those_run_from_scratch(tmp_path, monkeypatch):
+    """The preload run once and each direction started from a copy of the committed state gives what running
+    every direction's whole protocol gives: the same summaries and traces."""
+    data = preload("kendall", 12, 60.0, spreads=True)
+    angles = [30.0, 90.0, 150.0]
+    scene = write(tmp_path, data)
+    protocol._PRELOADS.clear()
+    shared = run_limit(scene, tmp_path / "shared", angles, executor="serial")
+    monkeypatch.setattr(protocol, "_keep_preload", lambda *args: None)
+    protocol._PRELOADS.clear()
+    alone = run_limit(scene, tmp_path / "alone", angles, executor="serial")
+    assert shared["directions"] == alone["directions"]
+    for run in (tmp_path / "alone" / "runs").iterdir():
+        a = json.loads((run / "summary.json").read_text())
+        b = json.loads((tmp_path / "shared" / "runs" / run.name / "summary.json").read_text())
+        a.pop("wall_time_s"), b.pop("wall_time_s")
+        assert a == b

@@ -13,10 +13,11 @@ import pytest
 from fibrillar import Phase, scene_from_dict
 from fibrillar.engine.compiled.driver import CompiledEngine
 from fibrillar.engine.select import simulate
+from fibrillar.physics.modes import Mode
 from fibrillar.physics.protocol import _Run
 from fibrillar.plugins.registry import get_registry
 from fibrillar.scene.assembly import assemble
-from fibrillar.scene.files import load_scene
+from fibrillar.scene.files import dump_scene, load_scene, parse_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "protocols" / "press-drag-pull.toml"
@@ -188,6 +189,14 @@ BAD = {
         '[[path.steps]]\nmove = "pull"\ndistance = 1e-6\nhold = {normal_force = 1e-6}\n',
         "path.steps.0.hold: hold is for a drag",
     ),
+    "start beyond reach": (
+        'start_x = 1.0\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
+        "path.start_x: must be at most 0.01 (got 1.0)",
+    ),
+    "unknown gap reference": (
+        'gap_reference = "median"\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
+        "path.gap_reference: must be 'lowest', 'nominal' or 'mean' (got 'median')",
+    ),
     "detached approach": (
         '[[path.steps]]\nmove = "approach"\ncontrol = "force"\nuntil = "detached"\n',
         'path.steps.0.until: only a pull ends "detached"',
@@ -247,3 +256,31 @@ def test_an_end_never_reached_stops_the_run_with_status_1_and_says_why(tmp_path)
         result.stderr
     )
     assert not (tmp_path / "out").exists()
+
+
+def test_a_dumped_protocol_reads_as_it_was_written():
+    """dump_scene writes each end as a protocol file writes it (until = "detached", one force component)."""
+    steps = [{"move": "approach", "until": {"normal_force": 1e-7}}, {"move": "pull", "control": "force",
+                                                                     "until": "detached"}]  # fmt: skip
+    scene = scene_from_dict(identical("jkr", 2, 90.0, steps))
+    text = dump_scene(scene)
+    assert 'until = "detached"' in text and "until = { normal_force = 1e-07 }" in text and "detached =" not in text
+    assert parse_scene(text) == scene
+
+
+def test_the_engine_reports_each_fibres_committed_mode():
+    """CompiledEngine.modes: each fibre's mode as committed (the counts mode_counts gives), before and after a
+    trial taken back."""
+    scene = scene_from_dict(identical("jkr", 4, 90.0, [PRESS], gap=0.0))
+    engine = CompiledEngine(assemble(scene, get_registry()))
+    engine.start(0.0, *engine.path.start())
+    x, y = engine.path.start()
+    engine.trial(0.2e-6, x, y + 0.2e-6)
+    engine.commit()
+    pressed = engine.modes
+    assert pressed.dtype == np.int8 and pressed.shape == (4,)
+    assert np.all(pressed == Mode.STABLE)
+    assert np.bincount(pressed, minlength=5).tolist() == engine.mode_counts().tolist()
+    engine.trial(0.3e-6, x, y - 0.1e-6)  # taken away, then forgotten: the committed modes stand
+    engine.back()
+    assert engine.modes.tolist() == pressed.tolist()
