@@ -586,7 +586,9 @@ def cmd_limit(args: argparse.Namespace) -> int:
 
 def add_limit_parser(sub) -> None:
     p = sub.add_parser("limit", help="the array's limit surface: the largest force held in each pull direction")
-    p.add_argument("scene", type=Path, help="a protocol scene (its steps are the preload and drag) or an ldp one (its load and drag)")
+    p.add_argument(
+        "scene", type=Path, help="a protocol scene (its steps: the preload and drag) or an ldp one (its load and drag)"
+    )
     p.add_argument("-o", "--output", type=Path, default=Path("limit"), help="results folder (default limit)")
     p.add_argument(
         "--angles", default="0:180:10", help="pull angles, deg: start:stop:step or a list (default 0:180:10)"
