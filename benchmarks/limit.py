@@ -5,13 +5,16 @@
 
 Runs ``fibrillar limit`` (fibrillar.studies.limit.run_limit) on the example's preload and drag with the
 array's count set, into a fresh temporary folder (nothing resumed), on the local executor, and prints the
-wall time, the CPU time of one direction run in this process (the 90 deg pull, for the cost per direction),
-the largest tensile force and the critical angle.
+wall time, the CPU time of the whole limit (this process and its workers: on a machine shared with other
+work the wall time is the CPU time spread over the cores it gets), the CPU time of the preload and drag alone
+and of one whole direction (the 90 deg pull) run in this process, the largest tensile force and the critical
+angle.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import tempfile
 import time
 import tomllib
@@ -20,6 +23,7 @@ from pathlib import Path
 import tomli_w
 
 from fibrillar.engine.select import simulate
+from fibrillar.physics.protocol import _PRELOADS
 from fibrillar.scene.files import scene_from_dict
 from fibrillar.studies.limit import parse_angles, run_limit
 
@@ -44,16 +48,29 @@ def main() -> None:
                                                                                  "until": "detached"}]}}  # fmt: skip
         simulate(scene_from_dict(one))  # the engine compiled (or loaded) before timing
         t0 = time.process_time()
+        simulate(scene_from_dict(data))
+        preload = time.process_time() - t0
+        _PRELOADS.clear()  # the whole direction, its preload too
+        t0 = time.process_time()
         simulate(scene_from_dict(one))
         per_direction = time.process_time() - t0
+        cpu0 = cpu()
         t0 = time.perf_counter()
         summary = run_limit(scene, Path(folder) / "limit", angles, executor="local", workers=args.workers)
         wall = time.perf_counter() - t0
+        used = cpu() - cpu0
     print(
-        f"{args.fibres} {args.law} fibres, {len(angles)} directions, {args.workers} workers: {wall:.1f} s wall; "
-        f"one direction (90 deg) {per_direction:.2f} s CPU; largest tension "
-        f"{summary['largest_tensile_force'] * 1e6:.3f} uN, critical angle {summary['critical_angle_deg']:.1f} deg"
+        f"{args.fibres} {args.law} fibres, {len(angles)} directions, {args.workers} workers: {wall:.1f} s wall, "
+        f"{used:.1f} s CPU; preload and drag {preload:.2f} s CPU, one whole direction (90 deg) {per_direction:.2f} s "
+        f"CPU; largest tension {summary['largest_tensile_force'] * 1e6:.3f} uN, critical angle "
+        f"{summary['critical_angle_deg']:.1f} deg"
     )
+
+
+def cpu() -> float:
+    """CPU time of this process and of its finished children (the sweep's workers), s."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 if __name__ == "__main__":

@@ -56,6 +56,12 @@ PHASES = {"approach": Phase.LOAD, "drag": Phase.DRAG, "pull": Phase.UNLOAD}
 T_TOL_STEPS = 1e-7
 #: the longest chord a force search tries from the committed state, in numerics.step (it doubles up to this)
 MAX_CHORD_STEPS = 4
+#: a free backing: the most it turns in one step's search from the committed turn, rad (about 5.7 deg)
+MAX_TURN = 0.1
+#: a free backing: the rotation search stops when its bracket is this wide, rad
+TURN_TOL = 1e-10
+#: a free backing: the first probe of its rotational stiffness, rad
+TURN_PROBE = 1e-7
 #: the modes in which a fibre touches the surface
 TOUCHING = (Mode.STABLE, Mode.SLIDING, Mode.SIDE)
 
@@ -230,6 +236,13 @@ def conflict(model, keys: tuple[str, ...], message: str):
                        message)  # fmt: skip
 
 
+class Pivot(FrozenModel):
+    """The axis a free backing turns about, in the backing's frame (before any tilt), m."""
+
+    x: float = Field(0.0, ge=-1e-2, le=1e-2, description="along the backing, from the array's centre, m")
+    y: float = Field(0.0, ge=0.0, le=1e-2, description="above the backing (away from the fibres), m")
+
+
 class ProtocolParams(KindParams):
     """``[path] kind = "protocol"``: steps run in order, ``repeat`` times."""
 
@@ -262,6 +275,16 @@ class ProtocolParams(KindParams):
         description="misalignment: the backing rotated in the drag plane about the array's centre, deg "
         "(> 0 raises its +x end), the fibres with it, so that their tips reach the surface at different depths",
     )
+    rotation: Literal["fixed", "free"] = Field(
+        "fixed",
+        description='fixed: the backing keeps its pose (tilt_deg); free: it turns in the drag plane about its '
+        "pivot (a gimbal), to the rotation at which the fibres' forces have no moment about it (docs/model.md 9.16)",
+    )
+    pivot: Pivot = Field(
+        default_factory=lambda: Pivot(),
+        description='rotation = "free": the gimbal\'s axis, in the backing\'s frame (x along it from the array\'s '
+        "centre, y away from the fibres), m",
+    )
     direction: Literal["with_grain", "against_grain"] = Field(
         "with_grain", description="the drag direction, as for the ldp path (docs/model.md 6)"
     )
@@ -272,6 +295,12 @@ class ProtocolParams(KindParams):
         1e-6, gt=0, le=1e-2, description="force control: a committed step's force is within this fraction of "
         "its target (of the target's increment, if larger), dimensionless",
     )  # fmt: skip
+
+    @model_validator(mode="after")
+    def _pivot_turns(self) -> ProtocolParams:
+        if "pivot" in self.model_fields_set and self.rotation != "free":
+            raise conflict(self, ("pivot",), 'a pivot is for a backing free to turn: add rotation = "free"')
+        return self
 
     @model_validator(mode="before")
     @classmethod
@@ -326,6 +355,19 @@ class _Run:
         #: each force-controlled committed step: (trace row, controlled component, target, force held)
         self.held_steps: list[tuple[int, str, float, float]] = []
         self.total = path.length
+        # a backing free to turn about its pivot (rotation = "free"): its committed turn from the mounted pose, rad
+        self.free = path.params.rotation == "free"
+        self.turn = 0.0
+        self.turn_slope = 0.0  #: the last rotational stiffness dM/dpsi found, N m / rad
+        self.force_scale = math.hypot(start.normal_force, start.shear_force)  #: the largest force committed, N
+        self.pending_turn = None  #: the pending trial's (turn, moment, moment scale, jump)
+        #: each committed step of a free backing: (trace row, turn rad, moment N m, moment scale N m, jump)
+        self.turns: list[tuple[int, float, float, float, bool]] = []
+        if self.free:
+            self.mounted = array.fibres  # the fibres as mounted (tilt_deg): the pose turns are measured from
+            phi, pivot = math.radians(path.params.tilt_deg), path.params.pivot
+            self.pivot = (pivot.x * math.cos(phi) - pivot.y * math.sin(phi),
+                          pivot.x * math.sin(phi) + pivot.y * math.cos(phi))  # fmt: skip
 
     # -- the array, with the bookkeeping -------------------------------------------
 
@@ -334,13 +376,87 @@ class _Run:
         return int(sum(counts[m] for m in TOUCHING))
 
     def trial(self, x: float, y: float) -> ArrayForce:
-        """The force with the surface at (x, y); the pending trial again if it was there (no second trial)."""
+        """The force with the surface at (x, y); the pending trial again if it was there (no second trial). A
+        free backing is turned to the rotation that balances its moment there (:meth:`balanced`)."""
         if self.last is not None and self.last[0] == (x, y):
             return self.last[1]
-        self.trials += 1
-        force = self.array.trial(self.s + math.hypot(x - self.x, y - self.y), x, y)
+        s = self.s + math.hypot(x - self.x, y - self.y)
+        if self.free:
+            force = self.balanced(s, x, y)
+        else:
+            self.trials += 1
+            force = self.array.trial(s, x, y)
         self.last = ((x, y), force)
         return force
+
+    def moment(self) -> tuple[float, float]:
+        """The moment about the pivot of the fibres' forces on the surface at their tips, M = sum (r_i - P) x f_i
+        (docs/model.md 9.16), N m, at the pending trial, and the scale its tolerance is a fraction of: the larger
+        of sum |(r_i - P) x f_i| and the largest force the run has committed times the longest arm |r_i - P|."""
+        tips = self.array.tip_forces()
+        px, py = self.pivot
+        rx, ry = tips[:, 0] - px, tips[:, 1] - py
+        arms = rx * tips[:, 3] - ry * tips[:, 2]
+        reach = float(np.sqrt(rx * rx + ry * ry).max(initial=0.0))
+        return float(arms.sum()), max(float(np.abs(arms).sum()), self.force_scale * reach)
+
+    def balanced(self, s: float, x: float, y: float) -> ArrayForce:
+        """The trial with the surface at (x, y) and the backing turned about its pivot to the rotation psi at
+        which the moment M(psi) is zero, within force_rtol of its scale: a first trial at the committed turn, a
+        secant step with the last rotational stiffness (or a probe), bracketing by doubling (either way, at most
+        MAX_TURN from the committed turn), then Illinois on psi. If the moment jumps across zero at an event (a
+        tip that touches or lets go as the backing turns), the bracket closes to TURN_TOL and the step counts as
+        a jump. The pending trial is left at the rotation found."""
+        rtol = self.path.params.force_rtol
+        seen = {}
+
+        def at(psi):  # the moment with the backing turned by psi (this trial left pending)
+            self.trials += 1
+            fibres = self.mounted if psi == 0.0 else turned(self.mounted, psi, *self.pivot)
+            force = self.array.trial(s, x, y, fibres=fibres)
+            m, scale = self.moment()
+            seen["last"] = (psi, force, m, scale)
+            seen["scale"] = min(seen.get("scale", scale), scale)  # the tolerance is of the smallest scale met
+            return m
+
+        def settle(psi, jump=False):
+            if seen["last"][0] != psi:
+                at(psi)
+            _, force, m, scale = seen["last"]
+            self.pending_turn = (psi, m, scale, jump)
+            return force
+
+        psi0 = self.turn
+        m0 = at(psi0)
+        tol = rtol * seen["last"][3]
+        if abs(m0) <= tol:
+            return settle(psi0)
+        slope = self.turn_slope
+        if slope == 0.0:
+            slope = (at(psi0 + TURN_PROBE) - m0) / TURN_PROBE
+            if slope == 0.0:  # the moment does not change as the backing turns: let it be
+                return settle(psi0)
+        for way in (-math.copysign(1.0, m0 * slope), math.copysign(1.0, m0 * slope)):
+            d = way * min(max(1.2 * abs(m0 / slope), 10 * TURN_TOL), MAX_TURN)
+            prev, m_prev = psi0, m0
+            while abs(d) <= 2 * MAX_TURN:
+                psi = psi0 + d
+                m = at(psi)
+                if (m >= 0) != (m_prev >= 0):  # a bracket: (turn, moment) below and above zero
+                    (t_lo, r_lo), (t_hi, r_hi) = sorted(((prev, m_prev), (psi, m)), key=lambda p: p[1])
+                    root = illinois(at, t_lo, r_lo, t_hi, r_hi, rtol * seen["scale"], TURN_TOL)
+                    while not root.jump and abs(root.r) > rtol * seen["scale"]:  # a scale met on the way is smaller
+                        (t_lo, r_lo), (t_hi, r_hi) = sorted(((root.t, root.r), (t_hi if root.r < 0 else t_lo,
+                                                             r_hi if root.r < 0 else r_lo)), key=lambda p: p[1])
+                        root = illinois(at, t_lo, r_lo, t_hi, r_hi, rtol * seen["scale"], TURN_TOL)
+                    self.turn_slope = (r_hi - r_lo) / (t_hi - t_lo)
+                    return settle(root.t, root.jump)
+                prev, m_prev, d = psi, m, 2 * d
+        raise ControlError(
+            f"the backing, free to turn about its pivot, finds no rotation within {math.degrees(MAX_TURN):g} deg of "
+            f"{math.degrees(self.turn):.6g} deg that balances the fibres' moment ({m0:.6g} N m) at path position "
+            f"{s:.6g} m"
+        )
 
     def back(self) -> None:
         self.array.back()
@@ -353,6 +469,11 @@ class _Run:
         self.array.commit(int(phase))
         self.last = None
         self.committed += 1
+        self.force_scale = max(self.force_scale, math.hypot(force.normal_force, force.shear_force))
+        if self.free:  # a step whose moment is not balanced is one where it jumps across zero (balanced)
+            psi, m, scale, _ = self.pending_turn
+            self.turn = psi
+            self.turns.append((self.committed, psi, m, scale, abs(m) > self.path.params.force_rtol * scale))
         self.s += math.hypot(x - self.x, y - self.y)
         self.x, self.y, self.force = x, y, force
         self.max_tension = max(self.max_tension, -force.normal_force)
@@ -625,6 +746,24 @@ class _Run:
         return "failed", travelled
 
 
+def turned(fibres, phi: float, px: float, py: float):
+    """The fibres on their backing turned by ``phi`` (rad, > 0 anticlockwise: it raises the +x end) about world
+    (px, py), as one rigid body: each root rotated about the point and each rest angle turned by phi; the fibres
+    themselves (lengths, stiffnesses) unchanged (docs/model.md 9.16)."""
+    from fibrillar.physics.fibre import EulerCappedAxial, PseudoRigidFibre
+
+    c, s = math.cos(phi), math.sin(phi)
+    x, y = np.asarray(fibres.root_x) - px, np.asarray(fibres.root_y) - py
+    return PseudoRigidFibre(
+        px + x * c - y * s,
+        py + x * s + y * c,
+        fibres.rest_length,
+        np.asarray(fibres.rest_angle) + phi,
+        fibres.config,
+        buckling=isinstance(fibres.axial, EulerCappedAxial),
+    )
+
+
 def _describe(target: Target | None) -> str:
     if target is None:
         return "none"
@@ -654,18 +793,7 @@ class Protocol(ControlledPath):
         rigid body, rotated; the fibres themselves (lengths, stiffnesses) are unchanged."""
         if params.tilt_deg == 0.0:
             return fibres
-        from fibrillar.physics.fibre import EulerCappedAxial, PseudoRigidFibre
-
-        phi = math.radians(params.tilt_deg)
-        x, y = np.asarray(fibres.root_x), np.asarray(fibres.root_y)
-        return PseudoRigidFibre(
-            x * math.cos(phi) - y * math.sin(phi),
-            x * math.sin(phi) + y * math.cos(phi),
-            fibres.rest_length,
-            np.asarray(fibres.rest_angle) + phi,
-            fibres.config,
-            buckling=isinstance(fibres.axial, EulerCappedAxial),
-        )
+        return turned(fibres, math.radians(params.tilt_deg), 0.0, 0.0)
 
     @classmethod
     def reference(cls, params, fibres, array) -> tuple[float, float]:
@@ -720,6 +848,8 @@ class Protocol(ControlledPath):
                     "normal_force": run.force.normal_force, "shear_force": run.force.shear_force,
                     "largest_relative_force_error": max(errors) if errors else None,
                 })  # fmt: skip
+                if run.free:
+                    report["turn_deg"] = math.degrees(run.turn)
                 steps.append(_jsonable(report))
             self.held_steps = run.held_steps
             failures = [s["failure"] for s in steps if "failure" in s]
@@ -727,6 +857,18 @@ class Protocol(ControlledPath):
                            "limit": failures[0] if failures else None, "steps": steps})  # fmt: skip
         self._tables = {"protocol": {"force_rtol": self.params.force_rtol, "position_tol": run.t_tol,
                                      "trials": run.trials, "cycles": cycles}}  # fmt: skip
+        self.turns = run.turns
+        if run.free:
+            balanced = [abs(m) / scale for _, _, m, scale, jump in run.turns if not jump and scale > 0]
+            self._tables["protocol"]["rotation"] = {
+                "pivot_world": list(run.pivot),
+                "turn_tol_deg": math.degrees(TURN_TOL),
+                "final_turn_deg": math.degrees(run.turn),
+                "turn_range_deg": [math.degrees(min(t for _, t, *_ in run.turns)) if run.turns else 0.0,
+                                   math.degrees(max(t for _, t, *_ in run.turns)) if run.turns else 0.0],
+                "largest_relative_moment": max(balanced, default=0.0),
+                "moment_jumps": sum(1 for *_, jump in run.turns if jump),
+            }  # fmt: skip
 
     def summary_tables(self) -> dict[str, Any]:
         return self._tables
@@ -736,7 +878,7 @@ class Protocol(ControlledPath):
 #: directions, docs/model.md 9.17): key -> (the engine's saved state, the run's, the reports of the steps)
 _PRELOADS: dict[str, tuple] = {}
 #: the run's attributes that are not its state
-_NOT_STATE = ("path", "array", "progress")
+_NOT_STATE = ("path", "array", "progress", "mounted")
 
 
 def _preload_key(array, params: ProtocolParams) -> str | None:

@@ -286,29 +286,33 @@ class CompiledEngine:
         self.commit()
         return force
 
-    def trial(self, s: float, x: float, y: float) -> ArrayForce:
+    def trial(self, s: float, x: float, y: float, fibres=None) -> ArrayForce:
         """The array's force with the surface origin moved from the committed position straight to
         world (x, y), m, at path position ``s`` > the committed one. Keep it (:meth:`commit`) or not
-        (:meth:`back`, or another trial)."""
+        (:meth:`back`, or another trial). ``fibres``: the fibres as a backing that turns carries them in this
+        trial (their roots and rest angles; docs/model.md 9.16), kept with the step; default as committed."""
         _, sa, _, _ = self._committed
         if not s > sa:
             raise ValueError(f"a trial step must move forward along the path: s = {s!r} <= {sa!r}")
-        return self._trial_step(float(s), float(x), float(y), 1)
+        return self._trial_step(float(s), float(x), float(y), 1, fibres)
 
-    def _trial_step(self, s: float, x: float, y: float, k: int) -> ArrayForce:
+    def _trial_step(self, s: float, x: float, y: float, k: int, fibres=None) -> ArrayForce:
         """Step k (0: the start, 1: a trial) of the chord from the committed position to (s, x, y), from a copy
-        of the committed state into the scratch buffers."""
+        of the committed state into the scratch buffers (with ``fibres``, on their roots and rest tips)."""
         step, sa, xa, ya = self._committed
         S, cnt, f_prev = self._scratch
         for scratch, state in zip(self._scratch, self._state, strict=True):
             np.copyto(scratch, state)
+        FP, LP, SP = self._params
+        if fibres is not None:  # the backing turned: its roots, rest angles and the free tips' rest positions
+            FP = _packed(fibres.kernel().params)
+            S[:, r.REST_X], S[:, r.REST_Y] = fibres.rest_tips()
         self._trial_counts.fill(0)
         self._modes[k].fill(0)  # finish_step counts the fibres in each mode into it
         positions, ox, oy = self._segment[0, :], self._segment[1, :], self._segment[2, :]
         positions[:], ox[:], oy[:] = (sa, s), (xa, x), (ya, y)
         if k == 0:
             positions, ox, oy = positions[1:], ox[1:], oy[1:]
-        FP, LP, SP = self._params
         sign = float(self.path.drag_direction)
         start = (self._state[0], self._state[2])  # the committed state and forces: the step's start, untouched
         try:
@@ -317,10 +321,10 @@ class CompiledEngine:
                 self._ev, cnt, self._trial_counts, True, self._kept, self._out, self._modes, sign,
             )  # fmt: skip
         except (KernelFault, ArithmeticError) as exc:
-            raise self._located(exc, k, k + 1, start, positions, ox, oy, self._params, sign, step + 1) from exc
+            raise self._located(exc, k, k + 1, start, positions, ox, oy, (FP, LP, SP), sign, step + 1) from exc
         if status:
             self._non_finite(step + 1, positions[k], S, fibre, status)
-        self._pending = (step + 1, s, x, y, n_kept, k)
+        self._pending = (step + 1, s, x, y, n_kept, k, FP)
         total = complex(self._out[k, rec.O_TOTAL_X], self._out[k, rec.O_TOTAL_Y])
         return array_force(total, self.path.drag_direction, int(self._out[k, rec.O_EVENTS]))
 
@@ -329,7 +333,8 @@ class CompiledEngine:
         sample of the run's trace, in ``phase`` (default: the path's phase at its position)."""
         if self._pending is None:
             raise RuntimeError("commit() needs a trial() to keep")
-        step, s, x, y, n_kept, k = self._pending
+        step, s, x, y, n_kept, k, FP = self._pending
+        self._params = (FP, *self._params[1:])
         self._state, self._scratch = self._scratch, self._state
         self.counts += self._trial_counts
         events = self._events(self._kept[:n_kept])
@@ -358,16 +363,33 @@ class CompiledEngine:
         an observer would miss the steps a restore skips (it listens to events, or watches the array)."""
         if self._pending is not None or self._view or self._wants_events():
             return None
-        return (tuple(a.copy() for a in self._state), self.counts.copy(), self._committed, list(self._rows))
+        saved = (tuple(a.copy() for a in self._state), self.counts.copy(), self._committed, list(self._rows))
+        return (*saved, self._params[0])
 
     def restore(self, saved) -> None:
         """The array as :meth:`save` kept it: later trials go on from there, as if this engine had committed
         those steps itself (the same forces, events and trace)."""
-        state, counts, committed, rows = saved
+        state, counts, committed, rows, fibre_params = saved
         for mine, kept in zip(self._state, state, strict=True):
             np.copyto(mine, kept)
         np.copyto(self.counts, counts)
         self._committed, self._pending, self._rows = committed, None, list(rows)
+        self._params = (fibre_params, *self._params[1:])
+
+    def tip_forces(self) -> np.ndarray:
+        """Each fibre's tip (x, y) and force on the surface (f_x, f_y), world m and N, one row per fibre, at the
+        end of the pending trial, or of the last committed step (a backing's moment, docs/model.md 9.16)."""
+        pending = self._pending
+        if pending is not None:
+            _, s, x, y, _, _, FP = pending
+            S = self._scratch[0]
+        else:
+            _, s, x, y = self._committed
+            FP, S = self._params[0], self._state[0]
+        columns = np.empty((self.count, 6))
+        segment = self.steps.step_segment(np.array([s]), np.array([x]), np.array([y]), 0)
+        self.steps.array_view(FP, self._params[2], S, self.constants, segment, s, columns)
+        return columns[:, [1, 2, 4, 5]]
 
     # -- a controlled path: the array driven through trial steps (fibrillar.physics.control) ----------
 
