@@ -197,6 +197,14 @@ BAD = {
         'gap_reference = "median"\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
         "path.gap_reference: must be 'lowest', 'nominal' or 'mean' (got 'median')",
     ),
+    "pivot on a fixed backing": (
+        'pivot = {x = 0.0, y = 1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
+        'path.pivot: a pivot is for a backing free to turn: add rotation = "free"',
+    ),
+    "pivot below the backing": (
+        'rotation = "free"\npivot = {x = 0.0, y = -1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
+        "path.pivot.y: must be at least 0 (got -1e-05)",
+    ),
     "detached approach": (
         '[[path.steps]]\nmove = "approach"\ncontrol = "force"\nuntil = "detached"\n',
         'path.steps.0.until: only a pull ends "detached"',
@@ -284,3 +292,62 @@ def test_the_engine_reports_each_fibres_committed_mode():
     engine.trial(0.3e-6, x, y - 0.1e-6)  # taken away, then forgotten: the committed modes stand
     engine.back()
     assert engine.modes.tolist() == pressed.tolist()
+
+
+# -- a backing free to turn about a pivot (rotation = "free", docs/model.md 9.16) ----------------------------
+
+FORCE_PRESS = {"move": "approach", "control": "force", "until": {"normal_force": 0.6e-6}}
+FORCE_PULL = {"move": "pull", "control": "force", "until": "detached"}
+
+
+def moments_balance(path, result, rtol=1e-6):
+    """Every committed step of a free backing balances the fibres' moment about the pivot within force_rtol of
+    its scale, but for the few at which the moment jumps across zero at an event (counted in the summary)."""
+    rotation = result.summary["protocol"]["rotation"]
+    assert len(path.turns) == result.trace.step.size - 1
+    jumps = [row for row, _, m, scale, jump in path.turns if jump]
+    for _, _, m, scale, jump in path.turns:
+        assert jump or abs(m) <= rtol * scale
+    assert rotation["moment_jumps"] == len(jumps) <= 0.05 * len(path.turns)
+    assert rotation["largest_relative_moment"] <= rtol
+
+
+def tilted(tilt: float, rotation: str, steps: list[dict]) -> dict:
+    data = identical("jkr", 6, 90.0, steps, tilt_deg=tilt, rotation=rotation, gap=0.6e-6)
+    data["array"]["pitch"] = 3e-6
+    return data
+
+
+def test_identical_fibres_pressed_symmetrically_do_not_turn_a_free_backing():
+    """Five identical vertical fibres about the pivot: the moment is zero at every turn, so the backing stays
+    level, and the pull-off is that of a fixed backing."""
+    fixed = run(identical("jkr", 5, 90.0, [FORCE_PRESS, FORCE_PULL]))
+    _, path, free = run(identical("jkr", 5, 90.0, [FORCE_PRESS, FORCE_PULL], rotation="free"))
+    assert max(abs(t) for _, t, *_ in path.turns) <= 1e-12
+    moments_balance(path, free)
+    assert free.summary["max_adhesion"] == pytest.approx(fixed[2].summary["max_adhesion"], rel=1e-9)
+
+
+@pytest.mark.parametrize("tilt", [0.5, -0.5])
+def test_a_free_backing_turns_a_tilted_array_back_to_equal_load_sharing(tilt):
+    """Booth et al. 2018: a misaligned flat array shares its load unequally and peels, fibre by fibre; a
+    gimbal turns it back (by -tilt, to level, for identical fibres on a flat), so the fibres share the press
+    equally and let go together, at N F_JKR, far above the tilted array's pull-off."""
+    pressed = {}
+    for rotation in ("fixed", "free"):
+        scene = scene_from_dict(tilted(tilt, rotation, [FORCE_PRESS]))
+        engine = CompiledEngine(assemble(scene, get_registry()))
+        engine.run()
+        pressed[rotation] = engine.tip_forces()[:, 3]  # each tip's f_y after the press
+        if rotation == "free":
+            turn = engine.path.turns[-1][1]
+            assert math.degrees(turn) == pytest.approx(-tilt, abs=1e-6)  # turned back to level
+    spread = {k: np.ptp(v) / np.abs(v).mean() for k, v in pressed.items()}
+    assert spread["free"] <= 1e-5 < 0.5 < spread["fixed"]  # equal shares, against the lowest tip carrying most
+    _, _, fixed = run(tilted(tilt, "fixed", [FORCE_PRESS, FORCE_PULL]))
+    _, path, free = run(tilted(tilt, "free", [FORCE_PRESS, FORCE_PULL]))
+    moments_balance(path, free)
+    share = {"move": "approach", "control": "force", "until": {"normal_force": 0.1e-6}}
+    one = run(identical("jkr", 1, 90.0, [share, FORCE_PULL]))[2].summary["max_adhesion"]
+    assert free.summary["max_adhesion"] == pytest.approx(6 * one, rel=1e-3)
+    assert free.summary["max_adhesion"] > 3 * fixed.summary["max_adhesion"]
