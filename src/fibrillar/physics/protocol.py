@@ -277,13 +277,13 @@ class ProtocolParams(KindParams):
     )
     rotation: Literal["fixed", "free"] = Field(
         "fixed",
-        description='fixed: the backing keeps its pose (tilt_deg); free: it turns in the drag plane about its '
+        description="fixed: the backing keeps its pose (tilt_deg); free: it turns in the drag plane about its "
         "pivot (a gimbal), to the rotation at which the fibres' forces have no moment about it (docs/model.md 9.16)",
     )
-    pivot: Pivot = Field(
-        default_factory=lambda: Pivot(),
-        description='rotation = "free": the gimbal\'s axis, in the backing\'s frame (x along it from the array\'s '
-        "centre, y away from the fibres), m",
+    pivot: Pivot | None = Field(
+        None,
+        description="rotation = \"free\": the gimbal's axis, in the backing's frame (x along it from the array's "
+        "centre, y away from the fibres), m; default the array's centre on the backing",
     )
     direction: Literal["with_grain", "against_grain"] = Field(
         "with_grain", description="the drag direction, as for the ldp path (docs/model.md 6)"
@@ -298,7 +298,7 @@ class ProtocolParams(KindParams):
 
     @model_validator(mode="after")
     def _pivot_turns(self) -> ProtocolParams:
-        if "pivot" in self.model_fields_set and self.rotation != "free":
+        if self.pivot is not None and self.rotation != "free":
             raise conflict(self, ("pivot",), 'a pivot is for a backing free to turn: add rotation = "free"')
         return self
 
@@ -365,7 +365,7 @@ class _Run:
         self.turns: list[tuple[int, float, float, float, bool]] = []
         if self.free:
             self.mounted = array.fibres  # the fibres as mounted (tilt_deg): the pose turns are measured from
-            phi, pivot = math.radians(path.params.tilt_deg), path.params.pivot
+            phi, pivot = math.radians(path.params.tilt_deg), path.params.pivot or Pivot()
             self.pivot = (pivot.x * math.cos(phi) - pivot.y * math.sin(phi),
                           pivot.x * math.sin(phi) + pivot.y * math.cos(phi))  # fmt: skip
 
@@ -446,8 +446,10 @@ class _Run:
                     (t_lo, r_lo), (t_hi, r_hi) = sorted(((prev, m_prev), (psi, m)), key=lambda p: p[1])
                     root = illinois(at, t_lo, r_lo, t_hi, r_hi, rtol * seen["scale"], TURN_TOL)
                     while not root.jump and abs(root.r) > rtol * seen["scale"]:  # a scale met on the way is smaller
-                        (t_lo, r_lo), (t_hi, r_hi) = sorted(((root.t, root.r), (t_hi if root.r < 0 else t_lo,
-                                                             r_hi if root.r < 0 else r_lo)), key=lambda p: p[1])
+                        (t_lo, r_lo), (t_hi, r_hi) = sorted(
+                            ((root.t, root.r), (t_hi if root.r < 0 else t_lo, r_hi if root.r < 0 else r_lo)),
+                            key=lambda p: p[1],
+                        )
                         root = illinois(at, t_lo, r_lo, t_hi, r_hi, rtol * seen["scale"], TURN_TOL)
                     self.turn_slope = (r_hi - r_lo) / (t_hi - t_lo)
                     return settle(root.t, root.jump)
