@@ -351,3 +351,11 @@ def test_a_free_backing_turns_a_tilted_array_back_to_equal_load_sharing(tilt):
     one = run(identical("jkr", 1, 90.0, [share, FORCE_PULL]))[2].summary["max_adhesion"]
     assert free.summary["max_adhesion"] == pytest.approx(6 * one, rel=1e-3)
     assert free.summary["max_adhesion"] > 3 * fixed.summary["max_adhesion"]
+
+
+def test_the_gimbal_example_turns_back_to_level_and_lets_go_all_at_once():
+    result = simulate(load_scene(ROOT / "examples" / "protocols" / "gimbal.toml"))
+    rotation = result.summary["protocol"]["rotation"]
+    assert rotation["final_turn_deg"] == pytest.approx(-0.5, abs=1e-6)
+    assert rotation["largest_relative_moment"] <= 1e-6
+    assert result.summary["transitions"]["1->3"] == 20  # each fibre lets go once: no peeling and re-attaching

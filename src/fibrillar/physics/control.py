@@ -49,9 +49,11 @@ class Stepper(Protocol):
         pending trial, or of the last committed step."""
         ...
 
-    def trial(self, s: float, x: float, y: float) -> ArrayForce:
+    def trial(self, s: float, x: float, y: float, fibres=None) -> ArrayForce:
         """The force with the surface origin moved straight from the committed position to world (x, y), m, at
-        path position ``s`` (> the committed one: the distance travelled, m). Nothing is kept until commit."""
+        path position ``s`` (> the committed one: the distance travelled, m). Nothing is kept until commit.
+        ``fibres``: the fibres as a backing that turns carries them in this trial (their roots and rest
+        angles, the same fibres otherwise), kept with the step if it is committed; default as committed."""
         ...
 
     def commit(self, phase: int | None = None) -> None:
@@ -63,12 +65,15 @@ class Stepper(Protocol):
         """Forget the last trial."""
         ...
 
-    # Optional: an engine that can keep its committed state and take it up again (a controller that runs one
-    # preload for several continuations). A controller asks with getattr and does without if they are absent.
+    # Optional, and the compiled engine has them: a controller asks with getattr (or needs them only for an
+    # option that says so, as a protocol's rotation = "free").
     #
     # scene: the scene being run (a controller keys what it keeps by it)
+    # fibres: the fibres as the scene mounts them (a backing that turns starts from them)
     # def save(self) -> object | None: a copy of the committed state, or None if the engine cannot now
     # def restore(self, saved) -> None: the array as saved, as if it had committed those steps itself
+    # def tip_forces(self) -> NDArray: each fibre's tip (x, y) and force on the surface (f_x, f_y), world, at
+    #     the end of the pending trial, or of the last committed step
 
 
 class ControlledPath(LoadPath):
