@@ -201,6 +201,10 @@ BAD = {
         'pivot = {x = 0.0, y = 1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
         'path.pivot: a pivot is for a backing free to turn: add rotation = "free"',
     ),
+    "unknown rotation": (
+        'rotation = "gimbal"\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
+        "path.rotation: must be 'fixed' or 'free' (got 'gimbal')",
+    ),
     "pivot below the backing": (
         'rotation = "free"\npivot = {x = 0.0, y = -1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
         "path.pivot.y: must be at least 0 (got -1e-05)",
