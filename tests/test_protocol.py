@@ -189,25 +189,9 @@ BAD = {
         '[[path.steps]]\nmove = "pull"\ndistance = 1e-6\nhold = {normal_force = 1e-6}\n',
         "path.steps.0.hold: hold is for a drag",
     ),
-    "start beyond reach": (
-        'start_x = 1.0\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
-        "path.start_x: must be at most 0.01 (got 1.0)",
-    ),
-    "unknown gap reference": (
-        'gap_reference = "median"\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
-        "path.gap_reference: must be 'lowest', 'nominal' or 'mean' (got 'median')",
-    ),
     "pivot on a fixed backing": (
         'pivot = {x = 0.0, y = 1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
         'path.pivot: a pivot is for a backing free to turn: add rotation = "free"',
-    ),
-    "unknown rotation": (
-        'rotation = "gimbal"\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
-        "path.rotation: must be 'fixed' or 'free' (got 'gimbal')",
-    ),
-    "pivot below the backing": (
-        'rotation = "free"\npivot = {x = 0.0, y = -1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
-        "path.pivot.y: must be at least 0 (got -1e-05)",
     ),
     "detached approach": (
         '[[path.steps]]\nmove = "approach"\ncontrol = "force"\nuntil = "detached"\n',
@@ -227,6 +211,25 @@ def test_bad_protocols_fail_at_validation_with_the_key_and_the_reason(tmp_path, 
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
     assert f"{scene}: {message}" in result.stderr
+
+
+def test_bad_values_of_the_backing_keys_each_fail_with_the_key_and_the_reason(tmp_path):
+    """start_x, gap_reference, rotation and pivot, all wrong in one file: exit 2, one line for each."""
+    scene = tmp_path / "bad.toml"
+    scene.write_text('[array]\ncount = 5\n[path]\nkind = "protocol"\nstart_x = 1.0\ngap_reference = "median"\n'
+                     'rotation = "gimbal"\npivot = {x = 0.0, y = -1e-5}\n[[path.steps]]\nmove = "pull"\n'
+                     'distance = 1e-6\n')  # fmt: skip
+    exe = shutil.which("fibrillar")
+    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
+    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    for message in (
+        "path.start_x: must be at most 0.01 (got 1.0)",
+        "path.gap_reference: must be 'lowest', 'nominal' or 'mean' (got 'median')",
+        "path.rotation: must be 'fixed' or 'free' (got 'gimbal')",
+        "path.pivot.y: must be at least 0 (got -1e-05)",
+    ):
+        assert f"{scene}: {message}" in result.stderr
 
 
 def test_a_tilted_backing_brings_the_tips_to_the_surface_one_by_one():
