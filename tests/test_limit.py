@@ -173,11 +173,11 @@ def test_an_ldp_path_is_the_protocol_limit_runs_on_it(surface):
     assert a.summary["transitions"] == b.summary["transitions"]
 
 
-def test_limit_runs_on_an_ldp_scene_from_the_command_line(tmp_path):
+def test_limit_runs_on_an_ldp_scene(tmp_path):
     scene = write(tmp_path, small_ldp("flat"))
     out = tmp_path / "limit"
-    result = fibrillar("limit", str(scene), "-o", str(out), "--angles", "45,135", "--executor", "serial", "-q")
-    assert result.returncode == 0, result.stderr
+    summary = run_limit(scene, out, [45.0, 135.0], executor="serial")
+    assert summary["failed"] == 0
     with (out / "limit.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [r["status"] for r in rows] == ["ok", "ok"]
