@@ -56,7 +56,7 @@ PHASES = {"approach": Phase.LOAD, "drag": Phase.DRAG, "pull": Phase.UNLOAD}
 T_TOL_STEPS = 1e-7
 #: the longest chord a force search tries from the committed state, in numerics.step (it doubles up to this)
 MAX_CHORD_STEPS = 4
-#: a free backing: the most it turns in one step's search from the committed turn, rad (about 5.7 deg)
+#: a free backing: the first bracket of its turn's search is at most this, rad (about 5.7 deg); it doubles to twice it
 MAX_TURN = 0.1
 #: a free backing: the rotation search stops when its bracket is this wide, rad
 TURN_TOL = 1e-10
@@ -403,8 +403,8 @@ class _Run:
     def balanced(self, s: float, x: float, y: float) -> ArrayForce:
         """The trial with the surface at (x, y) and the backing turned about its pivot to the rotation psi at
         which the moment M(psi) is zero, within force_rtol of its scale: a first trial at the committed turn, a
-        secant step with the last rotational stiffness (or a probe), bracketing by doubling (either way, at most
-        MAX_TURN from the committed turn), then Illinois on psi. If the moment jumps across zero at an event (a
+        secant step with the last rotational stiffness (or a probe), bracketing by doubling (either way, up to
+        2 MAX_TURN from the committed turn), then Illinois on psi. If the moment jumps across zero at an event (a
         tip that touches or lets go as the backing turns), the bracket closes to TURN_TOL and the step counts as
         a jump. The pending trial is left at the rotation found."""
         rtol = self.path.params.force_rtol
@@ -455,7 +455,7 @@ class _Run:
                     return settle(root.t, root.jump)
                 prev, m_prev, d = psi, m, 2 * d
         raise ControlError(
-            f"the backing, free to turn about its pivot, finds no rotation within {math.degrees(MAX_TURN):g} deg of "
+            f"the backing, free to turn about its pivot, finds no turn within {math.degrees(2 * MAX_TURN):g} deg of "
             f"{math.degrees(self.turn):.6g} deg that balances the fibres' moment ({m0:.6g} N m) at path position "
             f"{s:.6g} m"
         )
