@@ -13,10 +13,11 @@ import pytest
 from fibrillar import Phase, scene_from_dict
 from fibrillar.engine.compiled.driver import CompiledEngine
 from fibrillar.engine.select import simulate
+from fibrillar.physics.modes import Mode
 from fibrillar.physics.protocol import _Run
 from fibrillar.plugins.registry import get_registry
 from fibrillar.scene.assembly import assemble
-from fibrillar.scene.files import load_scene
+from fibrillar.scene.files import dump_scene, load_scene, parse_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "protocols" / "press-drag-pull.toml"
@@ -188,6 +189,10 @@ BAD = {
         '[[path.steps]]\nmove = "pull"\ndistance = 1e-6\nhold = {normal_force = 1e-6}\n',
         "path.steps.0.hold: hold is for a drag",
     ),
+    "pivot on a fixed backing": (
+        'pivot = {x = 0.0, y = 1e-5}\n[[path.steps]]\nmove = "pull"\ndistance = 1e-6\n',
+        'path.pivot: a pivot is for a backing free to turn: add rotation = "free"',
+    ),
     "detached approach": (
         '[[path.steps]]\nmove = "approach"\ncontrol = "force"\nuntil = "detached"\n',
         'path.steps.0.until: only a pull ends "detached"',
@@ -206,6 +211,25 @@ def test_bad_protocols_fail_at_validation_with_the_key_and_the_reason(tmp_path, 
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
     assert f"{scene}: {message}" in result.stderr
+
+
+def test_bad_values_of_the_backing_keys_each_fail_with_the_key_and_the_reason(tmp_path):
+    """start_x, gap_reference, rotation and pivot, all wrong in one file: exit 2, one line for each."""
+    scene = tmp_path / "bad.toml"
+    scene.write_text('[array]\ncount = 5\n[path]\nkind = "protocol"\nstart_x = 1.0\ngap_reference = "median"\n'
+                     'rotation = "gimbal"\npivot = {x = 0.0, y = -1e-5}\n[[path.steps]]\nmove = "pull"\n'
+                     'distance = 1e-6\n')  # fmt: skip
+    exe = shutil.which("fibrillar")
+    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
+    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    for message in (
+        "path.start_x: must be at most 0.01 (got 1.0)",
+        "path.gap_reference: must be 'lowest', 'nominal' or 'mean' (got 'median')",
+        "path.rotation: must be 'fixed' or 'free' (got 'gimbal')",
+        "path.pivot.y: must be at least 0 (got -1e-05)",
+    ):
+        assert f"{scene}: {message}" in result.stderr
 
 
 def test_a_tilted_backing_brings_the_tips_to_the_surface_one_by_one():
@@ -247,3 +271,98 @@ def test_an_end_never_reached_stops_the_run_with_status_1_and_says_why(tmp_path)
         result.stderr
     )
     assert not (tmp_path / "out").exists()
+
+
+def test_a_dumped_protocol_reads_as_it_was_written():
+    """dump_scene writes each end as a protocol file writes it (until = "detached", one force component)."""
+    steps = [{"move": "approach", "until": {"normal_force": 1e-7}}, {"move": "pull", "control": "force",
+                                                                     "until": "detached"}]  # fmt: skip
+    scene = scene_from_dict(identical("jkr", 2, 90.0, steps))
+    text = dump_scene(scene)
+    assert 'until = "detached"' in text and "until = { normal_force = 1e-07 }" in text and "detached =" not in text
+    assert parse_scene(text) == scene
+
+
+def test_the_engine_reports_each_fibres_committed_mode():
+    """CompiledEngine.modes: each fibre's mode as committed (the counts mode_counts gives), before and after a
+    trial taken back."""
+    scene = scene_from_dict(identical("jkr", 4, 90.0, [PRESS], gap=0.0))
+    engine = CompiledEngine(assemble(scene, get_registry()))
+    engine.start(0.0, *engine.path.start())
+    x, y = engine.path.start()
+    engine.trial(0.2e-6, x, y + 0.2e-6)
+    engine.commit()
+    pressed = engine.modes
+    assert pressed.dtype == np.int8 and pressed.shape == (4,)
+    assert np.all(pressed == Mode.STABLE)
+    assert np.bincount(pressed, minlength=5).tolist() == engine.mode_counts().tolist()
+    engine.trial(0.3e-6, x, y - 0.1e-6)  # taken away, then forgotten: the committed modes stand
+    engine.back()
+    assert engine.modes.tolist() == pressed.tolist()
+
+
+# -- a backing free to turn about a pivot (rotation = "free", docs/model.md 9.16) ----------------------------
+
+FORCE_PRESS = {"move": "approach", "control": "force", "until": {"normal_force": 0.6e-6}}
+FORCE_PULL = {"move": "pull", "control": "force", "until": "detached"}
+
+
+def moments_balance(path, result, rtol=1e-6):
+    """Every committed step of a free backing balances the fibres' moment about the pivot within force_rtol of
+    its scale, but for the few at which the moment jumps across zero at an event (counted in the summary)."""
+    rotation = result.summary["protocol"]["rotation"]
+    assert len(path.turns) == result.trace.step.size - 1
+    jumps = [row for row, _, m, scale, jump in path.turns if jump]
+    for _, _, m, scale, jump in path.turns:
+        assert jump or abs(m) <= rtol * scale
+    assert rotation["moment_jumps"] == len(jumps) <= 0.05 * len(path.turns)
+    assert rotation["largest_relative_moment"] <= rtol
+
+
+def tilted(tilt: float, rotation: str, steps: list[dict]) -> dict:
+    data = identical("jkr", 6, 90.0, steps, tilt_deg=tilt, rotation=rotation, gap=0.6e-6)
+    data["array"]["pitch"] = 3e-6
+    return data
+
+
+def test_identical_fibres_pressed_symmetrically_do_not_turn_a_free_backing():
+    """Five identical vertical fibres about the pivot: the moment is zero at every turn, so the backing stays
+    level, and the pull-off is that of a fixed backing."""
+    fixed = run(identical("jkr", 5, 90.0, [FORCE_PRESS, FORCE_PULL]))
+    _, path, free = run(identical("jkr", 5, 90.0, [FORCE_PRESS, FORCE_PULL], rotation="free"))
+    assert max(abs(t) for _, t, *_ in path.turns) <= 1e-12
+    moments_balance(path, free)
+    assert free.summary["max_adhesion"] == pytest.approx(fixed[2].summary["max_adhesion"], rel=1e-9)
+
+
+@pytest.mark.parametrize("tilt", [0.5, -0.5])
+def test_a_free_backing_turns_a_tilted_array_back_to_equal_load_sharing(tilt):
+    """Booth et al. 2018: a misaligned flat array shares its load unequally and peels, fibre by fibre; a
+    gimbal turns it back (by -tilt, to level, for identical fibres on a flat), so the fibres share the press
+    equally and let go together, at N F_JKR, far above the tilted array's pull-off."""
+    pressed = {}
+    for rotation in ("fixed", "free"):
+        scene = scene_from_dict(tilted(tilt, rotation, [FORCE_PRESS]))
+        engine = CompiledEngine(assemble(scene, get_registry()))
+        engine.run()
+        pressed[rotation] = engine.tip_forces()[:, 3]  # each tip's f_y after the press
+        if rotation == "free":
+            turn = engine.path.turns[-1][1]
+            assert math.degrees(turn) == pytest.approx(-tilt, abs=1e-6)  # turned back to level
+    spread = {k: np.ptp(v) / np.abs(v).mean() for k, v in pressed.items()}
+    assert spread["free"] <= 1e-5 < 0.5 < spread["fixed"]  # equal shares, against the lowest tip carrying most
+    _, _, fixed = run(tilted(tilt, "fixed", [FORCE_PRESS, FORCE_PULL]))
+    _, path, free = run(tilted(tilt, "free", [FORCE_PRESS, FORCE_PULL]))
+    moments_balance(path, free)
+    share = {"move": "approach", "control": "force", "until": {"normal_force": 0.1e-6}}
+    one = run(identical("jkr", 1, 90.0, [share, FORCE_PULL]))[2].summary["max_adhesion"]
+    assert free.summary["max_adhesion"] == pytest.approx(6 * one, rel=1e-3)
+    assert free.summary["max_adhesion"] > 3 * fixed.summary["max_adhesion"]
+
+
+def test_the_gimbal_example_turns_back_to_level_and_lets_go_all_at_once():
+    result = simulate(load_scene(ROOT / "examples" / "protocols" / "gimbal.toml"))
+    rotation = result.summary["protocol"]["rotation"]
+    assert rotation["final_turn_deg"] == pytest.approx(-0.5, abs=1e-6)
+    assert rotation["largest_relative_moment"] <= 1e-6
+    assert result.summary["transitions"]["1->3"] == 20  # each fibre lets go once: no peeling and re-attaching

@@ -30,11 +30,14 @@ position holds is a failure, located within the step and reported with the large
 
 from __future__ import annotations
 
+import copy
+import hashlib
+import json
 import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, Field, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
 from fibrillar.physics.control import ArrayForce, ControlError, ControlledPath, Stepper
@@ -53,6 +56,12 @@ PHASES = {"approach": Phase.LOAD, "drag": Phase.DRAG, "pull": Phase.UNLOAD}
 T_TOL_STEPS = 1e-7
 #: the longest chord a force search tries from the committed state, in numerics.step (it doubles up to this)
 MAX_CHORD_STEPS = 4
+#: a free backing: the first bracket of its turn's search is at most this, rad (about 5.7 deg); it doubles to twice it
+MAX_TURN = 0.1
+#: a free backing: the rotation search stops when its bracket is this wide, rad
+TURN_TOL = 1e-10
+#: a free backing: the first probe of its rotational stiffness, rad
+TURN_PROBE = 1e-7
 #: the modes in which a fibre touches the surface
 TOUCHING = (Mode.STABLE, Mode.SLIDING, Mode.SIDE)
 
@@ -78,6 +87,15 @@ class Target(FrozenModel):
                 + (f" (got {', '.join(named)})" if named else ""),
             )
         return self
+
+    @model_serializer(mode="wrap")
+    def _as_written(self, handler) -> Any:
+        """As a protocol writes it: ``"detached"``, or the one component (so a dumped scene reads as its file)."""
+        if self.detached:
+            return "detached"
+        data = handler(self)
+        data.pop("detached", None)
+        return data
 
     @property
     def component(self) -> str:
@@ -218,6 +236,13 @@ def conflict(model, keys: tuple[str, ...], message: str):
                        message)  # fmt: skip
 
 
+class Pivot(FrozenModel):
+    """The axis a free backing turns about, in the backing's frame (before any tilt), m."""
+
+    x: float = Field(0.0, ge=-1e-2, le=1e-2, description="along the backing, from the array's centre, m")
+    y: float = Field(0.0, ge=0.0, le=1e-2, description="above the backing (away from the fibres), m")
+
+
 class ProtocolParams(KindParams):
     """``[path] kind = "protocol"``: steps run in order, ``repeat`` times."""
 
@@ -229,10 +254,19 @@ class ProtocolParams(KindParams):
         le=1e-3,
         description="start of the surface origin below the lowest (or nominal: gap_reference) rest tip, m",
     )
-    gap_reference: Literal["lowest", "nominal"] = Field(
+    gap_reference: Literal["lowest", "nominal", "mean"] = Field(
         "lowest",
-        description="the tip height gap is measured from: the lowest rest tip (no tip starts pressed) or the "
-        "nominal fibre's (the same place for every seed; an approach of gap + D then indents D past it)",
+        description="the tip height gap is measured from: the lowest rest tip (no tip starts pressed), the "
+        "nominal fibre's (the same place for every seed; an approach of gap + D then indents D past it) or the "
+        "mean rest tip (as the ldp path's indentation_reference)",
+    )
+    start_x: float = Field(
+        0.0,
+        ge=-1e-2,
+        le=1e-2,
+        description="where the surface origin (a sphere's apex) starts along the backing, from under the "
+        "nominal rest tip, m, > 0 ahead in the drag direction (an ldp path's start is its load and half its drag "
+        "behind: fibrillar limit on an ldp scene sets it so)",
     )
     tilt_deg: float = Field(
         0.0,
@@ -240,6 +274,16 @@ class ProtocolParams(KindParams):
         le=45,
         description="misalignment: the backing rotated in the drag plane about the array's centre, deg "
         "(> 0 raises its +x end), the fibres with it, so that their tips reach the surface at different depths",
+    )
+    rotation: Literal["fixed", "free"] = Field(
+        "fixed",
+        description="fixed: the backing keeps its pose (tilt_deg); free: it turns in the drag plane about its "
+        "pivot (a gimbal), to the rotation at which the fibres' forces have no moment about it (docs/model.md 9.16)",
+    )
+    pivot: Pivot | None = Field(
+        None,
+        description="rotation = \"free\": the gimbal's axis, in the backing's frame (x along it from the array's "
+        "centre, y away from the fibres), m; default the array's centre on the backing",
     )
     direction: Literal["with_grain", "against_grain"] = Field(
         "with_grain", description="the drag direction, as for the ldp path (docs/model.md 6)"
@@ -251,6 +295,12 @@ class ProtocolParams(KindParams):
         1e-6, gt=0, le=1e-2, description="force control: a committed step's force is within this fraction of "
         "its target (of the target's increment, if larger), dimensionless",
     )  # fmt: skip
+
+    @model_validator(mode="after")
+    def _pivot_turns(self) -> ProtocolParams:
+        if self.pivot is not None and self.rotation != "free":
+            raise conflict(self, ("pivot",), 'a pivot is for a backing free to turn: add rotation = "free"')
+        return self
 
     @model_validator(mode="before")
     @classmethod
@@ -305,6 +355,19 @@ class _Run:
         #: each force-controlled committed step: (trace row, controlled component, target, force held)
         self.held_steps: list[tuple[int, str, float, float]] = []
         self.total = path.length
+        # a backing free to turn about its pivot (rotation = "free"): its committed turn from the mounted pose, rad
+        self.free = path.params.rotation == "free"
+        self.turn = 0.0
+        self.turn_slope = 0.0  #: the last rotational stiffness dM/dpsi found, N m / rad
+        self.force_scale = math.hypot(start.normal_force, start.shear_force)  #: the largest force committed, N
+        self.pending_turn = None  #: the pending trial's (turn, moment, moment scale, jump)
+        #: each committed step of a free backing: (trace row, turn rad, moment N m, moment scale N m, jump)
+        self.turns: list[tuple[int, float, float, float, bool]] = []
+        if self.free:
+            self.mounted = array.fibres  # the fibres as mounted (tilt_deg): the pose turns are measured from
+            phi, pivot = math.radians(path.params.tilt_deg), path.params.pivot or Pivot()
+            self.pivot = (pivot.x * math.cos(phi) - pivot.y * math.sin(phi),
+                          pivot.x * math.sin(phi) + pivot.y * math.cos(phi))  # fmt: skip
 
     # -- the array, with the bookkeeping -------------------------------------------
 
@@ -313,13 +376,89 @@ class _Run:
         return int(sum(counts[m] for m in TOUCHING))
 
     def trial(self, x: float, y: float) -> ArrayForce:
-        """The force with the surface at (x, y); the pending trial again if it was there (no second trial)."""
+        """The force with the surface at (x, y); the pending trial again if it was there (no second trial). A
+        free backing is turned to the rotation that balances its moment there (:meth:`balanced`)."""
         if self.last is not None and self.last[0] == (x, y):
             return self.last[1]
-        self.trials += 1
-        force = self.array.trial(self.s + math.hypot(x - self.x, y - self.y), x, y)
+        s = self.s + math.hypot(x - self.x, y - self.y)
+        if self.free:
+            force = self.balanced(s, x, y)
+        else:
+            self.trials += 1
+            force = self.array.trial(s, x, y)
         self.last = ((x, y), force)
         return force
+
+    def moment(self) -> tuple[float, float]:
+        """The moment about the pivot of the fibres' forces on the surface at their tips, M = sum (r_i - P) x f_i
+        (docs/model.md 9.16), N m, at the pending trial, and the scale its tolerance is a fraction of: the larger
+        of sum |(r_i - P) x f_i| and the largest force the run has committed times the longest arm |r_i - P|."""
+        tips = self.array.tip_forces()
+        px, py = self.pivot
+        rx, ry = tips[:, 0] - px, tips[:, 1] - py
+        arms = rx * tips[:, 3] - ry * tips[:, 2]
+        reach = float(np.sqrt(rx * rx + ry * ry).max(initial=0.0))
+        return float(arms.sum()), max(float(np.abs(arms).sum()), self.force_scale * reach)
+
+    def balanced(self, s: float, x: float, y: float) -> ArrayForce:
+        """The trial with the surface at (x, y) and the backing turned about its pivot to the rotation psi at
+        which the moment M(psi) is zero, within force_rtol of its scale: a first trial at the committed turn, a
+        secant step with the last rotational stiffness (or a probe), bracketing by doubling (either way, up to
+        2 MAX_TURN from the committed turn), then Illinois on psi. If the moment jumps across zero at an event (a
+        tip that touches or lets go as the backing turns), the bracket closes to TURN_TOL and the step counts as
+        a jump. The pending trial is left at the rotation found."""
+        rtol = self.path.params.force_rtol
+        seen = {}
+
+        def at(psi):  # the moment with the backing turned by psi (this trial left pending)
+            self.trials += 1
+            fibres = self.mounted if psi == 0.0 else turned(self.mounted, psi, *self.pivot)
+            force = self.array.trial(s, x, y, fibres=fibres)
+            m, scale = self.moment()
+            seen["last"] = (psi, force, m, scale)
+            seen["scale"] = min(seen.get("scale", scale), scale)  # the tolerance is of the smallest scale met
+            return m
+
+        def settle(psi, jump=False):
+            if seen["last"][0] != psi:
+                at(psi)
+            _, force, m, scale = seen["last"]
+            self.pending_turn = (psi, m, scale, jump)
+            return force
+
+        psi0 = self.turn
+        m0 = at(psi0)
+        tol = rtol * seen["last"][3]
+        if abs(m0) <= tol:
+            return settle(psi0)
+        slope = self.turn_slope
+        if slope == 0.0:
+            slope = (at(psi0 + TURN_PROBE) - m0) / TURN_PROBE
+            if slope == 0.0:  # the moment does not change as the backing turns: let it be
+                return settle(psi0)
+        for way in (-math.copysign(1.0, m0 * slope), math.copysign(1.0, m0 * slope)):
+            d = way * min(max(1.2 * abs(m0 / slope), 10 * TURN_TOL), MAX_TURN)
+            prev, m_prev = psi0, m0
+            while abs(d) <= 2 * MAX_TURN:
+                psi = psi0 + d
+                m = at(psi)
+                if (m >= 0) != (m_prev >= 0):  # a bracket: (turn, moment) below and above zero
+                    (t_lo, r_lo), (t_hi, r_hi) = sorted(((prev, m_prev), (psi, m)), key=lambda p: p[1])
+                    root = illinois(at, t_lo, r_lo, t_hi, r_hi, rtol * seen["scale"], TURN_TOL)
+                    while not root.jump and abs(root.r) > rtol * seen["scale"]:  # a scale met on the way is smaller
+                        (t_lo, r_lo), (t_hi, r_hi) = sorted(
+                            ((root.t, root.r), (t_hi if root.r < 0 else t_lo, r_hi if root.r < 0 else r_lo)),
+                            key=lambda p: p[1],
+                        )
+                        root = illinois(at, t_lo, r_lo, t_hi, r_hi, rtol * seen["scale"], TURN_TOL)
+                    self.turn_slope = (r_hi - r_lo) / (t_hi - t_lo)
+                    return settle(root.t, root.jump)
+                prev, m_prev, d = psi, m, 2 * d
+        raise ControlError(
+            f"the backing, free to turn about its pivot, finds no turn within {math.degrees(2 * MAX_TURN):g} deg of "
+            f"{math.degrees(self.turn):.6g} deg that balances the fibres' moment ({m0:.6g} N m) at path position "
+            f"{s:.6g} m"
+        )
 
     def back(self) -> None:
         self.array.back()
@@ -332,6 +471,11 @@ class _Run:
         self.array.commit(int(phase))
         self.last = None
         self.committed += 1
+        self.force_scale = max(self.force_scale, math.hypot(force.normal_force, force.shear_force))
+        if self.free:  # a step whose moment is not balanced is one where it jumps across zero (balanced)
+            psi, m, scale, _ = self.pending_turn
+            self.turn = psi
+            self.turns.append((self.committed, psi, m, scale, abs(m) > self.path.params.force_rtol * scale))
         self.s += math.hypot(x - self.x, y - self.y)
         self.x, self.y, self.force = x, y, force
         self.max_tension = max(self.max_tension, -force.normal_force)
@@ -604,6 +748,24 @@ class _Run:
         return "failed", travelled
 
 
+def turned(fibres, phi: float, px: float, py: float):
+    """The fibres on their backing turned by ``phi`` (rad, > 0 anticlockwise: it raises the +x end) about world
+    (px, py), as one rigid body: each root rotated about the point and each rest angle turned by phi; the fibres
+    themselves (lengths, stiffnesses) unchanged (docs/model.md 9.16)."""
+    from fibrillar.physics.fibre import EulerCappedAxial, PseudoRigidFibre
+
+    c, s = math.cos(phi), math.sin(phi)
+    x, y = np.asarray(fibres.root_x) - px, np.asarray(fibres.root_y) - py
+    return PseudoRigidFibre(
+        px + x * c - y * s,
+        py + x * s + y * c,
+        fibres.rest_length,
+        np.asarray(fibres.rest_angle) + phi,
+        fibres.config,
+        buckling=isinstance(fibres.axial, EulerCappedAxial),
+    )
+
+
 def _describe(target: Target | None) -> str:
     if target is None:
         return "none"
@@ -633,18 +795,7 @@ class Protocol(ControlledPath):
         rigid body, rotated; the fibres themselves (lengths, stiffnesses) are unchanged."""
         if params.tilt_deg == 0.0:
             return fibres
-        from fibrillar.physics.fibre import EulerCappedAxial, PseudoRigidFibre
-
-        phi = math.radians(params.tilt_deg)
-        x, y = np.asarray(fibres.root_x), np.asarray(fibres.root_y)
-        return PseudoRigidFibre(
-            x * math.cos(phi) - y * math.sin(phi),
-            x * math.sin(phi) + y * math.cos(phi),
-            fibres.rest_length,
-            np.asarray(fibres.rest_angle) + phi,
-            fibres.config,
-            buckling=isinstance(fibres.axial, EulerCappedAxial),
-        )
+        return turned(fibres, math.radians(params.tilt_deg), 0.0, 0.0)
 
     @classmethod
     def reference(cls, params, fibres, array) -> tuple[float, float]:
@@ -654,7 +805,7 @@ class Protocol(ControlledPath):
         if params.gap_reference == "nominal":
             return x, y
         _, tip_y = fibres.rest_tips()
-        return x, float(np.min(tip_y))
+        return x, float(np.min(tip_y) if params.gap_reference == "lowest" else np.mean(tip_y))
 
     @property
     def length(self) -> float:
@@ -666,16 +817,26 @@ class Protocol(ControlledPath):
         return self.drag_sign
 
     def start(self) -> tuple[float, float]:
-        return self.reference_x, self.reference_y - self.params.gap
+        return self.reference_x + self.drag_sign * self.params.start_x, self.reference_y - self.params.gap
 
     def drive(self, array, start, progress=None) -> None:
         run = _Run(self, array, start, progress)
-        self.held_steps = run.held_steps
+        key = _preload_key(array, self.params)
+        kept = _PRELOADS.get(key) if key is not None else None
         cycles = []
         for cycle in range(1, self.params.repeat + 1):
             steps = []
             run.max_tension = max(0.0, -run.force.normal_force)
+            if kept is not None:  # this process ran these steps for this scene already: go on from there
+                saved, state, reports = kept
+                array.restore(saved)
+                run.__dict__.update(copy.deepcopy(state))
+                steps = copy.deepcopy(reports)
             for number, step in enumerate(self.params.steps, start=1):
+                if number <= len(steps):
+                    continue
+                if key is not None and kept is None and number == len(self.params.steps):
+                    _keep_preload(key, array, run, steps)
                 report = {"cycle": cycle, "step": number, "move": step.move, "control": step.control,
                           "ended": None, "jumps": 0}  # fmt: skip
                 s0, trials0, n0, held0 = run.s, run.trials, run.committed, len(run.held_steps)
@@ -689,15 +850,59 @@ class Protocol(ControlledPath):
                     "normal_force": run.force.normal_force, "shear_force": run.force.shear_force,
                     "largest_relative_force_error": max(errors) if errors else None,
                 })  # fmt: skip
+                if run.free:
+                    report["turn_deg"] = math.degrees(run.turn)
                 steps.append(_jsonable(report))
+            self.held_steps = run.held_steps
             failures = [s["failure"] for s in steps if "failure" in s]
             cycles.append({"cycle": cycle, "max_tension_committed": run.max_tension,
                            "limit": failures[0] if failures else None, "steps": steps})  # fmt: skip
         self._tables = {"protocol": {"force_rtol": self.params.force_rtol, "position_tol": run.t_tol,
                                      "trials": run.trials, "cycles": cycles}}  # fmt: skip
+        self.turns = run.turns
+        if run.free:
+            balanced = [abs(m) / scale for _, _, m, scale, jump in run.turns if not jump and scale > 0]
+            self._tables["protocol"]["rotation"] = {
+                "pivot_world": list(run.pivot),
+                "turn_tol_deg": math.degrees(TURN_TOL),
+                "final_turn_deg": math.degrees(run.turn),
+                "turn_range_deg": [math.degrees(min(t for _, t, *_ in run.turns)) if run.turns else 0.0,
+                                   math.degrees(max(t for _, t, *_ in run.turns)) if run.turns else 0.0],
+                "largest_relative_moment": max(balanced, default=0.0),
+                "moment_jumps": sum(1 for *_, jump in run.turns if jump),
+            }  # fmt: skip
 
     def summary_tables(self) -> dict[str, Any]:
         return self._tables
+
+
+#: the preload a process ran last, for protocols that differ only in their last step (fibrillar limit's
+#: directions, docs/model.md 9.17): key -> (the engine's saved state, the run's, the reports of the steps)
+_PRELOADS: dict[str, tuple] = {}
+#: the run's attributes that are not its state
+_NOT_STATE = ("path", "array", "progress", "mounted")
+
+
+def _preload_key(array, params: ProtocolParams) -> str | None:
+    """The name of a protocol's steps but its last, on this scene and engine; None if they cannot be kept (one
+    step, cycles, or an engine that cannot save and restore its committed state)."""
+    scene = getattr(array, "scene", None)
+    if scene is None or not hasattr(array, "save") or params.repeat != 1 or len(params.steps) < 2:
+        return None
+    data = scene.model_dump(mode="json")
+    data["path"]["steps"] = data["path"]["steps"][:-1]
+    text = json.dumps([type(array).__qualname__, data], sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _keep_preload(key: str, array, run: _Run, reports: list) -> None:
+    """Keep the committed state before the last step (one preload kept per process: the newest)."""
+    saved = array.save() if run.last is None else None
+    if saved is None:
+        return
+    state = {k: v for k, v in vars(run).items() if k not in _NOT_STATE}
+    _PRELOADS.clear()
+    _PRELOADS[key] = (saved, copy.deepcopy(state), copy.deepcopy(reports))
 
 
 def _jsonable(report: dict) -> dict:
