@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 
-from fibrillar.physics.path import LoadPath, Phase
+from fibrillar.physics.path import LoadPath, P, Phase
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -44,7 +44,7 @@ class Stepper(Protocol):
     #: the scene's ``numerics.step``: the path increment a displacement-controlled run samples, m
     step: float
 
-    def mode_counts(self) -> NDArray:
+    def mode_counts(self) -> NDArray[np.intp]:
         """How many fibres are in each mode (index: :class:`fibrillar.physics.modes.Mode`) at the end of the
         pending trial, or of the last committed step."""
         ...
@@ -64,7 +64,7 @@ class Stepper(Protocol):
         ...
 
 
-class ControlledPath(LoadPath):
+class ControlledPath(LoadPath[P]):
     """A path that drives the array through trial steps (see the module docstring).
 
     Subclass it, give it ``name`` and ``Params`` as any load path, and implement :meth:`drive`,
@@ -95,10 +95,10 @@ class ControlledPath(LoadPath):
     # A controlled path's positions are not known before it runs: it sits at its start until it moves.
 
     @property
-    def breakpoints(self) -> NDArray:
+    def breakpoints(self) -> NDArray[np.float64]:
         return np.array([0.0, self.length])
 
-    def offset(self, s: ArrayLike) -> tuple[NDArray, NDArray]:
+    def offset(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The start, for every s (the positions it reaches are the trace's ``surface_x``, ``surface_y``)."""
         x, y = self.start()
         shape = np.shape(s)

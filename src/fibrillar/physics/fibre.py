@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 from numba import njit
@@ -42,13 +42,16 @@ if TYPE_CHECKING:
 
     from fibrillar.physics.params import FibreConfig
 
+    #: the fibres a method computes for: a slice (all by default), an index, an index array or a mask
+    Index: TypeAlias = slice | int | NDArray[np.integer[Any]] | NDArray[np.bool_]
+
 
 def second_moment_of_area(radius: float) -> float:
     """I = pi r^4 / 4 of a circular cross-section, m^4."""
     return math.pi * radius**4 / 4
 
 
-def torsional_stiffness(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray:
+def torsional_stiffness(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray[np.float64]:
     """K_t = pi phi E I / L0 (eq. 2.1), N m / rad."""
     return (
         math.pi
@@ -59,12 +62,12 @@ def torsional_stiffness(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray:
     )
 
 
-def axial_stiffness(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray:
+def axial_stiffness(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray[np.float64]:
     """K_a = pi r^2 E / L0 (eq. 2.2), N/m."""
     return math.pi * fibre.radius**2 * fibre.youngs_modulus / np.asarray(rest_length)
 
 
-def euler_buckling_load(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray:
+def euler_buckling_load(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray[np.float64]:
     """F_E = pi^2 E I / (k L0)^2 (section 5), N."""
     k_l = fibre.buckling_factor * np.asarray(rest_length)
     return math.pi**2 * fibre.youngs_modulus * second_moment_of_area(fibre.radius) / k_l**2
@@ -77,21 +80,21 @@ def euler_buckling_load(fibre: FibreConfig, rest_length: ArrayLike) -> NDArray:
 class HookeanAxial:
     """U_a = 1/2 K_a (L - L0)^2: the axial spring with buckling switched off."""
 
-    stiffness: NDArray
-    rest_length: NDArray
+    stiffness: NDArray[np.float64]
+    rest_length: NDArray[np.float64]
 
-    def force(self, length: NDArray, idx=slice(None)) -> NDArray:
+    def force(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.float64]:
         """F_A = dU_a/dL, N (> 0 in tension)."""
         return self.stiffness[idx] * (length - self.rest_length[idx])
 
-    def energy(self, length: NDArray, idx=slice(None)) -> NDArray:
+    def energy(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.float64]:
         return 0.5 * self.stiffness[idx] * (length - self.rest_length[idx]) ** 2
 
-    def stiffness_at(self, length: NDArray, idx=slice(None)) -> NDArray:
+    def stiffness_at(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.float64]:
         """d^2 U_a / dL^2, N/m."""
         return np.broadcast_to(self.stiffness[idx], np.shape(length)).astype(float)
 
-    def buckled(self, length: NDArray, idx=slice(None)) -> NDArray[np.bool_]:
+    def buckled(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.bool_]:
         return np.zeros(np.shape(length), dtype=bool)
 
 
@@ -99,22 +102,22 @@ class HookeanAxial:
 class EulerCappedAxial(HookeanAxial):
     """Hookean until the compression reaches F_E, then constant force F_E (section 5)."""
 
-    euler_load: NDArray
+    euler_load: NDArray[np.float64]
 
-    def _onset(self, idx) -> NDArray:
+    def _onset(self, idx: Index) -> NDArray[np.float64]:
         """Extension L - L0 at which buckling begins (< 0)."""
         return -self.euler_load[idx] / self.stiffness[idx]
 
-    def buckled(self, length, idx=slice(None)):
+    def buckled(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.bool_]:
         return (length - self.rest_length[idx]) < self._onset(idx)
 
-    def force(self, length, idx=slice(None)):
+    def force(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.float64]:
         return np.maximum(super().force(length, idx), -self.euler_load[idx])
 
-    def stiffness_at(self, length, idx=slice(None)):
+    def stiffness_at(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.float64]:
         return np.where(self.buckled(length, idx), 0.0, super().stiffness_at(length, idx))
 
-    def energy(self, length, idx=slice(None)):
+    def energy(self, length: NDArray[np.float64], idx: Index = slice(None)) -> NDArray[np.float64]:
         extension = length - self.rest_length[idx]
         f_e, k = self.euler_load[idx], self.stiffness[idx]
         linear = -f_e * extension - 0.5 * f_e**2 / k  # continues 1/2 k e^2 with slope -F_E
@@ -134,20 +137,22 @@ class Fibre(ABC):
     stiffness for Newton steps.
     """
 
-    root_x: NDArray
-    root_y: NDArray
-    rest_length: NDArray
-    rest_angle: NDArray
+    root_x: NDArray[np.float64]
+    root_y: NDArray[np.float64]
+    rest_length: NDArray[np.float64]
+    rest_angle: NDArray[np.float64]
 
     @property
     def count(self) -> int:
         return len(self.root_x)
 
     @abstractmethod
-    def rest_tips(self, idx=slice(None)) -> tuple[NDArray, NDArray]:
+    def rest_tips(self, idx: Index = slice(None)) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tip positions with no load, m."""
 
-    def tip_at(self, angle: ArrayLike, length: ArrayLike | None = None, idx=slice(None)) -> tuple[NDArray, NDArray]:
+    def tip_at(
+        self, angle: ArrayLike, length: ArrayLike | None = None, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Tip of a straight shaft at ``angle`` (rad) and ``length`` (m; default L0): eq. 5.2.
 
         Detachment retracts a tip to ``tip_at(theta_current)`` and swing-back
@@ -158,31 +163,37 @@ class Fibre(ABC):
         return self.root_x[idx] - length * np.cos(angle), self.root_y[idx] - length * np.sin(angle)
 
     @abstractmethod
-    def length(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> NDArray:
+    def length(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """L_current, m."""
 
     @abstractmethod
-    def angle(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> NDArray:
+    def angle(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """theta_current, rad."""
 
     @abstractmethod
-    def energy(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> NDArray:
+    def energy(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """Strain energy U, J."""
 
     @abstractmethod
-    def tip_force(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> tuple[NDArray, NDArray]:
+    def tip_force(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Force the fibre exerts on the surface through its tip, ``-grad_tip U``, N."""
 
     @abstractmethod
-    def tip_stiffness(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
+    def tip_stiffness(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Hessian of U in the tip position, (k_xx, k_xy, k_yy), N/m."""
 
-    def tip_state(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
+    def tip_state(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(f_x, f_y, theta_current): :meth:`tip_force` and :meth:`angle` together, for the simulator."""
         fx, fy = self.tip_force(tip_x, tip_y, idx)
         return fx, fy, self.angle(tip_x, tip_y, idx)
 
-    def buckled(self, tip_x: ArrayLike, tip_y: ArrayLike, idx=slice(None)) -> NDArray[np.bool_]:
+    def buckled(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.bool_]:
         """True where the axial compression sits at a buckling limit; never, by default."""
         return np.zeros(np.shape(np.asarray(tip_x)), dtype=bool)
 
@@ -226,16 +237,18 @@ class PseudoRigidFibre(Fibre):
         self._cos0, self._sin0 = np.cos(self.rest_angle), np.sin(self.rest_angle)
 
     @property
-    def axial_stiffness(self) -> NDArray:
+    def axial_stiffness(self) -> NDArray[np.float64]:
         return self.axial.stiffness
 
-    def rest_tips(self, idx=slice(None)):
+    def rest_tips(self, idx: Index = slice(None)) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return (
             self.root_x[idx] - self.rest_length[idx] * self._cos0[idx],
             self.root_y[idx] - self.rest_length[idx] * self._sin0[idx],
         )
 
-    def shaft(self, tip_x, tip_y, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
+    def shaft(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(L, cos theta, sin theta) of the shaft from tip to root."""
         dx = self.root_x[idx] - np.asarray(tip_x, dtype=float)
         dy = self.root_y[idx] - np.asarray(tip_y, dtype=float)
@@ -245,7 +258,7 @@ class PseudoRigidFibre(Fibre):
             raise ValueError(f"tip coincides with the root for fibre(s) {bad.tolist()} of the selection")
         return length, dx / length, dy / length
 
-    def rotation(self, tip_x, tip_y, idx=slice(None)) -> NDArray:
+    def rotation(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """theta - theta0 in (-pi, pi], rad: atan2 of the shaft in the rest frame.
 
         Measuring from the rest direction keeps the angle continuous for any
@@ -254,41 +267,47 @@ class PseudoRigidFibre(Fibre):
         _, c, s = self.shaft(tip_x, tip_y, idx)
         return self._turn(c, s, idx)
 
-    def angle(self, tip_x, tip_y, idx=slice(None)) -> NDArray:
+    def angle(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """theta_current, rad (section 2, with atan2: docs/model.md §2)."""
         return self.rest_angle[idx] + self.rotation(tip_x, tip_y, idx)
 
-    def length(self, tip_x, tip_y, idx=slice(None)) -> NDArray:
+    def length(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """L_current, m."""
         return self.shaft(tip_x, tip_y, idx)[0]
 
-    def energy(self, tip_x, tip_y, idx=slice(None)):
+    def energy(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         length, c, s = self.shaft(tip_x, tip_y, idx)
         return self.axial.energy(length, idx) + 0.5 * self.torsional_stiffness[idx] * self._turn(c, s, idx) ** 2
 
-    def axial_force(self, tip_x, tip_y, idx=slice(None)) -> NDArray:
+    def axial_force(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """F_A, N (> 0 in tension; capped at -F_E in compression when buckling is on)."""
         return self.axial.force(self.length(tip_x, tip_y, idx), idx)
 
-    def buckled(self, tip_x, tip_y, idx=slice(None)) -> NDArray[np.bool_]:
+    def buckled(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.bool_]:
         """True where the axial compression sits at the Euler limit."""
         return self.axial.buckled(self.length(tip_x, tip_y, idx), idx)
 
-    def tip_force(self, tip_x, tip_y, idx=slice(None)):
+    def tip_force(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         length, c, s = self.shaft(tip_x, tip_y, idx)
         turn = self._turn(c, s, idx)
         f_axial = self.axial.force(length, idx)
         f_tor = self.torsional_stiffness[idx] * turn / length
         return f_axial * c - f_tor * s, f_axial * s + f_tor * c
 
-    def tip_state(self, tip_x, tip_y, idx=slice(None)):
+    def tip_state(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         length, c, s = self.shaft(tip_x, tip_y, idx)
         turn = self._turn(c, s, idx)
         f_axial = self.axial.force(length, idx)
         f_tor = self.torsional_stiffness[idx] * turn / length
         return f_axial * c - f_tor * s, f_axial * s + f_tor * c, self.rest_angle[idx] + turn
 
-    def tip_stiffness(self, tip_x, tip_y, idx=slice(None)) -> tuple[NDArray, NDArray, NDArray]:
+    def tip_stiffness(
+        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Hessian of U in the tip position, (k_xx, k_xy, k_yy), N/m; ``d f / d tip = -H``.
 
         In the polar frame of the shaft (e_r along root - tip, e_t normal to it),
@@ -310,12 +329,12 @@ class PseudoRigidFibre(Fibre):
         k_yy = rr * s * s + 2 * rt * c * s + tt * c * c
         return k_xx, k_xy, k_yy
 
-    def _turn(self, c: NDArray, s: NDArray, idx) -> NDArray:
+    def _turn(self, c: NDArray[np.float64], s: NDArray[np.float64], idx: Index) -> NDArray[np.float64]:
         """theta - theta0 from the shaft direction (cos, sin), in the rest frame."""
         c0, s0 = self._cos0[idx], self._sin0[idx]
         return np.arctan2(s * c0 - c * s0, c * c0 + s * s0)
 
-    def kernel(self):
+    def kernel(self) -> FibreKernel | None:
         """params: one row per fibre, :data:`~fibrillar.physics.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
 
         F_E is inf and the onset -inf when buckling is off; a subclass with
@@ -350,7 +369,9 @@ _COS0, _SIN0, _EULER_LOAD = range(len(FIBRE_COLUMNS), len(FIBRE_COLUMNS) + 3)
 
 
 @njit(cache=True)
-def _pseudo_rigid_tip_state(p, i, tip_x, tip_y):
+def _pseudo_rigid_tip_state(
+    p: NDArray[np.float64], i: int, tip_x: float, tip_y: float
+) -> tuple[float, float, float, float]:
     """(f_x, f_y, theta_current, L_current) of fibre i, as PseudoRigidFibre.tip_state and .length compute them.
 
     f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta), F_tor = K_t (theta - theta0) / L

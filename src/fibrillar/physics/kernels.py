@@ -40,6 +40,7 @@ swing-back and side contact; a model may append its own after them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -55,10 +56,12 @@ ROOT_X, ROOT_Y, REST_LENGTH, REST_ANGLE, K_T, K_A, ONSET = range(len(FIBRE_COLUM
 class LawKernel(NamedTuple):
     """A tip law's envelope as compiled scalar functions (see the module docstring)."""
 
-    hold_margin: Any
-    slide_floor: Any
-    shear_limits: Any
-    params: NDArray[np.float64]
+    hold_margin: Callable[..., Any]
+    slide_floor: Callable[..., Any]
+    shear_limits: Callable[..., Any]
+    #: a float64 array (a hand-written kernel), or the record of the constants of a law written on scalars
+    #: (the NamedTuple itself under NUMBA_DISABLE_JIT)
+    params: NDArray[np.float64] | np.void | tuple[Any, ...]
 
 
 class SurfaceKernel(NamedTuple):
@@ -70,8 +73,8 @@ class SurfaceKernel(NamedTuple):
     infinite unless they are proven: a bound that is wrong is a missed side contact.
     """
 
-    height: Any
-    slope: Any
+    height: Callable[..., Any]
+    slope: Callable[..., Any]
     params: NDArray[np.float64]
     height_min: float = -math.inf
     height_max: float = math.inf
@@ -81,7 +84,7 @@ class SurfaceKernel(NamedTuple):
 class FibreKernel(NamedTuple):
     """A fibre model's tip force as a compiled scalar function (see the module docstring)."""
 
-    tip_state: Any
+    tip_state: Callable[..., Any]
     params: NDArray[np.float64]
 
 

@@ -28,6 +28,7 @@ import functools
 import inspect
 import logging
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from enum import IntEnum
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
@@ -63,7 +64,9 @@ class Boundary(NamedTuple):
     real: NDArray[np.bool_]
 
 
-def local_components(fx: ArrayLike, fy: ArrayLike, surface_angle: ArrayLike) -> tuple[NDArray, NDArray]:
+def local_components(
+    fx: ArrayLike, fy: ArrayLike, surface_angle: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Resolve a force on the surface, in world axes, into (normal, tangential).
 
     ``surface_angle`` is the local surface angle ``theta_local`` (radians,
@@ -86,9 +89,9 @@ class ScalarMethod:
     (``JKR.hold_margin(c, normal, tangential, peel_angle)``); on an instance, its array form
     (``law.hold_margin(normal, tangential, peel_angle)``, arrays broadcast together)."""
 
-    def __init__(self, name: str, fn: Any) -> None:
+    def __init__(self, name: str, fn: Callable[..., Any]) -> None:
         self.name, self.fn = name, fn
-        functools.update_wrapper(self, fn)
+        functools.update_wrapper(self, fn)  # type: ignore[arg-type]  # a descriptor, not a callable: its name and doc
 
     def __get__(self, law: TipContactLaw | None, owner: type) -> Any:
         if law is None:
@@ -112,7 +115,7 @@ class TipContactLaw(ABC):
     Params: ClassVar[type[KindParams]]
     #: a law written on scalars: the NamedTuple of its named constants (floats, bools, ints), computed
     #: once from its parameters by :meth:`constants`; None for a law of numpy methods
-    Constants: ClassVar[type | None] = None
+    Constants: ClassVar[type[tuple[Any, ...]] | None] = None
     #: the scalar envelope functions (name -> function), its own and inherited; empty for a law of numpy methods
     scalar_functions: ClassVar[dict[str, Any]] = {}
     #: True for a law whose envelope functions are all scalar ones: it gets its kernel from them
@@ -149,7 +152,7 @@ class TipContactLaw(ABC):
     # -- the envelope -------------------------------------------------------
 
     @abstractmethod
-    def hold_margin(self, normal: ArrayLike, tangential: ArrayLike, peel_angle: ArrayLike) -> NDArray:
+    def hold_margin(self, normal: ArrayLike, tangential: ArrayLike, peel_angle: ArrayLike) -> NDArray[np.float64]:
         """> 0 strictly inside the hold region, 0 on its boundary, < 0 outside (N).
 
         Its zero set is the envelope, and it changes sign only there, so the
@@ -158,7 +161,7 @@ class TipContactLaw(ABC):
         """
 
     @abstractmethod
-    def slide_floor(self, peel_angle: ArrayLike) -> NDArray:
+    def slide_floor(self, peel_angle: ArrayLike) -> NDArray[np.float64]:
         """The most tensile normal force (N, < 0 tensile) at which a tip can still slide.
 
         A tip whose force leaves the hold region at a normal force below this
@@ -166,7 +169,7 @@ class TipContactLaw(ABC):
         """
 
     @abstractmethod
-    def shear_limits(self, normal: ArrayLike, peel_angle: ArrayLike) -> tuple[NDArray, NDArray]:
+    def shear_limits(self, normal: ArrayLike, peel_angle: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(lower, upper) tangential force (N) of the hold region at this normal force.
 
         Valid for ``normal >= slide_floor``, where the tip slides when its
@@ -190,7 +193,7 @@ class TipContactLaw(ABC):
     def _scalar_state(self) -> tuple[Any, np.void, dict[str, Any] | None]:
         """(constants, their record, the compiled functions or None where numba cannot compile them)."""
         constants = self.constants()
-        if not isinstance(constants, self.Constants):
+        if self.Constants is None or not isinstance(constants, self.Constants):
             raise TypeError(f"{type(self).__name__}.constants() must return its Constants, got {constants!r}")
         record = sc.record_of(constants)
         return constants, record, _compiled(type(self), record)
@@ -240,16 +243,16 @@ class TipContactLaw(ABC):
 
 #: (law class, record dtype) -> (its compiled scalar functions, or None where numba cannot compile them,
 #: and then why)
-_COMPILED: dict[tuple[type, np.dtype], tuple[dict[str, Any] | None, str]] = {}
+_COMPILED: dict[tuple[type, np.dtype[np.void]], tuple[dict[str, Any] | None, str]] = {}
 
 
-def compile_problem(cls: type, record: np.void) -> str:
+def compile_problem(cls: type[TipContactLaw], record: np.void) -> str:
     """Why numba cannot compile the law ``cls``'s scalar functions for this record ('' if it can)."""
     _compiled(cls, record)
     return _COMPILED[(cls, record.dtype)][1]
 
 
-def _compiled(cls: type, record: np.void) -> dict[str, Any] | None:
+def _compiled(cls: type[TipContactLaw], record: np.void) -> dict[str, Any] | None:
     """The law's scalar functions compiled by numba (``cache=True``: kept on disk for the next process), each
     for the record of its constants and floats; None, with a one-line warning naming the reason, if numba
     cannot compile one of them (the law then runs on the numpy engine, its array forms in Python)."""
@@ -261,13 +264,13 @@ def _compiled(cls: type, record: np.void) -> dict[str, Any] | None:
             _COMPILED[key] = (dict(cls.scalar_functions), "")
             return _COMPILED[key][0]
         record_type = numba.typeof(record)
-        compiled: dict[str, Any] | None = {}
+        compiled: dict[str, Any] = {}
         problem = ""
         for name, fn in cls.scalar_functions.items():
             try:
                 # without numba's reference counting, as the rules that call it run: code that allocates
                 # (an array, a dict, a string) fails here, rather than slowing every call in the engine
-                dispatcher = numba.njit(cache=True, error_model="numpy", _nrt=False)(fn)
+                dispatcher = numba.njit(cache=True, error_model="numpy", _nrt=False)(fn)  # type: ignore[call-overload]
                 dispatcher.compile((record_type, *[numba.float64] * SCALAR_CONTRACT[name][0]))
             except Exception as exc:  # numba's typing and lowering errors: the law still runs, uncompiled
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -278,8 +281,7 @@ def _compiled(cls: type, record: np.void) -> dict[str, Any] | None:
                     getattr(cls, "name", cls.__qualname__),
                     problem,
                 )
-                compiled = None
                 break
             compiled[name] = dispatcher
-        _COMPILED[key] = (compiled, problem)
+        _COMPILED[key] = (None if problem else compiled, problem)
     return _COMPILED[key][0]

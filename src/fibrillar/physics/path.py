@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from enum import IntEnum
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Generic, Literal, TypeVar
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -33,24 +33,31 @@ class Phase(IntEnum):
         return self.name.lower()
 
 
-class LoadPath(ABC):
-    """A displacement-controlled surface path, parametrised by distance travelled."""
+#: a path's parameter model (its ``Params``)
+P = TypeVar("P", bound=KindParams)
+
+
+class LoadPath(ABC, Generic[P]):
+    """A displacement-controlled surface path, parametrised by distance travelled.
+
+    Generic in its parameter model, so that ``self.params`` has its type: ``class Mine(LoadPath[MineParams])``.
+    """
 
     name: ClassVar[str]
     Params: ClassVar[type[KindParams]]
 
-    def __init__(self, params: KindParams, reference_x: float, reference_y: float) -> None:
+    def __init__(self, params: P, reference_x: float, reference_y: float) -> None:
         self.params = params
         self.reference_x = float(reference_x)
         self.reference_y = float(reference_y)
 
     @classmethod
-    def for_array(cls, params: KindParams, fibres: Fibre, array: ArrayConfig) -> LoadPath:
+    def for_array(cls, params: P, fibres: Fibre, array: ArrayConfig) -> LoadPath[P]:
         """The path for these fibres; the reference point is :meth:`reference`."""
         return cls(params, *cls.reference(params, fibres, array))
 
     @classmethod
-    def reference(cls, params: KindParams, fibres: Fibre, array: ArrayConfig) -> tuple[float, float]:
+    def reference(cls, params: P, fibres: Fibre, array: ArrayConfig) -> tuple[float, float]:
         """(x, y) the path is anchored to; by default the nominal rest tip, m."""
         return nominal_tip(fibres, array)
 
@@ -66,18 +73,18 @@ class LoadPath(ABC):
 
     @property
     @abstractmethod
-    def breakpoints(self) -> NDArray:
+    def breakpoints(self) -> NDArray[np.float64]:
         """Path positions where the phase changes, with 0 and :attr:`length`, m."""
 
     @abstractmethod
-    def offset(self, s: ArrayLike) -> tuple[NDArray, NDArray]:
+    def offset(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """World position of the surface origin at path position s, m."""
 
     @abstractmethod
     def phase(self, s: ArrayLike) -> NDArray[np.int8]:
         """:class:`Phase` at path position s (a breakpoint belongs to the phase it ends)."""
 
-    def positions(self, step: float) -> NDArray:
+    def positions(self, step: float) -> NDArray[np.float64]:
         """Sample positions every ``step`` from 0 to the end, with every breakpoint added.
 
         A grid point within a billionth of a step of a breakpoint is the
@@ -153,7 +160,7 @@ class LoadDragPullParams(KindParams):
             )
         return self
 
-    def check_scene(self, scene) -> None:
+    def check_scene(self, scene: Any) -> None:
         array, numerics = scene.array, scene.numerics
         depth = array.length * math.sin(math.radians(array.angle_deg))
         if self.indentation >= depth:
@@ -179,7 +186,7 @@ class LoadDragPullParams(KindParams):
             )
 
 
-class LoadDragPull(LoadPath):
+class LoadDragPull(LoadPath[LoadDragPullParams]):
     """Approach at an angle, drag parallel to the backing, pull off at an angle (section 3).
 
     The surface origin (a sphere's apex) reaches height ``reference_y + Delta``
@@ -210,11 +217,11 @@ class LoadDragPull(LoadPath):
         self._ends = np.cumsum([p.load_distance, p.drag_distance, p.unload_distance])
 
     @classmethod
-    def for_array(cls, params, fibres, array):
+    def for_array(cls, params: LoadDragPullParams, fibres: Fibre, array: ArrayConfig) -> LoadDragPull:
         return cls(params, *cls.reference(params, fibres, array), lean_cos=math.cos(math.radians(array.angle_deg)))
 
     @classmethod
-    def reference(cls, params: LoadDragPullParams, fibres, array):
+    def reference(cls, params: LoadDragPullParams, fibres: Fibre, array: ArrayConfig) -> tuple[float, float]:
         x, y = nominal_tip(fibres, array)
         if params.indentation_reference == "nominal":
             return x, y
@@ -230,10 +237,10 @@ class LoadDragPull(LoadPath):
         return self.drag_sign
 
     @property
-    def breakpoints(self):
+    def breakpoints(self) -> NDArray[np.float64]:
         return np.unique(np.concatenate([[0.0], self._ends]))
 
-    def offset(self, s):
+    def offset(self, s: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         s = np.asarray(s, dtype=float)
         if np.any(s < 0) or np.any(s > self.length * (1 + 1e-12)):
             raise ValueError(f"path position outside [0, {self.length:g}] m")
@@ -245,6 +252,6 @@ class LoadDragPull(LoadPath):
         out = np.where(phase == Phase.LOAD, load, np.where(phase == Phase.DRAG, drag, unload))
         return out[0].reshape(s.shape), out[1].reshape(s.shape)
 
-    def phase(self, s):
+    def phase(self, s: ArrayLike) -> NDArray[np.int8]:
         s = np.asarray(s, dtype=float)
         return np.searchsorted(self._ends[:2], s, side="left").astype(np.int8)

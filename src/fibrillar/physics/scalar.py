@@ -22,22 +22,26 @@ from __future__ import annotations
 import functools
 import typing
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 #: the field types a constants record may hold, and their numpy dtypes
 _DTYPES = {float: np.float64, bool: np.bool_, int: np.int64}
 
 
-def scalar(fn: Callable) -> Callable:
+def scalar(fn: Callable[..., Any]) -> Any:
     """Mark ``fn`` as written on scalars: it stays a plain Python function, and numba may compile it where
-    compiled code calls it (``numba.extending.register_jitable``)."""
+    compiled code calls it (``numba.extending.register_jitable``).
+
+    Typed as returning ``Any``: in a tip law's class body the function becomes one of the law's envelope
+    methods (:class:`fibrillar.physics.laws.ScalarMethod`), whose first argument is the law's constants,
+    not ``self``, so a type checker must not read it as a method."""
     from numba.extending import register_jitable
 
     register_jitable(fn)
-    fn.__fibrillar_scalar__ = True
+    fn.__fibrillar_scalar__ = True  # type: ignore[attr-defined]
     return fn
 
 
@@ -45,7 +49,7 @@ def jit_disabled() -> bool:
     """True under ``NUMBA_DISABLE_JIT=1``: numba compiles nothing, and compiled code runs as Python."""
     import numba
 
-    return bool(numba.config.DISABLE_JIT)
+    return bool(numba.config.DISABLE_JIT)  # type: ignore[attr-defined]  # set from the environment at import
 
 
 def is_scalar(obj: object) -> bool:
@@ -53,12 +57,12 @@ def is_scalar(obj: object) -> bool:
     return getattr(obj, "__fibrillar_scalar__", False) is True
 
 
-def record_dtype(constants_type: type) -> np.dtype:
+def record_dtype(constants_type: type) -> np.dtype[np.void]:
     """The numpy record type of a constants NamedTuple: one field per field, typed by its annotation
     (float, bool or int)."""
     hints = typing.get_type_hints(constants_type)
     fields = []
-    for name in constants_type._fields:
+    for name in constants_type._fields:  # type: ignore[attr-defined]  # a NamedTuple class
         kind = hints.get(name, float)
         if kind not in _DTYPES:
             raise TypeError(
@@ -68,7 +72,7 @@ def record_dtype(constants_type: type) -> np.dtype:
     return np.dtype(fields)
 
 
-def record_of(constants: NamedTuple) -> np.void:
+def record_of(constants: tuple[Any, ...]) -> np.void:
     """``constants`` as a numpy record with the same named fields: what compiled code reads ``c.name`` from."""
     array = np.zeros(1, dtype=record_dtype(type(constants)))
     array[0] = tuple(constants)
@@ -79,22 +83,36 @@ def record_of(constants: NamedTuple) -> np.void:
 
 
 @functools.cache
-def _loops():
+def _loops() -> dict[tuple[int, int], Any]:
     """The compiled loops, built on first use (importing numba's jit machinery costs start-up time)."""
     import numba
 
     @numba.njit
-    def loop1(f, c, a, out):
+    def loop1(f: Any, c: np.void, a: NDArray[np.float64], out: NDArray[np.float64]) -> None:
         for k in range(out.size):
             out[k] = f(c, a[k])
 
     @numba.njit
-    def loop2_2(f, c, a, b, out1, out2):
+    def loop2_2(
+        f: Any,
+        c: np.void,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        out1: NDArray[np.float64],
+        out2: NDArray[np.float64],
+    ) -> None:
         for k in range(out1.size):
             out1[k], out2[k] = f(c, a[k], b[k])
 
     @numba.njit
-    def loop3(f, c, a, b, d, out):
+    def loop3(
+        f: Any,
+        c: np.void,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        d: NDArray[np.float64],
+        out: NDArray[np.float64],
+    ) -> None:
         for k in range(out.size):
             out[k] = f(c, a[k], b[k], d[k])
 
@@ -102,7 +120,12 @@ def _loops():
 
 
 def broadcast(
-    py: Callable, compiled: Any | None, constants: NamedTuple, record: np.void | None, nout: int, *args: Any
+    py: Callable[..., Any],
+    compiled: Any | None,
+    constants: tuple[Any, ...],
+    record: np.void | None,
+    nout: int,
+    *args: ArrayLike,
 ) -> NDArray[np.float64] | tuple[NDArray[np.float64], ...]:
     """``py`` (or its ``compiled`` form, where there is one) on every element of ``args`` broadcast
     together, as float arrays of their shape (0-d for scalar arguments); a tuple of ``nout`` arrays if

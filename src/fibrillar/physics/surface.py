@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numba import njit
@@ -51,7 +51,7 @@ class Surface(ABC):
         x = np.asarray(x, dtype=float)
         return (x > lo) & (x < hi)
 
-    def require(self, x: ArrayLike) -> NDArray:
+    def require(self, x: ArrayLike) -> NDArray[np.float64]:
         """``x`` as an array, or :class:`SurfaceDomainError` if any point lies outside :attr:`domain`."""
         x = np.asarray(x, dtype=float)
         lo, hi = self.domain
@@ -61,14 +61,14 @@ class Surface(ABC):
         return x
 
     @abstractmethod
-    def height(self, x: ArrayLike) -> NDArray:
+    def height(self, x: ArrayLike) -> NDArray[np.float64]:
         """h(x), m."""
 
     @abstractmethod
-    def slope(self, x: ArrayLike) -> NDArray:
+    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
         """dh/dx (dimensionless)."""
 
-    def curvature(self, x: ArrayLike) -> NDArray:
+    def curvature(self, x: ArrayLike) -> NDArray[np.float64]:
         """d^2h/dx^2, 1/m: for Newton steps along the surface. Zero unless a kind says otherwise."""
         return np.zeros(np.shape(x))
 
@@ -94,7 +94,7 @@ class Surface(ABC):
         """
         return None
 
-    def local_angle(self, x: ArrayLike) -> NDArray:
+    def local_angle(self, x: ArrayLike) -> NDArray[np.float64]:
         """theta_local = atan(dh/dx), rad (section 4.2)."""
         return np.arctan(self.slope(x))
 
@@ -128,12 +128,12 @@ class SampledSurface(Surface):
             raise ValueError("x must increase in even steps")
 
     @property
-    def domain(self):
+    def domain(self) -> tuple[float, float]:
         # closed at the sample ends: nudge outwards so that contains() admits them
         return (float(np.nextafter(self.x[0], -np.inf)), float(np.nextafter(self.x[-1], np.inf)))
 
     @property
-    def feature_length(self):
+    def feature_length(self) -> float | None:
         return self.spacing
 
     def index_of(self, x: ArrayLike) -> NDArray[np.intp]:
@@ -141,16 +141,16 @@ class SampledSurface(Surface):
         x = self.require(x)
         return np.clip(np.rint((x - self.x[0]) / self.spacing).astype(np.intp), 0, len(self.x) - 1)
 
-    def height(self, x):
+    def height(self, x: ArrayLike) -> NDArray[np.float64]:
         x = self.require(x)
         return np.interp(x, self.x, self.y)
 
-    def slope(self, x):
+    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
         x = self.require(x)
         k = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, len(self.x) - 2)
         return (self.y[k + 1] - self.y[k]) / (self.x[k + 1] - self.x[k])
 
-    def kernel(self):
+    def kernel(self) -> SurfaceKernel:
         """params: x0, spacing, n, the n samples y_k, then the n sample positions x_k.
 
         The positions are kept (not rebuilt as x0 + k spacing) so that the
@@ -170,7 +170,7 @@ _SAMPLED_Y = 3
 
 
 @njit(cache=True)
-def _sampled_bracket(p, x):
+def _sampled_bracket(p: NDArray[np.float64], x: float) -> int:
     """searchsorted(x_k, x, side="right") - 1 for x in [x_0, x_(n-1)]: the k with x_k <= x < x_(k+1)."""
     n = int(p[2])
     xs = _SAMPLED_Y + n
@@ -184,7 +184,7 @@ def _sampled_bracket(p, x):
 
 
 @njit(cache=True)
-def _sampled_height(p, x):
+def _sampled_height(p: NDArray[np.float64], x: float) -> float:
     """np.interp(x, x_k, y_k), step for step as numpy computes it (section 3: straight segments); NaN outside."""
     n = int(p[2])
     ys, xs = _SAMPLED_Y, _SAMPLED_Y + n
@@ -203,7 +203,7 @@ def _sampled_height(p, x):
 
 
 @njit(cache=True)
-def _sampled_slope(p, x):
+def _sampled_slope(p: NDArray[np.float64], x: float) -> float:
     """The slope of the segment holding x, the last one at x_(n-1) (section 3's discrete local angle); NaN outside."""
     n = int(p[2])
     ys, xs = _SAMPLED_Y, _SAMPLED_Y + n
@@ -216,7 +216,7 @@ def _sampled_slope(p, x):
 class SphereParams(KindParams):
     radius: float = Field(0.02, ge=1e-6, le=10, description="sphere radius R, m (section 3: 2 cm)")
 
-    def check_scene(self, scene) -> None:
+    def check_scene(self, scene: Any) -> None:
         # every tip must stay over the sphere for the whole path
         array = scene.array
         span = (array.count - 1) / 2 * array.pitch + array.length + array.length_spread
@@ -244,37 +244,37 @@ class Sphere(Surface):
         self.radius = params.radius
 
     @property
-    def domain(self):
+    def domain(self) -> tuple[float, float]:
         return (-self.radius, self.radius)
 
-    def _root(self, x) -> NDArray:
+    def _root(self, x: ArrayLike) -> NDArray[np.float64]:
         x = np.asarray(x, dtype=float)
         q = (self.radius - x) * (self.radius + x)
         if q.size and not q.min() > 0:  # outside the domain (or NaN): refuse, as require() does
             self.require(x)
         return np.sqrt(q)
 
-    def height(self, x):
+    def height(self, x: ArrayLike) -> NDArray[np.float64]:
         x = np.asarray(x, dtype=float)
         return -(x**2) / (self.radius + self._root(x))
 
-    def slope(self, x):
+    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
         return -np.asarray(x, dtype=float) / self._root(x)
 
-    def curvature(self, x):
+    def curvature(self, x: ArrayLike) -> NDArray[np.float64]:
         return -(self.radius**2) / self._root(x) ** 3
 
-    def kernel(self):
+    def kernel(self) -> SurfaceKernel:
         """params: R. -R <= h <= 0 (the apex); the slope has no bound (it grows without limit at |x| -> R)."""
         return SurfaceKernel(_sphere_height, _sphere_slope, as_params(self.radius), -self.radius, 0.0)
 
     @property
-    def concave(self):
+    def concave(self) -> bool:
         return True
 
 
 @njit(cache=True)
-def _sphere_height(p, x):
+def _sphere_height(p: NDArray[np.float64], x: float) -> float:
     """h = -x^2 / (R + sqrt((R - x)(R + x))), the exact form of sqrt(R^2 - x^2) - R (section 3); NaN for |x| >= R."""
     radius = p[0]
     q = (radius - x) * (radius + x)
@@ -284,7 +284,7 @@ def _sphere_height(p, x):
 
 
 @njit(cache=True)
-def _sphere_slope(p, x):
+def _sphere_slope(p: NDArray[np.float64], x: float) -> float:
     """dh/dx = -x / sqrt((R - x)(R + x)) (section 3); NaN for |x| >= R."""
     radius = p[0]
     q = (radius - x) * (radius + x)
@@ -303,7 +303,7 @@ class SinusoidParams(KindParams):
     wavelength: float = Field(10e-6, ge=1e-9, le=1.0, description="wavelength lambda, m")
     phase_deg: float = Field(0.0, ge=-360, le=360, description="phase, deg")
 
-    def check_scene(self, scene) -> None:
+    def check_scene(self, scene: Any) -> None:
         # Delta is measured to the mean line, so the crests go A/2 further (against the
         # nominal tip depth: conservative for indentation_reference = "lowest")
         indentation = getattr(scene.path, "indentation", None)
@@ -328,21 +328,21 @@ class Sinusoid(Surface):
         self.wavelength = params.wavelength
         self._phase_turns = params.phase_deg / 360.0
 
-    def _angle(self, x) -> NDArray:
+    def _angle(self, x: ArrayLike) -> NDArray[np.float64]:
         # reduce to one turn before multiplying by 2 pi: large x keeps its digits
         turns = np.asarray(x, dtype=float) / self.wavelength + self._phase_turns
         return 2 * math.pi * (turns - np.rint(turns))
 
-    def height(self, x):
+    def height(self, x: ArrayLike) -> NDArray[np.float64]:
         return self.half_amplitude * np.sin(self._angle(x))
 
-    def slope(self, x):
+    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
         return self.half_amplitude * (2 * math.pi / self.wavelength) * np.cos(self._angle(x))
 
-    def curvature(self, x):
+    def curvature(self, x: ArrayLike) -> NDArray[np.float64]:
         return -self.half_amplitude * (2 * math.pi / self.wavelength) ** 2 * np.sin(self._angle(x))
 
-    def kernel(self):
+    def kernel(self) -> SurfaceKernel:
         """params: A/2, lambda, phase in turns (phase_deg / 360). |h| <= A/2 and |h'| <= (A/2)(2 pi / lambda)."""
         steepest = self.half_amplitude * (2 * math.pi / self.wavelength)
         params = as_params(self.half_amplitude, self.wavelength, self._phase_turns)
@@ -351,29 +351,29 @@ class Sinusoid(Surface):
         )
 
     @property
-    def concave(self):
+    def concave(self) -> bool:
         return self.half_amplitude == 0
 
     @property
-    def feature_length(self):
+    def feature_length(self) -> float | None:
         return None if self.half_amplitude == 0 else self.wavelength
 
 
 @njit(cache=True)
-def _sinusoid_angle(p, x):
+def _sinusoid_angle(p: NDArray[np.float64], x: float) -> float:
     """2 pi x / lambda + phase, reduced to one turn first as :meth:`Sinusoid._angle` does."""
     turns = x / p[1] + p[2]
     return 2 * math.pi * (turns - np.rint(turns))
 
 
 @njit(cache=True)
-def _sinusoid_height(p, x):
+def _sinusoid_height(p: NDArray[np.float64], x: float) -> float:
     """h = (A/2) sin(2 pi x / lambda + phase) (section 7)."""
     return p[0] * math.sin(_sinusoid_angle(p, x))
 
 
 @njit(cache=True)
-def _sinusoid_slope(p, x):
+def _sinusoid_slope(p: NDArray[np.float64], x: float) -> float:
     """dh/dx = (A/2) (2 pi / lambda) cos(2 pi x / lambda + phase) (section 7)."""
     return p[0] * (2 * math.pi / p[1]) * math.cos(_sinusoid_angle(p, x))
 
@@ -388,22 +388,22 @@ class Flat(Surface):
     name = "flat"
     Params = FlatParams
 
-    def height(self, x):
+    def height(self, x: ArrayLike) -> NDArray[np.float64]:
         return np.zeros(np.shape(x))
 
-    def slope(self, x):
+    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
         return np.zeros(np.shape(x))
 
-    def kernel(self):
+    def kernel(self) -> SurfaceKernel:
         """params: none."""
         return SurfaceKernel(_flat_zero, _flat_zero, as_params(), 0.0, 0.0, 0.0)
 
     @property
-    def concave(self):
+    def concave(self) -> bool:
         return True
 
 
 @njit(cache=True)
-def _flat_zero(p, x):
+def _flat_zero(p: NDArray[np.float64], x: float) -> float:
     """h = dh/dx = 0 on the plane."""
     return 0.0

@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field
 
-from fibrillar import Boundary, KindParams, TipContactLaw, hookimpl, scalar
+from fibrillar import Boundary, FibreConfig, KindParams, TipContactLaw, hookimpl, scalar
 
 __all__ = ["JKR", "JKRParams", "JKRConstants", "jkr_pull_off_force", "jkr_adhesive_offset"]
 
@@ -73,7 +73,7 @@ class JKR(TipContactLaw):
     Params = JKRParams
     Constants = JKRConstants
 
-    def __init__(self, params: JKRParams, fibre) -> None:
+    def __init__(self, params: JKRParams, fibre: FibreConfig) -> None:
         super().__init__(params, fibre)
         self.pull_off = jkr_pull_off_force(params.tip_radius, params.work_of_adhesion)
         self.adhesive_offset = jkr_adhesive_offset(
@@ -85,23 +85,23 @@ class JKR(TipContactLaw):
         return JKRConstants(self.pull_off, self.adhesive_offset, self.mu)
 
     @scalar
-    def hold_margin(c, normal, tangential, peel_angle):
+    def hold_margin(c: JKRConstants, normal: float, tangential: float, peel_angle: float) -> float:
         """min(F_n + F_JKR, mu (F_o + F_n) - |F_t|): pull-off (JKR 1971) and friction (eq. 4.2)."""
         friction = c.mu * (c.adhesive_offset + normal) - abs(tangential)
         return min(normal + c.pull_off, friction)
 
     @scalar
-    def slide_floor(c, peel_angle):
+    def slide_floor(c: JKRConstants, peel_angle: float) -> float:
         """-F_JKR (section 4.1)."""
         return -c.pull_off
 
     @scalar
-    def shear_limits(c, normal, peel_angle):
+    def shear_limits(c: JKRConstants, normal: float, peel_angle: float) -> tuple[float, float]:
         """-+ mu (F_o + max(F_n, -F_JKR)) (eq. 4.2, taken at the floor below it)."""
         limit = c.mu * (c.adhesive_offset + max(normal, -c.pull_off))
         return -limit, limit
 
-    def boundary(self, peel_angle=0.0, max_compression=None, points=400):
+    def boundary(self, peel_angle: float = 0.0, max_compression: float | None = None, points: int = 400) -> Boundary:
         floor = -self.pull_off
         cut = float(self.adhesive_offset if max_compression is None else max_compression)
         if cut <= floor:
@@ -124,7 +124,7 @@ class JKR(TipContactLaw):
         real[n] = True  # the cut's first point is the lower edge's corner, a real limit
         return Boundary(normal, tangential, real)
 
-    def describe(self):
+    def describe(self) -> dict[str, float]:
         return {
             "pull-off F_JKR": self.pull_off,
             "adhesive offset F_o": self.adhesive_offset,
@@ -132,10 +132,10 @@ class JKR(TipContactLaw):
             "friction at pull-off mu (F_o - F_JKR)": self.mu * (self.adhesive_offset - self.pull_off),
         }
 
-    def landmarks(self):
+    def landmarks(self) -> list[tuple[str, float, float]]:
         return [("$F_{JKR}$", -self.pull_off, 0.0)]
 
 
 @hookimpl
-def fibrillar_tip_laws():
+def fibrillar_tip_laws() -> list[type[TipContactLaw]]:
     return [JKR]

@@ -37,6 +37,7 @@ import math
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from pydantic import Field
 
 from fibrillar import Boundary, FibreConfig, KindParams, TipContactLaw, hookimpl, scalar, scene_number
@@ -44,7 +45,9 @@ from fibrillar import Boundary, FibreConfig, KindParams, TipContactLaw, hookimpl
 __all__ = ["Kendall", "KendallParams", "KendallConstants", "kendall_peel_force", "kendall_peel_force_printed"]
 
 
-def kendall_peel_force(alpha, work_of_adhesion: float, width: float, thickness: float, youngs_modulus: float):
+def kendall_peel_force(
+    alpha: ArrayLike, work_of_adhesion: float, width: float, thickness: float, youngs_modulus: float
+) -> NDArray[np.float64]:
     """Kendall's peel force F(alpha), N, in the rationalised form (eq. 4.3, stable).
 
     Finite for every finite alpha; ``hypot`` keeps the root free of overflow.
@@ -55,7 +58,9 @@ def kendall_peel_force(alpha, work_of_adhesion: float, width: float, thickness: 
     return 2.0 * work_of_adhesion * width / (c + np.hypot(c, math.sqrt(strain)))
 
 
-def kendall_peel_force_printed(alpha, work_of_adhesion, width, thickness, youngs_modulus):
+def kendall_peel_force_printed(
+    alpha: ArrayLike, work_of_adhesion: float, width: float, thickness: float, youngs_modulus: float
+) -> NDArray[np.float64]:
     """Eq. 4.3 exactly as printed; loses digits as alpha approaches 180 deg. For comparison only."""
     alpha = np.asarray(alpha, dtype=float)
     cos = np.cos(alpha)
@@ -104,14 +109,14 @@ class KendallConstants(NamedTuple):
 
 
 @scalar
-def scalar_peel_force(c, alpha):
+def scalar_peel_force(c: KendallConstants, alpha: float) -> float:
     """F(alpha) = 2 W b / (c + hypot(c, sqrt(2W/(dE)))), c = 2 sin^2(alpha/2) (eq. 4.3, stable form)."""
     one_minus_cos = 2.0 * math.sin(0.5 * alpha) ** 2
     return c.numerator / (one_minus_cos + math.hypot(one_minus_cos, c.root_strain))
 
 
 @scalar
-def compressive_limits(c, normal):
+def compressive_limits(c: KendallConstants, normal: float) -> tuple[float, float]:
     """-(F_rev + mu_c max(F_n, 0)), F_max + mu_c max(F_n, 0): the compressive limits (docs/model.md §4, Kendall)."""
     compression = max(normal, 0.0)
     return -(c.reverse_limit + c.mu_c * compression), c.f_max + c.mu_c * compression
@@ -145,12 +150,12 @@ class Kendall(TipContactLaw):
             self._by_force,
         )
 
-    def peel_force(self, alpha):
+    def peel_force(self, alpha: ArrayLike) -> NDArray[np.float64]:
         """F(alpha), N (eq. 4.3, stable form), on arrays."""
         return kendall_peel_force(alpha, *self._args)
 
     @scalar
-    def hold_margin(c, normal, tangential, peel_angle):
+    def hold_margin(c: KendallConstants, normal: float, tangential: float, peel_angle: float) -> float:
         """F(alpha) - |F| in tension (eq. 4.3), the distance to the shear limits in compression.
 
         In tension, with alpha from the force, the shear limits at F_n = 0 never bind inside the peel curve
@@ -167,16 +172,16 @@ class Kendall(TipContactLaw):
         return peel
 
     @scalar
-    def slide_floor(c, peel_angle):
+    def slide_floor(c: KendallConstants, peel_angle: float) -> float:
         """0: a tensile tip outside the envelope peels, a compressed one slides (section 4.2)."""
         return 0.0
 
     @scalar
-    def shear_limits(c, normal, peel_angle):
+    def shear_limits(c: KendallConstants, normal: float, peel_angle: float) -> tuple[float, float]:
         """The compressive limits (docs/model.md §4, Kendall); the peel angle does not enter."""
         return compressive_limits(c, normal)
 
-    def boundary(self, peel_angle=0.0, max_compression=None, points=400):
+    def boundary(self, peel_angle: float = 0.0, max_compression: float | None = None, points: int = 400) -> Boundary:
         cut = float(self.f_max if max_compression is None else max_compression)
         if cut <= 0:
             raise ValueError(f"max_compression must be positive, got {cut:g}")
@@ -193,7 +198,7 @@ class Kendall(TipContactLaw):
         # (no absolute tolerance: numpy's default 1e-8 N would call every limit of a small tip equal)
         arc[0] = np.isclose(radius[0], up0, rtol=1e-12, atol=0.0)
         arc[-1] = np.isclose(radius[-1], -lo0, rtol=1e-12, atol=0.0)
-        parts = [
+        parts: list[tuple[NDArray[np.float64], NDArray[np.float64], ArrayLike]] = [
             (-radius * np.sin(phi), radius * np.cos(phi), arc),
             # where the tensile limit and the compressive one differ at F_n = 0, the envelope
             # jumps; that segment bounds the region but the margin is not zero on it
@@ -209,7 +214,7 @@ class Kendall(TipContactLaw):
         real[sum(len(p[0]) for p in parts[:3])] = True  # the cut's first point is the lower edge's corner
         return Boundary(normal, tangential, real)
 
-    def describe(self):
+    def describe(self) -> dict[str, float]:
         alpha = np.linspace(0.0, math.pi / 2, 200_001)
         normal_part = self.peel_force(alpha) * np.sin(alpha)
         best = int(np.argmax(normal_part))
@@ -222,10 +227,10 @@ class Kendall(TipContactLaw):
             ),
         }
 
-    def landmarks(self):
+    def landmarks(self) -> list[tuple[str, float, float]]:
         return [("$F_{max}$", 0.0, self.f_max)]
 
 
 @hookimpl
-def fibrillar_tip_laws():
+def fibrillar_tip_laws() -> list[type[TipContactLaw]]:
     return [Kendall]
