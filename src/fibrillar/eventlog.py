@@ -73,7 +73,7 @@ def write_npz(path: Path, rows: NDArray, progress: Progress = None) -> Path:
                 step = _ROWS * column.itemsize
                 data = column.reshape(-1).view(np.uint8)  # its bytes, in order (contiguous)
                 for start in range(0, column.nbytes, step):
-                    fh.write(data[start : start + step])
+                    fh.write(data[start : start + step])  # type: ignore[call-overload]  # a buffer (stubs: 3.12+)
                     done += min(step, column.nbytes - start)
                     if progress is not None:
                         progress(done / total)
@@ -117,7 +117,7 @@ def read_events(path: str | Path) -> EventArray:
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as log:
             rows = np.empty(len(log["fibre"]), dtype=EVENT_DTYPE)
-            for name in EVENT_DTYPE.names:
+            for name in EVENT_DTYPE.names or ():
                 rows[name] = log[name]
             if tuple(log["cause_names"]) != CAUSE_NAMES:  # a log from a version with other causes
                 codes = {n: i for i, n in enumerate(CAUSE_NAMES)}
@@ -127,7 +127,7 @@ def read_events(path: str | Path) -> EventArray:
         records = [json.loads(line) for line in fh if line.strip()]
     rows = np.empty(len(records), dtype=EVENT_DTYPE)
     codes = {n: i for i, n in enumerate(CAUSE_NAMES)}
-    for name in EVENT_DTYPE.names:
+    for name in EVENT_DTYPE.names or ():
         values = [r[name] for r in records]
         if name == "cause":
             values = [codes[v] for v in values]

@@ -11,9 +11,10 @@ every machine. Observers receive them a step at a time through the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from fibrillar.physics.modes import MARKERS, Cause, Mode
 
@@ -51,19 +52,21 @@ class EventArray(np.ndarray):
     reads as it says. Its repr shows names beside the codes.
     """
 
-    def __new__(cls, rows=None) -> EventArray:
+    def __new__(cls, rows: ArrayLike | None = None) -> EventArray:
         rows = np.empty(0, dtype=EVENT_DTYPE) if rows is None else np.asarray(rows)
         if rows.dtype != EVENT_DTYPE:
             raise TypeError(f"events must have fibrillar.events.EVENT_DTYPE, not {rows.dtype}")
         return rows.view(cls)
 
-    def __getitem__(self, key):
+    def __getitem__(self, key: Any) -> Any:
         out = super().__getitem__(key)
         if isinstance(out, np.ndarray) and out.dtype != EVENT_DTYPE:
             return out.view(np.ndarray)  # a column, or several: plain arrays
         return out
 
-    def __array_wrap__(self, array, context=None, return_scalar=False):
+    def __array_wrap__(
+        self, array: NDArray[Any], context: tuple[Any, ...] | None = None, return_scalar: bool = False
+    ) -> Any:
         if array.dtype != EVENT_DTYPE:  # comparisons and the like give plain arrays
             return array.view(np.ndarray)[()] if return_scalar else array.view(np.ndarray)
         return super().__array_wrap__(array, context, return_scalar)

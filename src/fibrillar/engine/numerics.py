@@ -3,7 +3,12 @@ stops with. Each tolerance is stated, with its reason, in ``docs/model.md`` sect
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 #: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
 EVENT_BUDGET = 500
@@ -37,12 +42,12 @@ SLIDE_SCAN = 4096
 BOUND_DIAGNOSTICS = ("event_budget_hits", "slid_off", "paper_oscillations")
 
 
-def hit_bound(diagnostics: dict) -> bool:
+def hit_bound(diagnostics: dict[str, Any]) -> bool:
     """True if a run's ``summary["diagnostics"]`` counts a bound reached."""
     return any(diagnostics.get(k) for k in BOUND_DIAGNOSTICS)
 
 
-def pressed_at_start(gap) -> int:
+def pressed_at_start(gap: ArrayLike) -> int:
     """How many rest tips the surface overlaps at s = 0 (``gap``: each rest tip's height above it, m). Such a
     tip is in contact from the start, pressed onto the surface at once rather than by the path
     (docs/model.md 9.3), and may be past buckling before the first step: ``diagnostics.pressed_at_start``."""

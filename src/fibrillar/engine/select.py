@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 logger = logging.getLogger("fibrillar")
 
 
-def engine_for(parts: SceneParts):
+def engine_for(parts: SceneParts) -> type[CompiledEngine | Simulator]:
     """The engine class for a scene's parts (see the module docstring)."""
     numerics = parts.scene.numerics
     if getattr(parts.path, "controlled", False):  # a controller drives the compiled engine's trial steps

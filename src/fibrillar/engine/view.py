@@ -31,7 +31,7 @@ def wants_view(hooks) -> bool:
 def as_view(columns: np.ndarray) -> np.ndarray:
     """The structured, read-only view from an (n, 6) float array of the columns of ARRAY_DTYPE."""
     view = np.empty(len(columns), dtype=ARRAY_DTYPE)
-    for j, name in enumerate(ARRAY_DTYPE.names):
+    for j, name in enumerate(ARRAY_DTYPE.names or ()):
         view[name] = columns[:, j]
     view.flags.writeable = False
     return view

@@ -18,6 +18,7 @@ and realisations differ only in where the features are.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -75,7 +76,7 @@ def _scale(power: NDArray, slope_power: NDArray, rms_height: float | None, rms_s
     total = float(np.sum(power)) if rms_height is not None else float(np.sum(slope_power))
     if not total > 0:
         raise ValueError("the spectrum holds no mode between the cut-offs on this domain")
-    return (rms_height if rms_height is not None else rms_slope) / math.sqrt(total)
+    return (rms_height if rms_height is not None else cast(float, rms_slope)) / math.sqrt(total)
 
 
 def synthesise_lines_2d(

@@ -8,9 +8,22 @@ collects what they return and refuses duplicate names.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import pluggy
 
 from fibrillar.plugins.kinds import PLUGGABLE
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from fibrillar.physics.fibre import Fibre
+    from fibrillar.physics.laws import TipContactLaw
+    from fibrillar.physics.path import LoadPath
+    from fibrillar.physics.surface import Surface
+    from fibrillar.result import Result
+    from fibrillar.scene.models import Scene
 
 PROJECT = "fibrillar"
 
@@ -19,7 +32,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
 @hookspec
-def fibrillar_tip_laws() -> list[type]:
+def fibrillar_tip_laws() -> list[type[TipContactLaw]]:
     """Return the :class:`fibrillar.physics.laws.TipContactLaw` subclasses this plugin provides.
 
     Each class names itself with ``name`` (the value of ``[tip] law`` in a
@@ -28,7 +41,7 @@ def fibrillar_tip_laws() -> list[type]:
 
 
 @hookspec
-def fibrillar_surfaces() -> list[type]:
+def fibrillar_surfaces() -> list[type[Surface]]:
     """Return the :class:`fibrillar.physics.surface.Surface` subclasses this plugin provides.
 
     Each is chosen in a scene by ``[surface] kind = name``.
@@ -36,7 +49,7 @@ def fibrillar_surfaces() -> list[type]:
 
 
 @hookspec
-def fibrillar_load_paths() -> list[type]:
+def fibrillar_load_paths() -> list[type[LoadPath[Any]]]:
     """Return the :class:`fibrillar.physics.path.LoadPath` subclasses this plugin provides.
 
     Each is chosen in a scene by ``[path] kind = name``.
@@ -47,12 +60,12 @@ def fibrillar_load_paths() -> list[type]:
 
 
 @hookspec
-def fibrillar_run_started(scene, fibres) -> None:
+def fibrillar_run_started(scene: Scene, fibres: Fibre) -> None:
     """A run of ``scene`` (validated :class:`fibrillar.scene.models.Scene`) on ``fibres`` begins."""
 
 
 @hookspec
-def fibrillar_events(step: int, events) -> None:
+def fibrillar_events(step: int, events: NDArray[np.void]) -> None:
     """The events of one step, a numpy structured array of :data:`fibrillar.engine.events.EVENT_DTYPE`.
 
     Called once per step (also when there are none), rows ordered by path
@@ -62,7 +75,7 @@ def fibrillar_events(step: int, events) -> None:
 
 
 @hookspec
-def fibrillar_array(step: int, path_position: float, array) -> None:
+def fibrillar_array(step: int, path_position: float, array: NDArray[np.void]) -> None:
     """The state of every fibre at the end of step ``step`` (at ``path_position``, m).
 
     ``array`` is a read-only numpy structured array of :data:`fibrillar.engine.view.ARRAY_DTYPE`,
@@ -73,7 +86,7 @@ def fibrillar_array(step: int, path_position: float, array) -> None:
 
 
 @hookspec
-def fibrillar_run_finished(result) -> None:
+def fibrillar_run_finished(result: Result) -> None:
     """The run ended; ``result`` is the :class:`fibrillar.result.Result` (without the event log attached)."""
 
 

@@ -162,6 +162,8 @@ def _write(path: Path, text: str) -> None:
 
 def _load(name: str, path: Path) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load the generated module {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
@@ -234,4 +236,6 @@ def is_cached(steps: ModuleType) -> bool:
         return True
     cache = getattr(run, "_cache", None)
     index = getattr(cache, "_cache_path", None)
-    return bool(index) and any(Path(index).glob(f"{Path(steps.__file__).stem}.run_steps-*.nbi"))
+    if not index:
+        return False
+    return any(Path(index).glob(f"{Path(steps.__file__ or '').stem}.run_steps-*.nbi"))

@@ -47,7 +47,7 @@ NAME = "compiled"
 
 
 #: the event rows' leading columns are EVENT_DTYPE's fields, in order (as_events)
-assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names
+assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names  # type: ignore[arg-type]  # a structured dtype
 
 
 @numba.njit(cache=True)
@@ -279,7 +279,7 @@ class CompiledEngine:
         self._kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         self._segment = np.zeros((3, 2))  # the trial's chord: path positions, surface x, surface y
         self._committed = (-1, s0, x0, y0)
-        self._pending = None
+        self._pending: tuple[int, float, float, float, int, int] | None = None
         self._rows: list[tuple] = []  # each committed step: (s, x, y, phase, out row, modes row)
         self._view = wants_view(self.hooks)
         force = self._trial_step(s0, x0, y0, 0)
@@ -330,7 +330,7 @@ class CompiledEngine:
         if self._pending is None:
             raise RuntimeError("commit() needs a trial() to keep")
         step, s, x, y, n_kept, k = self._pending
-        self._state, self._scratch = self._scratch, self._state
+        self._state, self._scratch = self._scratch, self._state  # type: ignore[assignment]  # the same arrays
         self.counts += self._trial_counts
         events = self._events(self._kept[:n_kept])
         events["step"] = step
@@ -435,7 +435,7 @@ class CompiledEngine:
         if again is None:
             return SimulationError(f"{where}: {_kernel_fault(exc, self.parts)}")
         i = int(candidates[0])
-        mode = int(trial[i, r.MODE])
+        mode = int(trial[i, r.MODE])  # type: ignore[index]  # not None where again is not None
         return SimulationError(
             f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {_kernel_fault(again, self.parts)}"
         )
