@@ -44,9 +44,11 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
+from typing import Any
 
 #: the manifest, written last
 MANIFEST = "run.json"
@@ -172,7 +174,7 @@ _AT_FDCWD = -100
 
 
 @functools.cache
-def _renameat2():
+def _renameat2() -> Callable[..., int] | None:
     """libc's renameat2 (Linux, glibc >= 2.28), or None."""
     if not sys.platform.startswith("linux"):
         return None
@@ -306,7 +308,9 @@ def _leftovers(target: Path) -> list[Path]:
 def _remove(path: Path) -> None:
     """Delete a folder tree; what vanished meanwhile is fine, anything else is reported."""
 
-    def onerror(function, name, exc_info):
+    def onerror(
+        function: Callable[..., Any], name: str, exc_info: tuple[type[BaseException], BaseException, Any]
+    ) -> None:
         if not isinstance(exc_info[1], FileNotFoundError):
             print(f"fibrillar: could not remove {name}: {exc_info[1]}", file=sys.stderr)
 
@@ -355,7 +359,7 @@ class RunFolder:
         _check_target(self.target, shown, overwrite, [Path(os.path.realpath(p)) for p in protect])
         self.overwrite = overwrite
         self.published = False
-        self.path: Path | None = None  #: the folder to write into (the target, once published)
+        self._path: Path | None = None  # None until claimed
         self._old: Path | None = None
         self._fd = -1
         self._created: list[Path] = []
@@ -408,24 +412,33 @@ class RunFolder:
                 continue
             except OSError as exc:
                 raise self._fail(_describe(exc, str(self.target.parent))) from None
-        self.path = born
+        self._path = born
         self._fd = os.open(born, os.O_RDONLY | os.O_DIRECTORY)
         fcntl.flock(self._fd, fcntl.LOCK_EX)
         os.rename(born, born.with_suffix(".tmp"))
-        self.path = born.with_suffix(".tmp")
+        self._path = born.with_suffix(".tmp")
 
-    def commit(self, version: str | None = None) -> dict:
+    @property
+    def path(self) -> Path:
+        """The folder to write into (the target, once published)."""
+        if self._path is None:  # only while the constructor claims it
+            raise OutputError(f"{self.shown}: the output folder is not claimed yet")
+        return self._path
+
+    def commit(self, version: str | None = None) -> dict[str, Any]:
         """Write the manifest and publish the folder: fsync files, manifest, folder; swap; fsync the parent.
         Returns the manifest."""
         if version is None:
-            from fibrillar import __version__ as version
+            from fibrillar import __version__
+
+            version = __version__
         manifest = write_manifest(self.path, version)
         _fsync_dir(self.path)
         _check_target(self.target, self.shown, self.overwrite, ())  # something else may have moved in
         with _signals_held():
             self._old = _swap(self.path, self.target)
             self.published = True
-            self.path = self.target
+            self._path = self.target
         for folder in [self.target, *self._created]:  # the new names, and those of the parents it made
             _fsync_dir(folder.parent)
         self._drop_old()
@@ -436,8 +449,8 @@ class RunFolder:
         """Remove what this run made and did not publish (or, once published, the previous run)."""
         if self.published:
             self._drop_old()
-        elif self.path is not None and os.path.isdir(self.path):
-            _remove(self.path)
+        elif self._path is not None and os.path.isdir(self._path):
+            _remove(self._path)
         self._release()
         if not self.published:
             self._remove_parents()
@@ -465,7 +478,7 @@ class RunFolder:
     def __enter__(self) -> RunFolder:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.discard()
 
 
@@ -480,7 +493,7 @@ def cleanup_on_signals() -> Iterator[None]:
     the signals held (:func:`_signals_held`), so it sees the folder before or after, never between.
     """
 
-    def handler(signum, frame):
+    def handler(signum: int, frame: FrameType | None) -> None:
         for s in SIGNALS:  # a second Ctrl-C must not cut the cleanup short
             signal.signal(s, signal.SIG_IGN)
         published = any(folder.published for folder in _ACTIVE)

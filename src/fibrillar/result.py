@@ -29,10 +29,12 @@ from fibrillar.physics.modes import Cause
 from fibrillar.physics.path import Phase
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
+    from numpy.typing import ArrayLike, NDArray
 
     from fibrillar.engine.events import Event
+    from fibrillar.engine.observers import EventLog
     from fibrillar.engine.profile import StepProfile
+    from fibrillar.physics.laws import TipContactLaw
     from fibrillar.physics.path import LoadPath
     from fibrillar.scene.models import Scene
 
@@ -95,12 +97,21 @@ class TraceBuilder:
 
     def __init__(self, rows: int) -> None:
         self.n = 0
-        self.cols = {
+        self.cols: dict[str, NDArray[Any]] = {
             f.name: np.zeros((rows, 5) if f.name == "modes" else rows, dtype=_dtype(f.name))
             for f in dataclasses.fields(Trace)
         }
 
-    def add(self, k: int, s: float, path: LoadPath, forces: NDArray, profile: StepProfile | None, modes, events: int):
+    def add(
+        self,
+        k: int,
+        s: float,
+        path: LoadPath[Any],
+        forces: NDArray[np.complex128],
+        profile: StepProfile | None,
+        modes: ArrayLike,
+        events: int,
+    ) -> None:
         c, i = self.cols, self.n
         sign = path.drag_direction
         total = complex(forces.sum())
@@ -127,7 +138,7 @@ class TraceBuilder:
         return Trace(**{k: v[: self.n] for k, v in self.cols.items()})
 
 
-def _dtype(name: str):
+def _dtype(name: str) -> type:
     return {"step": np.int64, "phase": np.int8, "modes": np.int64, "events_in_step": np.int64}.get(name, float)
 
 
@@ -138,7 +149,7 @@ __all__ = ["IncompleteRun", "Result", "SavedRun", "Trace", "read_events", "read_
 MEANINGFUL_ADHESION = 0.01
 
 
-def tip_tension_limit(law, angle_deg: float) -> float:
+def tip_tension_limit(law: TipContactLaw, angle_deg: float) -> float:
     """The most tensile normal force one tip of ``law`` holds on a flat, at the rest peel angle (N, > 0):
     the largest -F_n on the law's boundary (F_JKR for JKR, max F(alpha) sin(alpha) for Kendall)."""
     theta0 = math.radians(angle_deg)
@@ -164,12 +175,12 @@ class Result:
         scene: Scene,
         trace: Trace,
         counts: dict[tuple[int, int, int], int],
-        initial_modes,
-        final_modes,
+        initial_modes: ArrayLike,
+        final_modes: ArrayLike,
         wall_time: float,
         diagnostics: dict[str, int],
         engine: str = "numpy",
-        law=None,
+        law: TipContactLaw | None = None,
     ) -> Result:
         """``law``, the run's tip law, sets what adhesion is meaningful (None: any above zero)."""
         peak = trace.peak_tension_in_step
@@ -209,7 +220,7 @@ class Result:
         }
         return cls(summary, trace, initial_modes=np.asarray(initial_modes), final_modes=np.asarray(final_modes))
 
-    def with_log(self, log) -> Result:
+    def with_log(self, log: EventLog) -> Result:
         """This result with the events an :class:`fibrillar.engine.observers.EventLog` kept."""
         return dataclasses.replace(self, events=EventArray(log.rows()))
 

@@ -40,7 +40,7 @@ import contextlib
 import math
 import typing
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 
@@ -58,6 +58,16 @@ from fibrillar.plugins.faults import CheckedLaw, PluginFault
 from fibrillar.plugins.registry import _check_defaults
 from fibrillar.scene.models import FibreConfig
 
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+    from pydantic import BaseModel
+    from pydantic.fields import FieldInfo
+
+    from fibrillar.physics.laws import Boundary
+
+#: a law as the properties call it: itself, or wrapped in the finiteness checks
+Law: TypeAlias = "TipContactLaw | CheckedLaw"
+
 __all__ = ["check_law", "params_strategy", "laws_of"]
 
 #: relative distance inside and outside the boundary at which a point must be judged HOLD and not HOLD
@@ -73,7 +83,7 @@ ZERO_DECADES_BELOW = 1e-4
 # -- drawing parameters from a model's own ranges ------------------------------------
 
 
-def _bounds(field) -> tuple[float | None, float | None, bool, bool]:
+def _bounds(field: FieldInfo) -> tuple[float | None, float | None, bool, bool]:
     """(lower, upper, lower exclusive, upper exclusive) of a pydantic field's range."""
     lo = hi = None
     lo_open = hi_open = False
@@ -94,7 +104,7 @@ def _bounds(field) -> tuple[float | None, float | None, bool, bool]:
     return lo, hi, lo_open, hi_open
 
 
-def _floats(name: str, field) -> st.SearchStrategy[float]:
+def _floats(name: str, field: FieldInfo) -> st.SearchStrategy[float]:
     lo, hi, lo_open, hi_open = _bounds(field)
     default = field.default if isinstance(field.default, int | float) and not isinstance(field.default, bool) else None
     if lo is None or hi is None:
@@ -124,7 +134,7 @@ def _decades(lo: float, hi: float) -> st.SearchStrategy[float]:
     return st.one_of(st.sampled_from([lo, hi]), inner)
 
 
-def _field_strategy(name: str, field, annotation: Any = None) -> st.SearchStrategy:
+def _field_strategy(name: str, field: FieldInfo, annotation: Any = None) -> st.SearchStrategy[Any]:
     annotation = field.annotation if annotation is None else annotation
     args = typing.get_args(annotation)
     if typing.get_origin(annotation) is typing.Literal:
@@ -146,14 +156,14 @@ def _field_strategy(name: str, field, annotation: Any = None) -> st.SearchStrate
     raise TypeError(f"check_law cannot draw {name!r} ({annotation!r}): give it a default")
 
 
-def params_strategy(model: type) -> st.SearchStrategy[dict[str, Any]]:
+def params_strategy(model: type[BaseModel]) -> st.SearchStrategy[dict[str, Any]]:
     """Tables (dicts) for the pydantic ``model``, each field drawn from its own range (over decades where
     the range spans them), its type's values, or its default."""
     return st.fixed_dictionaries({name: _field_strategy(name, f) for name, f in model.model_fields.items()})
 
 
 @st.composite
-def laws_of(draw, cls: type, fibre: FibreConfig | None = None) -> TipContactLaw:
+def laws_of(draw: st.DrawFn, cls: type[TipContactLaw], fibre: FibreConfig | None = None) -> TipContactLaw:
     """Instances of the law ``cls`` with parameters (and, unless given, the fibre's) drawn from their ranges;
     combinations the models refuse are rejected."""
     from pydantic import ValidationError
@@ -175,7 +185,7 @@ def laws_of(draw, cls: type, fibre: FibreConfig | None = None) -> TipContactLaw:
 
 
 def check_law(
-    law: type | TipContactLaw,
+    law: type[TipContactLaw] | TipContactLaw,
     *,
     max_examples: int | None = None,
     fibre: FibreConfig | None = None,
@@ -204,7 +214,7 @@ def check_law(
         raise TypeError(f"check_law takes a TipContactLaw subclass or instance, got {law!r}")
     weakens = "work_of_adhesion" in cls.Params.model_fields
     base = hypothesis_settings or settings()
-    options = dict(
+    options: dict[str, Any] = dict(
         deadline=None,
         report_multiple_bugs=False,  # the simplest failure, one at a time
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
@@ -212,37 +222,38 @@ def check_law(
 
     @settings(base, max_examples=max_examples or base.max_examples, **options)
     @given(law=laws, data=st.data())
-    def contract(law, data):
+    def contract(law: TipContactLaw, data: st.DataObject) -> None:
         note(f"law: {type(law).__name__}({law.params!r}), fibre {law.fibre!r}")
         plain = law
         # every output the properties below ask for is checked finite, as the numpy engine checks it in a run
-        law = CheckedLaw(law)
+        checked = CheckedLaw(law)
         with np.errstate(all="raise"):
             with _property("the boundary has an extent"):
-                scale = _scale(law)
+                scale = _scale(checked)
             if plain.on_scalars:
                 with _property("the compiled form computes what the Python form computes"):
                     _compiled_agrees(plain, scale, data)
             peel = data.draw(st.floats(0.0, math.pi).map(_flush), label="peel_angle")
             with _property("finite outputs"):
-                _finite_outputs(law, scale, data)
+                _finite_outputs(checked, scale, data)
             with _property("the origin holds"):
-                _origin_holds(law)
+                _origin_holds(checked)
             with _property("the margin's sign agrees with the boundary"):
-                _boundary_agrees(law, scale, peel)
+                _boundary_agrees(checked, scale, peel)
             with _property("the shear limits lie on the boundary"):
-                _limits_on_boundary(law, scale, peel, data)
+                _limits_on_boundary(checked, scale, peel, data)
             with _property("one crossing along every ray from the origin"):
-                _one_crossing_per_ray(law, scale, peel, data)
+                _one_crossing_per_ray(checked, scale, peel, data)
             with _property("the margin is continuous"):
-                _continuous(law, scale, peel, data)
+                _continuous(checked, scale, peel, data)
             if weakens:
                 with _property("the hold region shrinks as the work of adhesion falls"):
-                    _weaker_holds_less(law, scale, peel, data)
+                    _weaker_holds_less(checked, scale, peel, data)
 
     # one example database entry per law, not one for every call of check_law (hypothesis's own hook, as its
     # pytest plugin uses for parametrized tests)
-    contract.hypothesis.inner_test._hypothesis_internal_add_digest = f"{cls.__module__}.{cls.__qualname__}".encode()
+    inner = contract.hypothesis.inner_test  # type: ignore[attr-defined]  # given's own attribute
+    inner._hypothesis_internal_add_digest = f"{cls.__module__}.{cls.__qualname__}".encode()
     contract()
 
 
@@ -266,7 +277,7 @@ def _property(name: str) -> Iterator[None]:
 AGREE = 1e-12
 
 
-def _compiled_agrees(law, scale, data) -> None:
+def _compiled_agrees(law: TipContactLaw, scale: float, data: st.DataObject) -> None:
     """A law written on scalars compiles (numba), and its compiled functions, with the constants in a record,
     give what the same functions give run as Python, with the constants as the NamedTuple."""
     constants = law.constants()
@@ -289,7 +300,7 @@ def _compiled_agrees(law, scale, data) -> None:
         )
 
 
-def _scale(law) -> float:
+def _scale(law: Law) -> float:
     """The law's force scale: the largest force on its boundary (default cut), N."""
     b = law.boundary(peel_angle=0.9)
     scale = float(np.max(np.hypot(b.normal, b.tangential)))
@@ -303,12 +314,12 @@ def _flush(x: float) -> float:
     return 0.0 if abs(x) < TINY else x
 
 
-def _fractions(size: int | None = None) -> st.SearchStrategy:
+def _fractions(size: int | None = None) -> st.SearchStrategy[Any]:
     one = st.floats(-2.0, 2.0).map(_flush)
     return one if size is None else st.lists(one, min_size=size, max_size=size).map(np.array)
 
 
-def _finite_outputs(law, scale, data) -> None:
+def _finite_outputs(law: Law, scale: float, data: st.DataObject) -> None:
     n, t = (
         data.draw(_fractions(5), label="normal/scale") * scale,
         data.draw(_fractions(5), label="tangential/scale") * scale,
@@ -334,12 +345,12 @@ def _finite_outputs(law, scale, data) -> None:
     assert math.isfinite(float(one)), f"hold_margin is not finite: {one} at ({n[0]}, {t[0]}), peel {angle[0]}"
 
 
-def _origin_holds(law) -> None:
+def _origin_holds(law: Law) -> None:
     for peel in np.linspace(0.0, math.pi, 7):
         assert law.classify(0.0, 0.0, peel) == Contact.HOLD, f"the origin (no force) does not hold at peel {peel}"
 
 
-def jumps_at_zero_normal(law, peel: float) -> bool:
+def jumps_at_zero_normal(law: Law, peel: float) -> bool:
     """Whether the envelope jumps at F_n = 0: the tensile side, just below it, holds otherwise than the
     compressive side's shear limits there say (as the Kendall law's shaft reading does; docs/model.md 4)."""
     lower, upper = (float(v) for v in law.shear_limits(0.0, peel))
@@ -349,7 +360,7 @@ def jumps_at_zero_normal(law, peel: float) -> bool:
     return bool(np.any(tensile != np.array([True, True, False, False])))
 
 
-def _boundary_agrees(law, scale, peel) -> None:
+def _boundary_agrees(law: Law, scale: float, peel: float) -> None:
     b = law.boundary(peel_angle=peel, points=800)
     n, t = b.normal[b.real], b.tangential[b.real]
     assert n.size, "boundary() has no real point"
@@ -380,7 +391,7 @@ def _boundary_agrees(law, scale, peel) -> None:
     )
 
 
-def _on_radial_edge(b) -> np.ndarray:
+def _on_radial_edge(b: Boundary) -> NDArray[np.bool_]:
     """For each point of the closed polygon ``b``: whether an edge at it points at the origin."""
     n, t = b.normal, b.tangential
     en, et = np.roll(n, -1) - n, np.roll(t, -1) - t  # the edge from each point to the next
@@ -389,7 +400,7 @@ def _on_radial_edge(b) -> np.ndarray:
     return radial | np.roll(radial, 1)
 
 
-def _limits_on_boundary(law, scale, peel, data) -> None:
+def _limits_on_boundary(law: Law, scale: float, peel: float, data: st.DataObject) -> None:
     floor = float(law.slide_floor(peel))
     cut = float(np.max(law.boundary(peel_angle=peel).normal))
     fraction = data.draw(st.floats(1e-6, 1.0), label="normal above the floor (fraction to the cut)")
@@ -405,11 +416,11 @@ def _limits_on_boundary(law, scale, peel, data) -> None:
         outside = law.classify(normal, limit - inward * EPS * span, peel)
         assert outside == Contact.SLIDE, (
             f"just outside the {which} shear limit {limit:.6g} N at normal {normal:.6g} N (above the floor "
-            f"{floor:.6g} N) a tip must slide, got {Contact(outside).name}"
+            f"{floor:.6g} N) a tip must slide, got {Contact(int(outside)).name}"
         )
 
 
-def _one_crossing_per_ray(law, scale, peel, data) -> None:
+def _one_crossing_per_ray(law: Law, scale: float, peel: float, data: st.DataObject) -> None:
     phi = data.draw(st.floats(0.0, 2 * math.pi), label="ray direction")
     r = scale * np.linspace(0.0, 3.0, 1201)[1:]
     n, t = r * _flush(math.cos(phi)), r * _flush(math.sin(phi))
@@ -421,7 +432,7 @@ def _one_crossing_per_ray(law, scale, peel, data) -> None:
     )
 
 
-def _continuous(law, scale, peel, data) -> None:
+def _continuous(law: Law, scale: float, peel: float, data: st.DataObject) -> None:
     """Along segments, the largest jumps between neighbours are bisected: a continuous margin's shrink."""
     for _ in range(3):
         p = data.draw(_fractions(2), label="segment start/scale") * scale
@@ -429,7 +440,7 @@ def _continuous(law, scale, peel, data) -> None:
         _continuous_along(law, scale, peel, p, q)
 
 
-def _continuous_along(law, scale, peel, p, q) -> None:
+def _continuous_along(law: Law, scale: float, peel: float, p: NDArray[np.float64], q: NDArray[np.float64]) -> None:
     s = np.linspace(0.0, 1.0, 1001)
     m = law.hold_margin(p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), peel)
     jump_line = jumps_at_zero_normal(law, peel)
@@ -453,7 +464,7 @@ def _continuous_along(law, scale, peel, p, q) -> None:
         )
 
 
-def _weaker_holds_less(law, scale, peel, data) -> None:
+def _weaker_holds_less(law: CheckedLaw, scale: float, peel: float, data: st.DataObject) -> None:
     from pydantic import ValidationError
 
     w = law.params.work_of_adhesion
