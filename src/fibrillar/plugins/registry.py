@@ -15,6 +15,7 @@ import functools
 import importlib.metadata
 import logging
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import pluggy
 
@@ -22,6 +23,9 @@ from fibrillar.plugins import builtins as builtin_plugin
 from fibrillar.plugins import hookspecs
 from fibrillar.plugins.kinds import PLUGGABLE
 from fibrillar.scene.models import KindParams
+
+if TYPE_CHECKING:
+    from pluggy._manager import DistFacade
 
 logger = logging.getLogger(__name__)
 
@@ -96,7 +100,7 @@ class Registry:
         close = difflib.get_close_matches(name, list(entries), n=1)
         return message + (f"; did you mean {close[0]!r}?" if close else "")
 
-    def culprit(self, exc: BaseException) -> tuple[str, str, str] | None:
+    def culprit(self, exc: BaseException | None) -> tuple[str, str, str] | None:
         """(plugin, distribution, function) of the innermost plugin code in ``exc``'s traceback (or in that of
         the exception it was raised from), or None if no plugin's code was running: then it is fibrillar's."""
         seen: set[int] = set()
@@ -123,7 +127,7 @@ class Registry:
         return None
 
 
-def _distribution_name(dist: importlib.metadata.Distribution | None) -> str:
+def _distribution_name(dist: importlib.metadata.Distribution | DistFacade | None) -> str:
     if dist is None:
         return "fibrillar (built in)"
     return f"{dist.metadata['Name']} {dist.version}"
@@ -245,8 +249,9 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
 def _check_class(cls: object, base: type) -> str | None:
     if not (isinstance(cls, type) and issubclass(cls, base)):
         return f"{cls!r} is not a subclass of {base.__module__}.{base.__name__}"
-    if getattr(cls, "__abstractmethods__", None):
-        return f"{cls.__name__} leaves abstract methods {sorted(cls.__abstractmethods__)}"
+    abstract = getattr(cls, "__abstractmethods__", None)
+    if abstract:
+        return f"{cls.__name__} leaves abstract methods {sorted(abstract)}"
     name = getattr(cls, "name", None)
     if not isinstance(name, str) or not name.isidentifier():
         return f"{cls.__name__}.name must be an identifier string, got {name!r}"
@@ -256,14 +261,14 @@ def _check_class(cls: object, base: type) -> str | None:
     return _check_defaults(cls, params)
 
 
-def _check_defaults(cls: type, params: type) -> str | None:
+def _check_defaults(cls: type, params: type[KindParams]) -> str | None:
     """The parameter model's own contract: ``inherit`` does not raise on an empty scene, and every default it
     ends up with (its own, or one filled in from the default scene) satisfies the field's own type and range."""
     from pydantic import ValidationError
 
     from fibrillar.scene.files import error_message
 
-    where = f"{cls.name}.Params"
+    where = f"{getattr(cls, 'name', cls.__qualname__)}.Params"
     try:
         filled = params.inherit({}, {})
     except Exception as exc:  # the plugin's code: reported, never raised

@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import re
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -238,7 +239,7 @@ def explain(exc: ValidationError, data: Any, registry: Registry) -> list[str]:
     return [line for _, line in sorted(found, key=lambda pair: _position(pair[0], order))]
 
 
-def error_message(error: dict) -> str:
+def error_message(error: Mapping[str, Any]) -> str:
     """A pydantic error's message in the scene file's words (numbers as %g)."""
     kind, message, ctx = error["type"], error["msg"], error.get("ctx", {})
     if kind in ("model_type", "model_attributes_type", "dict_type"):

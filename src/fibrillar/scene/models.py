@@ -41,6 +41,9 @@ from fibrillar.physics.params import (  # re-exported: the names plugins import 
 from fibrillar.plugins.kinds import PLUGGABLE
 
 if TYPE_CHECKING:
+    from fibrillar.physics.laws import TipContactLaw
+    from fibrillar.physics.path import LoadPath
+    from fibrillar.physics.surface import Surface
     from fibrillar.plugins.registry import Registry
 
 
@@ -149,9 +152,23 @@ def scene_number(scene: dict[str, Any], table: str, key: str) -> float | None:
 
 
 @functools.cache
-def _field_adapter(table: str, key: str) -> TypeAdapter:
+def _field_adapter(table: str, key: str) -> TypeAdapter[Any]:
     field = CORE_TABLES[table].model_fields[key]
-    return TypeAdapter(Annotated[field.annotation, *field.metadata], config=ConfigDict(allow_inf_nan=False))
+    form: Any = Annotated[field.annotation, *field.metadata]  # a type built at run time
+    return TypeAdapter(form, config=ConfigDict(allow_inf_nan=False))
+
+
+if TYPE_CHECKING:
+
+    class PluggableTable(KindParams):
+        """A scene's ``tip``, ``surface`` or ``path`` table, to a type checker: the parameters of a kind known only
+        once the scene is read (the registry's tagged subclass of its ``Params``), so any further attribute, the
+        tag (``scene.surface.kind``) and the kind's own parameters among them, is read as ``Any``."""
+
+        def __getattr__(self, name: str) -> Any: ...
+
+else:
+    PluggableTable = KindParams
 
 
 class Scene(FrozenModel):
@@ -161,9 +178,9 @@ class Scene(FrozenModel):
     seed: int = Field(1, ge=0, lt=2**63, description="seed of the numpy Generator that draws the spreads")
     array: ArrayConfig = Field(default_factory=ArrayConfig, description="the fibre array")
     fibre: FibreConfig = Field(default_factory=FibreConfig, description="fibre material")
-    tip: KindParams = Field(description="the tip law and its parameters")
-    surface: KindParams = Field(description="the counter-surface")
-    path: KindParams = Field(description="the load path")
+    tip: PluggableTable = Field(description="the tip law and its parameters")
+    surface: PluggableTable = Field(description="the counter-surface")
+    path: PluggableTable = Field(description="the load path")
     numerics: NumericsConfig = Field(default_factory=NumericsConfig, description="integration")
     effects: EffectsConfig = Field(default_factory=EffectsConfig, description="physical effects switched on")
     output: OutputConfig = Field(
@@ -200,7 +217,7 @@ class Scene(FrozenModel):
                     missing = owner is not None and not has_kernel(owner, self, table)
                 except Exception as exc:
                     raise plugin_raised(type(getattr(self, table)), table, "building it or its kernel()", exc) from None
-                if missing:
+                if missing and owner is not None:
                     raise PydanticCustomError(
                         "conflict",
                         f"the {PLUGGABLE[table].what} {owner.name!r} has no compiled kernel; use engine = 'auto' or "
@@ -239,17 +256,13 @@ def has_kernel(cls: type, scene: Scene, table: str) -> bool:
     return part.kernel() is not None
 
 
-def _tagged(cls: type, tag_key: str) -> type[KindParams]:
+def _tagged(cls: type[TipContactLaw | Surface | LoadPath[Any]], tag_key: str) -> type[KindParams]:
     """A subclass of ``cls.Params`` carrying the tag field ``tag_key = cls.name``."""
     params = cls.Params
-    model = create_model(
-        params.__name__,
-        __base__=params,
-        __module__=params.__module__,
-        **{tag_key: (Literal[cls.name], Field(cls.name, description=f"which {tag_key}"))},
-    )
-    model.kind_class = cls  # the class these parameters configure (for checks that need it)
-    model.origin = ("?", "?")  # (plugin, distribution), set by scene_model
+    tag: dict[str, Any] = {tag_key: (Literal[cls.name], Field(cls.name, description=f"which {tag_key}"))}
+    model: type[KindParams] = create_model(params.__name__, __base__=params, __module__=params.__module__, **tag)
+    model.kind_class = cls  # type: ignore[attr-defined]  # the class these parameters configure (for checks)
+    model.origin = ("?", "?")  # type: ignore[attr-defined]  # (plugin, distribution), set by scene_model
     return model
 
 
@@ -261,7 +274,7 @@ def scene_model(registry: Registry) -> type[Scene]:
     for table, spec in PLUGGABLE.items():
         tagged[table] = {name: _tagged(entry.cls, spec.tag) for name, entry in getattr(registry, spec.kinds).items()}
         for name, entry in getattr(registry, spec.kinds).items():
-            tagged[table][name].origin = (entry.plugin, entry.distribution)
+            tagged[table][name].origin = (entry.plugin, entry.distribution)  # type: ignore[attr-defined]
         models = tuple(tagged[table].values())
         if not models:
             annotation: Any = KindParams
@@ -271,7 +284,7 @@ def scene_model(registry: Registry) -> type[Scene]:
         description = Scene.model_fields[table].description
         fields[table] = (annotation, Field(default_factory=factory, description=description) if factory else ...)
 
-    def fill_tags(cls, data: Any) -> Any:
+    def fill_tags(cls: type[Scene], data: Any) -> Any:
         # A table that omits its tag gets the default kind, and a plugin may
         # take defaults from elsewhere in the scene (Kendall's strip modulus).
         if not isinstance(data, dict):
@@ -294,10 +307,6 @@ def scene_model(registry: Registry) -> type[Scene]:
             data[table] = raw
         return data
 
-    return create_model(
-        "Scene",
-        __base__=Scene,
-        __module__=__name__,
-        __validators__={"_fill_tags": model_validator(mode="before")(classmethod(fill_tags))},
-        **fields,
-    )
+    fill: Any = classmethod(fill_tags)
+    validators: dict[str, Any] = {"_fill_tags": model_validator(mode="before")(fill)}
+    return create_model("Scene", __base__=Scene, __module__=__name__, __validators__=validators, **fields)

@@ -19,6 +19,7 @@ import os
 import re
 import warnings
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -39,16 +40,17 @@ def read_text(path: Path) -> tuple[np.ndarray, np.ndarray]:
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise ProfileError(f"{path}: line {line}: not text (byte {exc.start} is not UTF-8)") from None
-    xs, hs = [], []
+        at = raw[: exc.start].count(b"\n") + 1
+        raise ProfileError(f"{path}: line {at}: not text (byte {exc.start} is not UTF-8)") from None
+    xs: list[float] = []
+    hs: list[float] = []
     header_allowed = True
     for number, line in enumerate(text.splitlines(), start=1):
         body = line.split("#", 1)[0].strip()
         if not body:
             continue
         fields = [f for f in _SPLIT.split(body) if f]
-        values = []
+        values: list[float | None] = []
         for f in fields[:2]:
             try:
                 values.append(float(f))
@@ -62,7 +64,7 @@ def read_text(path: Path) -> tuple[np.ndarray, np.ndarray]:
         if None in values:
             bad = fields[values.index(None)]
             raise ProfileError(f"{path}: line {number}: not a number (got {bad!r})")
-        x, h = values
+        x, h = cast("list[float]", values)  # no None: refused above
         if not (math.isfinite(x) and math.isfinite(h)):
             which, value = ("x", x) if not math.isfinite(x) else ("height", h)
             raise ProfileError(f"{path}: line {number}: {which} is {value} (every value must be finite)")
