@@ -17,7 +17,9 @@ import re
 import sys
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TextIO
 
 from pydantic import ValidationError
 
@@ -145,7 +147,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(stream, label: str = ""):
+def _progress_bar(stream: TextIO, label: str = "") -> Callable[[float], None] | None:
     """A one-line progress bar on a terminal; nothing when output is redirected."""
     if not stream.isatty():
         return None
@@ -536,7 +538,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
     scene = load_scene(args.scene)
     warn_problems()
-    bars = {}
+    bars: dict[str, Any] = {}
 
     def progress(stage: str, done: int, total: int) -> None:
         if stage == "simulating":

@@ -15,7 +15,7 @@ import functools
 import importlib.metadata
 import logging
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import pluggy
 
@@ -26,6 +26,10 @@ from fibrillar.scene.models import KindParams
 
 if TYPE_CHECKING:
     from pluggy._manager import DistFacade
+
+    from fibrillar.physics.laws import TipContactLaw
+    from fibrillar.physics.path import LoadPath
+    from fibrillar.physics.surface import Surface
 
 logger = logging.getLogger(__name__)
 
@@ -54,7 +58,7 @@ class Entry:
     """One registered class and where it came from."""
 
     name: str
-    cls: type
+    cls: type[TipContactLaw] | type[Surface] | type[LoadPath[Any]]
     plugin: str
     distribution: str
 
@@ -71,14 +75,14 @@ class Registry:
     #: module name -> (plugin, distribution) of every loaded plugin's module and of its classes' modules
     modules: dict[str, tuple[str, str]] = field(default_factory=dict)
 
-    def law(self, name: str) -> type:
-        return self.lookup("tip", name)
+    def law(self, name: str) -> type[TipContactLaw]:
+        return cast("type[TipContactLaw]", self.lookup("tip", name))
 
-    def surface(self, name: str) -> type:
-        return self.lookup("surface", name)
+    def surface(self, name: str) -> type[Surface]:
+        return cast("type[Surface]", self.lookup("surface", name))
 
-    def path(self, name: str) -> type:
-        return self.lookup("path", name)
+    def path(self, name: str) -> type[LoadPath[Any]]:
+        return cast("type[LoadPath[Any]]", self.lookup("path", name))
 
     def lookup(self, table: str, name: str) -> type:
         """The class chosen by ``name`` for the scene table ``table`` ("tip", "surface", "path")."""

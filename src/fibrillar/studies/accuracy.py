@@ -78,7 +78,7 @@ def variant(scene: Scene, config: Config, fibres: int | None) -> Scene:
 
 def _errors(summary: dict, reference: dict) -> dict[str, float | None]:
     scale_floor = FLOOR * abs(reference["max_adhesion"] or 0.0)
-    out = {}
+    out: dict[str, float | None] = {}
     for key in METRICS:
         v, ref = summary.get(key), reference.get(key)
         if v is None or ref is None:

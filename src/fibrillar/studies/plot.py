@@ -84,11 +84,13 @@ def plot_results(directory: str | Path, x: str, y: str, hue: str | None = None, 
     for panel, facet in zip(panels, facets, strict=False):
         mine = [r for r in rows if tuple(r[a] for a in others) == facet]
         for h in hues:
-            series = [r for r in mine if h is None or r[hue] == h]
+            series = [r for r in mine if hue is None or r[hue] == h]
             xs, means, spreads = [], [], []
             for v in x_order:
-                good = [_number(r[y]) for r in series if r[x] == v and r["status"] == "ok" and r["hit_bound"] != "true"]
-                good = [g for g in good if g is not None]
+                numbers = [
+                    _number(r[y]) for r in series if r[x] == v and r["status"] == "ok" and r["hit_bound"] != "true"
+                ]
+                good = [g for g in numbers if g is not None]
                 if good:
                     xs.append(position[v])
                     means.append(np.mean(good) * scale)

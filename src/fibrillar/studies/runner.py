@@ -185,7 +185,9 @@ def gated(tasks, submit, to_build=engine_to_build, built=_engine_built, poll: fl
     parallel. Yields (point, outcome) as runs finish."""
     from concurrent.futures import FIRST_COMPLETED, wait
 
-    first, held, ready = {}, {}, []
+    first: dict[int, tuple[Any, Any, Any]] = {}  # engine id -> (engine, point, payload) of its first run
+    held: dict[int, list[tuple[Any, Any]]] = {}  # engine id -> the (point, payload) waiting for it
+    ready: list[tuple[Any, Any]] = []
     for point, payload in tasks:
         engine = to_build(payload[0])
         key = None if engine is None else id(engine)
@@ -333,7 +335,7 @@ def run_sweep(
             atomic_write(directory / RESULTS, results_table(sweep, records))
             if progress:
                 progress(counts["ok"] + counts["failed"], counts["failed"], total)
-    counts["failed_total"] = sum(1 for p in sweep.points if records[p.key] and "error" in records[p.key])
+    counts["failed_total"] = sum(1 for p in sweep.points if (r := records[p.key]) is not None and "error" in r)
     return counts
 
 

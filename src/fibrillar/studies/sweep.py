@@ -139,8 +139,8 @@ def sweep_from_dict(data: dict, path: Path) -> Sweep:
         raise SweepError([f"{source}: scene: must be a file name or a table, got {base!r}"])
     grid = _leaves(data.get("grid", {}))
     zipped = _leaves(data.get("zip", {}))
-    for key, values in [*grid.items(), *zipped.items()]:
-        if not values:
+    for key, listed in [*grid.items(), *zipped.items()]:
+        if not listed:
             raise SweepError([f"{source}: {key}: an empty list of values"])
     if len({len(v) for v in zipped.values()}) > 1:
         lengths = ", ".join(f"{k} has {len(v)}" for k, v in zipped.items())
