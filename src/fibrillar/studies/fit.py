@@ -30,7 +30,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from pydantic import BaseModel
@@ -99,8 +99,10 @@ def read_trace(
         if speed is None or not (math.isfinite(speed) and speed > 0):
             raise FitError([f"{src}: a time column ({time!r}) needs a speed above 0 (--speed), got {speed!r}"])
         along = time
-    else:
+    elif position is not None:
         along = position
+    else:
+        raise FitError([f"{src}: name the path position's column (position), or a time column (time) and a speed"])
     try:
         text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
@@ -114,14 +116,14 @@ def read_trace(
         raise FitError([f"{src}: empty: a header row and samples are needed"])
     head_line, header = numbered[0]
     header = [h.strip() for h in header]
-    index = {}
+    index: dict[str, int] = {}
     for role, name in (("position" if time is None else "time", along), ("normal", normal), ("shear", shear)):
         if name not in header:
             near = difflib.get_close_matches(name, header, n=1)
             hint = f"; did you mean {near[0]!r}?" if near else ""
             raise FitError([f"{src}:{head_line}: no {role} column {name!r} (columns: {', '.join(header)}){hint}"])
         index[role] = header.index(name)
-    values = {role: [] for role in index}
+    values: dict[str, list[float]] = {role: [] for role in index}
     for line, row in numbered[1:]:
         if len(row) != len(header):
             raise FitError([f"{src}:{line}: {len(row)} cells, the header has {len(header)}"])
@@ -253,7 +255,8 @@ def field_range(scene, key: str) -> tuple[float, float, float | None]:
 
 def parameters(scene, vary: list[str | tuple]) -> list[Parameter]:
     """The varied keys checked against the scene: each a real number, its range inside the Field's."""
-    out, faults = [], []
+    out: list[Parameter] = []
+    faults: list[str] = []
     for item in vary:
         try:
             key, lo, hi = parse_vary(item) if isinstance(item, str) else (item[0], *(list(item[1:]) + [None, None])[:2])
@@ -456,19 +459,23 @@ def fit_trace(
         raise FitError([f"points must be an integer of at least 10, got {points!r}"])
     if noise is None:
         estimated = True
-        noise = (noise_level(measured.normal_force), noise_level(measured.shear_force))
+        sigma = (noise_level(measured.normal_force), noise_level(measured.shear_force))
     else:
         estimated = False
-        noise = (float(noise), float(noise)) if np.isscalar(noise) else tuple(float(n) for n in noise)
+        if np.isscalar(noise):  # one for both
+            sigma = (float(cast(float, noise)), float(cast(float, noise)))
+        else:
+            pair = cast("tuple[float, float]", noise)
+            sigma = (float(pair[0]), float(pair[1]))
     # a noise-free trace (one fibrillar wrote): weigh by a millionth of its largest force instead
     floor = 1e-6 * max(float(np.max(np.abs(measured.normal_force))), float(np.max(np.abs(measured.shear_force))), 1e-30)
-    noise = tuple(max(n, floor) for n in noise)
+    sigma = (max(sigma[0], floor), max(sigma[1], floor))
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     for stale in [*directory.glob(".*.tmp"), *directory.glob("evaluations/.*.tmp")]:
         stale.unlink(missing_ok=True)
     store = Evaluations(directory, [p.key for p in params])
-    problem = Problem(base, source, params, measured, seeds, noise, points, store, progress)
+    problem = Problem(base, source, params, measured, seeds, sigma, points, store, progress)
     u0 = np.array([p.to_u(p.start) for p in params])
     lower, upper = (np.array(b) for b in zip(*(p.u_bounds for p in params), strict=True))
     n = len(params)
@@ -476,7 +483,7 @@ def fit_trace(
     max_nfev = max(1, max_runs // (len(seeds) * (1 + n)))
     # two stages (model.md 11.3): a coarse step across the staircase of events to the optimum's basin,
     # then a fine one inside it, where the cost is smooth between the events that bound the basin
-    result = None
+    result: Any = None  # scipy's OptimizeResult
     for step in (fd_step, fd_step * FINE):
         budget = max_nfev if result is None else max(1, max_nfev - int(result.nfev))
         result = least_squares(
@@ -537,7 +544,7 @@ def fit_trace(
             "verdict": verdict,
             "criterion": f"good if the rms residual is at most {POOR_RMS} noise standard deviations",
         },
-        "noise_N": {"normal": noise[0], "shear": noise[1], "estimated": estimated},
+        "noise_N": {"normal": sigma[0], "shear": sigma[1], "estimated": estimated},
         "seeds": seeds,
         "runs": store.runs,
         "evaluations": len(store.rows),
