@@ -25,6 +25,7 @@ import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -34,6 +35,10 @@ from fibrillar.physics.path import Phase
 from fibrillar.plugins.hookspecs import hookimpl
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import dump_scene, scene_from_dict
+
+if TYPE_CHECKING:
+    from fibrillar.result import Result
+    from fibrillar.scene.assembly import SceneParts
 
 MICRO = 1e6
 #: a colour per mode (fibrillar.physics.modes.Mode)
@@ -57,8 +62,8 @@ class Frames:
     """What a run gives the drawing: the trace, the frames' array views, the tips that changed mode in
     each frame, and the geometry (roots, surface, path)."""
 
-    result: object
-    parts: object
+    result: Result
+    parts: SceneParts
     steps: np.ndarray  #: each frame's step
     positions: np.ndarray  #: and its path position, m
     views: list  #: each frame's array view (engine.view.ARRAY_DTYPE), the drawn fibres only
@@ -331,15 +336,16 @@ def _writer(suffix: str, path: Path, size: tuple[int, int], fps: int):
                        loop=0, optimize=True)  # fmt: skip
         return
     width, height = size
-    command = [shutil.which("ffmpeg"), "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgba",
+    command = [shutil.which("ffmpeg") or "ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgba",
                "-s", f"{width}x{height}", "-r", str(fps), "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2",
                "-pix_fmt", "yuv420p", "-f", "mp4", str(path)]  # fmt: skip
     proc = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+    stdin, stderr = cast("IO[bytes]", proc.stdin), cast("IO[bytes]", proc.stderr)  # both pipes
     try:
-        yield lambda rgba: proc.stdin.write(rgba.tobytes())
+        yield lambda rgba: stdin.write(rgba.tobytes())
     finally:
-        proc.stdin.close()
-        err = proc.stderr.read().decode(errors="replace")
-        proc.stderr.close()
+        stdin.close()
+        err = stderr.read().decode(errors="replace")
+        stderr.close()
         if proc.wait() != 0:
             raise AnimateError(f"ffmpeg failed writing {path}: {err.strip()}")
