@@ -46,7 +46,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from fibrillar.engine.numerics import hit_bound
 from fibrillar.scene.files import SceneError, dump_scene, load_scene_data, scene_from_dict
@@ -64,10 +64,15 @@ from fibrillar.studies.runner import (
 )
 from fibrillar.studies.sweep import LABEL, RUN_OUTPUT, Point, SweepError, apply, format_value, scene_key
 
+if TYPE_CHECKING:
+    from typing_extensions import TypeIs
+
 STUDY_KEYS = {"scene", "seeds", "budget", "seed", "batch", "sampler", "startup", "population", "space",
               "objectives", "constraints"}  # fmt: skip
-DIRECTIONS = {"maximise": "maximize", "maximize": "maximize", "max": "maximize",
-              "minimise": "minimize", "minimize": "minimize", "min": "minimize"}  # fmt: skip
+DIRECTIONS: dict[str, Literal["maximize", "minimize"]] = {
+    "maximise": "maximize", "maximize": "maximize", "max": "maximize",
+    "minimise": "minimize", "minimize": "minimize", "min": "minimize",
+}  # fmt: skip
 #: summary numbers that cannot be objectives: not a property of the design
 NOT_OBJECTIVES = {"engine", "wall_time_s"}
 DB = "optuna.db"
@@ -121,7 +126,7 @@ class Study:
     base: dict = field(repr=False)
     where: str
     space: list[Dimension]
-    objectives: list[tuple[str, str]]  #: (summary key, "maximize" | "minimize")
+    objectives: list[tuple[str, Literal["maximize", "minimize"]]]  #: (summary key, direction)
     constraints: list[tuple[str, float | None, float | None]]  #: (summary key, min, max)
     seeds: list[int]
     budget: int
@@ -154,7 +159,7 @@ class Study:
         return scene_from_dict(raw, source=f"{self.where} at ({label})")
 
 
-def _number(v: Any) -> bool:
+def _number(v: Any) -> TypeIs[int | float]:
     return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
@@ -266,7 +271,7 @@ def study_from_dict(data: dict, path: Path) -> Study:
     objectives_raw = data.get("objectives")
     if not isinstance(objectives_raw, dict) or not objectives_raw:
         raise OptimiseError([*faults, f'{source}: objectives: a table of summary keys = "maximise" or "minimise"'])
-    objectives = []
+    objectives: list[tuple[str, Literal["maximize", "minimize"]]] = []
     for key, direction in _flat_table(objectives_raw).items():
         try:
             _summary_key(source, "objectives", key)
@@ -512,7 +517,9 @@ def _evaluate(study, directory, ostudy, pending, run) -> int:
     from optuna.trial import TrialState
 
     runs = directory / RUNS
-    plans, tasks, seen = {}, [], set()
+    plans: dict[int, tuple[Any, list[Point] | str]] = {}  # trial number -> (trial, its runs or why none)
+    tasks: list[tuple[Point, tuple[str, bool]]] = []
+    seen: set[str] = set()
     for number, trial, params in pending:
         design = _design(study, params)
         try:
@@ -538,14 +545,19 @@ def _evaluate(study, directory, ostudy, pending, run) -> int:
         for point, outcome in run(tasks):
             keep(runs / point.key, point, outcome)
     for number in sorted(plans):
-        trial, points = plans[number]
-        if isinstance(points, str):
-            trial.set_user_attr("error", points)
+        trial, plan = plans[number]
+        if isinstance(plan, str):
+            trial.set_user_attr("error", plan)
             ostudy.tell(trial, state=TrialState.FAIL)
             continue
+        points = plan
         records = [finished(runs / p.key) for p in points]
         trial.set_user_attr("runs", [p.key for p in points])
-        errors = [r["error"]["error"].splitlines()[0] for r in records if r is None or "error" in r]
+        errors = [
+            "a run left no record (it did not finish)" if r is None else r["error"]["error"].splitlines()[0]
+            for r in records
+            if r is None or "error" in r
+        ]
         summaries = [r["summary"] for r in records if r and "summary" in r]
         values, bad = [], None
         for key, _ in study.objectives:
@@ -553,7 +565,7 @@ def _evaluate(study, directory, ostudy, pending, run) -> int:
             if any(g is None for g in got):
                 bad = f"objective {key} is null in a run (see summary.json)"
             else:
-                values.append(sum(got) / len(got))
+                values.append(sum(g for g in got if g is not None) / len(got))
         if errors or bad or not summaries:
             trial.set_user_attr("error", errors[0] if errors else bad)
             ostudy.tell(trial, state=TrialState.FAIL)
@@ -561,7 +573,7 @@ def _evaluate(study, directory, ostudy, pending, run) -> int:
         cons = []
         for key, lo, hi in study.constraints:
             got = [_flat(s).get(key, 0 if "." in key else None) for s in summaries]
-            mean = math.inf if any(g is None for g in got) else sum(got) / len(got)
+            mean = math.inf if any(g is None for g in got) else sum(g for g in got if g is not None) / len(got)
             cons.append(max((lo - mean) if lo is not None else -math.inf, (mean - hi) if hi is not None else -math.inf))
         trial.set_user_attr("constraints", cons)
         for (key, _, _), c in zip(study.constraints, cons, strict=True):  # Optuna's: feasible when <= 0
@@ -751,7 +763,9 @@ def optimise_figure(study: Study, ostudy, best: list):
         else:
             key = dims[0].key if dims else study.space[0].key
             d = next(dd for dd in study.space if dd.key == key)
-            xs = [d.labels.index(t.params[key]) if d.kind == "choice" else float(t.params[key]) for t in complete]
+            xs = np.array(
+                [d.labels.index(t.params[key]) if d.kind == "choice" else float(t.params[key]) for t in complete]
+            )
             right.plot(xs, v, "o", ms=4)
             if d.kind == "choice":
                 right.set_xticks(range(len(d.labels)), d.labels, rotation=15, fontsize=7)
