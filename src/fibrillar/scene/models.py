@@ -17,7 +17,7 @@ is why the concrete scene model is assembled from a registry
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, cast
 
 from pydantic import (
     ConfigDict,
@@ -260,7 +260,9 @@ def _tagged(cls: type[TipContactLaw | Surface | LoadPath[Any]], tag_key: str) ->
     """A subclass of ``cls.Params`` carrying the tag field ``tag_key = cls.name``."""
     params = cls.Params
     tag: dict[str, Any] = {tag_key: (Literal[cls.name], Field(cls.name, description=f"which {tag_key}"))}
-    model: type[KindParams] = create_model(params.__name__, __base__=params, __module__=params.__module__, **tag)
+    model = cast(
+        "type[KindParams]", create_model(params.__name__, __base__=params, __module__=params.__module__, **tag)
+    )
     model.kind_class = cls  # type: ignore[attr-defined]  # the class these parameters configure (for checks)
     model.origin = ("?", "?")  # type: ignore[attr-defined]  # (plugin, distribution), set by scene_model
     return model

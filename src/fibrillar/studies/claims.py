@@ -14,6 +14,7 @@ claim not reproduced.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 from dataclasses import dataclass
@@ -150,7 +151,7 @@ def _figures67(sphere: Study) -> list[Claim]:
     angles, deltas = sphere.values("array.angle_deg"), sphere.values("path.indentation")
     out = []
 
-    def at(metric, law, angle, delta):
+    def at(metric: str, law: str, angle: float, delta: float) -> float:
         return sphere.mean(metric, tip__law=law, array__angle_deg=angle, path__indentation=delta)
 
     def span(metric, law, a):
@@ -159,7 +160,7 @@ def _figures67(sphere: Study) -> list[Claim]:
         return _relative_range([at(metric, law, a, d) for d in deltas], at("max_adhesion", law, a, deltas[0]))
 
     # 6.1 near-vertical fibres: the lowest tension
-    lowest = {d: min(angles, key=lambda a, d=d: at("max_adhesion", "jkr", a, d)) for d in deltas}
+    lowest = {d: min(angles, key=functools.partial(at, "max_adhesion", "jkr", delta=d)) for d in deltas}
     out.append(Claim(
         "6.1",
         "Hemispheres: nearly vertical fibres give the lowest tension.",
@@ -228,14 +229,14 @@ def _figures67(sphere: Study) -> list[Claim]:
         f"shear at max adhesion at {len(peak)} of {len(angles)}",
         _verdict(len(fric) == len(angles)) if len(deltas) > 1 else "not on this grid",
     ))  # fmt: skip
-    comp = {d: [a for a in angles if at("mean_normal_drag", "kendall", a, d) > 0] for d in deltas}
-    ok = all(all((a > 60) == (a in comp[d]) for a in angles) for d in deltas)
+    compressive = {d: [a for a in angles if at("mean_normal_drag", "kendall", a, d) > 0] for d in deltas}
+    ok = all(all((a > 60) == (a in compressive[d]) for a in angles) for d in deltas)
     out.append(Claim(
         "7.3",
         "Spatulas: the mean during the drag turns from tensile to compressive above about 60 deg.",
         "drag mean normal < 0 below 60 deg and > 0 above, at every Delta",
         "; ".join(f"Delta {d * MICRO:g} um: compressive at "
-                  + (", ".join(f"{a:g}" for a in comp[d]) if comp[d] else "no angle") for d in deltas),
+                  + (", ".join(f"{a:g}" for a in compressive[d]) if compressive[d] else "no angle") for d in deltas),
         _verdict(ok),
     ))  # fmt: skip
     return out

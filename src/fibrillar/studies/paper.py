@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import tomli_w
+from numpy.typing import NDArray
 
 from fibrillar.studies.claims import check_claims, claims_csv, claims_markdown
 from fibrillar.studies.files import atomic_write
@@ -142,7 +143,9 @@ def _csv(rows: list[dict]) -> str:
     return out.getvalue()
 
 
-def _series(agg: list[dict], where: dict, x: str, metric: str, scale: float = NANO, sign: float = 1.0):
+def _series(
+    agg: list[dict], where: dict, x: str, metric: str, scale: float = NANO, sign: float = 1.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """(x, mean, std) arrays of one line, sorted by x."""
     pts = [
         (float(r[x]), r[f"{metric}_mean"], r[f"{metric}_std"])
@@ -235,7 +238,7 @@ def figure4(directory: Path, grid: dict) -> list[Path]:
     target = int(drag[len(drag) // 2])
 
     class Snapshot:
-        view = None
+        view: tuple[float, NDArray[np.void]] | None = None
 
         @hookimpl
         def fibrillar_array(self, step, path_position, array):
@@ -243,6 +246,8 @@ def figure4(directory: Path, grid: dict) -> list[Path]:
                 Snapshot.view = (path_position, array.copy())
 
     simulate(scene, observers=[Snapshot()])
+    if Snapshot.view is None:
+        raise RuntimeError(f"the run did not reach step {target}, the figure's snapshot")
     s, view = Snapshot.view
     fibres = parts.fibres
     ox, oy = (float(v) for v in path.offset(s))
