@@ -24,11 +24,12 @@ def test_ruff(command):
     assert result.returncode == 0, result.stdout + result.stderr
 
 
-def test_mypy(request):
+def test_mypy(request, tmp_path_factory):
     """mypy over src/ and plugins/ (the files and options of pyproject's [tool.mypy]), with its cache kept in
-    pytest's (.pytest_cache/d/mypy: a rerun checks only what changed)."""
+    pytest's (.pytest_cache/d/mypy: a rerun checks only what changed; a temporary folder without it)."""
     assert importlib.util.find_spec("mypy") is not None, "mypy is in the test extra: pip install -e '.[test]'"
-    cache = request.config.cache.mkdir("mypy")
+    pytest_cache = getattr(request.config, "cache", None)
+    cache = pytest_cache.mkdir("mypy") if pytest_cache is not None else tmp_path_factory.mktemp("mypy")
     result = subprocess.run(
         [sys.executable, "-m", "mypy", "--cache-dir", str(cache), "--no-error-summary", "--no-color-output"],
         cwd=ROOT,
