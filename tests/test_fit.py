@@ -146,6 +146,13 @@ def test_time_and_units_and_signs(tmp_path):
         read_trace(trace, time="t", normal="Fn", shear="Fs")
 
 
+def test_a_trace_needs_a_position_or_a_time_column(tmp_path):
+    """With neither, the reader says so (it went on with None as the column's name)."""
+    trace = write(tmp_path / "t.csv", "t,Fn,Fs\n" + "".join(f"{k},{k * 2},{-k}\n" for k in range(12)))
+    with pytest.raises(FitError, match="name the path position's column"):
+        read_trace(trace, position=None, normal="Fn", shear="Fs")
+
+
 def test_the_varied_keys_are_checked_against_the_scene():
     scene = load_scene(EXAMPLE / "scene.toml")
     (w,) = parameters(scene, ["tip.work_of_adhesion"])
