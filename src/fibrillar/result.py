@@ -29,9 +29,11 @@ from fibrillar.physics.modes import Cause
 from fibrillar.physics.path import Phase
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
+    from numpy.typing import ArrayLike, NDArray
 
     from fibrillar.engine.events import Event
+    from fibrillar.engine.observers import EventLog
+    from fibrillar.physics.laws import TipContactLaw
     from fibrillar.scene.models import Scene
 
 #: trace.csv's columns, in order
@@ -95,7 +97,7 @@ __all__ = ["IncompleteRun", "Result", "SavedRun", "Trace", "read_events", "read_
 MEANINGFUL_ADHESION = 0.01
 
 
-def tip_tension_limit(law, angle_deg: float) -> float:
+def tip_tension_limit(law: TipContactLaw, angle_deg: float) -> float:
     """The most tensile normal force one tip of ``law`` holds on a flat, at the rest peel angle (N, > 0):
     the largest -F_n on the law's boundary (F_JKR for JKR, max F(alpha) sin(alpha) for Kendall)."""
     theta0 = math.radians(angle_deg)
@@ -121,12 +123,12 @@ class Result:
         scene: Scene,
         trace: Trace,
         counts: dict[tuple[int, int, int], int],
-        initial_modes,
-        final_modes,
+        initial_modes: ArrayLike,
+        final_modes: ArrayLike,
         wall_time: float,
         diagnostics: dict[str, int],
         engine: str = "numpy",
-        law=None,
+        law: TipContactLaw | None = None,
     ) -> Result:
         """``law``, the run's tip law, sets what adhesion is meaningful (None: any above zero)."""
         peak = trace.peak_tension_in_step
@@ -166,7 +168,7 @@ class Result:
         }
         return cls(summary, trace, initial_modes=np.asarray(initial_modes), final_modes=np.asarray(final_modes))
 
-    def with_log(self, log) -> Result:
+    def with_log(self, log: EventLog) -> Result:
         """This result with the events an :class:`fibrillar.engine.observers.EventLog` kept."""
         return dataclasses.replace(self, events=EventArray(log.rows()))
 

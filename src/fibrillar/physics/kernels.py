@@ -42,6 +42,7 @@ swing-back and side contact; a model may append its own after them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -58,10 +59,12 @@ ROOT_X, ROOT_Y, REST_LENGTH, REST_ANGLE, K_T, K_A, ONSET = range(len(FIBRE_COLUM
 class LawKernel(NamedTuple):
     """A tip law's envelope as compiled scalar functions (see the module docstring)."""
 
-    hold_margin: Any
-    slide_floor: Any
-    shear_limits: Any
-    params: NDArray[np.float64]
+    hold_margin: Callable[..., Any]
+    slide_floor: Callable[..., Any]
+    shear_limits: Callable[..., Any]
+    #: a float64 array (a hand-written kernel), or the record of the constants of a law written on scalars
+    #: (the NamedTuple itself under NUMBA_DISABLE_JIT)
+    params: NDArray[np.float64] | np.void | tuple[Any, ...] | Any  # Any: the law itself, for the rules as Python
 
 
 class SurfaceKernel(NamedTuple):
@@ -79,8 +82,8 @@ class SurfaceKernel(NamedTuple):
     default, :func:`no_local_bounds`). The engine uses the tighter of these and the global ones.
     """
 
-    height: Any
-    slope: Any
+    height: Callable[..., Any]
+    slope: Callable[..., Any]
     params: NDArray[np.float64]
     height_min: float = -math.inf
     height_max: float = math.inf
@@ -91,7 +94,7 @@ class SurfaceKernel(NamedTuple):
 class FibreKernel(NamedTuple):
     """A fibre model's tip force as a compiled scalar function (see the module docstring)."""
 
-    tip_state: Any
+    tip_state: Callable[..., Any]
     params: NDArray[np.float64]
 
 
@@ -101,7 +104,7 @@ def as_params(*values: float) -> NDArray[np.float64]:
 
 
 @njit(cache=True)
-def no_local_bounds(p, a, b):
+def no_local_bounds(p: Any, a: float, b: float) -> tuple[float, float, float]:
     """SurfaceKernel.bounds of a surface that states none over a stretch: (-inf, inf, inf)."""
     return -math.inf, math.inf, math.inf
 

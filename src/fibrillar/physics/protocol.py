@@ -360,11 +360,12 @@ class _Run:
         self.turn = 0.0
         self.turn_slope = 0.0  #: the last rotational stiffness dM/dpsi found, N m / rad
         self.force_scale = math.hypot(start.normal_force, start.shear_force)  #: the largest force committed, N
-        self.pending_turn = None  #: the pending trial's (turn, moment, moment scale, jump)
+        #: the pending trial's (turn, moment, moment scale, jump)
+        self.pending_turn: tuple[float, float, float, bool] | None = None
         #: each committed step of a free backing: (trace row, turn rad, moment N m, moment scale N m, jump)
         self.turns: list[tuple[int, float, float, float, bool]] = []
         if self.free:
-            self.mounted = array.fibres  # the fibres as mounted (tilt_deg): the pose turns are measured from
+            self.mounted = array.fibres  # type: ignore[attr-defined]  # the fibres as mounted (tilt_deg): the pose turns are measured from
             phi, pivot = math.radians(path.params.tilt_deg), path.params.pivot or Pivot()
             self.pivot = (pivot.x * math.cos(phi) - pivot.y * math.sin(phi),
                           pivot.x * math.sin(phi) + pivot.y * math.cos(phi))  # fmt: skip
@@ -393,7 +394,7 @@ class _Run:
         """The moment about the pivot of the fibres' forces on the surface at their tips, M = sum (r_i - P) x f_i
         (docs/model.md 9.16), N m, at the pending trial, and the scale its tolerance is a fraction of: the larger
         of sum |(r_i - P) x f_i| and the largest force the run has committed times the longest arm |r_i - P|."""
-        tips = self.array.tip_forces()
+        tips = self.array.tip_forces()  # type: ignore[attr-defined]  # the Simulator's (an optional member)
         px, py = self.pivot
         rx, ry = tips[:, 0] - px, tips[:, 1] - py
         arms = rx * tips[:, 3] - ry * tips[:, 2]
@@ -473,6 +474,7 @@ class _Run:
         self.committed += 1
         self.force_scale = max(self.force_scale, math.hypot(force.normal_force, force.shear_force))
         if self.free:  # a step whose moment is not balanced is one where it jumps across zero (balanced)
+            assert self.pending_turn is not None  # set by the trial of a free backing
             psi, m, scale, _ = self.pending_turn
             self.turn = psi
             self.turns.append((self.committed, psi, m, scale, abs(m) > self.path.params.force_rtol * scale))

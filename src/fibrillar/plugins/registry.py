@@ -15,6 +15,7 @@ import functools
 import importlib.metadata
 import logging
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import pluggy
 
@@ -22,6 +23,13 @@ from fibrillar.plugins import builtins as builtin_plugin
 from fibrillar.plugins import hookspecs
 from fibrillar.plugins.kinds import PLUGGABLE
 from fibrillar.scene.models import KindParams
+
+if TYPE_CHECKING:
+    from pluggy._manager import DistFacade
+
+    from fibrillar.physics.laws import TipContactLaw
+    from fibrillar.physics.path import LoadPath
+    from fibrillar.physics.surface import Surface
 
 logger = logging.getLogger(__name__)
 
@@ -50,7 +58,7 @@ class Entry:
     """One registered class and where it came from."""
 
     name: str
-    cls: type
+    cls: type[TipContactLaw] | type[Surface] | type[LoadPath[Any]]
     plugin: str
     distribution: str
 
@@ -67,14 +75,14 @@ class Registry:
     #: module name -> (plugin, distribution) of every loaded plugin's module and of its classes' modules
     modules: dict[str, tuple[str, str]] = field(default_factory=dict)
 
-    def law(self, name: str) -> type:
-        return self.lookup("tip", name)
+    def law(self, name: str) -> type[TipContactLaw]:
+        return cast("type[TipContactLaw]", self.lookup("tip", name))
 
-    def surface(self, name: str) -> type:
-        return self.lookup("surface", name)
+    def surface(self, name: str) -> type[Surface]:
+        return cast("type[Surface]", self.lookup("surface", name))
 
-    def path(self, name: str) -> type:
-        return self.lookup("path", name)
+    def path(self, name: str) -> type[LoadPath[Any]]:
+        return cast("type[LoadPath[Any]]", self.lookup("path", name))
 
     def lookup(self, table: str, name: str) -> type:
         """The class chosen by ``name`` for the scene table ``table`` ("tip", "surface", "path")."""
@@ -96,7 +104,7 @@ class Registry:
         close = difflib.get_close_matches(name, list(entries), n=1)
         return message + (f"; did you mean {close[0]!r}?" if close else "")
 
-    def culprit(self, exc: BaseException) -> tuple[str, str, str] | None:
+    def culprit(self, exc: BaseException | None) -> tuple[str, str, str] | None:
         """(plugin, distribution, function) of the innermost plugin code in ``exc``'s traceback (or in that of
         the exception it was raised from), or None if no plugin's code was running: then it is fibrillar's."""
         seen: set[int] = set()
@@ -123,7 +131,7 @@ class Registry:
         return None
 
 
-def _distribution_name(dist: importlib.metadata.Distribution | None) -> str:
+def _distribution_name(dist: importlib.metadata.Distribution | DistFacade | None) -> str:
     if dist is None:
         return "fibrillar (built in)"
     return f"{dist.metadata['Name']} {dist.version}"
@@ -245,8 +253,9 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
 def _check_class(cls: object, base: type) -> str | None:
     if not (isinstance(cls, type) and issubclass(cls, base)):
         return f"{cls!r} is not a subclass of {base.__module__}.{base.__name__}"
-    if getattr(cls, "__abstractmethods__", None):
-        return f"{cls.__name__} leaves abstract methods {sorted(cls.__abstractmethods__)}"
+    abstract = getattr(cls, "__abstractmethods__", None)
+    if abstract:
+        return f"{cls.__name__} leaves abstract methods {sorted(abstract)}"
     name = getattr(cls, "name", None)
     if not isinstance(name, str) or not name.isidentifier():
         return f"{cls.__name__}.name must be an identifier string, got {name!r}"
@@ -256,14 +265,14 @@ def _check_class(cls: object, base: type) -> str | None:
     return _check_defaults(cls, params)
 
 
-def _check_defaults(cls: type, params: type) -> str | None:
+def _check_defaults(cls: type, params: type[KindParams]) -> str | None:
     """The parameter model's own contract: ``inherit`` does not raise on an empty scene, and every default it
     ends up with (its own, or one filled in from the default scene) satisfies the field's own type and range."""
     from pydantic import ValidationError
 
     from fibrillar.scene.files import error_message
 
-    where = f"{cls.name}.Params"
+    where = f"{getattr(cls, 'name', cls.__qualname__)}.Params"
     try:
         filled = params.inherit({}, {})
     except Exception as exc:  # the plugin's code: reported, never raised

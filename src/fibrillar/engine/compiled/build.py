@@ -165,6 +165,8 @@ def _write(path: Path, text: str) -> None:
 
 def _load(name: str, path: Path) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load the generated module {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
@@ -219,13 +221,13 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel, python: bool = False,
         steps_copy = steps_copy.replace("advance = continuous  # SCHEME", "advance = paper  # SCHEME (build)", 1)
     _write(directory / f"{rules_name}.py", rules_copy)
     _write(directory / f"{steps_name}.py", steps_copy)
-    jit_was = numba.config.DISABLE_JIT
-    numba.config.DISABLE_JIT = jit_was or python  # read by numba's decorators as the copies are executed
+    jit_was = getattr(numba.config, "DISABLE_JIT")  # noqa: B009  (numba.config's attributes are set at import)
+    setattr(numba.config, "DISABLE_JIT", jit_was or python)  # noqa: B010  read by numba's decorators as the copies run
     try:
         _load(rules_name, directory / f"{rules_name}.py")
         steps = _load(steps_name, directory / f"{steps_name}.py")
     finally:
-        numba.config.DISABLE_JIT = jit_was
+        setattr(numba.config, "DISABLE_JIT", jit_was)  # noqa: B010
     _BOUND[key] = steps
     return steps
 
@@ -252,4 +254,6 @@ def is_cached(steps: ModuleType) -> bool:
         return True
     cache = getattr(run, "_cache", None)
     index = getattr(cache, "_cache_path", None)
-    return bool(index) and any(Path(index).glob(f"{Path(steps.__file__).stem}.run_steps-*.nbi"))
+    if not index:
+        return False
+    return any(Path(index).glob(f"{Path(steps.__file__ or '').stem}.run_steps-*.nbi"))

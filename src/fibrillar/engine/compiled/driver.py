@@ -19,7 +19,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Iterable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -51,7 +51,7 @@ logger = logging.getLogger("fibrillar")
 
 
 #: the event rows' leading columns are EVENT_DTYPE's fields, in order (as_events)
-assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names
+assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names  # type: ignore[arg-type]  # a structured dtype
 
 
 @numba.njit(cache=True)
@@ -379,7 +379,7 @@ class Simulator:
         self._kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         self._segment = np.zeros((3, 2))  # the trial's chord: path positions, surface x, surface y
         self._committed = (-1, s0, x0, y0)
-        self._pending = None
+        self._pending: tuple[int, float, float, float, int, int, Any] | None = None
         self._rows: list[tuple] = []  # each committed step: (s, x, y, phase, out row, modes row)
         self._view = wants_view(self.hooks)
         force = self._trial_step(s0, x0, y0, 0)
@@ -435,7 +435,7 @@ class Simulator:
             raise RuntimeError("commit() needs a trial() to keep")
         step, s, x, y, n_kept, k, FP = self._pending
         self._params = (FP, *self._params[1:])
-        self._state, self._scratch = self._scratch, self._state
+        self._state, self._scratch = self._scratch, self._state  # type: ignore[assignment]  # the same arrays
         self.counts += self._trial_counts
         events = self._events(self._kept[:n_kept])
         events["step"] = step
@@ -576,7 +576,7 @@ class Simulator:
         if again is None:
             return SimulationError(f"{where}: {_kernel_fault(exc, self.parts, self.python)}")
         i = int(candidates[0])
-        mode = int(trial[i, r.MODE])
+        mode = int(trial[i, r.MODE])  # type: ignore[index]  # not None where again is not None
         fault = _kernel_fault(again, self.parts, self.python)
         return SimulationError(f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {fault}")
 
