@@ -220,8 +220,23 @@ def emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py):
 
 
 @_inline
-def set_mode(S, i, mode):
-    S[i, MODE] = mode
+def transition(S, C, ev, cnt, i, s, after, cause, x, y, fx, fy, px, py):
+    """Fibre i changes mode to ``after`` at path position s, for ``cause``: the one place a mode is written,
+    and its event recorded (emit; the mode before is the state's). ``fx, fy`` is the force just before the
+    change and ``px, py`` just after; ``x, y`` the tip (or contact point) where it happens."""
+    before = S[i, MODE]
+    S[i, MODE] = after
+    emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py)
+
+
+@_jit
+def set_aside(S, C, ev, cnt, i, s):
+    """Fibre i made free and passive at s, so that it changes nothing in the rest of a step: the driver's
+    fault location replays a step with some fibres set aside (docs/model.md 9.12a). Its event (a free
+    fibre's SURFACE_LEFT, or none if it is free already) goes into the replay's scratch buffer."""
+    if S[i, MODE] != NONE:
+        transition(S, C, ev, cnt, i, s, NONE, SURFACE_LEFT, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0)
+    S[i, PASSIVE] = 1.0
 
 
 # -- geometry of the step ------------------------------------------------------------
@@ -517,13 +532,12 @@ def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
 
 
 @_jit
-def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, cause):
+def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, cause):
     """The rest tip touches the surface: held there (mode 1)."""
     ox, _ = offset(seg, s)
     S[i, U] = S[i, REST_X] - ox
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
-    set_mode(S, i, STABLE)
-    emit(ev, cnt, i, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
+    transition(S, C, ev, cnt, i, s, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
 
 
 @_inline
@@ -584,10 +598,10 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         s_touch = st[1]
     s_side = free_side(FP, SP, S, C, seg, frac, i, t, sb)
     if np.isfinite(s_touch) and s_touch <= s_side:
-        attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_touch, NONE, TIP_TOUCHED)
+        attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_touch, TIP_TOUCHED)
         return True, s_touch
     if np.isfinite(s_side):
-        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE], NONE,
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE],
                    np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return True, s_side
     return False, t
@@ -664,10 +678,9 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if tt > 0.5 * (lower + upper) else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
-        set_mode(S, i, SLIDING)
-        emit(ev, cnt, i, hi, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+        transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
     else:
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, STABLE, x, y, fx, fy)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
     return True, hi
 
 
@@ -782,9 +795,8 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             buckling(FP, SP, S, C, seg, ev, cnt, i, t0, t0, u0, u_back)
             S[i, U] = u_back
             x, y, px, py, _, _, _ = held(FP, SP, S, C, seg, i, u_back, t0)
-        set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
-        emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
+        transition(S, C, ev, cnt, i, t0, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
         return True, t
     past_end = slide_excess(FP, LP, SP, S, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
@@ -794,7 +806,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         # released where the slide began (counted in diagnostics.slid_off)
         x0, y0, fx0, fy0, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, SLIDING, x0, y0, fx0, fy0)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0)
         return True, t
     if not (v_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
@@ -824,7 +836,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
-    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, SLIDING, x, y, fx, fy)
+    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
     return True, hi
 
 
@@ -832,10 +844,9 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_jit
-def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
+def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy):
     """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
-    emit(ev, cnt, i, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
-    set_mode(S, i, DETACHING)
+    transition(S, C, ev, cnt, i, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
     # function of the tip's position only)
     if S[i, MEMO_X] == x and S[i, MEMO_X + 1] == y:
@@ -846,9 +857,8 @@ def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
 
 
 @_jit
-def swung_back(S, ev, cnt, i, s):
-    set_mode(S, i, NONE)
-    emit(ev, cnt, i, s, DETACHING, NONE, SWUNG_BACK, S[i, REST_X], S[i, REST_Y], 0.0, 0.0, 0.0, 0.0)
+def swung_back(S, C, ev, cnt, i, s):
+    transition(S, C, ev, cnt, i, s, NONE, SWUNG_BACK, S[i, REST_X], S[i, REST_Y], 0.0, 0.0, 0.0, 0.0)
 
 
 @_inline
@@ -863,7 +873,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
     the tip re-engages where it first meets the surface, unless the shaft touches first."""
     if C[REATTACH_ON] == 0.0:
         S[i, PASSIVE] = 1.0
-        swung_back(S, ev, cnt, i, s)
+        swung_back(S, C, ev, cnt, i, s)
         return
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
     sweep = abs(theta0 - theta_c) * length
@@ -886,7 +896,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
     if k_side < k_tip:
         fr = 1.0 if k_side == m else k_side * step
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                   theta_c + (theta0 - theta_c) * fr, DETACHING, np.nan, 0.0, 0.0, 0.0)  # fmt: skip
+                   theta_c + (theta0 - theta_c) * fr, np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return
     if k_tip < m:
         # re-engagement: refine the angle where the tip meets the surface
@@ -901,7 +911,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
                  FP[i, ROOT_X] - length * math.cos(th_hit))  # fmt: skip
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
-    swung_back(S, ev, cnt, i, s)
+    swung_back(S, C, ev, cnt, i, s)
 
 
 @_jit
@@ -955,24 +965,22 @@ def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
         verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
     if verdict == 2:
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], s) <= 0 else 0.0
-        swung_back(S, ev, cnt, i, s)
+        swung_back(S, C, ev, cnt, i, s)
         return
     S[i, U] = u
-    set_mode(S, i, STABLE)
-    emit(ev, cnt, i, s, DETACHING, STABLE, REENGAGED, x, y, 0.0, 0.0, fx, fy)
+    transition(S, C, ev, cnt, i, s, STABLE, REENGAGED, x, y, 0.0, 0.0, fx, fy)
     if verdict == 1:
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if t > upper else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
-        set_mode(S, i, SLIDING)
-        emit(ev, cnt, i, s, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+        transition(S, C, ev, cnt, i, s, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
 
 
 # -- mode 4: side contact ---------------------------------------------------------------------
 
 
 @_jit
-def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x, y, fx, fy):
+def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx, fy):
     """The shaft touches the surface at s: side contact at the angle that just clears it, or tip
     contact if, turned clear, it rests on its tip. (x, y, fx, fy) is the state before; x NaN where
     there is none (a free or swinging shaft: then the contact point, with no force). A flag would be
@@ -980,30 +988,29 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x
     theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before)
+        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s)
         return
     if x != x:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
         fx = fy = 0.0
-    set_mode(S, i, SIDE)
+    # the force after: that of the shaft at its contact angle (S[THETA], S[RC], set above)
     px, py = side_force(FP, SP, S, seg, i, s)
-    emit(ev, cnt, i, s, before, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
+    transition(S, C, ev, cnt, i, s, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
 
 @_jit
-def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before):
+def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s):
     """The shaft's lowest point against the surface is its tip: held there (mode 1)."""
     th = S[i, THETA]
     x = FP[i, ROOT_X] - FP[i, REST_LENGTH] * math.cos(th)
     fxs, fys = 0.0, 0.0
-    if before == SIDE:  # the force the shaft carried until now
+    if S[i, MODE] == SIDE:  # the force the shaft carried until now
         fxs, fys = side_force(FP, SP, S, seg, i, s)
     ox, _ = offset(seg, s)
     S[i, U] = x - ox
     xx, yy, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
-    set_mode(S, i, STABLE)
-    emit(ev, cnt, i, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+    transition(S, C, ev, cnt, i, s, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
 
 
 @_jit
@@ -1013,15 +1020,14 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     fx0, fy0 = side_force(FP, SP, S, seg, i, t)
     if is_free:
         S[i, THETA] = FP[i, REST_ANGLE]
-        set_mode(S, i, NONE)
         x = FP[i, ROOT_X] - S[i, RC] * math.cos(S[i, THETA])
         y = FP[i, ROOT_Y] - S[i, RC] * math.sin(S[i, THETA])
-        emit(ev, cnt, i, sb, SIDE, NONE, SURFACE_LEFT, x, y, fx0, fy0, 0.0, 0.0)
+        transition(S, C, ev, cnt, i, sb, NONE, SURFACE_LEFT, x, y, fx0, fy0, 0.0, 0.0)
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], sb) <= 0 else 0.0
         return False, sb
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH]:  # the point of contact has reached the tip: tip contact
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb, SIDE)
+        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb)
         return True, sb
     return False, t
 
@@ -1038,7 +1044,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
         return
     if not clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
         return
-    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE], x, y, fx, fy)
+    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, x, y, fx, fy)
 
 
 # -- one fibre through one step -------------------------------------------------------------------
