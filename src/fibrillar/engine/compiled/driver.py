@@ -423,7 +423,10 @@ class CompiledEngine:
             trial, f_trial = (a.copy() for a in at_start)
             off = np.ones(self.count, dtype=bool)
             off[fibres] = False
-            trial[off, r.MODE], trial[off, r.PASSIVE] = r.NONE, 1.0
+            # set aside through the rules' one writer of a mode; their events go to a scratch buffer
+            scratch, scratch_cnt = np.zeros((self.count, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, np.int64)
+            for i in np.flatnonzero(off):
+                self.steps.r.set_aside(trial, self.constants, scratch, scratch_cnt, i, float(positions[k]))
             return faults(trial, f_trial, k), trial
 
         candidates = np.flatnonzero(at_start[0][:, r.PASSIVE] == 0.0)
