@@ -14,6 +14,7 @@ from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.numpy_engine import Simulator
 from fibrillar.engine.select import simulate
 from fibrillar.physics.control import ArrayForce, ControlledPath, Stepper
+from fibrillar.physics.effect import Effect
 from fibrillar.physics.fibre import Fibre, PseudoRigidFibre
 from fibrillar.physics.kernels import FibreKernel, LawKernel, SurfaceKernel, as_params
 from fibrillar.physics.laws import Boundary, Contact, TipContactLaw
@@ -43,6 +44,7 @@ __all__ = [
     "Cause",
     "Contact",
     "ControlledPath",
+    "Effect",
     "EffectsConfig",
     "EventArray",
     "Fibre",

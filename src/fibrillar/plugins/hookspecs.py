@@ -43,6 +43,19 @@ def fibrillar_load_paths() -> list[type]:
     """
 
 
+@hookspec
+def fibrillar_effects() -> list[type]:
+    """Return the :class:`fibrillar.physics.effect.Effect` subclasses this plugin provides.
+
+    Each is selected in a scene by an ``[effects.<name>]`` table (its ``name``), validated by its
+    ``Params``; a scene may select several, and they act in the registry's order of names.
+    """
+
+
+#: the hooks that contribute parts but are not kinds chosen by a tag (fibrillar.plugins.kinds)
+PART_HOOKS = ("fibrillar_effects",)
+
+
 # -- observers of a run (called by every engine, through fibrillar.engine.hooks) ---------------
 
 
@@ -82,5 +95,7 @@ def fibrillar_run_finished(result) -> None:
 OBSERVER_HOOKS: tuple[str, ...] = tuple(
     name
     for name, obj in list(globals().items())
-    if name.startswith("fibrillar_") and callable(obj) and name not in {kind.hook for kind in PLUGGABLE.values()}
+    if name.startswith("fibrillar_")
+    and callable(obj)
+    and name not in {kind.hook for kind in PLUGGABLE.values()} | set(PART_HOOKS)
 )

@@ -21,7 +21,7 @@ import pluggy
 from fibrillar.plugins import builtins as builtin_plugin
 from fibrillar.plugins import hookspecs
 from fibrillar.plugins.kinds import PLUGGABLE
-from fibrillar.scene.models import KindParams
+from fibrillar.scene.models import EffectsConfig, KindParams
 
 logger = logging.getLogger(__name__)
 
@@ -63,6 +63,8 @@ class Registry:
     laws: dict[str, Entry] = field(default_factory=dict)
     surfaces: dict[str, Entry] = field(default_factory=dict)
     paths: dict[str, Entry] = field(default_factory=dict)
+    #: the effects a scene may select by an [effects.<name>] table (fibrillar.physics.effect)
+    effects: dict[str, Entry] = field(default_factory=dict)
     problems: list[PluginProblem] = field(default_factory=list)
     #: module name -> (plugin, distribution) of every loaded plugin's module and of its classes' modules
     modules: dict[str, tuple[str, str]] = field(default_factory=dict)
@@ -75,6 +77,12 @@ class Registry:
 
     def path(self, name: str) -> type:
         return self.lookup("path", name)
+
+    def effect(self, name: str) -> type:
+        """The effect class selected by ``[effects.<name>]``."""
+        if name in self.effects:
+            return self.effects[name].cls
+        raise PluginError(self.unknown("effects", "effect", name))
 
     def lookup(self, table: str, name: str) -> type:
         """The class chosen by ``name`` for the scene table ``table`` ("tip", "surface", "path")."""
@@ -208,8 +216,10 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
     """Gather every plugin's classes. A name claimed twice stays with the plugin
     of that very name (the ``jkr`` plugin keeps ``jkr``), else with the first
     plugin in name order; the other claim is reported."""
-    for spec in PLUGGABLE.values():
-        hook_name, base = spec.hook, spec.base_class()
+    from fibrillar.physics.effect import Effect
+
+    hooks = [(spec.hook, spec.base_class(), spec.kinds) for spec in PLUGGABLE.values()]
+    for hook_name, base, kinds in [*hooks, ("fibrillar_effects", Effect, "effects")]:
         claims: dict[str, list[Entry]] = {}
         for impl in getattr(registry.manager.hook, hook_name).get_hookimpls():
             plugin_name, dist_name = origin.get(impl.plugin, ("?", "?"))
@@ -222,13 +232,15 @@ def _collect(registry: Registry, origin: dict[object, tuple[str, str]]) -> None:
                 continue
             for cls in classes:
                 reason = _check_class(cls, base)
+                if reason is None and kinds == "effects" and cls.name in EffectsConfig.model_fields:
+                    reason = f"effect name {cls.name!r} is one of the core switches of [effects]"
                 if reason is not None:
                     names = (cls.name,) if isinstance(getattr(cls, "name", None), str) else ()
                     registry.problems.append(PluginProblem(plugin_name, dist_name, reason, names))
                     continue
                 registry.modules.setdefault(cls.__module__, (plugin_name, dist_name))
                 claims.setdefault(cls.name, []).append(Entry(cls.name, cls, plugin_name, dist_name))
-        entries: dict[str, Entry] = getattr(registry, spec.kinds)
+        entries: dict[str, Entry] = getattr(registry, kinds)
         for name in sorted(claims):
             ranked = sorted(claims[name], key=lambda e: (e.plugin != name, e.plugin))
             entries[name] = ranked[0]
@@ -253,6 +265,9 @@ def _check_class(cls: object, base: type) -> str | None:
     params = getattr(cls, "Params", None)
     if not (isinstance(params, type) and issubclass(params, KindParams)):
         return f"{cls.__name__}.Params must be a subclass of fibrillar.scene.models.KindParams"
+    contract = getattr(cls, "contract_problem", None)  # an effect's own contract (fibrillar.physics.effect)
+    if contract is not None and (problem := contract()) is not None:
+        return problem
     return _check_defaults(cls, params)
 
 
