@@ -28,6 +28,12 @@ logger = logging.getLogger("fibrillar")
 def engine_for(parts: SceneParts):
     """The engine class for a scene's parts (see the module docstring)."""
     numerics = parts.scene.numerics
+    if parts.effects:  # an effect written as a part is bound into the compiled rules (fibrillar.physics.effect)
+        if numerics.scheme == "paper" or numerics.engine == "numpy":
+            names = ", ".join(repr(e.name) for e in parts.effects)
+            raise MissingKernel(f"the effect {names} runs on the compiled engine, with the continuous scheme, only")
+        kernels_of(parts)
+        return CompiledEngine
     if getattr(parts.path, "controlled", False):  # a controller drives the compiled engine's trial steps
         if numerics.scheme == "paper" or numerics.engine == "numpy":
             raise MissingKernel(

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fibrillar.physics.array import build_fibres
+from fibrillar.physics.effect import Effect
 from fibrillar.physics.fibre import Fibre
 from fibrillar.physics.laws import TipContactLaw
 from fibrillar.physics.path import LoadPath
@@ -28,6 +29,8 @@ class SceneParts:
     law: TipContactLaw
     surface: Surface
     path: LoadPath
+    #: the effects written as parts the scene selects ([effects.<name>]), in the order they act
+    effects: tuple[Effect, ...] = ()
 
     def surface_height(self, x, s):
         """World height of the surface under world x at path position s, m."""
@@ -54,4 +57,5 @@ def assemble(scene: Scene, registry: Registry | None = None) -> SceneParts:
         law=registry.law(scene.tip.law)(scene.tip, scene.fibre),
         surface=registry.surface(scene.surface.kind)(scene.surface),
         path=path.for_array(scene.path, fibres, scene.array),
+        effects=tuple(registry.effect(name)(params) for name, params in scene.effects.selected().items()),
     )

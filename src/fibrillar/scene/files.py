@@ -307,6 +307,8 @@ def _strip_tags(loc: tuple, data: Any) -> tuple:
 def _unknown_key(loc: tuple, data: Any, registry: Registry) -> str:
     """ "unknown key", with the closest known key, or the kind a key belongs to."""
     key, table = str(loc[-1]), loc[:-1]
+    if table == ("effects",) and isinstance(_raw(data, loc), dict):  # an [effects.<name>] table
+        return registry.unknown("effects", "effect", key)
     known = _known_keys(table, data, registry)
     close = difflib.get_close_matches(key, known, n=1)
     if close:

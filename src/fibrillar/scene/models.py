@@ -69,6 +69,11 @@ class EffectsConfig(FrozenModel):
     side_contact: bool = Field(True, description="the shaft may touch the surface (mode 4)")
     reattachment: bool = Field(True, description="a detached tip may re-engage during swing-back")
 
+    def selected(self) -> dict[str, KindParams]:
+        """The effects written as parts (``fibrillar.physics.effect``) this scene selects by ``[effects.<name>]``
+        tables: name -> validated parameters, in the registry's order of names (the order they act in)."""
+        return {name: value for name in type(self).model_fields if isinstance(value := getattr(self, name), KindParams)}
+
 
 #: what ``[output] kinds`` may name: a cause (the names of :class:`fibrillar.physics.modes.Cause`) or a
 #: transition "1->2"
@@ -193,6 +198,15 @@ class Scene(FrozenModel):
                 ) from None
             except Exception as exc:  # the plugin's own code failed: name it
                 raise plugin_raised(type(params), table, "check_scene", exc) from None
+        selected = self.effects.selected()
+        if selected and (self.numerics.engine == "numpy" or self.numerics.scheme == "paper"):
+            key = "engine" if self.numerics.engine == "numpy" else "scheme"
+            raise PydanticCustomError(
+                "conflict",
+                f"the effect {', '.join(map(repr, selected))} ([effects.<name>]) runs on the compiled engine, with "
+                "the continuous scheme, only",
+                {"key": f"numerics.{key}", "value": getattr(self.numerics, key)},
+            )
         if self.numerics.engine == "compiled":
             for table in ("tip", "surface"):
                 owner = getattr(type(getattr(self, table)), "kind_class", None)
@@ -271,6 +285,9 @@ def scene_model(registry: Registry) -> type[Scene]:
         description = Scene.model_fields[table].description
         fields[table] = (annotation, Field(default_factory=factory, description=description) if factory else ...)
 
+    effects = _effects_model(registry)
+    fields["effects"] = (effects, Field(default_factory=effects, description=Scene.model_fields["effects"].description))
+
     def fill_tags(cls, data: Any) -> Any:
         # A table that omits its tag gets the default kind, and a plugin may
         # take defaults from elsewhere in the scene (Kendall's strip modulus).
@@ -301,3 +318,15 @@ def scene_model(registry: Registry) -> type[Scene]:
         __validators__={"_fill_tags": model_validator(mode="before")(classmethod(fill_tags))},
         **fields,
     )
+
+
+def _effects_model(registry: Registry) -> type[EffectsConfig]:
+    """The ``[effects]`` table of a scene for ``registry``: the core switches, and one optional sub-table per
+    registered effect (``[effects.<name>]``, validated by the effect's ``Params``; absent: not selected)."""
+    fields: dict[str, Any] = {
+        name: (entry.cls.Params | None, Field(None, description=f"the effect {name!r} ({entry.plugin}); absent: off"))
+        for name, entry in sorted(registry.effects.items())
+    }
+    if not fields:
+        return EffectsConfig
+    return create_model("EffectsConfig", __base__=EffectsConfig, __module__=__name__, **fields)
