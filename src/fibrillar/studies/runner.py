@@ -155,8 +155,8 @@ def _serial(tasks, workers, scheduler):
 def engine_to_build(scene_toml: str):
     """The compiled engine (its module) this scene runs on if it is not compiled yet on this
     machine's disk cache; None if the scene runs on numpy or its engine is compiled already."""
-    from fibrillar.engine.compiled.build import engine_steps, is_cached
-    from fibrillar.engine.compiled.driver import CompiledEngine, kernels_of
+    from fibrillar.engine.compiled.build import is_cached
+    from fibrillar.engine.compiled.driver import CompiledEngine
     from fibrillar.engine.select import engine_for
     from fibrillar.scene.assembly import assemble
     from fibrillar.scene.files import parse_scene
@@ -165,7 +165,7 @@ def engine_to_build(scene_toml: str):
         parts = assemble(parse_scene(scene_toml))
         if engine_for(parts) is not CompiledEngine:
             return None
-        steps = engine_steps(*kernels_of(parts))
+        steps = CompiledEngine(parts).steps  # bound to the scene's kernels and effects (engine_steps)
     except Exception:  # the run itself will report it, with the sweep's other failures
         return None
     return None if is_cached(steps) else steps

@@ -27,6 +27,9 @@ import sys
 import tempfile
 from pathlib import Path
 from types import ModuleType
+from typing import NamedTuple
+
+import numpy as np
 
 from fibrillar.engine.compiled import bound
 
@@ -51,7 +54,7 @@ from fibrillar.plugins.faults import KernelFault as _KernelFault
 
 
 @numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=True)
-def k_hold_margin(p, normal, tangential, peel):
+def _checked_k_hold_margin(p, normal, tangential, peel):
     m = _unchecked_k_hold_margin(p, normal, tangential, peel)
     if not math.isfinite(m) and math.isfinite(normal + tangential + peel):
         raise _KernelFault("hold_margin", m, normal, tangential, peel)
@@ -59,7 +62,7 @@ def k_hold_margin(p, normal, tangential, peel):
 
 
 @numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=True)
-def k_slide_floor(p, peel):
+def _checked_k_slide_floor(p, peel):
     f = _unchecked_k_slide_floor(p, peel)
     if not math.isfinite(f) and math.isfinite(peel):
         raise _KernelFault("slide_floor", f, peel)
@@ -67,12 +70,110 @@ def k_slide_floor(p, peel):
 
 
 @numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=True)
-def k_shear_limits(p, normal, peel):
+def _checked_k_shear_limits(p, normal, peel):
     lower, upper = _unchecked_k_shear_limits(p, normal, peel)
     if not math.isfinite(lower + upper) and math.isfinite(normal + peel):
         raise _KernelFault("shear_limits", lower if not math.isfinite(lower) else upper, normal, peel)
     return lower, upper
 """
+
+#: the law as the rules call it: ``p`` is rules.fibre_law's (law params, S, i). These take no reference count
+#: (_nrt=False: S passes through them), the checked kernels above only floats and the law's record. With no
+#: effect that scales the law, the law's own kernels, as they are
+AS_IS = """
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_hold_margin(p, normal, tangential, peel):
+    return _checked_k_hold_margin({law}, normal, tangential, peel)
+
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_slide_floor(p, peel):
+    return _checked_k_slide_floor({law}, peel)
+
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_shear_limits(p, normal, peel):
+    return _checked_k_shear_limits({law}, normal, peel)
+"""
+
+#: ... and where an effect scales the law of fibre i by a = S[i, LAW_SCALE] (docs/model.md 9.19): the envelope
+#: a law(F / a) in force, margin a m(n / a, t / a), floor a f, limits a (l(n / a), u(n / a)); a = 1 is exact
+SCALED = """
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_hold_margin(p, normal, tangential, peel):
+    a = p[1][p[2], LAW_SCALE]
+    return a * _checked_k_hold_margin({law}, normal / a, tangential / a, peel)
+
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_slide_floor(p, peel):
+    return p[1][p[2], LAW_SCALE] * _checked_k_slide_floor({law}, peel)
+
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_shear_limits(p, normal, peel):
+    a = p[1][p[2], LAW_SCALE]
+    lower, upper = _checked_k_shear_limits({law}, normal / a, peel)
+    return a * lower, a * upper
+"""
+
+
+def law_params(params) -> str:
+    """How the copy's law calls read the law's own parameters from rules.fibre_law's ``p``: a law's record
+    (fibrillar.physics.scalar; the NamedTuple under NUMBA_DISABLE_JIT) is held in an array of one
+    (driver._packed), a float64 array as it is."""
+    return "p[0][0]" if isinstance(params, np.void | tuple) else "p[0]"
+
+
+class EffectSlot(NamedTuple):
+    """Where one of a scene's effects lives in the compiled engine: its class, its first state column in S and
+    how many, its first constant in C and how many (fibrillar.physics.effect)."""
+
+    cls: type
+    state: int
+    width: int
+    constants: int
+    count: int
+
+
+def effect_slots(classes, state_start: int, constants_start: int) -> tuple[EffectSlot, ...]:
+    """The slots of ``classes``, in order: their state columns from ``state_start`` (after the rules' own,
+    rules.STATE_COLUMNS), their constants from ``constants_start`` (after rules.CONSTANTS)."""
+    slots = []
+    for cls in classes:
+        width, count = len(cls.state), len(cls.Constants._fields)
+        slots.append(EffectSlot(cls, state_start, width, constants_start, count))
+        state_start, constants_start = state_start + width, constants_start + count
+    return tuple(slots)
+
+
+def _effects_code(slots: tuple[EffectSlot, ...]) -> str:
+    """The copy's k_effects_transition (rules.transition calls it after every change of mode): each effect's
+    on_transition on its own constants (rebuilt from C as its NamedTuple) and state (a row of S), then the law
+    scale, the product of the effects' own (each effect's parts imported as _effect_<j>_<part>)."""
+    head = '\n\n@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)\n'
+    lines = [head + "def k_effects_transition(C, S, i, before, after, cause):"]
+    if not slots:
+        lines.append("    return None")
+    scales = []
+    for j, slot in enumerate(slots):
+        args = ", ".join(f"C[{slot.constants + m}]" for m in range(slot.count))
+        lines += [
+            f"    c{j} = _effect_{j}_Constants({args})",
+            f"    s{j} = S[i, {slot.state}:{slot.state + slot.width}]",
+            f"    _effect_{j}_on_transition(c{j}, s{j}, before, after, cause)",
+        ]
+        if slot.cls.scales_law():
+            scales.append(f" * _effect_{j}_law_scale(c{j}, s{j})")
+    if scales:
+        lines.append("    S[i, LAW_SCALE] = 1.0" + "".join(scales))
+    return "\n".join(lines) + "\n"
+
+
+#: an effect's parts the copy imports (its hooks and its constants' NamedTuple), by their attribute of the class
+EFFECT_PARTS = ("on_transition", "law_scale", "Constants")
 
 
 #: the first line of a bound rules copy starts with this, then names the kernels it binds (fibrillar cache)
@@ -168,8 +269,9 @@ def _load(name: str, path: Path) -> ModuleType:
     return module
 
 
-def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
-    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels (built, or found on disk)."""
+def engine_steps(fibre_kernel, law_kernel, surface_kernel, effects: tuple[EffectSlot, ...] = ()) -> ModuleType:
+    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on
+    disk)."""
     functions = (
         fibre_kernel.tip_state,
         law_kernel.hold_margin,
@@ -180,13 +282,22 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     )
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
+    law_calls = (SCALED if any(slot.cls.scales_law() for slot in effects) else AS_IS).replace(
+        "{law}", law_params(law_kernel.params)
+    )
+    effects_code = _effects_code(effects)
     digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode())
+    digest.update(law_calls.encode() + effects_code.encode())
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
     for path in imported_sources(rules_text + steps_text):
         digest.update(path.read_bytes())
     for f in functions:
         digest.update(_fingerprint(f))
+    for slot in effects:  # the effects' hooks, and their constants' NamedTuple (its module file's state)
+        digest.update(_fingerprint(slot.cls.on_transition) + _fingerprint(slot.cls.law_scale))
+        constants = slot.cls.Constants
+        digest.update(f"{constants.__module__}.{constants.__qualname__}{constants._fields}".encode())
     key = digest.hexdigest()[:20]
     if key in _BOUND:
         return _BOUND[key]
@@ -199,8 +310,15 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel) -> ModuleType:
     directory = cache_dir() / "engines"
     directory.mkdir(parents=True, exist_ok=True)
     rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
-    binding = f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}"
+    for j, slot in enumerate(effects):
+        for part in EFFECT_PARTS:
+            attr = f"effect_{j}_{part}_{key}"
+            setattr(bound, attr, getattr(slot.cls, part))
+            names.append(f"{attr} as _effect_{j}_{part}")
+    binding = f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}{law_calls}{effects_code}"
     described = ", ".join(f"{role[2:]}={_qualname(f)}" for role, f in zip(ROLES, functions, strict=True))
+    if effects:
+        described += ", effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in effects)
     rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
     rules_copy = f"{KERNELS_LINE} {described}\n{rules_copy}"
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")

@@ -26,7 +26,7 @@ import numpy as np
 from fibrillar.engine import numerics
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
-from fibrillar.engine.compiled.build import engine_steps, is_cached
+from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
 from fibrillar.engine.numerics import SimulationError, pressed_at_start
@@ -69,11 +69,15 @@ def as_events(rows, out):
         e["force_y"] = rows[j, r.E_FY]
 
 
-def _packed(params):
+def _packed(params, law: bool = False):
     """A kernel's parameters as the rules take them: a part's record of named constants as it is
-    (fibrillar.physics.scalar), or a float64 array, contiguous."""
-    if isinstance(params, np.void | tuple):  # a record, or (NUMBA_DISABLE_JIT) the NamedTuple itself
-        return params
+    (fibrillar.physics.scalar), or a float64 array, contiguous. A law's record is held in an array of one
+    (``law``): rules.fibre_law puts the law's parameters in a tuple, which numba cannot hold a record in
+    (build.law_params reads it back)."""
+    if isinstance(params, np.void):
+        return np.array([params]) if law else params
+    if isinstance(params, tuple):  # (NUMBA_DISABLE_JIT) the NamedTuple itself
+        return (params,) if law else params
     return np.ascontiguousarray(params, dtype=float)
 
 
@@ -117,7 +121,11 @@ class CompiledEngine:
         self.fibres = parts.fibres
         self.path = parts.path
         self.fibre_kernel, self.law_kernel, self.surface_kernel = kernels_of(parts)
-        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel)
+        # the scene's effects (fibrillar.physics.effect): their state after the rules' own columns of S, their
+        # constants after the run's own in C
+        self.effects = tuple(parts.effects)
+        self.slots = effect_slots([type(e) for e in self.effects], len(r.STATE_COLUMNS), len(r.CONSTANTS))
+        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.slots)
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count
@@ -153,17 +161,63 @@ class CompiledEngine:
             "slope_max": float(self.surface_kernel.slope_max),
             "slide_scan": float(numerics.SLIDE_SCAN),
         }
-        self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
+        self.constants = np.array([constants[k] for k in r.CONSTANTS] + self._effect_constants(), dtype=np.float64)
+
+    def _effect_constants(self) -> list[float]:
+        """Every effect's constants, in slot order, as floats (finite: else the effect's fault, named)."""
+        values: list[float] = []
+        for effect in self.effects:
+            c = effect.constants()
+            if not isinstance(c, effect.Constants):
+                raise TypeError(f"effect {effect.name!r}: constants() must return its Constants, got {c!r}")
+            for field, value in zip(c._fields, c, strict=True):
+                if not (isinstance(value, int | float) and math.isfinite(value)):
+                    raise ValueError(f"effect {effect.name!r}: constant {field} = {value!r} is not a finite number")
+                values.append(float(value))
+        return values
+
+    def _effect_view(self, slot, S: np.ndarray) -> np.ndarray:
+        return S[:, slot.state : slot.state + slot.width]
 
     def _initial_state(self) -> np.ndarray:
         f = self.fibres
-        S = np.zeros((self.count, len(r.STATE_COLUMNS)))
+        S = np.zeros((self.count, len(r.STATE_COLUMNS) + sum(slot.width for slot in self.slots)))
         S[:, r.THETA] = f.rest_angle
         S[:, r.RC] = f.rest_length
         S[:, r.AWAY] = np.where(np.cos(f.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
         S[:, r.REST_X], S[:, r.REST_Y] = f.rest_tips()
         S[:, r.MEMO_SA] = S[:, r.SURFACE_U] = np.nan  # nothing remembered yet
+        S[:, r.LAW_SCALE] = 1.0
+        for slot in self.slots:  # each effect's declared initial state, and the law scale it starts with
+            self._effect_view(slot, S)[:] = np.array(list(slot.cls.state.values()), dtype=float)
+        pairs = zip(self.effects, self.slots, strict=True)
+        scaling = [(effect.constants(), slot) for effect, slot in pairs if slot.cls.scales_law()]
+        for i in range(self.count) if scaling else ():
+            scale = 1.0
+            for c, slot in scaling:  # as the compiled k_effects_transition multiplies them (build._effects_code)
+                scale = scale * float(slot.cls.law_scale(c, S[i, slot.state : slot.state + slot.width]))
+            S[i, r.LAW_SCALE] = scale
         return S
+
+    def _effect_summary(self, S: np.ndarray) -> dict:
+        """Each effect's state at the run's end, per column: mean, min, max over the fibres (summary.json)."""
+        return {
+            effect.name: {
+                column: {"mean": float(values.mean()), "min": float(values.min()), "max": float(values.max())}
+                for column, values in zip(slot.cls.state, self._effect_view(slot, S).T, strict=True)
+            }
+            for effect, slot in zip(self.effects, self.slots, strict=True)
+        }
+
+    def effect_state(self, S: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
+        """Each effect's state per fibre, by effect and column, of ``S`` (default: at the end of the last run, or
+        as committed by trial steps)."""
+        if S is None:
+            S = self.final_state if hasattr(self, "final_state") else self._state[0]
+        return {
+            effect.name: {c: v.copy() for c, v in zip(slot.cls.state, self._effect_view(slot, S).T, strict=True)}
+            for effect, slot in zip(self.effects, self.slots, strict=True)
+        }
 
     def _wants_events(self) -> bool:
         """True unless the only listener is an event log that keeps nothing (then rows are not kept)."""
@@ -186,7 +240,7 @@ class CompiledEngine:
         rest_x, rest_y = S[:, r.REST_X], S[:, r.REST_Y]
         pressed = pressed_at_start(rest_y - self.parts.surface_height(rest_x, positions[0]))
         fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
-        FP, LP, SP = (_packed(k.params) for k in (fk, lk, sk))
+        FP, LP, SP = _packed(fk.params), _packed(lk.params, law=True), _packed(sk.params)
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(r.N_COUNTERS, dtype=np.int64)
@@ -251,6 +305,9 @@ class CompiledEngine:
             law=self.parts.law,
         )
         result.summary.update(extra or {})
+        if self.effects:  # the effects' state at the end (a run without effects keeps today's summary)
+            result.summary["effects"] = self._effect_summary(S)
+        self.final_state = S
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result.with_log(self.log)
 
@@ -268,7 +325,7 @@ class CompiledEngine:
         if x0 is None or y0 is None:
             x0, y0 = (float(v) for v in self.path.offset(s0))
         fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
-        self._params = tuple(_packed(k.params) for k in (fk, lk, sk))
+        self._params = (_packed(fk.params), _packed(lk.params, law=True), _packed(sk.params))
         self.counts = np.zeros((5, 5, 11), dtype=np.int64)
         S = self._initial_state()
         self._state = (S, np.zeros(r.N_COUNTERS, dtype=np.int64), np.zeros(self.count, complex))

@@ -11,10 +11,11 @@ same root finding (:mod:`fibrillar.engine.compiled.illinois`) and the same toler
 Every function takes the same leading arguments, the *environment*::
 
     FP            fibre kernel: tip_state(FP, i, x, y) -> (f_x, f_y, theta, L), params (one row per fibre)
-    LP    law kernel: hold_margin, slide_floor, shear_limits, params
+    LP                the tip law as fibre i sees it (fibre_law: the law kernel's params, S, i), which the
+                      law kernels hold_margin, slide_floor, shear_limits take first
     SP        surface kernel: height, slope, params (the surface's own frame)
     S                 the array's state, one row per fibre (columns below)
-    C                 the run's constants (indices below)
+    C                 the run's constants (indices below; the scene's effects' constants after them)
     seg               the step's path segment (s_a, x_a, y_a, v_x, v_y): surface origin x_a + v_x (s - s_a)
     frac              fractions of the shaft sampled for side contact (SideContact's)
     ev, cnt           the step's event rows and counters (see :func:`emit`)
@@ -32,6 +33,7 @@ import numpy as np
 
 from fibrillar.engine.compiled import illinois as il
 from fibrillar.engine.compiled.unbound import (  # BIND
+    k_effects_transition,
     k_height,
     k_hold_margin,
     k_shear_limits,
@@ -106,10 +108,14 @@ STATE_COLUMNS = (
     "surface_angle",
     "surface_cos",
     "surface_sin",
+    # the factor by which this fibre's tip law is scaled in force (1: the scene's law), set by the scene's
+    # effects after each transition (docs/model.md 9.19); the effects' own columns follow the last one
+    "law_scale",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
 SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
+LAW_SCALE = 29
 
 # -- the constants C ------------------------------------------------------------
 CONSTANTS = (
@@ -227,6 +233,17 @@ def transition(S, C, ev, cnt, i, s, after, cause, x, y, fx, fy, px, py):
     before = S[i, MODE]
     S[i, MODE] = after
     emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py)
+    # the scene's effects (fibrillar.physics.effect): their on_transition hooks, then the fibre's law scale
+    k_effects_transition(C, S, i, before, after, cause)
+
+
+@_inline
+def fibre_law(LP, S, i):
+    """The tip law as fibre i sees it, what every rule passes the law kernels as ``LP``: the scene's law
+    record with the fibre's state and index, so that a bound engine whose effects scale the law reads
+    S[i, LAW_SCALE] at each call (build.SCALED; docs/model.md 9.19). A tuple of values, made once per fibre
+    and step, never an allocation."""
+    return (LP, S, i)
 
 
 @_jit
@@ -1054,6 +1071,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
 def advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb):
     """Fibre i from sa to sb, event to event: one rule per round, chosen by its mode, until no rule
     has an event left in the step or the event budget is spent (a STEP_LIMIT event)."""
+    LP = fibre_law(LP, S, i)
     t = sa
     used = 0
     while True:

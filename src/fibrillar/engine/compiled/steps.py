@@ -127,7 +127,7 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
             for i in range(n_fibres):
                 # rest tips that already touch the surface are in contact from s = 0
                 if S[i, r.REST_Y] - r.height(SP, seg, S[i, r.REST_X], sa) <= 0:
-                    r.attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, r.TIP_TOUCHED)
+                    r.attach(FP, r.fibre_law(LP, S, i), SP, S, C, seg, frac, ev, cnt, i, sa, r.TIP_TOUCHED)
         else:
             sa, sb = positions[k - 1], positions[k]
             i = np.int64(0)

@@ -44,3 +44,9 @@ def k_height(p, x):
 def k_slope(p, x):
     raise RuntimeError("unbound surface kernel: run the engine through fibrillar.engine.compiled.build")
     return 0.0
+
+
+@numba.njit(cache=True, forceinline=True)
+def k_effects_transition(C, S, i, before, after, cause):
+    """No effects: a transition changes nothing else (build.py binds the scene's effects here)."""
+    return None
