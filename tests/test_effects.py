@@ -1,0 +1,159 @@
+"""Effects as parts (fibrillar.physics.effect): selected by [effects.<name>] tables, registered by the
+fibrillar_effects hook, bound into the compiled rules; the example of examples/plugins/fibrillar-wear on its
+analytic limit (its own tests, collected here), and the errors a scene or a plugin gets."""
+
+import importlib
+import sys
+from pathlib import Path
+
+import pluggy
+import pytest
+
+from fibrillar import Effect, KindParams, hookimpl, scalar
+from fibrillar.cli import main
+from fibrillar.engine.compiled import build
+from fibrillar.engine.compiled import rules as r
+from fibrillar.plugins import hookspecs
+from fibrillar.plugins.hookspecs import OBSERVER_HOOKS
+from fibrillar.plugins.registry import Entry, Registry, _collect
+from fibrillar.scene.files import SceneError, scene_from_dict
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "plugins" / "fibrillar-wear"
+
+
+def _import(name, folder):
+    sys.path.insert(0, str(folder))
+    try:
+        return importlib.import_module(name)
+    finally:
+        sys.path.pop(0)
+
+
+wear = _import("fibrillar_wear", EXAMPLE / "src")
+example_tests = _import("test_wear", EXAMPLE / "tests")
+# the example's own tests, run by this suite too
+registry = example_tests.registry
+test_the_kth_pull_off_is_at_a_fraction_1_minus_f_to_the_k_of_f_jkr = (
+    example_tests.test_the_kth_pull_off_is_at_a_fraction_1_minus_f_to_the_k_of_f_jkr
+)
+test_no_wear_is_the_scene_without_the_effect_bit_for_bit = (
+    example_tests.test_no_wear_is_the_scene_without_the_effect_bit_for_bit
+)
+test_bad_parameters_are_refused_at_the_key = example_tests.test_bad_parameters_are_refused_at_the_key
+
+FLAT = {"array": {"count": 2}, "surface": {"kind": "flat"}}
+
+
+def test_a_scene_selects_an_effect_by_its_table(registry):
+    scene = scene_from_dict({**FLAT, "effects": {"wear": {"fraction": 0.3}}}, registry=registry)
+    assert list(scene.effects.selected()) == ["wear"] and scene.effects.wear.fraction == 0.3
+    assert scene.effects.sliding  # the core switches stay where they were
+    assert scene_from_dict(FLAT, registry=registry).effects.selected() == {}
+
+
+def test_an_unknown_effect_is_refused_naming_the_registered_ones(registry):
+    with pytest.raises(SceneError) as caught:
+        scene_from_dict({**FLAT, "effects": {"weer": {"fraction": 0.3}}}, registry=registry)
+    assert str(caught.value).endswith(
+        "effects.weer: unknown effect 'weer' (registered: wear); did you mean 'wear'? (got a table)"
+    )
+
+
+def test_the_command_line_exits_2_with_file_key_and_reason(tmp_path, capsys):
+    scene = tmp_path / "dirty.toml"
+    scene.write_text("[surface]\nkind = 'flat'\n[effects.dirt]\nfraction = 0.1\n")
+    assert main(["validate", str(scene)]) == 2
+    err = capsys.readouterr().err
+    assert f"{scene}: effects.dirt: unknown effect 'dirt'" in err and "Traceback" not in err
+
+
+def test_an_effect_runs_on_the_compiled_engine_only(registry):
+    with pytest.raises(SceneError, match=r"numerics\.engine: the effect 'wear' .* runs on the compiled engine"):
+        scene_from_dict({**FLAT, "numerics": {"engine": "numpy"}, "effects": {"wear": {}}}, registry=registry)
+    with pytest.raises(SceneError, match=r"numerics\.scheme: the effect 'wear'"):
+        scene_from_dict({**FLAT, "numerics": {"scheme": "paper"}, "effects": {"wear": {}}}, registry=registry)
+
+
+class _Counts(Effect):
+    """Counts every transition; does not touch the law."""
+
+    name = "counts"
+    state = {"transitions": 0.0}
+
+    @scalar
+    def on_transition(c, state, before, after, cause):
+        state[0] += 1.0
+
+
+class _NotScalar(Effect):
+    name = "plain"
+
+    def on_transition(c, state, before, after, cause):  # not @scalar: numba would not know it
+        pass
+
+
+class _Clash(_Counts):
+    name = "sliding"
+
+
+def test_the_registry_refuses_an_effect_that_breaks_the_contract():
+    class Plugin:
+        @hookimpl
+        def fibrillar_effects(self):
+            return [_Counts, _NotScalar, _Clash, object]
+
+    manager = pluggy.PluginManager(hookspecs.PROJECT)
+    manager.add_hookspecs(hookspecs)
+    plugin = Plugin()
+    manager.register(plugin, name="mine")
+    built = Registry(manager)
+    _collect(built, {plugin: ("mine", "mine 1.0")})
+    assert list(built.effects) == ["counts"]
+    reasons = " | ".join(p.reason for p in built.problems)
+    assert "_NotScalar.on_transition must be a @fibrillar.scalar function" in reasons
+    assert "'sliding' is one of the core switches of [effects]" in reasons
+    assert "is not a subclass of fibrillar.physics.effect.Effect" in reasons
+
+
+def test_an_effect_that_leaves_the_law_alone_binds_the_law_as_it_is():
+    """Only an effect that writes law_scale makes the law calls read the fibre's scale (build.SCALED)."""
+    assert not _Counts.scales_law() and wear.Wear.scales_law()
+    slots = build.effect_slots([_Counts, wear.Wear], len(r.STATE_COLUMNS), len(r.CONSTANTS))
+    assert [(s.state, s.width, s.constants, s.count) for s in slots] == [
+        (len(r.STATE_COLUMNS), 1, len(r.CONSTANTS), 0),
+        (len(r.STATE_COLUMNS) + 1, 2, len(r.CONSTANTS), 1),
+    ]
+    code = build._effects_code(slots)
+    assert "_effect_0_on_transition(c0, s0" in code and "_effect_1_law_scale" in code
+    assert "_effect_0_law_scale" not in code
+    assert "LAW_SCALE" not in build._effects_code(slots[:1])
+
+
+def test_the_effect_hook_is_no_observer_hook():
+    assert "fibrillar_effects" not in OBSERVER_HOOKS
+
+
+def test_a_counting_effect_sees_every_transition(registry):
+    """on_transition is called once per change of mode, from rules.transition (markers are not transitions)."""
+    from fibrillar.engine.select import engine_for
+    from fibrillar.scene.assembly import assemble
+
+    registry.effects["counts"] = Entry("counts", _Counts, "tests", "tests")
+    try:
+        from fibrillar.scene.models import scene_model
+
+        scene_model.cache_clear()
+        data = example_tests.scene()
+        data["effects"] = {"counts": {}}
+        parts = assemble(scene_from_dict(data, registry=registry), registry)
+        engine = engine_for(parts)(parts)
+        result = engine.run()
+        changes = sum(v for k, v in result.summary["transitions"].items() if "->" in k)
+        assert engine.effect_state()["counts"]["transitions"].tolist() == [changes] and changes > 0
+    finally:
+        del registry.effects["counts"]
+        scene_model.cache_clear()
+
+
+def test_an_effect_params_default_to_the_base():
+    assert _Counts.Params is KindParams and _Counts(KindParams()).constants() == ()
