@@ -6,6 +6,7 @@ import importlib
 import sys
 from pathlib import Path
 
+import numpy as np
 import pluggy
 import pytest
 
@@ -157,3 +158,51 @@ def test_a_counting_effect_sees_every_transition(registry):
 
 def test_an_effect_params_default_to_the_base():
     assert _Counts.Params is KindParams and _Counts(KindParams()).constants() == ()
+
+
+class _Listy(Effect):
+    """The wear effect, but its on_transition makes a list, which the compiled rules cannot (no NRT)."""
+
+    name = "listy"
+    state = {"changes": 0.0, "adhesion": 1.0}
+
+    @scalar
+    def on_transition(c, state, before, after, cause):
+        history = [before, after]
+        state[0] += len(history) / 2
+        if cause == 2.0:
+            state[1] *= 0.8
+
+    @scalar
+    def law_scale(c, state):
+        return state[1]
+
+
+def test_an_effect_numba_cannot_compile_runs_in_python_with_a_warning(registry, caplog):
+    from fibrillar.engine.select import engine_for
+    from fibrillar.physics.effect import compile_problem
+    from fibrillar.scene.assembly import assemble
+    from fibrillar.scene.models import scene_model
+
+    registry.effects["listy"] = Entry("listy", _Listy, "tests", "tests")
+    scene_model.cache_clear()
+    try:
+        runs = {}
+        for name in ("wear", "listy"):
+            data = example_tests.scene()
+            data["effects"] = {name: {"fraction": 0.2} if name == "wear" else {}}
+            parts = assemble(scene_from_dict(data, registry=registry), registry)
+            with caplog.at_level("WARNING", logger="fibrillar"):
+                engine = engine_for(parts)(parts)
+            runs[name] = (engine, engine.run())
+    finally:
+        del registry.effects["listy"]
+        scene_model.cache_clear()
+    assert compile_problem(_Listy).startswith("numba cannot compile on_transition")
+    assert "effect 'listy': numba cannot compile on_transition" in caplog.text and "run in Python" in caplog.text
+    assert not hasattr(runs["listy"][0].steps.run_steps, "signatures")  # the rules of that copy are Python
+    # the same physics, compiled or not
+    assert np.array_equal(runs["wear"][1].events, runs["listy"][1].events)
+    assert (
+        runs["listy"][0].effect_state()["listy"]["adhesion"][0] == runs["wear"][0].effect_state()["wear"]["adhesion"][0]
+    )

@@ -33,3 +33,19 @@ def test_the_walkthrough_has_no_numba_in_it():
     law = DOC[DOC.index("## 2. The law class") : DOC.index("## 3. The parameter model")]
     assert "njit" not in law and "import numba" not in law
     assert "numba" not in SOURCE
+
+
+WEAR = (ROOT / "examples" / "plugins" / "fibrillar-wear" / "src" / "fibrillar_wear" / "__init__.py").read_text()
+
+
+def test_the_effect_section_quotes_the_example_effect():
+    """Every line of the Python snippets of "Adding an effect" is a line of examples/plugins/fibrillar-wear."""
+    lines = {line.strip() for line in WEAR.splitlines()}
+    blocks = snippets("# Adding an effect", "# Watching a run: observers")
+    assert len(blocks) >= 4
+    for block in blocks:
+        for line in block.splitlines():
+            text = line.strip()
+            if text and text != "...":
+                assert text in lines, f"extending.md quotes a line the example effect does not have: {text!r}"
+    assert "numba" not in WEAR  # an effect is written with no numba, as a law is

@@ -28,6 +28,8 @@ Where and how the hooks are called, and what a law scale means, is ``docs/model.
 
 from __future__ import annotations
 
+import functools
+import logging
 import typing
 from typing import Any, ClassVar, NamedTuple
 
@@ -36,6 +38,8 @@ from fibrillar.physics.params import KindParams
 
 #: the hooks an effect may write, with the number of arguments each takes after the constants and the state
 HOOKS = {"on_transition": 3, "law_scale": 0}
+
+logger = logging.getLogger("fibrillar")
 
 
 class NoConstants(NamedTuple):
@@ -102,3 +106,34 @@ class Effect:
             if not sc.is_scalar(getattr(cls, hook)):
                 return f"{cls.__name__}.{hook} must be a @fibrillar.scalar function (docs/extending.md, effects)"
         return None
+
+
+@functools.cache
+def compile_problem(cls: type[Effect]) -> str:
+    """Why numba cannot compile the effect ``cls``'s hooks ('' if it can), each for its constants (a NamedTuple of
+    floats), its state (a row of floats) and floats, without numba's reference counting, as the rules that call
+    them run (code that allocates fails here). Checked once per process, with a one-line warning where it
+    fails: the engine then runs its rules in Python (fibrillar.engine.compiled.build, ``python``)."""
+    import numba
+    import numpy as np
+
+    if sc.jit_disabled():
+        return ""
+    constants = cls.Constants(*[0.0] * len(cls.Constants._fields))
+    arguments = (numba.typeof(constants), numba.typeof(np.zeros((1, max(len(cls.state), 1)))[0, :]))
+    for name, extra in HOOKS.items():
+        try:
+            numba.njit(error_model="numpy", _nrt=False)(getattr(cls, name)).compile(
+                (*arguments, *[numba.float64] * extra)
+            )
+        except Exception as exc:  # numba's typing and lowering errors: the effect still runs, uncompiled
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            problem = f"numba cannot compile {name}: {first}"
+            logger.warning(
+                "effect %r: %s; the run's rules run in Python, about 200 times slower (docs/extending.md, "
+                "'Adding an effect')",
+                getattr(cls, "name", cls.__qualname__),
+                problem,
+            )
+            return problem
+    return ""

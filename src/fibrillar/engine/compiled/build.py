@@ -269,9 +269,19 @@ def _load(name: str, path: Path) -> ModuleType:
     return module
 
 
-def engine_steps(fibre_kernel, law_kernel, surface_kernel, effects: tuple[EffectSlot, ...] = ()) -> ModuleType:
+#: the copy's decorators where its rules run in Python (``python``): each returns the function as it is
+AS_PYTHON = """
+def _as_python(*args, **kwargs):
+    return lambda function: function
+"""
+
+
+def engine_steps(
+    fibre_kernel, law_kernel, surface_kernel, effects: tuple[EffectSlot, ...] = (), python: bool = False
+) -> ModuleType:
     """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on
-    disk)."""
+    disk). ``python``: the rules of the copy run in Python, not compiled (an effect numba cannot compile,
+    fibrillar.physics.effect.compile_problem); the kernels they call stay compiled."""
     functions = (
         fibre_kernel.tip_state,
         law_kernel.hold_margin,
@@ -287,7 +297,7 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel, effects: tuple[Effect
     )
     effects_code = _effects_code(effects)
     digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode())
-    digest.update(law_calls.encode() + effects_code.encode())
+    digest.update(law_calls.encode() + effects_code.encode() + (AS_PYTHON.encode() if python else b""))
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
     for path in imported_sources(rules_text + steps_text):
@@ -322,12 +332,22 @@ def engine_steps(fibre_kernel, law_kernel, surface_kernel, effects: tuple[Effect
     rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
     rules_copy = f"{KERNELS_LINE} {described}\n{rules_copy}"
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
+    if python:
+        rules_copy, steps_copy = (_uncompiled(text) for text in (rules_copy, steps_copy))
     _write(directory / f"{rules_name}.py", rules_copy)
     _write(directory / f"{steps_name}.py", steps_copy)
     _load(rules_name, directory / f"{rules_name}.py")
     steps = _load(steps_name, directory / f"{steps_name}.py")
     _BOUND[key] = steps
     return steps
+
+
+def _uncompiled(text: str) -> str:
+    """A bound copy whose own functions run as Python: every ``numba.njit(...)`` of it made ``_as_python(...)``."""
+    head, sep, rest = text.partition("\nimport numba\n")
+    if not sep:
+        raise RuntimeError("a bound copy imports numba on a line of its own")
+    return head + sep + AS_PYTHON + rest.replace("numba.njit(", "_as_python(")
 
 
 def _bind(text: str, starts: str, replacement: str) -> str:

@@ -34,6 +34,7 @@ from fibrillar.engine.observers import EventLog
 from fibrillar.engine.stepping import ArrayForce, array_force
 from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.control import ControlError
+from fibrillar.physics.effect import compile_problem
 from fibrillar.physics.modes import Mode
 from fibrillar.plugins.faults import KernelFault, describe_part
 from fibrillar.result import Result, Trace
@@ -125,7 +126,9 @@ class CompiledEngine:
         # constants after the run's own in C
         self.effects = tuple(parts.effects)
         self.slots = effect_slots([type(e) for e in self.effects], len(r.STATE_COLUMNS), len(r.CONSTANTS))
-        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.slots)
+        # an effect numba cannot compile runs, with the rules, in Python (its reason warned once: compile_problem)
+        python = any(compile_problem(type(e)) for e in self.effects)
+        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.slots, python)
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count

@@ -5,9 +5,11 @@ less (contamination and wear of dry adhesives: Autumn et al. 2014, fouling of ge
 2014 assume a clean tip). This effect models the simplest form of it: after the k-th detachment (an
 ``adhesion_limit`` event: a pull-off or a peel) the tip's work of adhesion is ``(1 - f)^k W``.
 
-For the tip laws of fibrillar every force of the envelope is proportional to W (JKR: F_JKR = 3/2 pi R W and
-F_o = 3 F_JKR, with mu dimensionless; Kendall: F_peel = W b / (1 - cos theta)), so a tip with (1 - f)^k W sees
-the scene's envelope scaled in force by ``a = (1 - f)^k``: the effect's ``law_scale`` (docs/model.md 9.19).
+The effect tells the engine so by scaling the tip's law in force by ``a = (1 - f)^k`` (its ``law_scale``;
+docs/model.md 9.19). For the JKR law that is exactly W -> (1 - f)^k W: both its forces are proportional to W
+(F_JKR = 3/2 pi R W, F_o = 3 F_JKR) and mu is dimensionless. For the Kendall law it is W -> a W in the
+inextensible limit, F = W b / (1 - cos alpha), where the peel force is proportional to W; where the tape's
+stretch matters (small angles, F_max = sqrt(2 W b^2 d E) ~ sqrt(W)) the scale takes off more than a lower W would.
 """
 
 from __future__ import annotations
