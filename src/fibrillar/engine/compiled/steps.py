@@ -70,6 +70,16 @@ def advance_fibres(FP, LP, SP, S, C, seg, frac, ev, cnt, sa, sb, i0):
 
 
 @_plain
+def attach_touching(FP, LP, SP, S, C, seg, frac, ev, cnt, sa):
+    """Every fibre whose rest tip already touches the surface at sa attached there (the start, step 0).
+    Compiled without reference counting, as the rules are: rules.fibre_law's tuple holds arrays, and a
+    function compiled with it (run_steps) would count a reference the rules never took."""
+    for i in range(S.shape[0]):
+        if S[i, r.REST_Y] - r.height(SP, seg, S[i, r.REST_X], sa) <= 0:
+            r.attach(FP, r.fibre_law(LP, S, i), SP, S, C, seg, frac, ev, cnt, i, sa, r.TIP_TOUCHED)
+
+
+@_plain
 def forces(FP, SP, S, C, seg, s, out):
     """Every fibre's force at s into ``out`` (complex)."""
     for i in range(S.shape[0]):
@@ -124,10 +134,7 @@ def run_steps(FP, LP, SP, S, C, frac, positions, ox, oy, k0, k1, f_prev,
         if k == 0:
             sa = sb = positions[0]
             ev = rec.grow(ev, cnt[r.N_EV] + n_fibres + 1)
-            for i in range(n_fibres):
-                # rest tips that already touch the surface are in contact from s = 0
-                if S[i, r.REST_Y] - r.height(SP, seg, S[i, r.REST_X], sa) <= 0:
-                    r.attach(FP, r.fibre_law(LP, S, i), SP, S, C, seg, frac, ev, cnt, i, sa, r.TIP_TOUCHED)
+            attach_touching(FP, LP, SP, S, C, seg, frac, ev, cnt, sa)
         else:
             sa, sb = positions[k - 1], positions[k]
             i = np.int64(0)
