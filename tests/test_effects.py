@@ -206,3 +206,40 @@ def test_an_effect_numba_cannot_compile_runs_in_python_with_a_warning(registry, 
     assert (
         runs["listy"][0].effect_state()["listy"]["adhesion"][0] == runs["wear"][0].effect_state()["wear"]["adhesion"][0]
     )
+
+
+class _Worn(Effect):
+    """A law scale that starts below the least one and turns negative at the first detachment (an effect's bug)."""
+
+    name = "worn"
+    state = {"scale": 1e-300}
+
+    @scalar
+    def on_transition(c, state, before, after, cause):
+        if cause == 2.0:
+            state[0] = -1.0
+
+    @scalar
+    def law_scale(c, state):
+        return state[0]
+
+
+def test_a_worn_out_scale_is_held_at_the_least_and_a_negative_one_stops_the_run(registry):
+    from fibrillar import SimulationError
+    from fibrillar.engine.select import engine_for
+    from fibrillar.scene.assembly import assemble
+    from fibrillar.scene.models import scene_model
+
+    registry.effects["worn"] = Entry("worn", _Worn, "tests", "tests")
+    scene_model.cache_clear()
+    try:
+        data = example_tests.scene()
+        data["effects"] = {"worn": {}}
+        parts = assemble(scene_from_dict(data, registry=registry), registry)
+        engine = engine_for(parts)(parts)
+        assert engine._initial_state()[0, r.LAW_SCALE] == r.LAW_SCALE_MIN  # 1e-300 would underflow a division
+        with pytest.raises(SimulationError, match=r"fibre 0's law scale is -1.0: the effect 'worn' must return"):
+            engine.run()
+    finally:
+        del registry.effects["worn"]
+        scene_model.cache_clear()

@@ -167,8 +167,9 @@ def _effects_code(slots: tuple[EffectSlot, ...]) -> str:
         ]
         if slot.cls.scales_law():
             scales.append(f" * _effect_{j}_law_scale(c{j}, s{j})")
-    if scales:
-        lines.append("    S[i, LAW_SCALE] = 1.0" + "".join(scales))
+    if scales:  # a scale worn below LAW_SCALE_MIN is held there (rules.LAW_SCALE_MIN; docs/model.md 9.19)
+        lines.append("    a = 1.0" + "".join(scales))
+        lines.append("    S[i, LAW_SCALE] = LAW_SCALE_MIN if 0.0 < a < LAW_SCALE_MIN else a")
     return "\n".join(lines) + "\n"
 
 

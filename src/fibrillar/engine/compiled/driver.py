@@ -199,8 +199,24 @@ class CompiledEngine:
             scale = 1.0
             for c, slot in scaling:  # as the compiled k_effects_transition multiplies them (build._effects_code)
                 scale = scale * float(slot.cls.law_scale(c, S[i, slot.state : slot.state + slot.width]))
-            S[i, r.LAW_SCALE] = scale
+            S[i, r.LAW_SCALE] = r.LAW_SCALE_MIN if 0.0 < scale < r.LAW_SCALE_MIN else scale
+        self._check_law_scale(S, 0)
         return S
+
+    def _check_law_scale(self, S: np.ndarray, step: int) -> None:
+        """Stop the run where an effect gave a fibre a law scale that is not a positive finite number (an effect's
+        fault: the law would be flipped or NaN), naming the step, the fibre and the effects that scale the law."""
+        if not any(slot.cls.scales_law() for slot in self.slots):
+            return
+        scale = S[:, r.LAW_SCALE]
+        bad = np.flatnonzero(~(np.isfinite(scale) & (scale > 0)))
+        if bad.size:
+            names = ", ".join(repr(e.name) for e, s in zip(self.effects, self.slots, strict=True) if s.cls.scales_law())
+            i = int(bad[0])
+            raise SimulationError(
+                f"by step {step}: fibre {i}'s law scale is {float(scale[i])!r}: the effect {names} must return a "
+                "positive, finite law_scale (docs/extending.md, 'Adding an effect')"
+            )
 
     def _effect_summary(self, S: np.ndarray) -> dict:
         """Each effect's state at the run's end, per column: mean, min, max over the fibres (summary.json)."""
@@ -268,6 +284,7 @@ class CompiledEngine:
                 )  # fmt: skip
             except (KernelFault, ArithmeticError) as exc:  # a plugin's kernel: NaN or inf, or an error it raised
                 raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
+            self._check_law_scale(S, k_end)
             if keep:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
@@ -380,6 +397,7 @@ class CompiledEngine:
             raise self._located(exc, k, k + 1, start, positions, ox, oy, self._params, sign, step + 1) from exc
         if status:
             self._non_finite(step + 1, positions[k], S, fibre, status)
+        self._check_law_scale(S, step + 1)
         self._pending = (step + 1, s, x, y, n_kept, k)
         total = complex(self._out[k, rec.O_TOTAL_X], self._out[k, rec.O_TOTAL_Y])
         return array_force(total, self.path.drag_direction, int(self._out[k, rec.O_EVENTS]))

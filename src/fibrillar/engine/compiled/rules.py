@@ -116,6 +116,10 @@ U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y =
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
 SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
 LAW_SCALE = 29
+#: the least law scale: a scale an effect wears below it is held there, so that no law call divides by a
+#: scale that has underflowed to 0 ((1 - f)^k after some thousands of detachments). A tip at it has no
+#: adhesion the engine can resolve: its forces are 1e-12 of the law's, below the force tolerance (docs/model.md 9.19)
+LAW_SCALE_MIN = 1e-12
 
 # -- the constants C ------------------------------------------------------------
 CONSTANTS = (
