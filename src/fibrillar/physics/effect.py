@@ -130,7 +130,7 @@ def compile_problem(cls: type[Effect]) -> str:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             problem = f"numba cannot compile {name}: {first}"
             logger.warning(
-                "effect %r: %s; the run's rules run in Python, about 200 times slower (docs/extending.md, "
+                "effect %r: %s; the run's rules run in Python, about 50 times slower (docs/extending.md, "
                 "'Adding an effect')",
                 getattr(cls, "name", cls.__qualname__),
                 problem,
