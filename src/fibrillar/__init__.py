@@ -13,6 +13,7 @@ from fibrillar.engine.events import EventArray
 from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.select import Simulator, simulate
 from fibrillar.physics.control import ArrayForce, ControlledPath, Stepper
+from fibrillar.physics.effect import Effect
 from fibrillar.physics.fibre import Fibre, PseudoRigidFibre
 from fibrillar.physics.kernels import FibreKernel, LawKernel, SurfaceKernel, as_params
 from fibrillar.physics.laws import Boundary, Contact, TipContactLaw
@@ -42,6 +43,7 @@ __all__ = [
     "Cause",
     "Contact",
     "ControlledPath",
+    "Effect",
     "EffectsConfig",
     "EventArray",
     "Fibre",

@@ -27,7 +27,7 @@ import numpy as np
 from fibrillar.engine import numerics
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
-from fibrillar.engine.compiled.build import engine_steps, is_cached
+from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
 from fibrillar.engine.numerics import SimulationError, pressed_at_start
@@ -35,6 +35,7 @@ from fibrillar.engine.observers import EventLog
 from fibrillar.engine.stepping import ArrayForce, array_force
 from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.control import ControlError
+from fibrillar.physics.effect import compile_problem
 from fibrillar.physics.kernels import uncompiled
 from fibrillar.physics.modes import Mode
 from fibrillar.plugins.faults import KernelFault, describe_part
@@ -73,11 +74,15 @@ def as_events(rows, out):
         e["force_y"] = rows[j, r.E_FY]
 
 
-def _packed(params):
+def _packed(params, law: bool = False):
     """A kernel's parameters as the rules take them: a part's record of named constants as it is
-    (fibrillar.physics.scalar), or a float64 array, contiguous."""
-    if isinstance(params, np.void | tuple):  # a record, or (the rules as Python) the NamedTuple itself
-        return params
+    (fibrillar.physics.scalar), or a float64 array, contiguous. A law's record is held in an array of one
+    (``law``): rules.fibre_law puts the law's parameters in a tuple, which numba cannot hold a record in
+    (build.law_params reads it back)."""
+    if isinstance(params, np.void):
+        return np.array([params]) if law else params
+    if isinstance(params, tuple):  # the rules as Python: the NamedTuple itself
+        return (params,) if law else params
     if not isinstance(params, np.ndarray | list):  # the rules as Python: a part called through its own methods
         return params
     return np.ascontiguousarray(params, dtype=float)
@@ -203,6 +208,15 @@ class Simulator:
                 f"the load path {self.path.name!r} is a controlled path: it runs with the continuous scheme only"
             )
         (self.fibre_kernel, self.law_kernel, self.surface_kernel), self.python = choose_kernels(parts)
+        # the scene's effects (fibrillar.physics.effect): their state after the rules' own columns of S, their
+        # constants after the run's own in C
+        self.effects = tuple(parts.effects)
+        if self.effects and self.paper:
+            names = ", ".join(repr(e.name) for e in self.effects)
+            raise MissingKernel(f"the effect {names} runs with the continuous scheme only")
+        self.slots = effect_slots([type(e) for e in self.effects], len(r.STATE_COLUMNS), len(r.CONSTANTS))
+        # an effect numba cannot compile runs, with the rules, as Python (its reason warned once: compile_problem)
+        self.python = self.python or any(compile_problem(type(e)) for e in self.effects)  # type: ignore[arg-type]
         self.name = "python" if self.python else NAME
         # what a part's code can raise inside the rules: compiled, a KernelFault or an arithmetic error; as
         # Python, anything (a plugin's own bug), which is then named with the function it came from
@@ -215,7 +229,9 @@ class Simulator:
             self.grid = np.ascontiguousarray(sampled.x, dtype=float)
             kernel = sampled.kernel()
             self.surface_kernel = uncompiled(kernel) if self.python else kernel
-        self.steps = engine_steps(self.fibre_kernel, self.law_kernel, self.surface_kernel, self.python, self.paper)
+        self.steps = engine_steps(
+            self.fibre_kernel, self.law_kernel, self.surface_kernel, self.slots, python=self.python, paper=self.paper
+        )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
         self.count = self.fibres.count
@@ -252,17 +268,79 @@ class Simulator:
             "slide_scan": float(numerics.SLIDE_SCAN),
             "paper": float(self.paper),
         }
-        self.constants = np.array([constants[k] for k in r.CONSTANTS], dtype=np.float64)
+        self.constants = np.array([constants[k] for k in r.CONSTANTS] + self._effect_constants(), dtype=np.float64)
+
+    def _effect_constants(self) -> list[float]:
+        """Every effect's constants, in slot order, as floats (finite: else the effect's fault, named)."""
+        values: list[float] = []
+        for effect in self.effects:
+            c = effect.constants()
+            if not isinstance(c, effect.Constants):
+                raise TypeError(f"effect {effect.name!r}: constants() must return its Constants, got {c!r}")
+            for field, value in zip(c._fields, c, strict=True):
+                if not (isinstance(value, int | float) and math.isfinite(value)):
+                    raise ValueError(f"effect {effect.name!r}: constant {field} = {value!r} is not a finite number")
+                values.append(float(value))
+        return values
+
+    def _effect_view(self, slot, S: np.ndarray) -> np.ndarray:
+        return S[:, slot.state : slot.state + slot.width]
 
     def _initial_state(self) -> np.ndarray:
         f = self.fibres
-        S = np.zeros((self.count, len(r.STATE_COLUMNS)))
+        S = np.zeros((self.count, len(r.STATE_COLUMNS) + sum(slot.width for slot in self.slots)))
         S[:, r.THETA] = f.rest_angle
         S[:, r.RC] = f.rest_length
         S[:, r.AWAY] = np.where(np.cos(f.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
         S[:, r.REST_X], S[:, r.REST_Y] = f.rest_tips()
         S[:, r.MEMO_SA] = S[:, r.SURFACE_U] = np.nan  # nothing remembered yet
+        S[:, r.LAW_SCALE] = 1.0
+        for slot in self.slots:  # each effect's declared initial state, and the law scale it starts with
+            self._effect_view(slot, S)[:] = np.asarray(list(slot.cls.state.values()), dtype=np.float64)
+        pairs = zip(self.effects, self.slots, strict=True)
+        scaling = [(effect.constants(), slot) for effect, slot in pairs if slot.cls.scales_law()]
+        for i in range(self.count) if scaling else ():
+            scale = 1.0
+            for c, slot in scaling:  # as the compiled k_effects_transition multiplies them (build._effects_code)
+                scale = scale * float(slot.cls.law_scale(c, S[i, slot.state : slot.state + slot.width]))
+            S[i, r.LAW_SCALE] = r.LAW_SCALE_MIN if 0.0 < scale < r.LAW_SCALE_MIN else scale
+        self._check_law_scale(S, 0)
         return S
+
+    def _check_law_scale(self, S: np.ndarray, step: int) -> None:
+        """Stop the run where an effect gave a fibre a law scale that is not a positive finite number (an effect's
+        fault: the law would be flipped or NaN), naming the step, the fibre and the effects that scale the law."""
+        if not any(slot.cls.scales_law() for slot in self.slots):
+            return
+        scale = S[:, r.LAW_SCALE]
+        bad = np.flatnonzero(~(np.isfinite(scale) & (scale > 0)))
+        if bad.size:
+            names = ", ".join(repr(e.name) for e, s in zip(self.effects, self.slots, strict=True) if s.cls.scales_law())
+            i = int(bad[0])
+            raise SimulationError(
+                f"by step {step}: fibre {i}'s law scale is {float(scale[i])!r}: the effect {names} must return a "
+                "positive, finite law_scale (docs/extending.md, 'Adding an effect')"
+            )
+
+    def _effect_summary(self, S: np.ndarray) -> dict:
+        """Each effect's state at the run's end, per column: mean, min, max over the fibres (summary.json)."""
+        return {
+            effect.name: {
+                column: {"mean": float(values.mean()), "min": float(values.min()), "max": float(values.max())}
+                for column, values in zip(slot.cls.state, self._effect_view(slot, S).T, strict=True)
+            }
+            for effect, slot in zip(self.effects, self.slots, strict=True)
+        }
+
+    def effect_state(self, S: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
+        """Each effect's state per fibre, by effect and column, of ``S`` (default: at the end of the last run, or
+        as committed by trial steps)."""
+        if S is None:
+            S = self.final_state if hasattr(self, "final_state") else self._state[0]
+        return {
+            effect.name: {c: v.copy() for c, v in zip(slot.cls.state, self._effect_view(slot, S).T, strict=True)}
+            for effect, slot in zip(self.effects, self.slots, strict=True)
+        }
 
     def _wants_events(self) -> bool:
         """True unless the only listener is an event log that keeps nothing (then rows are not kept)."""
@@ -285,7 +363,7 @@ class Simulator:
         rest_x, rest_y = S[:, r.REST_X], S[:, r.REST_Y]
         pressed = pressed_at_start(rest_y - self.parts.surface_height(rest_x, positions[0]))
         fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
-        FP, LP, SP = (_packed(k.params) for k in (fk, lk, sk))
+        FP, LP, SP = _packed(fk.params), _packed(lk.params, law=True), _packed(sk.params)
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(r.N_COUNTERS, dtype=np.int64)
@@ -310,6 +388,7 @@ class Simulator:
                 )  # fmt: skip
             except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
                 raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
+            self._check_law_scale(S, k_end)
             if keep:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
@@ -351,6 +430,9 @@ class Simulator:
             law=self.parts.law,
         )
         result.summary.update(extra or {})
+        if self.effects:  # the effects' state at the end (a run without effects keeps today's summary)
+            result.summary["effects"] = self._effect_summary(S)
+        self.final_state = S
         self.hooks.hook.fibrillar_run_finished(result=result)
         return result.with_log(self.log)
 
@@ -368,7 +450,7 @@ class Simulator:
         if x0 is None or y0 is None:
             x0, y0 = (float(v) for v in self.path.offset(s0))
         fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
-        self._params = tuple(_packed(k.params) for k in (fk, lk, sk))
+        self._params = (_packed(fk.params), _packed(lk.params, law=True), _packed(sk.params))
         self.counts = np.zeros((5, 5, 11), dtype=np.int64)
         S = self._initial_state()
         self._state = (S, np.zeros(r.N_COUNTERS, dtype=np.int64), np.zeros(self.count, complex))
@@ -424,6 +506,7 @@ class Simulator:
             raise self._located(exc, k, k + 1, start, positions, ox, oy, (FP, LP, SP), sign, step + 1) from exc
         if status:
             self._non_finite(step + 1, positions[k], S, fibre, status)
+        self._check_law_scale(S, step + 1)
         self._pending = (step + 1, s, x, y, n_kept, k, FP)
         total = complex(self._out[k, rec.O_TOTAL_X], self._out[k, rec.O_TOTAL_Y])
         return array_force(total, self.path.drag_direction, int(self._out[k, rec.O_EVENTS]))
@@ -564,7 +647,10 @@ class Simulator:
             trial, f_trial = (a.copy() for a in at_start)
             off = np.ones(self.count, dtype=bool)
             off[fibres] = False
-            trial[off, r.MODE], trial[off, r.PASSIVE] = r.NONE, 1.0
+            # set aside through the rules' one writer of a mode; their events go to a scratch buffer
+            scratch, scratch_cnt = np.zeros((self.count, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, np.int64)
+            for i in np.flatnonzero(off):
+                self.steps.r.set_aside(trial, self.constants, scratch, scratch_cnt, i, float(positions[k]))
             return faults(trial, f_trial, k), trial
 
         candidates = np.flatnonzero(at_start[0][:, r.PASSIVE] == 0.0)

@@ -11,10 +11,11 @@ sampled surface.
 Every function takes the same leading arguments, the *environment*::
 
     FP            fibre kernel: tip_state(FP, i, x, y) -> (f_x, f_y, theta, L), params (one row per fibre)
-    LP    law kernel: hold_margin, slide_floor, shear_limits, params
+    LP                the tip law as fibre i sees it (fibre_law: the law kernel's params, S, i), which the
+                      law kernels hold_margin, slide_floor, shear_limits take first
     SP        surface kernel: height, slope, params (the surface's own frame)
     S                 the array's state, one row per fibre (columns below)
-    C                 the run's constants (indices below)
+    C                 the run's constants (indices below; the scene's effects' constants after them)
     seg               the step's path segment (s_a, x_a, y_a, v_x, v_y): surface origin x_a + v_x (s - s_a)
     frac              fractions of the shaft sampled for side contact (SideContact's)
     ev, cnt           the step's event rows and counters (see :func:`emit`)
@@ -33,6 +34,7 @@ import numpy as np
 from fibrillar.engine.compiled import illinois as il
 from fibrillar.engine.compiled.unbound import (  # BIND
     k_bounds,
+    k_effects_transition,
     k_height,
     k_hold_margin,
     k_shear_limits,
@@ -107,10 +109,18 @@ STATE_COLUMNS = (
     "surface_angle",
     "surface_cos",
     "surface_sin",
+    # the factor by which this fibre's tip law is scaled in force (1: the scene's law), set by the scene's
+    # effects after each transition (docs/model.md 9.19); the effects' own columns follow the last one
+    "law_scale",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
 SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
+LAW_SCALE = 29
+#: the least law scale: a scale an effect wears below it is held there, so that no law call divides by a
+#: scale that has underflowed to 0 ((1 - f)^k after some thousands of detachments). A tip at it has no
+#: adhesion the engine can resolve: its forces are 1e-12 of the law's, below the force tolerance (docs/model.md 9.19)
+LAW_SCALE_MIN = 1e-12
 
 # -- the constants C ------------------------------------------------------------
 CONSTANTS = (
@@ -224,8 +234,34 @@ def emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py):
 
 
 @_inline
-def set_mode(S, i, mode):
-    S[i, MODE] = mode
+def transition(S, C, ev, cnt, i, s, after, cause, x, y, fx, fy, px, py):
+    """Fibre i changes mode to ``after`` at path position s, for ``cause``: the one place a mode is written,
+    and its event recorded (emit; the mode before is the state's). ``fx, fy`` is the force just before the
+    change and ``px, py`` just after; ``x, y`` the tip (or contact point) where it happens."""
+    before = S[i, MODE]
+    S[i, MODE] = after
+    emit(ev, cnt, i, s, before, after, cause, x, y, fx, fy, px, py)
+    # the scene's effects (fibrillar.physics.effect): their on_transition hooks, then the fibre's law scale
+    k_effects_transition(C, S, i, before, after, cause)
+
+
+@_inline
+def fibre_law(LP, S, i):
+    """The tip law as fibre i sees it, what every rule passes the law kernels as ``LP``: the scene's law
+    record with the fibre's state and index, so that a bound engine whose effects scale the law reads
+    S[i, LAW_SCALE] at each call (build.SCALED; docs/model.md 9.19). A tuple of values, made once per fibre
+    and step, never an allocation."""
+    return (LP, S, i)
+
+
+@_jit
+def set_aside(S, C, ev, cnt, i, s):
+    """Fibre i made free and passive at s, so that it changes nothing in the rest of a step: the driver's
+    fault location replays a step with some fibres set aside (docs/model.md 9.12a). Its event (a free
+    fibre's SURFACE_LEFT, or none if it is free already) goes into the replay's scratch buffer."""
+    if S[i, MODE] != NONE:
+        transition(S, C, ev, cnt, i, s, NONE, SURFACE_LEFT, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0)
+    S[i, PASSIVE] = 1.0
 
 
 # -- geometry of the step ------------------------------------------------------------
@@ -551,13 +587,12 @@ def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
 
 
 @_jit
-def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, cause):
+def attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, cause):
     """The rest tip touches the surface: held there (mode 1)."""
     ox, _ = offset(seg, s)
     S[i, U] = S[i, REST_X] - ox
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
-    set_mode(S, i, STABLE)
-    emit(ev, cnt, i, s, before, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
+    transition(S, C, ev, cnt, i, s, STABLE, cause, x, y, 0.0, 0.0, fx, fy)
 
 
 @_inline
@@ -618,10 +653,10 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         s_touch = st[1]
     s_side = free_side(FP, SP, S, C, seg, frac, i, t, sb)
     if np.isfinite(s_touch) and s_touch <= s_side:
-        attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_touch, NONE, TIP_TOUCHED)
+        attach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_touch, TIP_TOUCHED)
         return True, s_touch
     if np.isfinite(s_side):
-        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE], NONE,
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s_side, FP[i, REST_ANGLE],
                    np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return True, s_side
     return False, t
@@ -698,10 +733,9 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if tt > 0.5 * (lower + upper) else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
-        set_mode(S, i, SLIDING)
-        emit(ev, cnt, i, hi, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+        transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
     else:
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, STABLE, x, y, fx, fy)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
     return True, hi
 
 
@@ -816,9 +850,8 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             buckling(FP, SP, S, C, seg, ev, cnt, i, t0, t0, u0, u_back)
             S[i, U] = u_back
             x, y, px, py, _, _, _ = held(FP, SP, S, C, seg, i, u_back, t0)
-        set_mode(S, i, STABLE)
         S[i, STUCK] = 1.0
-        emit(ev, cnt, i, t0, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
+        transition(S, C, ev, cnt, i, t0, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
         return True, t
     past_end = slide_excess(FP, LP, SP, S, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
@@ -828,7 +861,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         # released where the slide began (counted in diagnostics.slid_off)
         x0, y0, fx0, fy0, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, SLIDING, x0, y0, fx0, fy0)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0)
         return True, t
     if not (v_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
@@ -858,7 +891,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
-    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, SLIDING, x, y, fx, fy)
+    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
     return True, hi
 
 
@@ -866,10 +899,9 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_jit
-def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
+def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy):
     """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
-    emit(ev, cnt, i, s, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
-    set_mode(S, i, DETACHING)
+    transition(S, C, ev, cnt, i, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
     # function of the tip's position only)
     if S[i, MEMO_X] == x and S[i, MEMO_X + 1] == y:
@@ -880,9 +912,8 @@ def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, before, x, y, fx, fy):
 
 
 @_jit
-def swung_back(S, ev, cnt, i, s):
-    set_mode(S, i, NONE)
-    emit(ev, cnt, i, s, DETACHING, NONE, SWUNG_BACK, S[i, REST_X], S[i, REST_Y], 0.0, 0.0, 0.0, 0.0)
+def swung_back(S, C, ev, cnt, i, s):
+    transition(S, C, ev, cnt, i, s, NONE, SWUNG_BACK, S[i, REST_X], S[i, REST_Y], 0.0, 0.0, 0.0, 0.0)
 
 
 @_inline
@@ -897,7 +928,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
     the tip re-engages where it first meets the surface, unless the shaft touches first."""
     if C[REATTACH_ON] == 0.0:
         S[i, PASSIVE] = 1.0
-        swung_back(S, ev, cnt, i, s)
+        swung_back(S, C, ev, cnt, i, s)
         return
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
     sweep = abs(theta0 - theta_c) * length
@@ -920,7 +951,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
     if k_side < k_tip:
         fr = 1.0 if k_side == m else k_side * step
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                   theta_c + (theta0 - theta_c) * fr, DETACHING, np.nan, 0.0, 0.0, 0.0)  # fmt: skip
+                   theta_c + (theta0 - theta_c) * fr, np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return
     if k_tip < m:
         # re-engagement: refine the angle where the tip meets the surface
@@ -935,7 +966,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
                  FP[i, ROOT_X] - length * math.cos(th_hit))  # fmt: skip
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
-    swung_back(S, ev, cnt, i, s)
+    swung_back(S, C, ev, cnt, i, s)
 
 
 @_jit
@@ -989,24 +1020,22 @@ def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
         verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
     if verdict == 2:
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], s) <= 0 else 0.0
-        swung_back(S, ev, cnt, i, s)
+        swung_back(S, C, ev, cnt, i, s)
         return
     S[i, U] = u
-    set_mode(S, i, STABLE)
-    emit(ev, cnt, i, s, DETACHING, STABLE, REENGAGED, x, y, 0.0, 0.0, fx, fy)
+    transition(S, C, ev, cnt, i, s, STABLE, REENGAGED, x, y, 0.0, 0.0, fx, fy)
     if verdict == 1:
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if t > upper else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
-        set_mode(S, i, SLIDING)
-        emit(ev, cnt, i, s, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+        transition(S, C, ev, cnt, i, s, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
 
 
 # -- mode 4: side contact ---------------------------------------------------------------------
 
 
 @_jit
-def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x, y, fx, fy):
+def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx, fy):
     """The shaft touches the surface at s: side contact at the angle that just clears it, or tip
     contact if, turned clear, it rests on its tip. (x, y, fx, fy) is the state before; x NaN where
     there is none (a free or swinging shaft: then the contact point, with no force). A flag would be
@@ -1014,30 +1043,29 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, before, x
     theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before)
+        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s)
         return
     if x != x:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
         fx = fy = 0.0
-    set_mode(S, i, SIDE)
+    # the force after: that of the shaft at its contact angle (S[THETA], S[RC], set above)
     px, py = side_force(FP, SP, S, seg, i, s)
-    emit(ev, cnt, i, s, before, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
+    transition(S, C, ev, cnt, i, s, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
 
 @_jit
-def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s, before):
+def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s):
     """The shaft's lowest point against the surface is its tip: held there (mode 1)."""
     th = S[i, THETA]
     x = FP[i, ROOT_X] - FP[i, REST_LENGTH] * math.cos(th)
     fxs, fys = 0.0, 0.0
-    if before == SIDE:  # the force the shaft carried until now
+    if S[i, MODE] == SIDE:  # the force the shaft carried until now
         fxs, fys = side_force(FP, SP, S, seg, i, s)
     ox, _ = offset(seg, s)
     S[i, U] = x - ox
     xx, yy, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
-    set_mode(S, i, STABLE)
-    emit(ev, cnt, i, s, before, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+    transition(S, C, ev, cnt, i, s, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
 
 
 @_jit
@@ -1047,15 +1075,14 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     fx0, fy0 = side_force(FP, SP, S, seg, i, t)
     if is_free:
         S[i, THETA] = FP[i, REST_ANGLE]
-        set_mode(S, i, NONE)
         x = FP[i, ROOT_X] - S[i, RC] * math.cos(S[i, THETA])
         y = FP[i, ROOT_Y] - S[i, RC] * math.sin(S[i, THETA])
-        emit(ev, cnt, i, sb, SIDE, NONE, SURFACE_LEFT, x, y, fx0, fy0, 0.0, 0.0)
+        transition(S, C, ev, cnt, i, sb, NONE, SURFACE_LEFT, x, y, fx0, fy0, 0.0, 0.0)
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], sb) <= 0 else 0.0
         return False, sb
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH]:  # the point of contact has reached the tip: tip contact
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb, SIDE)
+        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb)
         return True, sb
     return False, t
 
@@ -1072,7 +1099,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
         return
     if not clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
         return
-    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, S[i, MODE], x, y, fx, fy)
+    enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, x, y, fx, fy)
 
 
 # -- the paper's discrete scheme (docs/model.md 9.13) ----------------------------------------------
@@ -1112,12 +1139,10 @@ def paper_touch(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
         ox, _ = offset(seg, sb)
         S[i, U] = G[grid_index(G, x0 - ox)]
         x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], sb)
-        set_mode(S, i, STABLE)
-        emit(ev, cnt, i, sb, NONE, STABLE, TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
+        transition(S, C, ev, cnt, i, sb, STABLE, TIP_TOUCHED, x, y, 0.0, 0.0, fx, fy)
         return
     if np.isfinite(free_side(FP, SP, S, C, seg, frac, i, sb, sb)):
-        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, FP[i, REST_ANGLE], NONE,
-                   np.nan, 0.0, 0.0, 0.0)  # fmt: skip
+        enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, FP[i, REST_ANGLE], np.nan, 0.0, 0.0, 0.0)
 
 
 @_jit
@@ -1127,11 +1152,10 @@ def paper_judge(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
     x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, S[i, U], sb)
     verdict = paper_verdict(LP, C, n, t, peel)
     if verdict == 1:
-        set_mode(S, i, SLIDING)
-        emit(ev, cnt, i, sb, STABLE, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+        transition(S, C, ev, cnt, i, sb, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
         paper_slide(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb)
     elif verdict == 2:
-        paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, STABLE, x, y, fx, fy)
+        paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, x, y, fx, fy)
 
 
 @_jit
@@ -1147,11 +1171,10 @@ def paper_slide(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
         x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, S[i, U], sb)
         verdict = paper_verdict(LP, C, n, t, peel)
         if verdict == 0:
-            set_mode(S, i, STABLE)
-            emit(ev, cnt, i, sb, SLIDING, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
+            transition(S, C, ev, cnt, i, sb, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
             return
         if verdict == 2:
-            paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, SLIDING, x, y, fx, fy)
+            paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, x, y, fx, fy)
             return
         # the tangential force in world terms points the way the tip is pulled
         move = 1 if t * C[LEAN] > 0 else -1
@@ -1165,10 +1188,9 @@ def paper_slide(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb):
 
 
 @_jit
-def paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, before, x, y, fx, fy):
+def paper_detach(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, x, y, fx, fy):
     """The tip pulls off or peels at the step's end and swings back (paper_swing)."""
-    emit(ev, cnt, i, sb, before, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
-    set_mode(S, i, DETACHING)
+    transition(S, C, ev, cnt, i, sb, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     theta_c = k_tip_state(FP, i, x, y)[2]
     paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb, theta_c)
 
@@ -1180,7 +1202,7 @@ def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
     unless the shaft touches first. Each fibre's sweep is sampled at its own count."""
     if C[REATTACH_ON] == 0.0:
         S[i, PASSIVE] = 1.0
-        swung_back(S, ev, cnt, i, s)
+        swung_back(S, C, ev, cnt, i, s)
         return
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
     travel = abs(theta0 - theta_c) * length
@@ -1199,7 +1221,7 @@ def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
     k_side = sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip)
     if k_side < k_tip:
         enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                   theta_c + (theta0 - theta_c) * (1.0 if k_side >= m else k_side * step), DETACHING,
+                   theta_c + (theta0 - theta_c) * (1.0 if k_side >= m else k_side * step),
                    np.nan, 0.0, 0.0, 0.0)  # fmt: skip
         return
     if k_tip <= m:
@@ -1209,13 +1231,14 @@ def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
         reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, u + ox)
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
-    swung_back(S, ev, cnt, i, s)
+    swung_back(S, C, ev, cnt, i, s)
 
 
 @_jit
 def paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
     """Fibre i through the step [sa, sb] by the paper's scheme: each mode's rule once, at sb, in the order
     touch, hold, slide, side contact; then the shaft of a tip in contact, and buckling over the step."""
+    LP = fibre_law(LP, S, i)
     if S[i, MODE] == NONE and S[i, PASSIVE] == 0.0:
         paper_touch(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sb)
     if S[i, MODE] == STABLE:
@@ -1237,6 +1260,7 @@ def paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
 def advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb):
     """Fibre i from sa to sb, event to event: one rule per round, chosen by its mode, until no rule
     has an event left in the step or the event budget is spent (a STEP_LIMIT event)."""
+    LP = fibre_law(LP, S, i)
     t = sa
     used = 0
     while True:
