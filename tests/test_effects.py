@@ -68,10 +68,8 @@ def test_the_command_line_exits_2_with_file_key_and_reason(tmp_path, capsys):
     assert f"{scene}: effects.dirt: unknown effect 'dirt'" in err and "Traceback" not in err
 
 
-def test_an_effect_runs_on_the_compiled_engine_only(registry):
-    with pytest.raises(SceneError, match=r"numerics\.engine: the effect 'wear' .* runs on the compiled engine"):
-        scene_from_dict({**FLAT, "numerics": {"engine": "numpy"}, "effects": {"wear": {}}}, registry=registry)
-    with pytest.raises(SceneError, match=r"numerics\.scheme: the effect 'wear'"):
+def test_an_effect_runs_with_the_continuous_scheme_only(registry):
+    with pytest.raises(SceneError, match=r"numerics\.scheme: the effect 'wear' .* runs with the continuous scheme"):
         scene_from_dict({**FLAT, "numerics": {"scheme": "paper"}, "effects": {"wear": {}}}, registry=registry)
 
 

@@ -47,12 +47,12 @@ class NoConstants(NamedTuple):
 
 
 @sc.scalar
-def _no_transition(c, state, before, after, cause):
+def _no_transition(c: Any, state: Any, before: float, after: float, cause: float) -> None:
     return None
 
 
 @sc.scalar
-def _unit_scale(c, state):
+def _unit_scale(c: Any, state: Any) -> float:
     return 1.0
 
 

@@ -44,6 +44,9 @@ from fibrillar.result import Result, Trace
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from fibrillar.physics.surface import SampledSurface
+    from fibrillar.scene.assembly import SceneParts
+
 
 #: the engine's name in summary.json ("python" where the rules ran uncompiled)
 NAME = "compiled"
@@ -56,7 +59,7 @@ assert r.EVENT_COLUMNS[: len(EVENT_DTYPE.names)] == EVENT_DTYPE.names  # type: i
 
 
 @numba.njit(cache=True)
-def as_events(rows, out):
+def as_events(rows: NDArray[np.float64], out: NDArray[np.void]) -> None:
     """The event rows (rules.EVENT_COLUMNS, floats) into ``out``, an array of EVENT_DTYPE: ten times
     faster than numpy's column by column casts, which cost 0.1 s in a spatula run's 1.8 M events."""
     for j in range(rows.shape[0]):
@@ -74,7 +77,7 @@ def as_events(rows, out):
         e["force_y"] = rows[j, r.E_FY]
 
 
-def _packed(params, law: bool = False):
+def _packed(params: Any, law: bool = False) -> Any:
     """A kernel's parameters as the rules take them: a part's record of named constants as it is
     (fibrillar.physics.scalar), or a float64 array, contiguous. A law's record is held in an array of one
     (``law``): rules.fibre_law puts the law's parameters in a tuple, which numba cannot hold a record in
@@ -92,19 +95,19 @@ class MissingKernel(LookupError):
     """A part of the scene has no compiled kernel (``kernel()`` returned None)."""
 
 
-def kernels_of(parts):
+def kernels_of(parts: SceneParts) -> tuple[Any, Any, Any]:
     """(fibre, law, surface) kernels of a scene's parts, or MissingKernel naming the first part without one."""
-    found = []
+    found: list[Any] = []
     for what, part in (("fibre model", parts.fibres), ("tip law", parts.law), ("surface", parts.surface)):
         kernel = part.kernel() if hasattr(part, "kernel") else None
         if kernel is None:
             name = getattr(part, "name", type(part).__name__)
             raise MissingKernel(f"the {what} {name!r} ({type(part).__name__}) has no compiled kernel")
         found.append(kernel)
-    return tuple(found)
+    return found[0], found[1], found[2]
 
 
-def python_kernels_of(parts):
+def python_kernels_of(parts: SceneParts) -> tuple[Any, Any, Any]:
     """(fibre, law, surface) kernels for the rules run as Python: each part's uncompiled form (a law's
     ``python_kernel()``, a surface's); the fibre model must provide a kernel."""
     fibre = parts.fibres.kernel() if hasattr(parts.fibres, "kernel") else None
@@ -113,7 +116,7 @@ def python_kernels_of(parts):
     return uncompiled(fibre), parts.law.python_kernel(), parts.surface.python_kernel()
 
 
-def choose_kernels(parts) -> tuple[tuple, bool]:
+def choose_kernels(parts: SceneParts) -> tuple[tuple[Any, Any, Any], bool]:
     """(the kernels, True if the rules run as Python) for a scene's parts and its ``[numerics] engine``:
     'compiled' needs every part compiled (MissingKernel otherwise), 'python' runs every part uncompiled,
     'auto' compiles wherever it can, and says on the log why it cannot."""
@@ -142,7 +145,7 @@ def choose_kernels(parts) -> tuple[tuple, bool]:
         return python_kernels_of(parts), True
 
 
-def paper_grid(parts, step: float):
+def paper_grid(parts: SceneParts, step: float) -> SampledSurface:
     """The surface sampled every ``surface_spacing`` (e, section 3) over every surface-frame x a fibre can reach
     along the path: what the paper's scheme sees (docs/model.md 9.13)."""
     fibres, path = parts.fibres, parts.path
@@ -172,7 +175,7 @@ def _raised_in(exc: BaseException) -> str | None:
     return found
 
 
-def _kernel_fault(exc: Exception, parts, python: bool = False) -> str:
+def _kernel_fault(exc: Exception, parts: SceneParts, python: bool = False) -> str:
     """What went wrong in a kernel, naming the plugin: a law kernel's non-finite output, or what a kernel raised."""
     compiled = "" if python else "compiled "
     if isinstance(exc, KernelFault):
@@ -195,7 +198,7 @@ class Simulator:
     """Runs one scene along its load path: every fibre advanced by the rules of
     :mod:`fibrillar.engine.compiled.rules` (compiled, or run as Python), the events handed to the observers."""
 
-    def __init__(self, parts, observers: Iterable[object] = ()) -> None:
+    def __init__(self, parts: SceneParts, observers: Iterable[object] = ()) -> None:
         self.parts = parts
         self.scene = scene = parts.scene
         self.fibres = parts.fibres
@@ -274,16 +277,17 @@ class Simulator:
         """Every effect's constants, in slot order, as floats (finite: else the effect's fault, named)."""
         values: list[float] = []
         for effect in self.effects:
-            c = effect.constants()
+            c: Any = effect.constants()
             if not isinstance(c, effect.Constants):
                 raise TypeError(f"effect {effect.name!r}: constants() must return its Constants, got {c!r}")
-            for field, value in zip(c._fields, c, strict=True):
+            named: Any = c  # a NamedTuple (isinstance narrowed it to object for the type checker)
+            for field, value in zip(named._fields, named, strict=True):
                 if not (isinstance(value, int | float) and math.isfinite(value)):
                     raise ValueError(f"effect {effect.name!r}: constant {field} = {value!r} is not a finite number")
                 values.append(float(value))
         return values
 
-    def _effect_view(self, slot, S: np.ndarray) -> np.ndarray:
+    def _effect_view(self, slot: Any, S: np.ndarray) -> np.ndarray:
         return S[:, slot.state : slot.state + slot.width]
 
     def _initial_state(self) -> np.ndarray:
@@ -349,7 +353,7 @@ class Simulator:
                 return True
         return False
 
-    def run(self, progress: Callable[[float], None] | None = None):
+    def run(self, progress: Callable[[float], None] | None = None) -> Result:
         if getattr(self.path, "controlled", False):
             return self._run_controlled(progress)
         if not is_cached(self.steps):
@@ -409,7 +413,10 @@ class Simulator:
         trace = trace_from_arrays(positions, ox, oy, phases, self.path.drag_direction, out, modes)
         return self._result(trace, counts, S, cnt, pressed, started)
 
-    def _result(self, trace: Trace, counts, S, cnt, pressed: int, started: float, extra=None) -> Result:
+    def _result(
+        self, trace: Trace, counts: NDArray[np.int64], S: NDArray[np.float64], cnt: NDArray[np.int64], pressed: int,
+        started: float, extra: dict[str, Any] | None = None,
+    ) -> Result:  # fmt: skip
         """The run's result from its trace, transition counts, final state and counters; observers told.
         ``extra``: tables a controlled path adds to the summary (``ControlledPath.summary_tables``)."""
         tally = {(int(b), int(a), int(c)): int(counts[b, a, c]) for b, a, c in zip(*np.nonzero(counts), strict=True)}
@@ -468,7 +475,7 @@ class Simulator:
         self.commit()
         return force
 
-    def trial(self, s: float, x: float, y: float, fibres=None) -> ArrayForce:
+    def trial(self, s: float, x: float, y: float, fibres: Any = None) -> ArrayForce:
         """The array's force with the surface origin moved from the committed position straight to
         world (x, y), m, at path position ``s`` > the committed one. Keep it (:meth:`commit`) or not
         (:meth:`back`, or another trial). ``fibres``: the fibres as a backing that turns carries them in this
@@ -478,7 +485,7 @@ class Simulator:
             raise ValueError(f"a trial step must move forward along the path: s = {s!r} <= {sa!r}")
         return self._trial_step(float(s), float(x), float(y), 1, fibres)
 
-    def _trial_step(self, s: float, x: float, y: float, k: int, fibres=None) -> ArrayForce:
+    def _trial_step(self, s: float, x: float, y: float, k: int, fibres: Any = None) -> ArrayForce:
         """Step k (0: the start, 1: a trial) of the chord from the committed position to (s, x, y), from a copy
         of the committed state into the scratch buffers (with ``fibres``, on their roots and rest tips)."""
         step, sa, xa, ya = self._committed
@@ -540,7 +547,7 @@ class Simulator:
 
     # -- the committed state kept and taken up again (a controller that forks: fibrillar limit's directions) --
 
-    def save(self):
+    def save(self) -> Any:
         """A copy of everything committed (the fibres' state, counters, counts, the trace's rows), to
         :meth:`restore` in this engine or another one of the same scene; None while a trial is pending, or if
         an observer would miss the steps a restore skips (it listens to events, or watches the array)."""
@@ -549,7 +556,7 @@ class Simulator:
         saved = (tuple(a.copy() for a in self._state), self.counts.copy(), self._committed, list(self._rows))
         return (*saved, self._params[0])
 
-    def restore(self, saved) -> None:
+    def restore(self, saved: Any) -> None:
         """The array as :meth:`save` kept it: later trials go on from there, as if this engine had committed
         those steps itself (the same forces, events and trace)."""
         state, counts, committed, rows, fibre_params = saved
@@ -584,12 +591,13 @@ class Simulator:
                   file=sys.stderr, flush=True)  # fmt: skip
         started = time.perf_counter()
         self.hooks.hook.fibrillar_run_started(scene=self.scene, fibres=self.fibres)
-        x0, y0 = (float(v) for v in self.path.start())
+        path: Any = self.path  # a fibrillar.physics.control.ControlledPath
+        x0, y0 = (float(v) for v in path.start())
         rest_x, rest_y = self.fibres.rest_tips()
         pressed = pressed_at_start(rest_y - self.parts.surface_height(rest_x, 0.0))
         force = self.start(0.0, x0, y0)
         try:
-            self.path.drive(self, force, progress)
+            path.drive(self, force, progress)
         except ControlError as exc:  # the controller's own stop (fibrillar.physics.control), as any run's
             raise SimulationError(str(exc)) from exc
         rows = self._rows
@@ -600,7 +608,7 @@ class Simulator:
             positions, np.array([row[1] for row in rows]), np.array([row[2] for row in rows]),
             np.array([row[3] for row in rows], dtype=np.int8), self.path.drag_direction, out, modes,
         )  # fmt: skip
-        extra = self.path.summary_tables()
+        extra = path.summary_tables()
         return self._result(trace, self.counts, self._state[0], self._state[1], pressed, started, extra)
 
     def mode_counts(self) -> np.ndarray:
@@ -615,7 +623,11 @@ class Simulator:
         """Each fibre's mode, as committed."""
         return self._state[0][:, r.MODE].astype(np.int8)
 
-    def _located(self, exc, k0, k1, start, positions, ox, oy, params, sign, first=None) -> Exception:
+    def _located(
+        self, exc: Exception, k0: int, k1: int, start: tuple[Any, Any], positions: NDArray[np.float64],
+        ox: NDArray[np.float64], oy: NDArray[np.float64], params: tuple[Any, Any, Any], sign: float,
+        first: int | None = None,
+    ) -> Exception:  # fmt: skip
         """The error for a kernel's fault in steps k0 .. k1 - 1 of ``positions``, naming the step and the fibre:
         the steps are replayed one by one from ``start`` (the state and forces before k0), then the faulting
         step with halves of the fibres made passive (they cannot change what the others do, docs/model.md
@@ -624,7 +636,9 @@ class Simulator:
         FP, LP, SP = params
         S, f_prev = (a.copy() for a in start)
 
-        def faults(S, f_prev, k):  # the error of step k from state S, or None (S is advanced)
+        def faults(
+            S: Any, f_prev: Any, k: int
+        ) -> Exception | None:  # the error of step k from state S, or None (S is advanced)
             try:
                 self.steps.run_steps(
                     FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k + 1, f_prev,
@@ -643,7 +657,8 @@ class Simulator:
         else:
             return exc
 
-        def alone(fibres):  # the step with only ``fibres`` active: (error or None, the state it ended in)
+        # the step with only ``fibres`` active: (error or None, the state it ended in)
+        def alone(fibres: Any) -> tuple[Exception | None, Any]:
             trial, f_trial = (a.copy() for a in at_start)
             off = np.ones(self.count, dtype=bool)
             off[fibres] = False
@@ -666,7 +681,7 @@ class Simulator:
         fault = _kernel_fault(again, self.parts, self.python)
         return SimulationError(f"{where}: fibre {i} in mode {mode} ({Mode(mode).name.lower()}): {fault}")
 
-    def _non_finite(self, step: int, s: float, S: np.ndarray, fibre: int, status: int = 1):
+    def _non_finite(self, step: int, s: float, S: np.ndarray, fibre: int, status: int = 1) -> None:
         """Stop the run at a step's failed status (run_steps): a non-finite force (1), or (2) more events
         than the event buffer was sized for (an engine bug: rules.EVENTS_PER_ROUND)."""
         mode = int(S[fibre, r.MODE])
