@@ -75,7 +75,9 @@ def crest_and_ridge():
     t2 = math.radians(52)
     x2, y2 = rx - length * math.cos(t2), -length * math.sin(t2) + 0.4e-6
     surface = Bumps([(x1, y1, 0.5e-6), (x2, y2, 0.8e-6)])
-    steps = engine_steps(sim.fibre_kernel, sim.law_kernel, SurfaceKernel(method_height, method_slope, surface), True)
+    steps = engine_steps(
+        sim.fibre_kernel, sim.law_kernel, SurfaceKernel(method_height, method_slope, surface), python=True
+    )
     r = steps.r
     C = sim.constants.copy()
     C[r.HEIGHT_MIN], C[r.HEIGHT_MAX], C[r.SLOPE_MAX] = -np.inf, np.inf, np.inf  # no bounds: these are not a sinusoid
