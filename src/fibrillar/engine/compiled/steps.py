@@ -54,13 +54,13 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
     return r.surely_clear(FP, SP, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb, r.SHAFT_ONLY)
 
 
-@_plain_inline
+@_plain  # not forceinline: inlining the whole rule set into the loop doubled the first compilation
 def continuous(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
     """One fibre through a step by the continuous scheme (rules.advance)."""
     r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
 
 
-@_plain_inline
+@_plain
 def paper(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
     """One fibre through a step by the paper's scheme (rules.paper_advance; G: the grid)."""
     r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
