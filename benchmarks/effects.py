@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from fibrillar import scalar
-from fibrillar.engine.select import engine_for
+from fibrillar.engine.select import Simulator
 from fibrillar.plugins.registry import Entry, build_registry
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import scene_from_dict
@@ -61,7 +61,7 @@ def load(name: str, **tables) -> dict:
 
 def timed(reg, data: dict, repeat: int) -> tuple[float, float, object]:
     parts = assemble(scene_from_dict(data, registry=reg), reg)
-    engine = engine_for(parts)(parts)
+    engine = Simulator(parts)
     result = engine.run()  # warm: compile, or load from the disk cache
     wall, cpu = float("inf"), float("inf")
     for _ in range(repeat):

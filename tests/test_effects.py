@@ -134,7 +134,7 @@ def test_the_effect_hook_is_no_observer_hook():
 
 def test_a_counting_effect_sees_every_transition(registry):
     """on_transition is called once per change of mode, from rules.transition (markers are not transitions)."""
-    from fibrillar.engine.select import engine_for
+    from fibrillar.engine.select import Simulator
     from fibrillar.scene.assembly import assemble
 
     registry.effects["counts"] = Entry("counts", _Counts, "tests", "tests")
@@ -145,7 +145,7 @@ def test_a_counting_effect_sees_every_transition(registry):
         data = example_tests.scene()
         data["effects"] = {"counts": {}}
         parts = assemble(scene_from_dict(data, registry=registry), registry)
-        engine = engine_for(parts)(parts)
+        engine = Simulator(parts)
         result = engine.run()
         changes = sum(v for k, v in result.summary["transitions"].items() if "->" in k)
         assert engine.effect_state()["counts"]["transitions"].tolist() == [changes] and changes > 0
@@ -177,7 +177,7 @@ class _Listy(Effect):
 
 
 def test_an_effect_numba_cannot_compile_runs_in_python_with_a_warning(registry, caplog):
-    from fibrillar.engine.select import engine_for
+    from fibrillar.engine.select import Simulator
     from fibrillar.physics.effect import compile_problem
     from fibrillar.scene.assembly import assemble
     from fibrillar.scene.models import scene_model
@@ -191,7 +191,7 @@ def test_an_effect_numba_cannot_compile_runs_in_python_with_a_warning(registry, 
             data["effects"] = {name: {"fraction": 0.2} if name == "wear" else {}}
             parts = assemble(scene_from_dict(data, registry=registry), registry)
             with caplog.at_level("WARNING", logger="fibrillar"):
-                engine = engine_for(parts)(parts)
+                engine = Simulator(parts)
             runs[name] = (engine, engine.run())
     finally:
         del registry.effects["listy"]
@@ -224,7 +224,7 @@ class _Worn(Effect):
 
 def test_a_worn_out_scale_is_held_at_the_least_and_a_negative_one_stops_the_run(registry):
     from fibrillar import SimulationError
-    from fibrillar.engine.select import engine_for
+    from fibrillar.engine.select import Simulator
     from fibrillar.scene.assembly import assemble
     from fibrillar.scene.models import scene_model
 
@@ -234,7 +234,7 @@ def test_a_worn_out_scale_is_held_at_the_least_and_a_negative_one_stops_the_run(
         data = example_tests.scene()
         data["effects"] = {"worn": {}}
         parts = assemble(scene_from_dict(data, registry=registry), registry)
-        engine = engine_for(parts)(parts)
+        engine = Simulator(parts)
         assert engine._initial_state()[0, r.LAW_SCALE] == r.LAW_SCALE_MIN  # 1e-300 would underflow a division
         with pytest.raises(SimulationError, match=r"fibre 0's law scale is -1.0: the effect 'worn' must return"):
             engine.run()

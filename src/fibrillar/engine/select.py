@@ -14,18 +14,13 @@ from typing import TYPE_CHECKING
 
 from fibrillar.engine.compiled.driver import MissingKernel, Simulator
 from fibrillar.engine.observers import default_observers
-from fibrillar.scene.assembly import SceneParts, assemble
+from fibrillar.scene.assembly import assemble
 
 if TYPE_CHECKING:
     from fibrillar.result import Result
     from fibrillar.scene.models import Scene
 
-__all__ = ["MissingKernel", "Simulator", "engine_for", "simulate"]
-
-
-def engine_for(parts: SceneParts) -> type[Simulator]:
-    """The engine class for a scene's parts: there is one."""
-    return Simulator
+__all__ = ["MissingKernel", "Simulator", "simulate"]
 
 
 def simulate(scene: Scene, observers: Iterable[object] = (), progress: Callable[[float], None] | None = None) -> Result:

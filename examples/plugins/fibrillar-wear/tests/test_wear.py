@@ -17,7 +17,7 @@ from fibrillar_wear import Wear
 
 from fibrillar import Cause, scene_from_dict
 from fibrillar.engine.numerics import FORCE_TOL, S_TOL_STEPS
-from fibrillar.engine.select import engine_for
+from fibrillar.engine.select import Simulator
 from fibrillar.plugins.registry import Entry, build_registry
 from fibrillar.scene.assembly import assemble
 
@@ -34,7 +34,7 @@ def registry():
 
 def run(registry, data):
     parts = assemble(scene_from_dict(data, registry=registry), registry)
-    engine = engine_for(parts)(parts)
+    engine = Simulator(parts)
     return engine, engine.run()
 
 

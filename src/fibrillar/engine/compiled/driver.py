@@ -84,10 +84,10 @@ def _packed(params: Any, law: bool = False) -> Any:
     (build.law_params reads it back)."""
     if isinstance(params, np.void):
         return np.array([params]) if law else params
-    if isinstance(params, tuple):  # the rules as Python: the NamedTuple itself
-        return (params,) if law else params
-    if not isinstance(params, np.ndarray | list):  # the rules as Python: a part called through its own methods
-        return params
+    if isinstance(params, tuple) and law:  # the rules as Python: the law's NamedTuple itself, in a tuple of one
+        return (params,)
+    if not isinstance(params, np.ndarray | list):  # the rules as Python: a NamedTuple, or a part called through
+        return params  # its own methods
     return np.ascontiguousarray(params, dtype=float)
 
 
