@@ -173,6 +173,7 @@ def draw(rows: list[dict], path: Path, title: str = "") -> Path:
     """Error against wall time, log axes, one panel per value, one curve per scheme and engine; the
     scene's own step ringed; runs that hit a bound crossed."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     from fibrillar.figures import save
 
@@ -196,6 +197,7 @@ def draw(rows: list[dict], path: Path, title: str = "") -> Path:
                     panel.plot([w], [e], "o", ms=11, mfc="none", color=line.get_color())
                 if r["hit_bound"]:
                     panel.plot([w], [e], "x", ms=9, color="red")
+        panel.xaxis.set_minor_formatter(NullFormatter())  # a run's times span less than a decade: labels overlap
         panel.set_xlabel("wall time (s)")
         panel.set_ylabel(f"relative error, {metric}")
         panel.grid(True, which="both", lw=0.3, alpha=0.5)
