@@ -141,14 +141,11 @@ def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
     (SurfaceKernel.bounds, docs/model.md 9.3, "Local bounds") says clear only where the sampled clearance is
     > 0, and proves far more shafts clear than the profile's global bounds do (its highest crest and steepest
     segment; the same rules with every block of the table holding those)."""
-    from fibrillar.physics.surface import _SAMPLED_Y
-
     rules, FP, SP, C, shafts = _shafts_near_the_surface({}, seed=5, name="self-affine-jkr.toml")
-    n = int(SP[2])
-    table, nb = _SAMPLED_Y + 2 * n, int(SP[_SAMPLED_Y + 2 * n])
-    flat = SP.copy()  # the block table with the global bounds in every block
-    for k, value in enumerate((C[rules.HEIGHT_MIN], C[rules.HEIGHT_MAX], C[rules.SLOPE_MAX])):
-        flat[table + 1 + k * nb : table + 1 + (k + 1) * nb] = value
+    # the block table with the global bounds in every block (SP: the periodic profile's constants, its line's table)
+    table = SP.line
+    globally = [np.full_like(table.low, C[k]) for k in (rules.HEIGHT_MIN, rules.HEIGHT_MAX, rules.SLOPE_MAX)]
+    flat = SP._replace(line=table._replace(low=globally[0], high=globally[1], steep=globally[2]))
     sure = sure_globally = 0
     for shaft in shafts:
         if rules.surely_clear(FP, SP, C, *shaft):

@@ -49,3 +49,41 @@ def test_the_effect_section_quotes_the_example_effect():
             if text and text != "...":
                 assert text in lines, f"extending.md quotes a line the example effect does not have: {text!r}"
     assert "numba" not in WEAR  # an effect is written with no numba, as a law is
+
+
+SURFACES = (ROOT / "src" / "fibrillar" / "physics" / "surface.py").read_text()
+
+
+def test_the_surface_section_quotes_the_bundled_sinusoid_which_has_no_numba_and_runs_compiled():
+    """Every line of the surface's Python snippets in section 8 (but its check, which is the reader's own test) is
+    a line of the bundled surfaces' module; that module has no numba in it, and the sinusoid it quotes compiles
+    (its kernel is numba's) and runs on the compiled engine."""
+    from fibrillar.engine.compiled.driver import kernels_of
+    from fibrillar.physics.surface import Sinusoid, SinusoidParams
+
+    lines = {line.strip() for line in SURFACES.splitlines()}
+    blocks = [b for b in snippets("**Surface** (`fibrillar.Surface`)", "**LoadPath**") if "check_surface" not in b]
+    assert len(blocks) >= 4
+    for block in blocks:
+        for line in block.splitlines():
+            text = line.strip()
+            if text and text != "...":
+                assert text in lines, f"extending.md quotes a line the bundled surfaces do not have: {text!r}"
+    assert "import numba" not in SURFACES and "from numba" not in SURFACES and "njit" not in SURFACES
+    surface = Sinusoid(SinusoidParams(amplitude=2e-6, wavelength=8e-6))
+    kernel = surface.kernel()
+    assert hasattr(kernel.height, "py_func") and kernel.height.py_func is Sinusoid.height  # compiled, from it
+    parts = type("Parts", (), {"fibres": _fibres(), "law": _law(), "surface": surface})()
+    assert kernels_of(parts)[2] is not None  # the engine takes the compiled kernel: no rules as Python
+
+
+def _fibres():
+    from fibrillar import FibreConfig, PseudoRigidFibre
+
+    return PseudoRigidFibre([0.0], [20e-6], [20e-6], [1.2], FibreConfig())
+
+
+def _law():
+    from fibrillar_jkr import JKR
+
+    return JKR.with_defaults()

@@ -1,8 +1,11 @@
-"""The compiled kernels (fibrillar.physics.kernels) compute what the numpy methods compute, and a law's
-compiled scalar functions what they compute run as Python.
+"""The compiled kernels (fibrillar.physics.kernels) compute what the parts' scalar functions compute run as
+Python, and what numpy's own forms of the same equations compute.
 
-Each kernel is called at random points and compared with the numpy method (a surface's, a fibre's) or the
-Python scalar function (a law's) of the same name, to 1e-12 relative with a 1e-30 absolute floor. Where a kernel
+A law, a surface and the fibre model are each written once, on scalars (fibrillar.physics.scalar). Each kernel is
+called at random points and compared with the Python scalar function of the same name (one source, two
+executions; for a surface, fibrillar.testing.check_surface's whole contract), and with a numpy form of the same
+equations written here as the reference (``np.interp`` for a sampled profile, the closed forms for the analytic
+ones, the numpy shaft geometry for the fibre), to 1e-12 relative with a 1e-30 absolute floor. Where a kernel
 differs from numpy only in ``atan2`` (numpy's ``arctan2`` and libm's, which
 numba calls, may differ by an ulp: numpy uses its own SIMD code on some CPUs),
 the tolerance is relative to the terms the result is made of, since a
@@ -24,7 +27,7 @@ from hypothesis import strategies as st
 
 from fibrillar import FibreConfig, KindParams, TipContactLaw
 from fibrillar.physics.fibre import PseudoRigidFibre
-from fibrillar.physics.kernels import FIBRE_COLUMNS, K_A, ONSET, FibreKernel, LawKernel, SurfaceKernel
+from fibrillar.physics.kernels import FIBRE_COLUMNS, K_A, ONSET, FibreKernel, LawKernel
 from fibrillar.physics.laws import Boundary
 from fibrillar.physics.surface import (
     Flat,
@@ -37,6 +40,7 @@ from fibrillar.physics.surface import (
     Surface,
     SurfaceDomainError,
 )
+from fibrillar.testing import check_surface
 from fibrillar_jkr import JKR, JKRParams
 from fibrillar_kendall import Kendall, KendallParams
 from strategies import rest_angles, rest_lengths, self_affine_tables, tip_displacements
@@ -237,14 +241,42 @@ def test_parts_without_a_kernel_return_none():
 # -- surfaces ----------------------------------------------------------------------------
 
 
-def check_surface(surface: Surface, x: float) -> None:
+def numpy_reference(surface: Surface, x: float) -> tuple[float, float]:
+    """(h, dh/dx) at x by numpy's own forms of the kind's equations (what the numpy methods were before the kinds
+    were written on scalars); a sampled profile by np.interp and its segments' slopes."""
+    from fibrillar.scene.rough import Measured, PeriodicSampled
+
+    x = np.asarray(x, dtype=float)
+    if isinstance(surface, Sphere):
+        radius = surface.radius
+        root = np.sqrt((radius - x) * (radius + x))
+        return float(-(x**2) / (radius + root)), float(-x / root)
+    if isinstance(surface, Sinusoid):
+        turns = x / surface.wavelength + surface._phase_turns
+        angle = 2 * math.pi * (turns - np.rint(turns))
+        amplitude = surface.half_amplitude
+        return float(amplitude * np.sin(angle)), float(amplitude * (2 * math.pi / surface.wavelength) * np.cos(angle))
+    if isinstance(surface, Flat):
+        return 0.0, 0.0
+    if isinstance(surface, PeriodicSampled):
+        u = x - surface.period * np.floor((x - surface.x0) / surface.period)
+        return numpy_reference(surface.line, float(np.clip(u, surface.line.x[0], surface.line.x[-1])))
+    if isinstance(surface, Measured):
+        return numpy_reference(surface.line, float(x))
+    assert isinstance(surface, SampledSurface)
+    k = np.clip(np.searchsorted(surface.x, x, side="right") - 1, 0, len(surface.x) - 2)
+    slope = (surface.y[k + 1] - surface.y[k]) / (surface.x[k + 1] - surface.x[k])
+    return float(np.interp(x, surface.x, surface.y)), float(slope)
+
+
+def check_against_numpy(surface: Surface, x: float) -> None:
+    """The compiled kernel against numpy's forms of the same equations inside the domain; NaN outside."""
     kernel = surface.kernel()
-    assert isinstance(kernel, SurfaceKernel)
     p = kernel.params
-    assert p.dtype == np.float64 and p.ndim == 1 and p.flags.c_contiguous
     if surface.contains(x):
-        assert_close(kernel.height(p, x), float(surface.height(x)))
-        assert_close(kernel.slope(p, x), float(surface.slope(x)))
+        h, slope = numpy_reference(surface, x)
+        assert_close(kernel.height(p, x), h)
+        assert_close(kernel.slope(p, x), slope)
     else:
         assert math.isnan(kernel.height(p, x)) and math.isnan(kernel.slope(p, x))
         with pytest.raises(SurfaceDomainError):
@@ -253,10 +285,14 @@ def check_surface(surface: Surface, x: float) -> None:
             surface.slope(x)
 
 
+#: the contract's own draws are many per surface: a few surfaces, each at several points
+CONTRACT = settings(max_examples=40, deadline=None)
+
+
 @settings(deadline=None)
 @given(x=st.floats(-1.0, 1.0).map(_flush))
 def test_flat_kernel(x):
-    check_surface(Flat(FlatParams()), x)
+    check_against_numpy(Flat(FlatParams()), x)
 
 
 @st.composite
@@ -275,7 +311,7 @@ def sphere_points(draw):
 @settings(deadline=None)
 @given(case=sphere_points())
 def test_sphere_kernel(case):
-    check_surface(*case)
+    check_against_numpy(*case)
 
 
 def test_sphere_kernel_is_nan_outside_and_on_the_rim():
@@ -304,7 +340,7 @@ def sinusoid_points(draw):
 @settings(deadline=None)
 @given(case=sinusoid_points())
 def test_sinusoid_kernel(case):
-    check_surface(*case)
+    check_against_numpy(*case)
 
 
 @st.composite
@@ -345,7 +381,7 @@ def sampled_points(draw):
 @settings(deadline=None)
 @given(case=sampled_points())
 def test_sampled_kernel(case):
-    check_surface(*case)
+    check_against_numpy(*case)
 
 
 @st.composite
@@ -374,61 +410,45 @@ def self_affine_points(draw):
 @settings(deadline=None, max_examples=30)
 @given(case=self_affine_points())
 def test_self_affine_kernel(case):
-    check_surface(*case)
+    check_against_numpy(*case)
 
 
-@pytest.mark.parametrize("points", [sphere_points, sinusoid_points, sampled_points, self_affine_points])
-@settings(deadline=None)
-@given(data=st.data(), apart=st.floats(-1.0, 1.0).map(_flush), scale=log_uniform(1e-12, 1.0))
-def test_surface_kernel_bounds_hold(points, data, apart, scale):
-    """height_min <= h <= height_max and |h(a) - h(b)| <= slope_max |a - b| wherever the kernel has a height,
-    to the rounding of the heights (a few ulps; the engine's own slack is 1e-9 of a shaft)."""
-    surface, a = data.draw(points())
-    kernel = surface.kernel()
-    p = kernel.params
-    b = a + apart * scale * (surface.feature_length or 1e-5)
-    ha, hb = kernel.height(p, a), kernel.height(p, b)
-    ulps = 4 * np.spacing(max(abs(kernel.height_min), abs(kernel.height_max), 1e-300))
-    for h in (ha, hb):
-        if not math.isnan(h):
-            assert kernel.height_min <= h <= kernel.height_max
-    if kernel.slope_max < math.inf and not (math.isnan(ha) or math.isnan(hb)):
-        # and the rounding of the positions inside the kernel (a sinusoid's phase 2 pi x / lambda: an ulp or so
-        # of x, which at x = 0.2 m moved h by 3e-20 m past the bound, more than the heights' ulps)
-        moved = kernel.slope_max * 4 * np.spacing(max(abs(a), abs(b), 1e-200))
-        assert abs(ha - hb) <= kernel.slope_max * abs(a - b) + ulps + moved
+def _surfaces(points):
+    """The surfaces of a (surface, x) strategy."""
+    return points().map(lambda case: case[0])
 
 
-@pytest.mark.parametrize("points", [sampled_points, self_affine_points])
-@settings(deadline=None)
-@given(
-    data=st.data(),
-    apart=st.floats(0.0, 1.0).map(_flush),
-    scale=log_uniform(1e-6, 200.0),
-    inner=st.lists(st.floats(0.0, 1.0).map(_flush), min_size=1, max_size=6),
+def _sample_points(surface) -> st.SearchStrategy[float]:
+    """A sampled profile's own places: on a sample, or an ulp either side of it (a periodic one's, and a period
+    on)."""
+    line = getattr(surface, "line", surface)
+    xs, shift = line.x, getattr(surface, "period", 0.0)
+
+    def near(args):
+        k, side, periods = args
+        x = float(xs[k]) + periods * shift
+        with np.errstate(under="ignore"):  # a sample may be 0
+            return float(np.nextafter(x, side * np.inf)) if side else x
+
+    return st.tuples(st.integers(0, len(xs) - 1), st.sampled_from([-1, 0, 1]), st.integers(-2, 2)).map(near)
+
+
+@pytest.mark.parametrize(
+    "surfaces, points",
+    [
+        (st.just(Flat(FlatParams())), None),
+        (_surfaces(sphere_points), None),
+        (_surfaces(sinusoid_points), None),
+        (_surfaces(sampled_points), _sample_points),
+        (_surfaces(self_affine_points), _sample_points),
+    ],
+    ids=["flat", "sphere", "sinusoid", "sampled", "self_affine"],
 )
-def test_surface_kernel_local_bounds_hold(points, data, apart, scale, inner):
-    """SurfaceKernel.bounds(p, a, b) bounds the height and the slope over a <= x <= b wherever the kernel has a
-    height (to the rounding of the heights), and is no looser than the global bounds (docs/model.md 9.3,
-    "Local bounds"): over stretches within a block of samples, across blocks and, periodic, across the wrap."""
-    surface, a = data.draw(points())
-    kernel = surface.kernel()
-    p = kernel.params
-    b = a + apart * scale * (surface.feature_length or 1e-5)
-    lo, hi, steep = kernel.bounds(p, a, b)
-    if lo == -math.inf:  # nothing known: a stretch off the domain
-        assert (hi, steep) == (math.inf, math.inf) and all(math.isnan(kernel.height(p, x)) for x in (a, b))
-    else:
-        assert kernel.height_min <= lo <= hi <= kernel.height_max and steep <= kernel.slope_max
-    ulps = 4 * np.spacing(max(abs(kernel.height_min), abs(kernel.height_max), 1e-300))
-    xs = [a, b, *(a + f * (b - a) for f in inner)]
-    hs = [kernel.height(p, x) for x in xs]
-    for x, h in zip(xs, hs, strict=True):
-        if not math.isnan(h):
-            assert lo - ulps <= h <= hi + ulps
-            for x2, h2 in zip(xs, hs, strict=True):
-                if not math.isnan(h2):
-                    assert abs(h - h2) <= steep * abs(x - x2) + ulps
+def test_the_bundled_surfaces_keep_the_contract(surfaces, points):
+    """fibrillar.testing.check_surface on each bundled kind: compiled = scalar = array form, NaN outside the
+    domain, the bounds (global, and over a stretch where the kind states them) hold to rounding, and the slope is
+    the height's derivative."""
+    check_surface(surfaces, points=points, hypothesis_settings=CONTRACT)
 
 
 def test_a_self_affine_profile_is_far_gentler_under_a_shaft_than_at_its_steepest():
@@ -477,9 +497,24 @@ def fibres(draw):
     return fibre
 
 
+def numpy_tip_state(fibre: PseudoRigidFibre, tip_x: float, tip_y: float, i: int) -> tuple[float, ...]:
+    """(f_x, f_y, theta, L) by numpy's form of eq. 2.3 (sign corrected, docs/model.md §2) with the axial spring's
+    own force (eq. 2.2, capped at -F_E: section 5): the reference for the scalar tip_state."""
+    dx, dy = fibre.root_x[i] - tip_x, fibre.root_y[i] - tip_y
+    length = np.hypot(dx, dy)
+    c, s = dx / length, dy / length
+    c0, s0 = math.cos(fibre.rest_angle[i]), math.sin(fibre.rest_angle[i])
+    turn = np.arctan2(s * c0 - c * s0, c * c0 + s * s0)
+    f_axial = float(fibre.axial.force(np.array([length]), [i])[0])
+    f_tor = fibre.torsional_stiffness[i] * turn / length
+    return f_axial * c - f_tor * s, f_axial * s + f_tor * c, fibre.rest_angle[i] + turn, length
+
+
 @settings(deadline=None)
 @given(fibre=fibres(), data=st.data())
 def test_fibre_kernel(fibre, data):
+    """The compiled tip_state computes what the scalar one computes run as Python, what its array form gives, and
+    what numpy's form of the same equations gives."""
     kernel = fibre.kernel()
     assert isinstance(kernel, FibreKernel)
     p = kernel.params
@@ -488,17 +523,25 @@ def test_fibre_kernel(fibre, data):
     dx, dy = data.draw(tip_displacements(scale=data.draw(st.sampled_from([3e-6, 0.3 * fibre.rest_length[i]]))))
     rest_x, rest_y = fibre.rest_tips([i])
     tip_x, tip_y = float(rest_x[0] + dx), float(rest_y[0] + dy)
-    f_x, f_y, theta, length = kernel.tip_state(p, i, tip_x, tip_y)
-    want_fx, want_fy, want_theta = (float(v[0]) for v in fibre.tip_state([tip_x], [tip_y], [i]))
-    want_length = float(fibre.length([tip_x], [tip_y], [i])[0])
-    assert_close(length, want_length)
+    got = kernel.tip_state(p, i, tip_x, tip_y)
+    # one source, two executions: the same operations (libm's atan2 and hypot and CPython's may differ in the
+    # last bit)
+    python = PseudoRigidFibre.tip_state(fibre.constants(), i, tip_x, tip_y)
+    array = tuple(float(v[0]) for v in fibre.tip_state([tip_x], [tip_y], [i]))
+    assert array == tuple(got)
+    want_fx, want_fy, want_theta, want_length = numpy_tip_state(fibre, tip_x, tip_y, i)
+    assert_close(got[3], want_length)
+    assert_close(got[3], python[3])
     # theta and the force are sums of terms that hold the rotation, from atan2
     turn = want_theta - fibre.rest_angle[i]
     f_axial = float(fibre.axial_force([tip_x], [tip_y], [i])[0])
     f_tor = fibre.torsional_stiffness[i] * turn / want_length
-    assert_close(theta, want_theta, fibre.rest_angle[i], turn)
-    assert_close(f_x, want_fx, f_axial, f_tor)
-    assert_close(f_y, want_fy, f_axial, f_tor)
+    # and F_A = K_a (L - L0) is a difference of two terms K_a L, which an ulp of L (hypot's) moves
+    stretch = fibre.axial_stiffness[i] * want_length
+    for reference in (python, (want_fx, want_fy, want_theta)):
+        assert_close(got[2], reference[2], fibre.rest_angle[i], turn)
+        assert_close(got[0], reference[0], f_axial, f_tor, stretch)
+        assert_close(got[1], reference[1], f_axial, f_tor, stretch)
 
 
 def test_fibre_kernel_columns():

@@ -32,6 +32,12 @@ engine relies on (``docs/extending.md``; ``fibrillar.physics.laws``):
 Forces are drawn on the law's own scale (its boundary's extent), so a law of
 piconewtons and one of millinewtons are tested alike. A failure is an
 ``AssertionError`` naming the property; hypothesis shows the law and the point.
+
+A surface's author checks a new surface kind the same way, :func:`check_surface` (``check_surface(MySurface)``
+or an instance): that it compiles, and its compiled form computes what its scalar form computes and its array
+methods what its compiled form computes; that it is finite inside its domain and NaN outside it (the array
+methods raising ``SurfaceDomainError`` there); that its bounds, global and over a stretch, hold; and that its
+slope is its height's derivative.
 """
 
 from __future__ import annotations
@@ -39,7 +45,7 @@ from __future__ import annotations
 import contextlib
 import math
 import typing
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
@@ -64,11 +70,12 @@ if TYPE_CHECKING:
     from pydantic.fields import FieldInfo
 
     from fibrillar.physics.laws import Boundary
+    from fibrillar.physics.surface import Surface
 
 #: a law as the properties call it: itself, or wrapped in the finiteness checks
 Law: TypeAlias = "TipContactLaw | CheckedLaw"
 
-__all__ = ["check_law", "params_strategy", "laws_of"]
+__all__ = ["check_law", "check_surface", "params_strategy", "laws_of"]
 
 #: relative distance inside and outside the boundary at which a point must be judged HOLD and not HOLD
 EPS = 1e-6
@@ -483,3 +490,311 @@ def _weaker_holds_less(law: CheckedLaw, scale: float, peel: float, data: st.Data
         f"with work_of_adhesion {w * factor:.6g} the tip holds ({n[lost[0]]:.6g}, {t[lost[0]]:.6g}) N, with {w:.6g} "
         f"it does not: the hold region must shrink as the work of adhesion falls (peel {peel})"
     )
+
+
+# -- the surface contract ----------------------------------------------------------------------
+
+
+def check_surface(
+    surface: type[Surface] | Surface | st.SearchStrategy[Surface],
+    *,
+    max_examples: int | None = None,
+    points: Callable[[Surface], st.SearchStrategy[float]] | None = None,
+    hypothesis_settings: settings | None = None,
+) -> None:
+    """Run the surface contract on ``surface``: a :class:`fibrillar.Surface` subclass, built as ``cls(params)``
+    from parameters drawn from its ``Params`` ranges; an instance, checked as it is (a sampled or measured
+    profile, whose samples no parameter gives); or a hypothesis strategy of instances.
+
+    At points x drawn inside its domain, at its edges and beyond them (and from ``points(surface)``, where
+    given: a kind's own places, its samples say), on the surface's own scale (its :attr:`feature_length`, or
+    its domain):
+
+    * **it compiles**: a surface written on scalars gets a kernel (``Surface.kernel``), or the reason numba
+      gives is the failure; one of numpy methods has none and runs as Python (the properties below that need
+      a kernel are then skipped);
+    * **the compiled form computes what the scalar form computes** (run as Python, the constants as the
+      NamedTuple), to 1e-12 of the height scale, for ``height``, ``slope`` and ``bounds``;
+    * **the array methods are the compiled form** inside the domain, and raise ``SurfaceDomainError`` outside;
+    * **finite inside the domain, NaN outside**;
+    * **the global bounds hold** (``global_bounds``: ``height_min <= h <= height_max``, ``|h(a) - h(b)| <=
+      slope_max |a - b|``, to rounding) and **the bounds over a stretch hold** (``bounds(c, a, b)``, for every
+      x, x' in the stretch), no looser than the global ones;
+    * **the slope is the height's derivative**: a secant over a short stretch lies between the slopes at its
+      ends (a straight-segment profile's kink included).
+
+    Raises ``AssertionError`` for the simplest failure hypothesis finds, naming the property.
+    """
+    from fibrillar.physics.surface import Surface
+
+    if isinstance(surface, type):
+        if not issubclass(surface, Surface):
+            raise TypeError(f"check_surface takes a Surface subclass or instance, got {surface!r}")
+        problem = _check_defaults(surface, surface.Params)
+        assert problem is None, f"the defaults keep their own fields' ranges: {problem}"
+        surfaces = surfaces_of(surface)
+    elif isinstance(surface, Surface):
+        surfaces = st.just(surface)
+    elif isinstance(surface, st.SearchStrategy):
+        surfaces = surface
+    else:
+        raise TypeError(f"check_surface takes a Surface subclass, instance or strategy, got {surface!r}")
+    base = hypothesis_settings or settings()
+    options: dict[str, Any] = dict(
+        deadline=None,
+        report_multiple_bugs=False,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    )
+
+    @settings(base, max_examples=max_examples or base.max_examples, **options)
+    @given(surface=surfaces, data=st.data())
+    def contract(surface: Surface, data: st.DataObject) -> None:
+        note(f"surface: {type(surface).__name__}({surface.params!r})")
+        with np.errstate(all="raise"):
+            form = _SurfaceForms(surface)
+            extra = points(surface) if points is not None else st.nothing()
+            x = data.draw(st.one_of(_surface_points(surface), extra), label="x")
+            with _property("it compiles"):
+                assert form.kernel is not None or not surface.on_scalars, form.problem
+            if form.kernel is not None:
+                with _property("the compiled form computes what the scalar form computes"):
+                    form.compiled_agrees(x)
+            with _property("the array methods are the compiled form, and refuse a point outside the domain"):
+                form.methods_agree(x)
+            with _property("finite inside the domain, NaN outside"):
+                form.nan_outside(x)
+            apart = data.draw(st.floats(-1.0, 1.0).map(_flush), label="b - a, in features")
+            b = x + apart * form.scale * data.draw(_decades(1e-9, 200.0), label="stretch scale")
+            with _property("the global bounds hold"):
+                form.global_bounds_hold(x, b)
+            if form.has_local_bounds:
+                inner = data.draw(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=6), label="inner points")
+                with _property("the bounds over a stretch hold"):
+                    form.local_bounds_hold(min(x, b), max(x, b), inner)
+            with _property("the slope is the height's derivative"):
+                form.derivative(x)
+
+    inner_test = contract.hypothesis.inner_test  # type: ignore[attr-defined]  # given's own attribute
+    if not isinstance(surface, st.SearchStrategy):
+        cls = surface if isinstance(surface, type) else type(surface)
+        inner_test._hypothesis_internal_add_digest = f"{cls.__module__}.{cls.__qualname__}".encode()
+    contract()
+
+
+@st.composite
+def surfaces_of(draw: st.DrawFn, cls: type[Surface]) -> Surface:
+    """Instances of the surface kind ``cls`` with parameters drawn from their ranges; combinations the model
+    refuses are rejected."""
+    from pydantic import ValidationError
+
+    table = draw(params_strategy(cls.Params))
+    try:
+        params = cls.Params.model_validate(cls.Params.inherit(table, {}))
+    except ValidationError:
+        assume(False)
+    return cls(params)
+
+
+def _surface_points(surface: Surface) -> st.SearchStrategy[float]:
+    """x inside the domain (within a thousand features of its middle), at its edges (an ulp either side) and
+    beyond them, and anywhere a scene reaches (a metre)."""
+    lo, hi = surface.domain
+    scale = _SurfaceForms.scale_of(surface)
+    finite = math.isfinite(lo) and math.isfinite(hi)
+    mid = 0.5 * (lo + hi) if finite else 0.0
+    half = 0.5 * (hi - lo) if finite else 1e3 * scale
+    inside = st.floats(-1.0, 1.0).map(lambda f: _flush(mid + f * half))
+    kinds = [inside, st.floats(-1.0, 1.0).map(_flush)]
+    edges = [e for e in (lo, hi) if math.isfinite(e)]
+    if edges:
+        beyond = st.floats(0.0, 10.0).map(lambda f: f * max(half, scale))
+
+        def near(args: tuple[float, int, float]) -> float:
+            edge, ulps, far = args
+            x = edge
+            for _ in range(abs(ulps)):
+                x = math.nextafter(x, math.copysign(math.inf, ulps))
+            return x + math.copysign(far, ulps) if far else x
+
+        kinds.append(st.tuples(st.sampled_from(edges), st.integers(-3, 3), st.just(0.0)).map(near))
+        kinds.append(st.tuples(st.sampled_from(edges), st.sampled_from([-1, 1]), beyond).map(near))
+    return st.one_of(kinds)
+
+
+class _SurfaceForms:
+    """A surface's three forms at a point: its compiled kernel, its scalar functions run as Python, its array
+    methods; and what the properties of check_surface compare."""
+
+    def __init__(self, surface: Surface) -> None:
+        from fibrillar.physics.kernels import method_height, method_slope
+
+        self.surface = surface
+        self.kernel = surface.kernel()
+        self.problem = ""
+        if surface.on_scalars and self.kernel is None:
+            from fibrillar.physics.scalar import compiled_problem
+
+            constants, params, _ = surface._scalar_state
+            self.problem = compiled_problem(type(surface), surface.scalar_functions, surface.CONTRACT, params)
+        if self.kernel is not None:
+            self.p = self.kernel.params
+            self.height = lambda x: self.kernel.height(self.p, x)
+            self.slope = lambda x: self.kernel.slope(self.p, x)
+            bounds = (self.kernel.height_min, self.kernel.height_max, self.kernel.slope_max)
+        else:  # numpy methods: on scalars, NaN outside the domain
+            self.height = lambda x: method_height(surface, x)
+            self.slope = lambda x: method_slope(surface, x)
+            bounds = surface.global_bounds()
+        self.height_min, self.height_max, self.slope_max = (float(v) for v in bounds)
+        self.has_local_bounds = self.kernel is not None and self.kernel.bounds is not None
+        self.scale = self.scale_of(surface)
+        #: a few ulps of the largest height: the rounding the bounds allow
+        sizes = [abs(v) for v in (self.height_min, self.height_max, self.height(self._inner())) if math.isfinite(v)]
+        self.ulps = 4 * float(np.spacing(max([*sizes, 1e-300])))
+
+    @staticmethod
+    def scale_of(surface: Surface) -> float:
+        """The length the surface changes shape over (its feature length, or a tenth of a finite domain, or a
+        fibre's 10 um), m."""
+        lo, hi = surface.domain
+        if surface.feature_length:
+            return float(surface.feature_length)
+        if math.isfinite(hi - lo):
+            return 0.1 * (hi - lo)
+        return 1e-5
+
+    def _inner(self) -> float:
+        lo, hi = self.surface.domain
+        return 0.5 * (lo + hi) if math.isfinite(hi - lo) else 0.0
+
+    def compiled_agrees(self, x: float) -> None:
+        if not self.surface.on_scalars:
+            return  # a hand-written kernel: its numpy methods are the reference (methods_agree)
+        c = self.surface.constants()
+        fn = self.surface.scalar_functions
+        for name, compiled in (("height", self.height(x)), ("slope", self.slope(x))):
+            python = fn[name](c, x)
+            assert _agree(compiled, python, self.height_scale if name == "height" else self.slope_scale(x)), (
+                f"{name} compiled gives {compiled!r}, as Python {python!r}, at x = {x!r} m"
+            )
+
+    @property
+    def height_scale(self) -> float:
+        return (
+            max(abs(self.height_min), abs(self.height_max), self.ulps)
+            if math.isfinite(self.height_max - self.height_min)
+            else max(abs(self.height(self._inner())), self.ulps)
+        )
+
+    def slope_scale(self, x: float) -> float:
+        slope = self.slope(x)
+        return max(abs(slope) if math.isfinite(slope) else 0.0, 1e-300)
+
+    def methods_agree(self, x: float) -> None:
+        from fibrillar.physics.surface import SurfaceDomainError
+
+        surface = self.surface
+        if bool(surface.contains(x)):
+            for name, got, want in (("height", surface.height(x), self.height(x)),
+                                    ("slope", surface.slope(x), self.slope(x))):  # fmt: skip
+                scale = self.height_scale if name == "height" else self.slope_scale(x)
+                exact = self.surface.on_scalars  # derived from the compiled form: the same machine code
+                assert (float(got) == want) if exact else _agree(float(got), want, scale), (
+                    f"the array method {name} gives {float(got)!r} at x = {x!r} m, the kernel {want!r}"
+                )
+            xs = np.array([x, x, x])  # and on arrays, one value per element
+            assert np.shape(surface.height(xs)) == (3,) and np.shape(surface.slope(xs)) == (3,)
+        else:
+            for name in ("height", "slope"):
+                try:
+                    getattr(surface, name)(x)
+                except SurfaceDomainError:
+                    continue
+                raise AssertionError(f"the array method {name} at x = {x!r} m, outside the domain, did not raise")
+
+    def nan_outside(self, x: float) -> None:
+        h, s = self.height(x), self.slope(x)
+        if bool(self.surface.contains(x)):
+            assert math.isfinite(h) and math.isfinite(s), f"height {h!r} and slope {s!r} at x = {x!r} m, in the domain"
+        else:
+            assert math.isnan(h) and math.isnan(s), f"height {h!r} and slope {s!r} at x = {x!r} m, outside the domain"
+
+    def global_bounds_hold(self, a: float, b: float) -> None:
+        ha, hb = self.height(a), self.height(b)
+        for x, h in ((a, ha), (b, hb)):
+            if not math.isnan(h):
+                assert self.height_min <= h <= self.height_max, (
+                    f"height {h!r} at x = {x!r} m is outside the global bounds "
+                    f"[{self.height_min!r}, {self.height_max!r}]"
+                )
+        for x in (a, b):
+            slope = self.slope(x)
+            assert not abs(slope) > self.slope_max * (1 + AGREE), (
+                f"the slope {slope!r} at x = {x!r} m is steeper than slope_max {self.slope_max!r}"
+            )
+        if self.slope_max < math.inf and not (math.isnan(ha) or math.isnan(hb)):
+            # and the rounding of the positions inside the functions (a sinusoid's phase x / lambda: an ulp or so
+            # of x, which moves h by slope_max ulps of x)
+            moved = self.slope_max * 4 * float(np.spacing(max(abs(a), abs(b), 1e-200)))
+            assert abs(ha - hb) <= self.slope_max * abs(a - b) + self.ulps + moved, (
+                f"|h({a!r}) - h({b!r})| = {abs(ha - hb)!r} m exceeds slope_max {self.slope_max!r} times |a - b|"
+            )
+
+    def local_bounds_hold(self, a: float, b: float, inner: list[float]) -> None:
+        assert self.kernel is not None
+        lo, hi, steep = self.kernel.bounds(self.p, a, b)
+        if self.surface.on_scalars:
+            python = self.surface.scalar_functions["bounds"](self.surface.constants(), a, b)
+            for what, got, want in zip(("low", "high", "steep"), (lo, hi, steep), python, strict=True):
+                assert got == want or _agree(got, want, self.height_scale), (
+                    f"bounds over [{a!r}, {b!r}] m: {what} compiled {got!r}, as Python {want!r}"
+                )
+        xs = [a, b, *(a + f * (b - a) for f in inner)]
+        hs = [self.height(x) for x in xs]
+        if lo == -math.inf:  # nothing known: say nothing else either
+            assert (hi, steep) == (math.inf, math.inf), f"bounds over [{a!r}, {b!r}] m: ({lo}, {hi}, {steep})"
+            return
+        assert self.height_min <= lo <= hi <= self.height_max and steep <= self.slope_max, (
+            f"bounds over [{a!r}, {b!r}] m ({lo!r}, {hi!r}, {steep!r}) are looser than the global ones "
+            f"({self.height_min!r}, {self.height_max!r}, {self.slope_max!r})"
+        )
+        for x, h in zip(xs, hs, strict=True):
+            if math.isnan(h):
+                continue
+            assert lo - self.ulps <= h <= hi + self.ulps, f"height {h!r} at x = {x!r} m is outside [{lo!r}, {hi!r}]"
+            slope = self.slope(x)
+            assert not abs(slope) > steep * (1 + AGREE), (
+                f"the slope {slope!r} at x = {x!r} m is steeper than the stretch's bound {steep!r}"
+            )
+            for x2, h2 in zip(xs, hs, strict=True):
+                if not math.isnan(h2):
+                    assert abs(h - h2) <= steep * abs(x - x2) + self.ulps, (
+                        f"|h({x!r}) - h({x2!r})| = {abs(h - h2)!r} m exceeds steep {steep!r} times their distance"
+                    )
+
+    def derivative(self, x: float) -> None:
+        if abs(x - self._inner()) > 100 * self.scale:  # far out, the positions' rounding swamps a short secant
+            return
+        delta = 1e-7 * self.scale
+        a, b = x - delta, x + delta
+        if not (bool(self.surface.contains(a)) and bool(self.surface.contains(b))):
+            return
+        ha, hb = self.height(a), self.height(b)
+        secant = (hb - ha) / (b - a)
+        slopes = [self.slope(v) for v in (a, x, b)]
+        size = max(abs(v) for v in slopes)
+        heights = 8 * float(np.spacing(max(abs(ha), abs(hb), 1e-300)))
+        rounding = (heights + 16 * size * float(np.spacing(max(abs(x), delta)))) / (b - a)
+        tol = 1e-6 * size + rounding
+        assert min(slopes) - tol <= secant <= max(slopes) + tol, (
+            f"the secant of the height over [{a!r}, {b!r}] m is {secant!r}, the slope there {slopes!r}"
+        )
+
+
+def _agree(got: float, want: float, scale: float) -> bool:
+    """Equal to AGREE of ``scale`` (numba's math functions and CPython's may differ in the last bit), or both NaN."""
+    if math.isnan(got) or math.isnan(want):
+        return math.isnan(got) and math.isnan(want)
+    if math.isinf(got) or math.isinf(want):
+        return got == want
+    return abs(got - want) <= AGREE * max(scale, abs(want))

@@ -23,6 +23,12 @@ Buckling (section 5) caps axial compression at the Euler load
 ``F_E = pi^2 E I / (k L0)^2``: beyond ``L0 - F_E/K_a`` the fibre shortens at
 constant force, and ``U_a`` continues linearly so that the force is still
 exactly ``-grad U``.
+
+The tip force is written once, on scalars (:mod:`fibrillar.physics.scalar`): ``tip_state(p, i, tip_x, tip_y)``
+of the model's per-fibre rows ``p`` (its constants: :data:`fibrillar.physics.kernels.FIBRE_COLUMNS`, then the
+model's own), which the engine's rules read too. The class derives from it the compiled kernel the engine runs
+and the array methods ``tip_state``, ``tip_force``, ``angle`` and ``length``; the energy and its Hessian, which
+the engine does not call, are numpy methods, and the tests check the force against them (``-grad U``).
 """
 
 from __future__ import annotations
@@ -33,9 +39,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
-from numba import njit
 
+from fibrillar.physics import scalar as sc
 from fibrillar.physics.kernels import FIBRE_COLUMNS, K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y, FibreKernel
+from fibrillar.physics.scalar import scalar
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -127,7 +134,7 @@ class EulerCappedAxial(HookeanAxial):
 # -- fibres -------------------------------------------------------------------
 
 
-class Fibre(ABC):
+class Fibre(sc.ScalarPart, ABC):
     """N fibres on a rigid backing, each with a rest shape, an energy and a tip force.
 
     Every method takes tip coordinates for the fibres selected by ``idx``
@@ -135,7 +142,17 @@ class Fibre(ABC):
     uses all of them: the angle for the peel angle and swing-back (eq. 5.2),
     the rest length for retraction, ``buckled`` for buckling events and the
     stiffness for Newton steps.
+
+    A model written on scalars writes ``tip_state(p, i, tip_x, tip_y) -> (f_x, f_y, theta, length)`` as a
+    ``@scalar`` function of its per-fibre rows ``p`` (``Constants = np.ndarray``; :meth:`constants` returns
+    them, one row per fibre starting with :data:`fibrillar.physics.kernels.FIBRE_COLUMNS`), and gets its
+    kernel and its array ``tip_state`` from it.
     """
+
+    CONTRACT = {"tip_state": sc.Contract("iff", 4)}
+    REQUIRED = ("tip_state",)
+    PART = "fibre model"
+    SECTION = "section 7"
 
     root_x: NDArray[np.float64]
     root_y: NDArray[np.float64]
@@ -188,24 +205,39 @@ class Fibre(ABC):
 
     def tip_state(
         self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """(f_x, f_y, theta_current): :meth:`tip_force` and :meth:`angle` together, for the simulator."""
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(f_x, f_y, theta_current, L_current): :meth:`tip_force`, :meth:`angle` and :meth:`length` together, as
+        the engine calls them."""
         fx, fy = self.tip_force(tip_x, tip_y, idx)
-        return fx, fy, self.angle(tip_x, tip_y, idx)
+        return fx, fy, self.angle(tip_x, tip_y, idx), self.length(tip_x, tip_y, idx)
+
+    def _broadcast(self, name: str, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> Any:
+        # the array form of a scalar tip_state(p, i, tip_x, tip_y): the rows idx selects, and the tips, broadcast
+        rows = np.arange(self.count)[idx]
+        state = super()._broadcast(name, rows, tip_x, tip_y)
+        if np.any(state[3] == 0):
+            bad = np.flatnonzero(np.atleast_1d(state[3] == 0))
+            raise ValueError(f"tip coincides with the root for fibre(s) {bad.tolist()} of the selection")
+        return state
 
     def buckled(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.bool_]:
         """True where the axial compression sits at a buckling limit; never, by default."""
         return np.zeros(np.shape(np.asarray(tip_x)), dtype=bool)
 
     def kernel(self) -> FibreKernel | None:
-        """This model's tip force as a compiled scalar function, or None (the default: the model cannot run).
+        """This model's tip force as a compiled scalar function, or None (the model cannot run).
 
-        The :class:`fibrillar.physics.kernels.FibreKernel`'s ``tip_state`` must compute
-        what :meth:`tip_state` and :meth:`length` compute; its params rows
-        start with :data:`fibrillar.physics.kernels.FIBRE_COLUMNS`. See
-        :mod:`fibrillar.physics.kernels`.
+        A model written on scalars gets it from its ``tip_state`` (compiled by numba; None, with a warning saying
+        why, if numba cannot compile it), with its rows as the params. Another may return a hand-written
+        :class:`fibrillar.physics.kernels.FibreKernel`, whose params rows start with
+        :data:`fibrillar.physics.kernels.FIBRE_COLUMNS`; the default is None.
         """
-        return None
+        if not self.on_scalars:
+            return None
+        rows, params, compiled = self._scalar_state
+        if compiled is None:
+            return None
+        return FibreKernel(compiled["tip_state"], params)
 
 
 class PseudoRigidFibre(Fibre):
@@ -240,6 +272,8 @@ class PseudoRigidFibre(Fibre):
     def axial_stiffness(self) -> NDArray[np.float64]:
         return self.axial.stiffness
 
+    Constants = np.ndarray
+
     def rest_tips(self, idx: Index = slice(None)) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return (
             self.root_x[idx] - self.rest_length[idx] * self._cos0[idx],
@@ -269,11 +303,11 @@ class PseudoRigidFibre(Fibre):
 
     def angle(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """theta_current, rad (section 2, with atan2: docs/model.md §2)."""
-        return self.rest_angle[idx] + self.rotation(tip_x, tip_y, idx)
+        return self.tip_state(tip_x, tip_y, idx)[2]
 
     def length(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         """L_current, m."""
-        return self.shaft(tip_x, tip_y, idx)[0]
+        return self.tip_state(tip_x, tip_y, idx)[3]
 
     def energy(self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)) -> NDArray[np.float64]:
         length, c, s = self.shaft(tip_x, tip_y, idx)
@@ -290,20 +324,27 @@ class PseudoRigidFibre(Fibre):
     def tip_force(
         self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        length, c, s = self.shaft(tip_x, tip_y, idx)
-        turn = self._turn(c, s, idx)
-        f_axial = self.axial.force(length, idx)
-        f_tor = self.torsional_stiffness[idx] * turn / length
-        return f_axial * c - f_tor * s, f_axial * s + f_tor * c
+        fx, fy, _, _ = self.tip_state(tip_x, tip_y, idx)
+        return fx, fy
 
-    def tip_state(
-        self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        length, c, s = self.shaft(tip_x, tip_y, idx)
-        turn = self._turn(c, s, idx)
-        f_axial = self.axial.force(length, idx)
-        f_tor = self.torsional_stiffness[idx] * turn / length
-        return f_axial * c - f_tor * s, f_axial * s + f_tor * c, self.rest_angle[idx] + turn
+    @scalar
+    def tip_state(p, i, tip_x, tip_y):
+        """(f_x, f_y, theta_current, L_current) of fibre i (row i of the rows p).
+
+        f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta), F_tor = K_t (theta - theta0) / L
+        (eq. 2.3, sign corrected: docs/model.md §2); F_A = K_a (L - L0) (eq. 2.2), capped at -F_E (section 5).
+        A tip on its root gives L = 0 and a force of NaN (the array form raises ValueError).
+        """
+        dx = p[i, ROOT_X] - tip_x
+        dy = p[i, ROOT_Y] - tip_y
+        length = math.hypot(dx, dy)
+        c = dx / length
+        s = dy / length
+        c0, s0 = p[i, _COS0], p[i, _SIN0]
+        turn = math.atan2(s * c0 - c * s0, c * c0 + s * s0)  # theta - theta0 in the rest frame (docs/model.md §2)
+        f_axial = max(p[i, K_A] * (length - p[i, REST_LENGTH]), -p[i, _EULER_LOAD])  # max(x, -inf) = x: no buckling
+        f_tor = p[i, K_T] * turn / length
+        return f_axial * c - f_tor * s, f_axial * s + f_tor * c, p[i, REST_ANGLE] + turn, length
 
     def tip_stiffness(
         self, tip_x: ArrayLike, tip_y: ArrayLike, idx: Index = slice(None)
@@ -334,11 +375,11 @@ class PseudoRigidFibre(Fibre):
         c0, s0 = self._cos0[idx], self._sin0[idx]
         return np.arctan2(s * c0 - c * s0, c * c0 + s * s0)
 
-    def kernel(self) -> FibreKernel | None:
-        """params: one row per fibre, :data:`~fibrillar.physics.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
+    def constants(self) -> NDArray[np.float64]:
+        """The rows, one per fibre: :data:`~fibrillar.physics.kernels.FIBRE_COLUMNS` then cos theta0, sin theta0, F_E.
 
-        F_E is inf and the onset -inf when buckling is off; a subclass with
-        another axial spring gets None (it must provide its own).
+        F_E is inf and the onset -inf when buckling is off; a subclass with another axial spring has none
+        (it must write its own tip_state and constants).
         """
         if type(self.axial) is EulerCappedAxial:
             euler_load = self.axial.euler_load
@@ -347,7 +388,7 @@ class PseudoRigidFibre(Fibre):
             euler_load = np.full(self.count, math.inf)
             onset = np.full(self.count, -math.inf)
         else:
-            return None
+            raise NotImplementedError(f"{type(self).__name__}: an axial spring of its own needs its own tip_state")
         columns = (
             self.root_x,
             self.root_y,
@@ -360,31 +401,14 @@ class PseudoRigidFibre(Fibre):
             self._sin0,
             euler_load,
         )
-        params = np.ascontiguousarray(np.column_stack(columns), dtype=np.float64)
-        return FibreKernel(_pseudo_rigid_tip_state, params)
+        return np.ascontiguousarray(np.column_stack(columns), dtype=np.float64)
+
+    def kernel(self) -> FibreKernel | None:
+        """The compiled tip_state with the rows as its params; None for another axial spring (see constants)."""
+        if type(self.axial) not in (EulerCappedAxial, HookeanAxial):
+            return None
+        return super().kernel()
 
 
-# PseudoRigidFibre.kernel's columns after FIBRE_COLUMNS
+# PseudoRigidFibre's columns after FIBRE_COLUMNS
 _COS0, _SIN0, _EULER_LOAD = range(len(FIBRE_COLUMNS), len(FIBRE_COLUMNS) + 3)
-
-
-@njit(cache=True)
-def _pseudo_rigid_tip_state(
-    p: NDArray[np.float64], i: int, tip_x: float, tip_y: float
-) -> tuple[float, float, float, float]:
-    """(f_x, f_y, theta_current, L_current) of fibre i, as PseudoRigidFibre.tip_state and .length compute them.
-
-    f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta), F_tor = K_t (theta - theta0) / L
-    (eq. 2.3, sign corrected: docs/model.md §2); F_A = K_a (L - L0) (eq. 2.2), capped at -F_E (section 5).
-    A tip on its root divides by zero (ZeroDivisionError), where the numpy method raises ValueError.
-    """
-    dx = p[i, ROOT_X] - tip_x
-    dy = p[i, ROOT_Y] - tip_y
-    length = math.hypot(dx, dy)
-    c = dx / length
-    s = dy / length
-    c0, s0 = p[i, _COS0], p[i, _SIN0]
-    turn = math.atan2(s * c0 - c * s0, c * c0 + s * s0)  # theta - theta0 in the rest frame (docs/model.md §2)
-    f_axial = max(p[i, K_A] * (length - p[i, REST_LENGTH]), -p[i, _EULER_LOAD])  # max(x, -inf) = x: no buckling
-    f_tor = p[i, K_T] * turn / length
-    return f_axial * c - f_tor * s, f_axial * s + f_tor * c, p[i, REST_ANGLE] + turn, length

@@ -1,23 +1,23 @@
-"""Compiled scalar kernels: how a tip law, a surface or a fibre opts in to the compiled engine.
+"""Compiled scalar kernels: how a tip law, a surface or a fibre model reaches the compiled engine.
 
 The compiled engine (:mod:`fibrillar.engine.compiled.driver`) advances each fibre
 from event to event in numba-compiled code. It calls the physics through
-scalar functions compiled with ``numba.njit``, each taking a float64 parameter
-array first. A part provides them from an optional ``kernel()`` method:
+scalar functions compiled with ``numba.njit``, each taking the part's parameters
+first. A part provides them from its ``kernel()`` method:
 
 * :meth:`fibrillar.physics.laws.TipContactLaw.kernel` returns a :class:`LawKernel`,
 * :meth:`fibrillar.physics.surface.Surface.kernel` returns a :class:`SurfaceKernel`,
 * :meth:`fibrillar.physics.fibre.Fibre.kernel` returns a :class:`FibreKernel`.
 
-A part whose ``kernel()`` returns ``None`` (the default) still runs: the engine's
-rules then run as Python and call its numpy methods on scalars (:func:`method_hold_margin`
-and the others below), 100-1000 times slower. The kernels compute what the part's numpy
-methods compute (``tests/test_kernels.py``). A tip law written on scalars
-(:mod:`fibrillar.physics.scalar`) gets its kernel without writing one. Compile them with ``cache=True``: numba
-then keeps the machine code on disk, and a later run starts at once. Compute
-with scalars: the engine's rules run without numba's reference counting, which
-a kernel inherits, and which making an array needs (a kernel that must allocate
-declares ``_nrt=True``).
+A part written on scalars (:mod:`fibrillar.physics.scalar`: the bundled laws, surfaces and fibre model) gets its
+kernel without writing one: its ``@scalar`` functions compiled by numba (``cache=True``, so a later run starts
+at once), with its constants as the params (a numpy record of them, or their NamedTuple where they hold arrays,
+or a fibre model's per-fibre rows). A part whose ``kernel()`` returns ``None`` (one of numpy methods) still runs:
+the engine's rules then run as Python and call its numpy methods on scalars (:func:`method_hold_margin` and the
+others below), 100-1000 times slower. A part may still hand-write its kernel, module-level ``numba.njit``
+functions on a float64 parameter array; they must compute what its numpy methods compute and compute with
+scalars: the engine's rules run without numba's reference counting, which a kernel inherits, and which making an
+array needs.
 
 Signatures (all floats are float64; ``p`` is the kernel's ``params``)::
 
@@ -84,7 +84,9 @@ class SurfaceKernel(NamedTuple):
 
     height: Callable[..., Any]
     slope: Callable[..., Any]
-    params: NDArray[np.float64]
+    #: a float64 array (a hand-written kernel), the record of a surface's constants, or their NamedTuple where
+    #: they hold arrays (always the NamedTuple under NUMBA_DISABLE_JIT, and the surface itself for its methods)
+    params: NDArray[np.float64] | np.void | tuple[Any, ...] | Any
     height_min: float = -math.inf
     height_max: float = math.inf
     slope_max: float = math.inf

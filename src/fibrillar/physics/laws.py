@@ -24,18 +24,15 @@ the older way (numpy methods, and optionally a hand-written ``kernel()``) still 
 
 from __future__ import annotations
 
-import functools
-import inspect
-import logging
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from enum import IntEnum
-from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
 from fibrillar.physics import scalar as sc
 from fibrillar.physics.params import FibreConfig, KindParams
+from fibrillar.physics.scalar import ScalarMethod  # noqa: F401  (re-exported: where the law methods lived)
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -81,25 +78,8 @@ def local_components(
 #: the envelope's functions a law may write on scalars: name -> (arguments after the constants, outputs)
 SCALAR_CONTRACT = {"hold_margin": (3, 1), "slide_floor": (1, 1), "shear_limits": (2, 2)}
 
-logger = logging.getLogger("fibrillar")
 
-
-class ScalarMethod:
-    """One of a law's ``@scalar`` envelope functions, on its class: the scalar function itself
-    (``JKR.hold_margin(c, normal, tangential, peel_angle)``); on an instance, its array form
-    (``law.hold_margin(normal, tangential, peel_angle)``, arrays broadcast together)."""
-
-    def __init__(self, name: str, fn: Callable[..., Any]) -> None:
-        self.name, self.fn = name, fn
-        functools.update_wrapper(self, fn)  # type: ignore[arg-type]  # a descriptor, not a callable: its name and doc
-
-    def __get__(self, law: TipContactLaw | None, owner: type) -> Any:
-        if law is None:
-            return self.fn
-        return functools.partial(law._broadcast, self.name)
-
-
-class TipContactLaw(ABC):
+class TipContactLaw(sc.ScalarPart, ABC):
     """An adhesion envelope in the local surface frame (Fig. 3 of the paper).
 
     Subclass this, give it a ``name`` (the scene's ``[tip] law``) and a
@@ -113,29 +93,11 @@ class TipContactLaw(ABC):
 
     name: ClassVar[str]
     Params: ClassVar[type[KindParams]]
-    #: a law written on scalars: the NamedTuple of its named constants (floats, bools, ints), computed
-    #: once from its parameters by :meth:`constants`; None for a law of numpy methods
-    Constants: ClassVar[type[tuple[Any, ...]] | None] = None
-    #: the scalar envelope functions (name -> function), its own and inherited; empty for a law of numpy methods
-    scalar_functions: ClassVar[dict[str, Any]] = {}
-    #: True for a law whose envelope functions are all scalar ones: it gets its kernel from them
-    on_scalars: ClassVar[bool] = False
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-        marked = {name: vars(cls)[name] for name in SCALAR_CONTRACT if sc.is_scalar(vars(cls).get(name))}
-        cls.scalar_functions = {**cls.scalar_functions, **marked}
-        for name, fn in marked.items():
-            setattr(cls, name, ScalarMethod(name, fn))
-        # written wholly on scalars: each envelope function is a scalar one (none overridden by a numpy method)
-        cls.on_scalars = all(isinstance(inspect.getattr_static(cls, n), ScalarMethod) for n in SCALAR_CONTRACT)
-        if marked and not cls.on_scalars:
-            raise TypeError(
-                f"{cls.__qualname__}: write all of {', '.join(SCALAR_CONTRACT)} as @scalar functions, or none "
-                f"(@scalar here: {', '.join(marked)}): docs/extending.md, section 2"
-            )
-        if cls.on_scalars and not (isinstance(cls.Constants, type) and hasattr(cls.Constants, "_fields")):
-            raise TypeError(f"{cls.__qualname__}: a law written on scalars declares Constants, a NamedTuple")
+    #: the envelope's functions, all written on scalars or none (fibrillar.physics.scalar.ScalarPart)
+    CONTRACT = {name: sc.Contract("f" * args, outputs) for name, (args, outputs) in SCALAR_CONTRACT.items()}
+    REQUIRED = tuple(SCALAR_CONTRACT)
+    PART = "tip law"
+    SECTION = "section 2"
 
     def __init__(self, params: KindParams, fibre: FibreConfig) -> None:
         if not isinstance(params, self.Params):
@@ -181,28 +143,6 @@ class TipContactLaw(ABC):
     @abstractmethod
     def boundary(self, peel_angle: float = 0.0, max_compression: float | None = None, points: int = 400) -> Boundary:
         """The hold region's boundary at ``peel_angle``, cut at ``max_compression`` (N)."""
-
-    # -- a law written on scalars ------------------------------------------
-
-    def constants(self) -> Any:
-        """The law's named constants (an instance of :attr:`Constants`), computed from its parameters: what
-        its scalar functions take first. A law written on scalars overrides this."""
-        raise NotImplementedError(f"{type(self).__name__} declares no constants(): docs/extending.md, section 2")
-
-    @functools.cached_property
-    def _scalar_state(self) -> tuple[Any, np.void, dict[str, Any] | None]:
-        """(constants, their record, the compiled functions or None where numba cannot compile them)."""
-        constants = self.constants()
-        if self.Constants is None or not isinstance(constants, self.Constants):
-            raise TypeError(f"{type(self).__name__}.constants() must return its Constants, got {constants!r}")
-        record = sc.record_of(constants)
-        return constants, record, _compiled(type(self), record)
-
-    def _broadcast(self, name: str, *args: Any) -> Any:
-        constants, record, compiled = self._scalar_state
-        fn = self.scalar_functions[name]
-        fast = None if compiled is None or sc.jit_disabled() else compiled[name]
-        return sc.broadcast(fn, fast, constants, record, SCALAR_CONTRACT[name][1], *args)
 
     # -- derived ------------------------------------------------------------
 
@@ -256,47 +196,6 @@ class TipContactLaw(ABC):
         return []
 
 
-#: (law class, record dtype) -> (its compiled scalar functions, or None where numba cannot compile them,
-#: and then why)
-_COMPILED: dict[tuple[type, np.dtype[np.void]], tuple[dict[str, Any] | None, str]] = {}
-
-
 def compile_problem(cls: type[TipContactLaw], record: np.void) -> str:
     """Why numba cannot compile the law ``cls``'s scalar functions for this record ('' if it can)."""
-    _compiled(cls, record)
-    return _COMPILED[(cls, record.dtype)][1]
-
-
-def _compiled(cls: type[TipContactLaw], record: np.void) -> dict[str, Any] | None:
-    """The law's scalar functions compiled by numba (``cache=True``: kept on disk for the next process), each
-    for the record of its constants and floats; None, with a one-line warning naming the reason, if numba
-    cannot compile one of them (the rules then run as Python with it)."""
-    key = (cls, record.dtype)
-    if key not in _COMPILED:
-        import numba
-
-        if sc.jit_disabled():  # everything runs as Python (to profile it): the functions as they are
-            _COMPILED[key] = (dict(cls.scalar_functions), "")
-            return _COMPILED[key][0]
-        record_type = numba.typeof(record)
-        compiled: dict[str, Any] = {}
-        problem = ""
-        for name, fn in cls.scalar_functions.items():
-            try:
-                # without numba's reference counting, as the rules that call it run: code that allocates
-                # (an array, a dict, a string) fails here, rather than slowing every call in the engine
-                dispatcher = numba.njit(cache=True, error_model="numpy", _nrt=False)(fn)  # type: ignore[call-overload]
-                dispatcher.compile((record_type, *[numba.float64] * SCALAR_CONTRACT[name][0]))
-            except Exception as exc:  # numba's typing and lowering errors: the law still runs, uncompiled
-                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                problem = f"numba cannot compile {name}: {first}"
-                logger.warning(
-                    "tip law %r: %s; the engine's rules run as Python with it, 100-1000 times slower "
-                    "(docs/extending.md, section 2)",
-                    getattr(cls, "name", cls.__qualname__),
-                    problem,
-                )
-                break
-            compiled[name] = dispatcher
-        _COMPILED[key] = (None if problem else compiled, problem)
-    return _COMPILED[key][0]
+    return sc.compiled_problem(cls, cls.scalar_functions, cls.CONTRACT, record)

@@ -6,20 +6,29 @@ world. Analytic surfaces give exact height and slope at any continuous x; the
 paper's discrete scheme samples them at spacing e (:meth:`Surface.sampled`).
 New kinds are added the way tip laws are: subclass, give ``name`` and
 ``Params``, return the class from a ``fibrillar_surfaces`` hook.
+
+A surface is written once, on scalars (:mod:`fibrillar.physics.scalar`): ``height`` and ``slope`` (and,
+optionally, ``bounds`` over a stretch) are plain functions of a NamedTuple of the surface's named constants and
+floats, marked ``@scalar``, NaN outside the domain; the class derives the compiled kernel the engine runs
+(:meth:`Surface.kernel`) and the array methods plots and tests call, which raise :class:`SurfaceDomainError`
+outside it (docs/extending.md, section 8). A surface written the older way, with numpy methods, still runs,
+with the engine's rules as Python.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
-from numba import njit
 from pydantic import Field
 
-from fibrillar.physics.kernels import SurfaceKernel, as_params
+from fibrillar.physics import scalar as sc
+from fibrillar.physics.kernels import SurfaceKernel
 from fibrillar.physics.params import KindParams, SceneConflict
+from fibrillar.physics.scalar import scalar
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -29,11 +38,34 @@ class SurfaceDomainError(ValueError):
     """A point was asked for where the surface does not exist."""
 
 
-class Surface(ABC):
-    """A rigid profile ``y = h(x)`` (m)."""
+#: the functions a surface writes on scalars, after its constants: name -> (arguments, outputs); height and
+#: slope it must, bounds over a stretch and curvature it may
+SURFACE_CONTRACT = {
+    "height": sc.Contract("f", 1),
+    "slope": sc.Contract("f", 1),
+    "bounds": sc.Contract("ff", 3),
+    "curvature": sc.Contract("f", 1),
+}
+#: the functions of x whose array forms refuse a point outside the domain
+_OF_X = ("height", "slope", "curvature")
+
+
+class Surface(sc.ScalarPart, ABC):
+    """A rigid profile ``y = h(x)`` (m).
+
+    Subclass this, give it a ``name`` (the scene's ``[surface] kind``) and a ``Params`` model, write ``height``
+    and ``slope`` once as ``@scalar`` functions of its ``Constants`` and a float x (NaN outside the domain), and
+    return the constants from :meth:`constants`; optionally state its bounds (:meth:`global_bounds`, and
+    ``bounds`` over a stretch, a ``@scalar`` function too). On an instance ``height`` and ``slope`` take and
+    return numpy arrays, and raise :class:`SurfaceDomainError` outside :attr:`domain`.
+    """
 
     name: ClassVar[str]
     Params: ClassVar[type[KindParams]]
+    CONTRACT = SURFACE_CONTRACT
+    REQUIRED = ("height", "slope")
+    PART = "surface"
+    SECTION = "section 8"
 
     def __init__(self, params: KindParams) -> None:
         if not isinstance(params, self.Params):
@@ -62,30 +94,58 @@ class Surface(ABC):
 
     @abstractmethod
     def height(self, x: ArrayLike) -> NDArray[np.float64]:
-        """h(x), m."""
+        """h(x), m. Written on scalars: ``height(c, x)``, NaN outside the domain."""
 
     @abstractmethod
     def slope(self, x: ArrayLike) -> NDArray[np.float64]:
-        """dh/dx (dimensionless)."""
+        """dh/dx (dimensionless). Written on scalars: ``slope(c, x)``, NaN outside the domain."""
+
+    def global_bounds(self) -> tuple[float, float, float]:
+        """(height_min, height_max, slope_max): ``height_min <= h(x) <= height_max`` and ``|h(a) - h(b)| <=
+        slope_max |a - b|`` for every x, a, b in the domain, as computed (rounding included), by which the engine
+        skips sampling a shaft that provably clears the surface (docs/model.md 9.3). Infinite (the default)
+        unless they are proven: a bound that is wrong is a missed side contact."""
+        return (-math.inf, math.inf, math.inf)
+
+    def _broadcast(self, name: str, *args: Any) -> Any:
+        # the array forms of height and slope refuse a point outside the domain, where the scalar ones give NaN
+        if name in _OF_X:
+            args = (self.require(args[0]),)
+        return super()._broadcast(name, *args)
 
     def curvature(self, x: ArrayLike) -> NDArray[np.float64]:
         """d^2h/dx^2, 1/m: for Newton steps along the surface. Zero unless a kind says otherwise."""
         return np.zeros(np.shape(x))
 
     def kernel(self) -> SurfaceKernel | None:
-        """This profile as compiled scalar functions, or None (the default): the rules then run as Python with it.
+        """This profile as compiled scalar functions, or None: the rules then run as Python with it
+        (:meth:`python_kernel`).
 
-        The functions of a :class:`fibrillar.physics.kernels.SurfaceKernel` must compute
-        what :meth:`height` and :meth:`slope` compute, and return NaN where
-        those raise :class:`SurfaceDomainError`. See :mod:`fibrillar.physics.kernels`.
+        A surface written on scalars gets its kernel from them (compiled by numba; None, with a warning saying
+        why, if numba cannot compile them), with its :meth:`global_bounds`. A surface of numpy methods may
+        return a hand-written :class:`fibrillar.physics.kernels.SurfaceKernel` here; the default is None.
         """
-        return None
+        if not self.on_scalars:
+            return None
+        constants, params, compiled = self._scalar_state
+        if compiled is None:
+            return None
+        # under NUMBA_DISABLE_JIT the rules run as Python, which reads the constants from the NamedTuple
+        params = constants if sc.jit_disabled() else params
+        return SurfaceKernel(
+            compiled["height"], compiled["slope"], params, *self.global_bounds(), compiled.get("bounds")
+        )
 
     def python_kernel(self) -> SurfaceKernel:
         """This profile as the engine's rules call it when they run as Python (``[numerics] engine =
-        "python"``): its kernel's functions uncompiled, or, without a kernel, its methods on scalars."""
+        "python"``): the scalar functions as written, with the constants as the NamedTuple; a hand-written
+        kernel's functions uncompiled; or, without either, its methods on scalars."""
         from fibrillar.physics import kernels as k
 
+        if self.on_scalars:
+            fn = self.scalar_functions
+            constants = self._scalar_state[0]
+            return SurfaceKernel(fn["height"], fn["slope"], constants, *self.global_bounds(), fn.get("bounds"))
         kernel = self.kernel()
         if kernel is not None:
             return k.uncompiled(kernel)
@@ -117,6 +177,111 @@ class Surface(ABC):
         return SampledSurface(x, self.height(x))
 
 
+# -- a sampled profile (section 3): straight segments between evenly spaced samples ----------------------
+
+#: segments per block of the block table: a shaft's stretch of a rough profile (~12 um, 200 segments at
+#: 62.5 nm) spans about a dozen blocks, and the table adds 3/16 of a value per sample
+BLOCK = 16
+
+
+class SampledConstants(NamedTuple):
+    """What a sampled profile's scalar functions read. The positions are kept (not rebuilt as x0 + k spacing) so
+    that the functions bracket x between the very same numbers as the samples."""
+
+    x0: float  #: the first sample's x, m
+    spacing: float  #: the even spacing, m
+    y: NDArray[np.float64]  #: the heights y_k, m
+    x: NDArray[np.float64]  #: the positions x_k, m
+    #: the block table (sampled_blocks): per block of BLOCK segments its lowest and highest sample, m, and its
+    #: steepest segment
+    low: NDArray[np.float64]
+    high: NDArray[np.float64]
+    steep: NDArray[np.float64]
+
+
+def sampled_blocks(
+    y: NDArray[np.float64], steepness: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The block table of a sampled profile with heights ``y`` and segment steepnesses ``|slope|``: per block of
+    BLOCK segments (block m holds segments m BLOCK .. m BLOCK + BLOCK - 1, and so samples m BLOCK .. m BLOCK +
+    BLOCK) its lowest and highest sample and its steepest segment (docs/model.md 9.3, "Local bounds"). A
+    straight segment lies between its samples, so these bound the profile over the block."""
+    starts = np.arange(0, len(y) - 1, BLOCK)
+    lo = np.minimum.reduceat(np.minimum(y[:-1], y[1:]), starts)
+    hi = np.maximum.reduceat(np.maximum(y[:-1], y[1:]), starts)
+    steep = np.maximum.reduceat(steepness, starts)
+    return lo, hi, steep
+
+
+@scalar
+def sampled_bracket(c: SampledConstants, x: float) -> int:
+    """searchsorted(x_k, x, side="right") - 1 for x in [x_0, x_(n-1)]: the k with x_k <= x < x_(k+1)."""
+    n = len(c.x)
+    # even spacing gives the segment to within rounding; the comparisons then make it exact
+    k = min(max(int(math.floor((x - c.x0) / c.spacing)), 0), n - 1)
+    while k < n - 1 and c.x[k + 1] <= x:
+        k += 1
+    while k > 0 and c.x[k] > x:
+        k -= 1
+    return k
+
+
+@scalar
+def sampled_height(c: SampledConstants, x: float) -> float:
+    """np.interp(x, x_k, y_k), step for step as numpy computes it (section 3: straight segments); NaN outside."""
+    n = len(c.x)
+    if not (x >= c.x[0] and x <= c.x[n - 1]):
+        return math.nan
+    j = sampled_bracket(c, x)
+    if j == n - 1 or c.x[j] == x:
+        return c.y[j]
+    slope = (c.y[j + 1] - c.y[j]) / (c.x[j + 1] - c.x[j])
+    h = slope * (x - c.x[j]) + c.y[j]
+    if math.isnan(h):  # numpy's fallbacks for a non-finite slope
+        h = slope * (x - c.x[j + 1]) + c.y[j + 1]
+        if math.isnan(h) and c.y[j] == c.y[j + 1]:
+            h = c.y[j]
+    return h
+
+
+@scalar
+def sampled_slope(c: SampledConstants, x: float) -> float:
+    """The slope of the segment holding x, the last one at x_(n-1) (section 3's discrete local angle); NaN outside."""
+    n = len(c.x)
+    if not (x >= c.x[0] and x <= c.x[n - 1]):
+        return math.nan
+    k = min(sampled_bracket(c, x), n - 2)
+    return (c.y[k + 1] - c.y[k]) / (c.x[k + 1] - c.x[k])
+
+
+@scalar
+def sampled_bounds(c: SampledConstants, a: float, b: float) -> tuple[float, float, float]:
+    """The bounds of a sampled profile over a <= x <= b: the block table's lowest and highest sample and steepest
+    segment over the blocks holding the segments of the stretch within the samples (docs/model.md 9.3, "Local
+    bounds"): O(blocks spanned). (-inf, inf, inf) for an empty or NaN stretch."""
+    n = len(c.x)
+    a, b = max(a, c.x[0]), min(b, c.x[n - 1])
+    if not a <= b:
+        return -math.inf, math.inf, math.inf
+    first = min(sampled_bracket(c, a), n - 2) // BLOCK
+    last = min(sampled_bracket(c, b), n - 2) // BLOCK
+    lo, hi, steep = math.inf, -math.inf, 0.0
+    for m in range(first, last + 1):
+        lo = min(lo, c.low[m])
+        hi = max(hi, c.high[m])
+        steep = max(steep, c.steep[m])
+    return lo, hi, steep
+
+
+def sampled_constants(x: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[SampledConstants, float]:
+    """(the constants of the profile of samples (x, y), its steepest segment)."""
+    x, y = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y))
+    steepness = np.abs(np.diff(y) / np.diff(x))
+    return SampledConstants(float(x[0]), float(x[1] - x[0]), y, x, *sampled_blocks(y, steepness)), float(
+        np.max(steepness)
+    )
+
+
 class SampledSurface(Surface):
     """A profile known only at points ``x_k`` (increasing, evenly spaced), as in the paper.
 
@@ -126,6 +291,10 @@ class SampledSurface(Surface):
 
     name = "sampled"
     Params = KindParams
+    Constants = SampledConstants
+    height = sampled_height
+    slope = sampled_slope
+    bounds = sampled_bounds
 
     def __init__(self, x: ArrayLike, y: ArrayLike) -> None:
         super().__init__(KindParams())
@@ -136,6 +305,18 @@ class SampledSurface(Surface):
         self.spacing = float(self.x[1] - self.x[0])
         if not self.spacing > 0 or not np.allclose(np.diff(self.x), self.spacing, rtol=1e-9, atol=0):
             raise ValueError("x must increase in even steps")
+
+    def constants(self) -> SampledConstants:
+        return self._sampled[0]
+
+    @functools.cached_property
+    def _sampled(self) -> tuple[SampledConstants, float]:
+        """(the constants, the steepest segment), computed once."""
+        return sampled_constants(self.x, self.y)
+
+    def global_bounds(self) -> tuple[float, float, float]:
+        """Straight segments: the heights lie between the samples', and the steepest segment bounds the slope."""
+        return float(self.y.min()), float(self.y.max()), self._sampled[1]
 
     @property
     def domain(self) -> tuple[float, float]:
@@ -150,130 +331,6 @@ class SampledSurface(Surface):
         """Index of the nearest sample."""
         x = self.require(x)
         return np.clip(np.rint((x - self.x[0]) / self.spacing).astype(np.intp), 0, len(self.x) - 1)
-
-    def height(self, x: ArrayLike) -> NDArray[np.float64]:
-        x = self.require(x)
-        return np.interp(x, self.x, self.y)
-
-    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
-        x = self.require(x)
-        k = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, len(self.x) - 2)
-        return (self.y[k + 1] - self.y[k]) / (self.x[k + 1] - self.x[k])
-
-    def kernel(self) -> SurfaceKernel:
-        """params: x0, spacing, n, the n samples y_k, the n sample positions x_k, then the block table
-        (:func:`sampled_blocks`).
-
-        The positions are kept (not rebuilt as x0 + k spacing) so that the
-        kernel brackets x between the very same numbers as :meth:`height`.
-        """
-        n = len(self.x)
-        steepness = np.abs(np.diff(self.y) / np.diff(self.x))
-        params = np.concatenate([[self.x[0], self.spacing, n], self.y, self.x, sampled_blocks(self.y, steepness)])
-        # straight segments: the heights lie between the samples' and the steepest segment bounds the slope
-        steepest = float(np.max(steepness))
-        return SurfaceKernel(
-            _sampled_height,
-            _sampled_slope,
-            as_params(*params),
-            float(self.y.min()),
-            float(self.y.max()),
-            steepest,
-            _sampled_bounds,
-        )
-
-
-# The sampled profile's params: [x0, spacing, n, y_0 .. y_(n-1), x_0 .. x_(n-1), nb, lo_0 .. lo_(nb-1),
-# hi_0 .. hi_(nb-1), steep_0 .. steep_(nb-1)] (the block table, sampled_blocks).
-_SAMPLED_Y = 3
-#: segments per block of the block table: a shaft's stretch of a rough profile (~12 um, 200 segments at
-#: 62.5 nm) spans about a dozen blocks, and the table adds 3/16 of a value per sample
-BLOCK = 16
-
-
-def sampled_blocks(y: NDArray, steepness: NDArray) -> NDArray:
-    """The block table of a sampled profile with heights ``y`` and segment steepnesses ``|slope|``: nb, then
-    per block of BLOCK segments (block m holds segments m BLOCK .. m BLOCK + BLOCK - 1, and so samples
-    m BLOCK .. m BLOCK + BLOCK) its lowest and highest sample and its steepest segment (docs/model.md 9.3,
-    "Local bounds"). A straight segment lies between its samples, so these bound the profile over the block."""
-    starts = np.arange(0, len(y) - 1, BLOCK)
-    lo = np.minimum.reduceat(np.minimum(y[:-1], y[1:]), starts)
-    hi = np.maximum.reduceat(np.maximum(y[:-1], y[1:]), starts)
-    steep = np.maximum.reduceat(steepness, starts)
-    return np.concatenate([[len(starts)], lo, hi, steep])
-
-
-@njit(cache=True)
-def _sampled_block_end(p: NDArray[np.float64]) -> int:
-    """The index just past the sampled params' block table (where a kind may append its own)."""
-    n = int(p[2])
-    return _SAMPLED_Y + 2 * n + 1 + 3 * int(p[_SAMPLED_Y + 2 * n])
-
-
-@njit(cache=True)
-def _sampled_bounds(p: NDArray[np.float64], a: float, b: float) -> tuple[float, float, float]:
-    """SurfaceKernel.bounds of a sampled profile: the block table's lowest and highest sample and steepest
-    segment over the blocks holding the segments of a <= x <= b within the samples (docs/model.md 9.3,
-    "Local bounds"): O(blocks spanned). (-inf, inf, inf) for an empty or NaN stretch."""
-    n = int(p[2])
-    xs = _SAMPLED_Y + n
-    a, b = max(a, p[xs]), min(b, p[xs + n - 1])
-    if not a <= b:
-        return -math.inf, math.inf, math.inf
-    table = _SAMPLED_Y + 2 * n
-    nb = int(p[table])
-    first = min(_sampled_bracket(p, a), n - 2) // BLOCK
-    last = min(_sampled_bracket(p, b), n - 2) // BLOCK
-    lo, hi, steep = math.inf, -math.inf, 0.0
-    for m in range(first, last + 1):
-        lo = min(lo, p[table + 1 + m])
-        hi = max(hi, p[table + 1 + nb + m])
-        steep = max(steep, p[table + 1 + 2 * nb + m])
-    return lo, hi, steep
-
-
-@njit(cache=True)
-def _sampled_bracket(p: NDArray[np.float64], x: float) -> int:
-    """searchsorted(x_k, x, side="right") - 1 for x in [x_0, x_(n-1)]: the k with x_k <= x < x_(k+1)."""
-    n = int(p[2])
-    xs = _SAMPLED_Y + n
-    # even spacing gives the segment to within rounding; the comparisons then make it exact
-    k = min(max(int(math.floor((x - p[0]) / p[1])), 0), n - 1)
-    while k < n - 1 and p[xs + k + 1] <= x:
-        k += 1
-    while k > 0 and p[xs + k] > x:
-        k -= 1
-    return k
-
-
-@njit(cache=True)
-def _sampled_height(p: NDArray[np.float64], x: float) -> float:
-    """np.interp(x, x_k, y_k), step for step as numpy computes it (section 3: straight segments); NaN outside."""
-    n = int(p[2])
-    ys, xs = _SAMPLED_Y, _SAMPLED_Y + n
-    if not (x >= p[xs] and x <= p[xs + n - 1]):
-        return math.nan
-    j = _sampled_bracket(p, x)
-    if j == n - 1 or p[xs + j] == x:
-        return p[ys + j]
-    slope = (p[ys + j + 1] - p[ys + j]) / (p[xs + j + 1] - p[xs + j])
-    h = slope * (x - p[xs + j]) + p[ys + j]
-    if math.isnan(h):  # numpy's fallbacks for a non-finite slope
-        h = slope * (x - p[xs + j + 1]) + p[ys + j + 1]
-        if math.isnan(h) and p[ys + j] == p[ys + j + 1]:
-            h = p[ys + j]
-    return h
-
-
-@njit(cache=True)
-def _sampled_slope(p: NDArray[np.float64], x: float) -> float:
-    """The slope of the segment holding x, the last one at x_(n-1) (section 3's discrete local angle); NaN outside."""
-    n = int(p[2])
-    ys, xs = _SAMPLED_Y, _SAMPLED_Y + n
-    if not (x >= p[xs] and x <= p[xs + n - 1]):
-        return math.nan
-    k = min(_sampled_bracket(p, x), n - 2)
-    return (p[ys + k + 1] - p[ys + k]) / (p[xs + k + 1] - p[xs + k])
 
 
 class SphereParams(KindParams):
@@ -292,6 +349,10 @@ class SphereParams(KindParams):
             )
 
 
+class SphereConstants(NamedTuple):
+    radius: float  #: R, m
+
+
 class Sphere(Surface):
     """Spherical probe, apex at the origin: ``h = sqrt(R^2 - x^2) - R``.
 
@@ -301,59 +362,51 @@ class Sphere(Surface):
 
     name = "sphere"
     Params = SphereParams
+    Constants = SphereConstants
 
     def __init__(self, params: SphereParams) -> None:
         super().__init__(params)
         self.radius = params.radius
 
+    def constants(self) -> SphereConstants:
+        return SphereConstants(self.radius)
+
     @property
     def domain(self) -> tuple[float, float]:
         return (-self.radius, self.radius)
 
-    def _root(self, x: ArrayLike) -> NDArray[np.float64]:
-        x = np.asarray(x, dtype=float)
-        q = (self.radius - x) * (self.radius + x)
-        if q.size and not q.min() > 0:  # outside the domain (or NaN): refuse, as require() does
-            self.require(x)
-        return np.sqrt(q)
+    @scalar
+    def height(c, x):
+        """h = -x^2 / (R + sqrt((R - x)(R + x))), the exact form of sqrt(R^2 - x^2) - R (section 3); NaN for
+        |x| >= R."""
+        q = (c.radius - x) * (c.radius + x)
+        if not q > 0:
+            return math.nan
+        return -(x * x) / (c.radius + math.sqrt(q))
 
-    def height(self, x: ArrayLike) -> NDArray[np.float64]:
-        x = np.asarray(x, dtype=float)
-        return -(x**2) / (self.radius + self._root(x))
+    @scalar
+    def slope(c, x):
+        """dh/dx = -x / sqrt((R - x)(R + x)) (section 3); NaN for |x| >= R."""
+        q = (c.radius - x) * (c.radius + x)
+        if not q > 0:
+            return math.nan
+        return -x / math.sqrt(q)
 
-    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
-        return -np.asarray(x, dtype=float) / self._root(x)
+    def global_bounds(self) -> tuple[float, float, float]:
+        """-R <= h <= 0 (the apex); the slope has no bound (it grows without limit at |x| -> R)."""
+        return (-self.radius, 0.0, math.inf)
 
-    def curvature(self, x: ArrayLike) -> NDArray[np.float64]:
-        return -(self.radius**2) / self._root(x) ** 3
-
-    def kernel(self) -> SurfaceKernel:
-        """params: R. -R <= h <= 0 (the apex); the slope has no bound (it grows without limit at |x| -> R)."""
-        return SurfaceKernel(_sphere_height, _sphere_slope, as_params(self.radius), -self.radius, 0.0)
+    @scalar
+    def curvature(c, x):
+        """d^2h/dx^2 = -R^2 / ((R - x)(R + x))^(3/2); NaN for |x| >= R."""
+        q = (c.radius - x) * (c.radius + x)
+        if not q > 0:
+            return math.nan
+        return -(c.radius * c.radius) / math.sqrt(q) ** 3
 
     @property
     def concave(self) -> bool:
         return True
-
-
-@njit(cache=True)
-def _sphere_height(p: NDArray[np.float64], x: float) -> float:
-    """h = -x^2 / (R + sqrt((R - x)(R + x))), the exact form of sqrt(R^2 - x^2) - R (section 3); NaN for |x| >= R."""
-    radius = p[0]
-    q = (radius - x) * (radius + x)
-    if not q > 0:
-        return math.nan
-    return -(x * x) / (radius + math.sqrt(q))
-
-
-@njit(cache=True)
-def _sphere_slope(p: NDArray[np.float64], x: float) -> float:
-    """dh/dx = -x / sqrt((R - x)(R + x)) (section 3); NaN for |x| >= R."""
-    radius = p[0]
-    q = (radius - x) * (radius + x)
-    if not q > 0:
-        return math.nan
-    return -x / math.sqrt(q)
 
 
 class SinusoidParams(KindParams):
@@ -379,11 +432,25 @@ class SinusoidParams(KindParams):
             )
 
 
+class SinusoidConstants(NamedTuple):
+    half_amplitude: float  #: A/2, m
+    wavelength: float  #: lambda, m
+    phase_turns: float  #: the phase in turns, phase_deg / 360
+
+
+@scalar
+def sinusoid_angle(c: SinusoidConstants, x: float) -> float:
+    """2 pi x / lambda + phase, reduced to one turn before multiplying by 2 pi: large x keeps its digits."""
+    turns = x / c.wavelength + c.phase_turns
+    return 2 * math.pi * (turns - np.rint(turns))
+
+
 class Sinusoid(Surface):
     """``h = (A/2) sin(2 pi x / lambda + phase)``, A peak to peak (section 7; docs/model.md §5)."""
 
     name = "sinusoid"
     Params = SinusoidParams
+    Constants = SinusoidConstants
 
     def __init__(self, params: SinusoidParams) -> None:
         super().__init__(params)
@@ -391,27 +458,27 @@ class Sinusoid(Surface):
         self.wavelength = params.wavelength
         self._phase_turns = params.phase_deg / 360.0
 
-    def _angle(self, x: ArrayLike) -> NDArray[np.float64]:
-        # reduce to one turn before multiplying by 2 pi: large x keeps its digits
-        turns = np.asarray(x, dtype=float) / self.wavelength + self._phase_turns
-        return 2 * math.pi * (turns - np.rint(turns))
+    def constants(self) -> SinusoidConstants:
+        return SinusoidConstants(self.half_amplitude, self.wavelength, self._phase_turns)
 
-    def height(self, x: ArrayLike) -> NDArray[np.float64]:
-        return self.half_amplitude * np.sin(self._angle(x))
+    @scalar
+    def height(c, x):
+        """h = (A/2) sin(2 pi x / lambda + phase) (section 7)."""
+        return c.half_amplitude * math.sin(sinusoid_angle(c, x))
 
-    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
-        return self.half_amplitude * (2 * math.pi / self.wavelength) * np.cos(self._angle(x))
+    @scalar
+    def slope(c, x):
+        """dh/dx = (A/2) (2 pi / lambda) cos(2 pi x / lambda + phase) (section 7)."""
+        return c.half_amplitude * (2 * math.pi / c.wavelength) * math.cos(sinusoid_angle(c, x))
 
-    def curvature(self, x: ArrayLike) -> NDArray[np.float64]:
-        return -self.half_amplitude * (2 * math.pi / self.wavelength) ** 2 * np.sin(self._angle(x))
+    def global_bounds(self) -> tuple[float, float, float]:
+        """|h| <= A/2 and |h'| <= (A/2)(2 pi / lambda)."""
+        return (-self.half_amplitude, self.half_amplitude, self.half_amplitude * (2 * math.pi / self.wavelength))
 
-    def kernel(self) -> SurfaceKernel:
-        """params: A/2, lambda, phase in turns (phase_deg / 360). |h| <= A/2 and |h'| <= (A/2)(2 pi / lambda)."""
-        steepest = self.half_amplitude * (2 * math.pi / self.wavelength)
-        params = as_params(self.half_amplitude, self.wavelength, self._phase_turns)
-        return SurfaceKernel(
-            _sinusoid_height, _sinusoid_slope, params, -self.half_amplitude, self.half_amplitude, steepest
-        )
+    @scalar
+    def curvature(c, x):
+        """d^2h/dx^2 = -(A/2) (2 pi / lambda)^2 sin(2 pi x / lambda + phase)."""
+        return -c.half_amplitude * (2 * math.pi / c.wavelength) ** 2 * math.sin(sinusoid_angle(c, x))
 
     @property
     def concave(self) -> bool:
@@ -422,27 +489,12 @@ class Sinusoid(Surface):
         return None if self.half_amplitude == 0 else self.wavelength
 
 
-@njit(cache=True)
-def _sinusoid_angle(p: NDArray[np.float64], x: float) -> float:
-    """2 pi x / lambda + phase, reduced to one turn first as :meth:`Sinusoid._angle` does."""
-    turns = x / p[1] + p[2]
-    return 2 * math.pi * (turns - np.rint(turns))
-
-
-@njit(cache=True)
-def _sinusoid_height(p: NDArray[np.float64], x: float) -> float:
-    """h = (A/2) sin(2 pi x / lambda + phase) (section 7)."""
-    return p[0] * math.sin(_sinusoid_angle(p, x))
-
-
-@njit(cache=True)
-def _sinusoid_slope(p: NDArray[np.float64], x: float) -> float:
-    """dh/dx = (A/2) (2 pi / lambda) cos(2 pi x / lambda + phase) (section 7)."""
-    return p[0] * (2 * math.pi / p[1]) * math.cos(_sinusoid_angle(p, x))
-
-
 class FlatParams(KindParams):
     pass
+
+
+class FlatConstants(NamedTuple):
+    """The plane has none."""
 
 
 class Flat(Surface):
@@ -450,23 +502,24 @@ class Flat(Surface):
 
     name = "flat"
     Params = FlatParams
+    Constants = FlatConstants
 
-    def height(self, x: ArrayLike) -> NDArray[np.float64]:
-        return np.zeros(np.shape(x))
+    def constants(self) -> FlatConstants:
+        return FlatConstants()
 
-    def slope(self, x: ArrayLike) -> NDArray[np.float64]:
-        return np.zeros(np.shape(x))
+    @scalar
+    def height(c, x):
+        """h = 0 on the plane."""
+        return 0.0
 
-    def kernel(self) -> SurfaceKernel:
-        """params: none."""
-        return SurfaceKernel(_flat_zero, _flat_zero, as_params(), 0.0, 0.0, 0.0)
+    @scalar
+    def slope(c, x):
+        """dh/dx = 0 on the plane."""
+        return 0.0
+
+    def global_bounds(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)
 
     @property
     def concave(self) -> bool:
         return True
-
-
-@njit(cache=True)
-def _flat_zero(p: NDArray[np.float64], x: float) -> float:
-    """h = dh/dx = 0 on the plane."""
-    return 0.0

@@ -7,9 +7,10 @@
 * ``kind = "measured"``: a profile read from a file (:mod:`fibrillar.scene.profiles`), detrended,
   scaled and resampled to even spacing; a path that runs past its ends is refused at validation.
 
-Both are straight segments between their samples, so height and slope bounds come from the samples
-(:meth:`SampledSurface.kernel`, proven to rounding by ``tests/test_kernels.py``), and side contact
-skips shafts that clear them.
+Both are straight segments between their samples, written once on scalars (the sampled profile's functions
+of :mod:`fibrillar.physics.surface`), so height and slope bounds come from the samples
+(:meth:`SampledSurface.global_bounds` and ``sampled_bounds``, proven to rounding by
+``fibrillar.testing.check_surface``), and side contact skips shafts that clear them.
 
 They live with the scene, not in :mod:`fibrillar.physics`, because building them needs it: a measured
 profile is read from a file relative to the scene's, and both are checked against the span the scene's
@@ -24,22 +25,22 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
-from numba import njit
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from fibrillar.physics import roughness
-from fibrillar.physics.kernels import SurfaceKernel, as_params
+from fibrillar.physics import scalar as sc
+from fibrillar.physics.scalar import scalar
 from fibrillar.physics.surface import (
-    _SAMPLED_Y,
+    SURFACE_CONTRACT,
+    SampledConstants,
     SampledSurface,
     Surface,
-    _sampled_block_end,
-    _sampled_bounds,
-    _sampled_height,
-    _sampled_slope,
+    sampled_bounds,
+    sampled_height,
+    sampled_slope,
 )
 from fibrillar.scene.models import KindParams, SceneConflict, conflict, scene_number
 
@@ -261,11 +262,67 @@ def self_affine_lines(params: SelfAffineParams, ys: np.ndarray) -> tuple[np.ndar
     return x, y
 
 
+class PeriodicConstants(NamedTuple):
+    """What a periodic sampled profile's scalar functions read: its line's, and the period."""
+
+    line: SampledConstants
+    period: float  #: P, m
+
+
+@scalar
+def periodic_wrap(c: PeriodicConstants, x: float) -> float:
+    """x0 + ((x - x0) mod P), kept within the line's samples (docs/model.md 5.1); NaN stays NaN."""
+    xs = c.line.x
+    x0 = xs[0]
+    u = x - c.period * math.floor((x - x0) / c.period)
+    return min(max(u, x0), xs[len(xs) - 1])
+
+
+@scalar
+def periodic_height(c: PeriodicConstants, x: float) -> float:
+    """The sampled line's height at x wrapped into its period (docs/model.md 5.1)."""
+    return sampled_height(c.line, periodic_wrap(c, x))
+
+
+@scalar
+def periodic_slope(c: PeriodicConstants, x: float) -> float:
+    """The sampled line's segment slope at x wrapped into its period (docs/model.md 5.1)."""
+    return sampled_slope(c.line, periodic_wrap(c, x))
+
+
+@scalar
+def periodic_bounds(c: PeriodicConstants, a: float, b: float) -> tuple[float, float, float]:
+    """The bounds of the periodic line over a <= x <= b (docs/model.md 9.3, "Local bounds"). The wrap subtracts a
+    whole number of periods, the same for every x of one period (floor((x - x0) / P) does not fall as x grows),
+    and within one it keeps their order: so a stretch within one period is the line's over [wrap(a), wrap(b)],
+    one across a period's end the line's over [wrap(a), end] and [start, wrap(b)], and a longer one the whole
+    line's."""
+    xs = c.line.x
+    x0, x_end, period = xs[0], xs[len(xs) - 1], c.period
+    if not (a <= b and b - a < period):  # NaN, or a period or more: the whole line
+        return sampled_bounds(c.line, x0, x_end)
+    turns = math.floor((b - x0) / period) - math.floor((a - x0) / period)
+    if turns == 0:
+        return sampled_bounds(c.line, periodic_wrap(c, a), periodic_wrap(c, b))
+    if turns != 1:
+        return sampled_bounds(c.line, x0, x_end)
+    lo, hi, steep = sampled_bounds(c.line, periodic_wrap(c, a), x_end)
+    lo2, hi2, steep2 = sampled_bounds(c.line, x0, periodic_wrap(c, b))
+    return min(lo, lo2), max(hi, hi2), max(steep, steep2)
+
+
 class PeriodicSampled(Surface):
     """A sampled profile repeated with its period: ``h(x) = line(x0 + ((x - x0) mod P))``."""
 
     name = "periodic_sampled"
     Params = KindParams
+    Constants = PeriodicConstants
+    #: and the wrap, on arrays for tests and plots
+    CONTRACT = {**SURFACE_CONTRACT, "wrap": sc.Contract("f", 1)}
+    height = periodic_height
+    slope = periodic_slope
+    bounds = periodic_bounds
+    wrap = periodic_wrap
 
     def __init__(self, x: np.ndarray, y: np.ndarray, feature: float | None = None, params: KindParams | None = None):
         super().__init__(params if params is not None else KindParams())
@@ -275,6 +332,14 @@ class PeriodicSampled(Surface):
         self.x0, self.period = float(x[0]), float(x[-1] - x[0])
         self._feature = feature
 
+    def constants(self) -> PeriodicConstants:
+        return PeriodicConstants(self.line.constants(), self.period)
+
+    def global_bounds(self) -> tuple[float, float, float]:
+        """The line's: its samples' extremes and its steepest segment, the wrap's included (the closing sample is
+        the first)."""
+        return self.line.global_bounds()
+
     @property
     def domain(self):
         return (-math.inf, math.inf)
@@ -282,76 +347,6 @@ class PeriodicSampled(Surface):
     @property
     def feature_length(self):
         return self._feature if self._feature is not None else self.line.spacing
-
-    def wrap(self, x) -> np.ndarray:
-        """x brought into the first period, as the kernel brings it (the same operations)."""
-        x = np.asarray(x, dtype=float)
-        u = x - self.period * np.floor((x - self.x0) / self.period)
-        return np.clip(u, self.line.x[0], self.line.x[-1])
-
-    def height(self, x):
-        return self.line.height(self.wrap(x))
-
-    def slope(self, x):
-        return self.line.slope(self.wrap(x))
-
-    def kernel(self):
-        """params: the sampled line's ([x0, spacing, n, y_k, x_k, its block table]), then the period. The bounds
-        are the line's: its samples' extremes and its steepest segment, the wrap's included (the closing sample
-        is the first); over a stretch, the line's over the stretch wrapped (_periodic_bounds)."""
-        inner = self.line.kernel()
-        params = as_params(*inner.params, self.period)
-        return SurfaceKernel(
-            _periodic_height,
-            _periodic_slope,
-            params,
-            inner.height_min,
-            inner.height_max,
-            inner.slope_max,
-            _periodic_bounds,
-        )
-
-
-@njit(cache=True)
-def _periodic_wrap(p, x):
-    """x0 + ((x - x0) mod P) as :meth:`PeriodicSampled.wrap` computes it; NaN stays NaN."""
-    n = int(p[2])
-    x0, period = p[_SAMPLED_Y + n], p[_sampled_block_end(p)]
-    u = x - period * math.floor((x - x0) / period)
-    return min(max(u, x0), p[_SAMPLED_Y + 2 * n - 1])
-
-
-@njit(cache=True)
-def _periodic_bounds(p, a, b):
-    """SurfaceKernel.bounds of the periodic line over a <= x <= b (docs/model.md 9.3, "Local bounds"). The wrap
-    subtracts a whole number of periods, the same for every x of one period (floor((x - x0) / P) does not fall
-    as x grows), and within one it keeps their order: so a stretch within one period is the line's over
-    [wrap(a), wrap(b)], one across a period's end the line's over [wrap(a), end] and [start, wrap(b)], and a
-    longer one the whole line's."""
-    n = int(p[2])
-    x0, x_end, period = p[_SAMPLED_Y + n], p[_SAMPLED_Y + 2 * n - 1], p[_sampled_block_end(p)]
-    if not (a <= b and b - a < period):  # NaN, or a period or more: the whole line
-        return _sampled_bounds(p, x0, x_end)
-    turns = math.floor((b - x0) / period) - math.floor((a - x0) / period)
-    if turns == 0:
-        return _sampled_bounds(p, _periodic_wrap(p, a), _periodic_wrap(p, b))
-    if turns != 1:
-        return _sampled_bounds(p, x0, x_end)
-    lo, hi, steep = _sampled_bounds(p, _periodic_wrap(p, a), x_end)
-    lo2, hi2, steep2 = _sampled_bounds(p, x0, _periodic_wrap(p, b))
-    return min(lo, lo2), max(hi, hi2), max(steep, steep2)
-
-
-@njit(cache=True)
-def _periodic_height(p, x):
-    """The sampled line's height at x wrapped into its period (docs/model.md 5.1)."""
-    return _sampled_height(p, _periodic_wrap(p, x))
-
-
-@njit(cache=True)
-def _periodic_slope(p, x):
-    """The sampled line's segment slope at x wrapped into its period (docs/model.md 5.1)."""
-    return _sampled_slope(p, _periodic_wrap(p, x))
 
 
 class SelfAffine(PeriodicSampled):
@@ -456,11 +451,21 @@ class Measured(Surface):
 
     name = "measured"
     Params = MeasuredParams
+    Constants = SampledConstants
+    height = sampled_height
+    slope = sampled_slope
+    bounds = sampled_bounds
 
     def __init__(self, params: MeasuredParams) -> None:
         super().__init__(params)
         x, y = measured_line(params)
         self.line = SampledSurface(x, y)
+
+    def constants(self) -> SampledConstants:
+        return self.line.constants()
+
+    def global_bounds(self) -> tuple[float, float, float]:
+        return self.line.global_bounds()
 
     @property
     def domain(self):
@@ -469,12 +474,3 @@ class Measured(Surface):
     @property
     def feature_length(self):
         return self.params.short_cutoff or self.line.spacing
-
-    def height(self, x):
-        return self.line.height(x)
-
-    def slope(self, x):
-        return self.line.slope(x)
-
-    def kernel(self):
-        return self.line.kernel()
