@@ -2,6 +2,7 @@
 no numba in it, compiles and runs on the compiled engine; check_surface passes the bundled kinds (and
 tests/test_kernels.py) and fails each broken one here, naming the property it breaks."""
 
+import logging
 import math
 from typing import NamedTuple
 
@@ -10,8 +11,9 @@ import pytest
 from hypothesis import Phase, settings
 from pydantic import Field
 
-from fibrillar import KindParams, Surface, scalar
+from fibrillar import KindParams, Simulator, Surface, scalar, scene_from_dict
 from fibrillar.physics.surface import (
+    Flat,
     SampledSurface,
     Sinusoid,
     SinusoidParams,
@@ -20,6 +22,8 @@ from fibrillar.physics.surface import (
     sampled_bounds,
     sinusoid_angle,
 )
+from fibrillar.plugins.registry import Entry, build_registry
+from fibrillar.scene.assembly import assemble
 from fibrillar.testing import check_surface
 
 #: what a failure needs to be found, not shrunk (check_surface's own failures shrink, for a surface's author)
@@ -174,3 +178,35 @@ def test_a_surface_of_numpy_methods_has_no_kernel_and_still_keeps_the_contract()
 def test_check_surface_takes_only_surfaces():
     with pytest.raises(TypeError, match="Surface subclass"):
         check_surface(int)
+
+
+class AllocatingFlat(Flat):
+    """The plane, with a list in its height: numba (without reference counting) will not compile it."""
+
+    name = "allocating_flat"
+
+    @scalar
+    def height(c, x):
+        return [0.0, x][0]
+
+
+def test_a_scene_on_a_surface_numba_cannot_compile_runs_its_rules_as_python_and_says_why_once(caplog):
+    """The same rules, uncompiled, with the surface's scalar functions as written, and one warning saying why: the
+    same result as the plane that compiles, run as Python too (``engine = "python"``: no compilation here)."""
+    registry = build_registry()
+    registry.surfaces["allocating_flat"] = Entry("allocating_flat", AllocatingFlat, "test", "tests 0")
+    results = {}
+    for kind in ("allocating_flat", "flat"):
+        scene = scene_from_dict(
+            {"array": {"count": 3}, "surface": {"kind": kind}, "path": {"drag_distance": 1e-6}}
+            | ({} if kind == "allocating_flat" else {"numerics": {"engine": "python"}}),
+            registry=registry,
+        )
+        with caplog.at_level(logging.WARNING, logger="fibrillar"):
+            results[kind] = Simulator(assemble(scene, registry)).run()
+    python, plane = results["allocating_flat"], results["flat"]
+    assert python.summary["engine"] == plane.summary["engine"] == "python"  # the first as 'auto' decided
+    for key in ("max_adhesion", "mean_normal_drag", "mean_shear_drag", "transitions"):
+        assert python.summary[key] == pytest.approx(plane.summary[key], rel=1e-12), key
+    [warning] = [r.getMessage() for r in caplog.records if "allocating_flat" in r.getMessage()]
+    assert "numba cannot compile height" in warning and "rules run as Python" in warning and "\n" not in warning

@@ -17,15 +17,20 @@ def snippets(first: str, last: str) -> list[str]:
     return re.findall(r"```python\n(.*?)```", part, flags=re.S)
 
 
-def test_the_law_sections_quote_the_example_plugin():
-    lines = {line.strip() for line in SOURCE.splitlines()}
-    blocks = snippets("## 2. The law class", "## 5. Installing and checking")
-    assert len(blocks) >= 8
+def assert_quoted(blocks: list[str], source: str, what: str) -> None:
+    """Every line of the snippets ``blocks`` (but ``...``) is a line of ``source``."""
+    lines = {line.strip() for line in source.splitlines()}
     for block in blocks:
         for line in block.splitlines():
             text = line.strip()
             if text and text != "...":
-                assert text in lines, f"extending.md quotes a line the example plugin does not have: {text!r}"
+                assert text in lines, f"extending.md quotes a line {what} does not have: {text!r}"
+
+
+def test_the_law_sections_quote_the_example_plugin():
+    blocks = snippets("## 2. The law class", "## 5. Installing and checking")
+    assert len(blocks) >= 8
+    assert_quoted(blocks, SOURCE, "the example plugin")
 
 
 def test_the_walkthrough_has_no_numba_in_it():
@@ -40,14 +45,9 @@ WEAR = (ROOT / "examples" / "plugins" / "fibrillar-wear" / "src" / "fibrillar_we
 
 def test_the_effect_section_quotes_the_example_effect():
     """Every line of the Python snippets of "Adding an effect" is a line of examples/plugins/fibrillar-wear."""
-    lines = {line.strip() for line in WEAR.splitlines()}
     blocks = snippets("# Adding an effect", "# Watching a run: observers")
     assert len(blocks) >= 4
-    for block in blocks:
-        for line in block.splitlines():
-            text = line.strip()
-            if text and text != "...":
-                assert text in lines, f"extending.md quotes a line the example effect does not have: {text!r}"
+    assert_quoted(blocks, WEAR, "the example effect")
     assert "numba" not in WEAR  # an effect is written with no numba, as a law is
 
 
@@ -61,14 +61,9 @@ def test_the_surface_section_quotes_the_bundled_sinusoid_which_has_no_numba_and_
     from fibrillar.engine.compiled.driver import kernels_of
     from fibrillar.physics.surface import Sinusoid, SinusoidParams
 
-    lines = {line.strip() for line in SURFACES.splitlines()}
     blocks = [b for b in snippets("**Surface** (`fibrillar.Surface`)", "**LoadPath**") if "check_surface" not in b]
     assert len(blocks) >= 4
-    for block in blocks:
-        for line in block.splitlines():
-            text = line.strip()
-            if text and text != "...":
-                assert text in lines, f"extending.md quotes a line the bundled surfaces do not have: {text!r}"
+    assert_quoted(blocks, SURFACES, "the bundled surfaces")
     assert "import numba" not in SURFACES and "from numba" not in SURFACES and "njit" not in SURFACES
     surface = Sinusoid(SinusoidParams(amplitude=2e-6, wavelength=8e-6))
     kernel = surface.kernel()

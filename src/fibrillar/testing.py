@@ -636,11 +636,12 @@ class _SurfaceForms:
 
             constants, params, _ = surface._scalar_state
             self.problem = compiled_problem(type(surface), surface.scalar_functions, surface.CONTRACT, params)
-        if self.kernel is not None:
-            self.p = self.kernel.params
-            self.height = lambda x: self.kernel.height(self.p, x)
-            self.slope = lambda x: self.kernel.slope(self.p, x)
-            bounds = (self.kernel.height_min, self.kernel.height_max, self.kernel.slope_max)
+        kernel = self.kernel
+        if kernel is not None:
+            self.p = kernel.params
+            self.height: Callable[[float], float] = lambda x: kernel.height(self.p, x)
+            self.slope: Callable[[float], float] = lambda x: kernel.slope(self.p, x)
+            bounds = (kernel.height_min, kernel.height_max, kernel.slope_max)
         else:  # numpy methods: on scalars, NaN outside the domain
             self.height = lambda x: method_height(surface, x)
             self.slope = lambda x: method_slope(surface, x)

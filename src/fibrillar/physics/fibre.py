@@ -232,12 +232,11 @@ class Fibre(sc.ScalarPart, ABC):
         :class:`fibrillar.physics.kernels.FibreKernel`, whose params rows start with
         :data:`fibrillar.physics.kernels.FIBRE_COLUMNS`; the default is None.
         """
-        if not self.on_scalars:
+        found = self._compiled_kernel()
+        if found is None:
             return None
-        rows, params, compiled = self._scalar_state
-        if compiled is None:
-            return None
-        return FibreKernel(compiled["tip_state"], params)
+        compiled, rows = found
+        return FibreKernel(compiled["tip_state"], rows)
 
 
 class PseudoRigidFibre(Fibre):
@@ -328,7 +327,7 @@ class PseudoRigidFibre(Fibre):
         return fx, fy
 
     @scalar
-    def tip_state(p, i, tip_x, tip_y):
+    def tip_state(p: NDArray[np.float64], i: int, tip_x: float, tip_y: float) -> tuple[float, float, float, float]:
         """(f_x, f_y, theta_current, L_current) of fibre i (row i of the rows p).
 
         f = F_A (cos theta, sin theta) + F_tor (-sin theta, cos theta), F_tor = K_t (theta - theta0) / L

@@ -161,15 +161,12 @@ class TipContactLaw(sc.ScalarPart, ABC):
         :class:`fibrillar.physics.kernels.LawKernel` here (see :mod:`fibrillar.physics.kernels`); the
         default is None.
         """
-        if not self.on_scalars:
-            return None
         from fibrillar.physics.kernels import LawKernel
 
-        constants, record, compiled = self._scalar_state
-        if compiled is None:
+        found = self._compiled_kernel()
+        if found is None:
             return None
-        # under NUMBA_DISABLE_JIT the rules run as Python, which reads the constants from the NamedTuple
-        params = constants if sc.jit_disabled() else record
+        compiled, params = found
         return LawKernel(compiled["hold_margin"], compiled["slide_floor"], compiled["shear_limits"], params)
 
     def python_kernel(self) -> LawKernel:

@@ -252,6 +252,17 @@ class ScalarPart:
         params = compiled_params(constants)
         return constants, params, compiled_functions(type(self), self.scalar_functions, self.CONTRACT, params)
 
+    def _compiled_kernel(self) -> tuple[dict[str, Any], Any] | None:
+        """(the compiled functions, the params the engine passes them) of a part written on scalars, or None (a part
+        of numpy methods, or one numba cannot compile). Under NUMBA_DISABLE_JIT the rules run as Python, which read
+        the constants from the NamedTuple itself."""
+        if not self.on_scalars:
+            return None
+        constants, params, compiled = self._scalar_state
+        if compiled is None:
+            return None
+        return compiled, (constants if jit_disabled() else params)
+
     def _broadcast(self, name: str, *args: Any) -> Any:
         """The scalar function ``name`` on every element of ``args`` broadcast together (compiled where it compiles)."""
         constants, params, compiled = self._scalar_state

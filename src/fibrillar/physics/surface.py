@@ -125,13 +125,10 @@ class Surface(sc.ScalarPart, ABC):
         why, if numba cannot compile them), with its :meth:`global_bounds`. A surface of numpy methods may
         return a hand-written :class:`fibrillar.physics.kernels.SurfaceKernel` here; the default is None.
         """
-        if not self.on_scalars:
+        found = self._compiled_kernel()
+        if found is None:
             return None
-        constants, params, compiled = self._scalar_state
-        if compiled is None:
-            return None
-        # under NUMBA_DISABLE_JIT the rules run as Python, which reads the constants from the NamedTuple
-        params = constants if sc.jit_disabled() else params
+        compiled, params = found
         return SurfaceKernel(
             compiled["height"], compiled["slope"], params, *self.global_bounds(), compiled.get("bounds")
         )
@@ -149,7 +146,7 @@ class Surface(sc.ScalarPart, ABC):
         kernel = self.kernel()
         if kernel is not None:
             return k.uncompiled(kernel)
-        return SurfaceKernel(k.method_height, k.method_slope, self)  # type: ignore[arg-type]
+        return SurfaceKernel(k.method_height, k.method_slope, self)
 
     @property
     def concave(self) -> bool:
@@ -227,13 +224,18 @@ def sampled_bracket(c: SampledConstants, x: float) -> int:
 
 
 @scalar
+def sampled_within(c: SampledConstants, x: float) -> bool:
+    """x_0 <= x <= x_(n-1): the profile's domain (False for NaN)."""
+    return x >= c.x[0] and x <= c.x[len(c.x) - 1]
+
+
+@scalar
 def sampled_height(c: SampledConstants, x: float) -> float:
     """np.interp(x, x_k, y_k), step for step as numpy computes it (section 3: straight segments); NaN outside."""
-    n = len(c.x)
-    if not (x >= c.x[0] and x <= c.x[n - 1]):
+    if not sampled_within(c, x):
         return math.nan
     j = sampled_bracket(c, x)
-    if j == n - 1 or c.x[j] == x:
+    if j == len(c.x) - 1 or c.x[j] == x:
         return c.y[j]
     slope = (c.y[j + 1] - c.y[j]) / (c.x[j + 1] - c.x[j])
     h = slope * (x - c.x[j]) + c.y[j]
@@ -247,10 +249,9 @@ def sampled_height(c: SampledConstants, x: float) -> float:
 @scalar
 def sampled_slope(c: SampledConstants, x: float) -> float:
     """The slope of the segment holding x, the last one at x_(n-1) (section 3's discrete local angle); NaN outside."""
-    n = len(c.x)
-    if not (x >= c.x[0] and x <= c.x[n - 1]):
+    if not sampled_within(c, x):
         return math.nan
-    k = min(sampled_bracket(c, x), n - 2)
+    k = min(sampled_bracket(c, x), len(c.x) - 2)
     return (c.y[k + 1] - c.y[k]) / (c.x[k + 1] - c.x[k])
 
 
@@ -376,7 +377,7 @@ class Sphere(Surface):
         return (-self.radius, self.radius)
 
     @scalar
-    def height(c, x):
+    def height(c: SphereConstants, x: float) -> float:
         """h = -x^2 / (R + sqrt((R - x)(R + x))), the exact form of sqrt(R^2 - x^2) - R (section 3); NaN for
         |x| >= R."""
         q = (c.radius - x) * (c.radius + x)
@@ -385,7 +386,7 @@ class Sphere(Surface):
         return -(x * x) / (c.radius + math.sqrt(q))
 
     @scalar
-    def slope(c, x):
+    def slope(c: SphereConstants, x: float) -> float:
         """dh/dx = -x / sqrt((R - x)(R + x)) (section 3); NaN for |x| >= R."""
         q = (c.radius - x) * (c.radius + x)
         if not q > 0:
@@ -397,7 +398,7 @@ class Sphere(Surface):
         return (-self.radius, 0.0, math.inf)
 
     @scalar
-    def curvature(c, x):
+    def curvature(c: SphereConstants, x: float) -> float:
         """d^2h/dx^2 = -R^2 / ((R - x)(R + x))^(3/2); NaN for |x| >= R."""
         q = (c.radius - x) * (c.radius + x)
         if not q > 0:
@@ -462,12 +463,12 @@ class Sinusoid(Surface):
         return SinusoidConstants(self.half_amplitude, self.wavelength, self._phase_turns)
 
     @scalar
-    def height(c, x):
+    def height(c: SinusoidConstants, x: float) -> float:
         """h = (A/2) sin(2 pi x / lambda + phase) (section 7)."""
         return c.half_amplitude * math.sin(sinusoid_angle(c, x))
 
     @scalar
-    def slope(c, x):
+    def slope(c: SinusoidConstants, x: float) -> float:
         """dh/dx = (A/2) (2 pi / lambda) cos(2 pi x / lambda + phase) (section 7)."""
         return c.half_amplitude * (2 * math.pi / c.wavelength) * math.cos(sinusoid_angle(c, x))
 
@@ -476,7 +477,7 @@ class Sinusoid(Surface):
         return (-self.half_amplitude, self.half_amplitude, self.half_amplitude * (2 * math.pi / self.wavelength))
 
     @scalar
-    def curvature(c, x):
+    def curvature(c: SinusoidConstants, x: float) -> float:
         """d^2h/dx^2 = -(A/2) (2 pi / lambda)^2 sin(2 pi x / lambda + phase)."""
         return -c.half_amplitude * (2 * math.pi / c.wavelength) ** 2 * math.sin(sinusoid_angle(c, x))
 
@@ -508,12 +509,12 @@ class Flat(Surface):
         return FlatConstants()
 
     @scalar
-    def height(c, x):
+    def height(c: FlatConstants, x: float) -> float:
         """h = 0 on the plane."""
         return 0.0
 
     @scalar
-    def slope(c, x):
+    def slope(c: FlatConstants, x: float) -> float:
         """dh/dx = 0 on the plane."""
         return 0.0
 

@@ -130,8 +130,8 @@ def choose_kernels(parts: SceneParts) -> tuple[tuple[Any, Any, Any], bool]:
             raise
         law = parts.law
         on_scalars = getattr(law, "on_scalars", False)
-        if on_scalars and law.kernel() is None and law._scalar_state[2] is None:
-            pass  # numba could not compile its scalar functions: the law said why, once (physics/laws.py)
+        if any(_said_why(part) for part in (law, parts.surface)):
+            pass  # numba could not compile a part's scalar functions: the part said why, once (physics/scalar.py)
         elif not on_scalars and law.kernel() is None:  # a law of numpy methods
             logger.warning(
                 "%s: the engine's rules run as Python with it, 100-1000 times slower; write its envelope on "
@@ -143,6 +143,11 @@ def choose_kernels(parts: SceneParts) -> tuple[tuple[Any, Any, Any], bool]:
                 "%s: the engine's rules run as Python with it, 100-1000 times slower (docs/extending.md)", exc
             )
         return python_kernels_of(parts), True
+
+
+def _said_why(part: Any) -> bool:
+    """True for a part written on scalars that numba could not compile: it warned once, saying why."""
+    return bool(getattr(part, "on_scalars", False)) and part.kernel() is None and part._scalar_state[2] is None
 
 
 def paper_grid(parts: SceneParts, step: float) -> SampledSurface:
