@@ -142,10 +142,13 @@ def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
     > 0, and proves far more shafts clear than the profile's global bounds do (its highest crest and steepest
     segment; the same rules with every block of the table holding those)."""
     rules, FP, SP, C, shafts = _shafts_near_the_surface({}, seed=5, name="self-affine-jkr.toml")
-    # the block table with the global bounds in every block (SP: the periodic profile's constants, its line's table)
-    table = SP.line
-    globally = [np.full_like(table.low, C[k]) for k in (rules.HEIGHT_MIN, rules.HEIGHT_MAX, rules.SLOPE_MAX)]
-    flat = SP._replace(line=table._replace(low=globally[0], high=globally[1], steep=globally[2]))
+    # the block table with the global bounds in every block (SP: the periodic profile's constants; its line's data
+    # holds the heights, the positions, then the table's lows, highs and steepest segments, SampledConstants)
+    line = SP.line
+    data = line.data.copy()
+    for k, value in enumerate((C[rules.HEIGHT_MIN], C[rules.HEIGHT_MAX], C[rules.SLOPE_MAX])):
+        data[2 * line.n + k * line.blocks : 2 * line.n + (k + 1) * line.blocks] = value
+    flat = SP._replace(line=line._replace(data=data))
     sure = sure_globally = 0
     for shaft in shafts:
         if rules.surely_clear(FP, SP, C, *shaft):

@@ -242,6 +242,9 @@ class Fibre(sc.ScalarPart, ABC):
 class PseudoRigidFibre(Fibre):
     """Torsional spring at the root and axial spring along the shaft (section 2)."""
 
+    #: its constants are its per-fibre rows (:meth:`constants`)
+    Constants = np.ndarray
+
     def __init__(
         self,
         root_x: ArrayLike,
@@ -270,8 +273,6 @@ class PseudoRigidFibre(Fibre):
     @property
     def axial_stiffness(self) -> NDArray[np.float64]:
         return self.axial.stiffness
-
-    Constants = np.ndarray
 
     def rest_tips(self, idx: Index = slice(None)) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return (

@@ -182,18 +182,18 @@ BLOCK = 16
 
 
 class SampledConstants(NamedTuple):
-    """What a sampled profile's scalar functions read. The positions are kept (not rebuilt as x0 + k spacing) so
-    that the functions bracket x between the very same numbers as the samples."""
+    """What a sampled profile's scalar functions read: its spacing, and its samples and block table in one array
+    (``data``: the heights y_k, the positions x_k, then per block of BLOCK segments the lowest sample, the highest
+    and the steepest segment; read through :func:`sample_y`, :func:`sample_x` and :func:`block_bounds`). One
+    array, not five: the engine's rules pass the constants by value from function to function, and five arrays
+    cost 1.6 times one in the local bounds (docs/performance.md). The positions are kept (not rebuilt as x0 + k
+    spacing) so that the functions bracket x between the very same numbers as the samples."""
 
     x0: float  #: the first sample's x, m
     spacing: float  #: the even spacing, m
-    y: NDArray[np.float64]  #: the heights y_k, m
-    x: NDArray[np.float64]  #: the positions x_k, m
-    #: the block table (sampled_blocks): per block of BLOCK segments its lowest and highest sample, m, and its
-    #: steepest segment
-    low: NDArray[np.float64]
-    high: NDArray[np.float64]
-    steep: NDArray[np.float64]
+    n: int  #: the number of samples
+    blocks: int  #: the number of blocks of the block table
+    data: NDArray[np.float64]  #: y_0 .. y_(n-1), x_0 .. x_(n-1), low, high, steep (blocks each)
 
 
 def sampled_blocks(
@@ -211,14 +211,33 @@ def sampled_blocks(
 
 
 @scalar
+def sample_y(c: SampledConstants, k: int) -> float:
+    """y_k, m."""
+    return c.data[k]
+
+
+@scalar
+def sample_x(c: SampledConstants, k: int) -> float:
+    """x_k, m."""
+    return c.data[c.n + k]
+
+
+@scalar
+def block_bounds(c: SampledConstants, m: int) -> tuple[float, float, float]:
+    """Block m's lowest sample, highest sample and steepest segment."""
+    table = 2 * c.n + m
+    return c.data[table], c.data[table + c.blocks], c.data[table + 2 * c.blocks]
+
+
+@scalar
 def sampled_bracket(c: SampledConstants, x: float) -> int:
     """searchsorted(x_k, x, side="right") - 1 for x in [x_0, x_(n-1)]: the k with x_k <= x < x_(k+1)."""
-    n = len(c.x)
+    n = c.n
     # even spacing gives the segment to within rounding; the comparisons then make it exact
     k = min(max(int(math.floor((x - c.x0) / c.spacing)), 0), n - 1)
-    while k < n - 1 and c.x[k + 1] <= x:
+    while k < n - 1 and sample_x(c, k + 1) <= x:
         k += 1
-    while k > 0 and c.x[k] > x:
+    while k > 0 and sample_x(c, k) > x:
         k -= 1
     return k
 
@@ -226,7 +245,7 @@ def sampled_bracket(c: SampledConstants, x: float) -> int:
 @scalar
 def sampled_within(c: SampledConstants, x: float) -> bool:
     """x_0 <= x <= x_(n-1): the profile's domain (False for NaN)."""
-    return x >= c.x[0] and x <= c.x[len(c.x) - 1]
+    return x >= sample_x(c, 0) and x <= sample_x(c, c.n - 1)
 
 
 @scalar
@@ -235,14 +254,15 @@ def sampled_height(c: SampledConstants, x: float) -> float:
     if not sampled_within(c, x):
         return math.nan
     j = sampled_bracket(c, x)
-    if j == len(c.x) - 1 or c.x[j] == x:
-        return c.y[j]
-    slope = (c.y[j + 1] - c.y[j]) / (c.x[j + 1] - c.x[j])
-    h = slope * (x - c.x[j]) + c.y[j]
+    if j == c.n - 1 or sample_x(c, j) == x:
+        return sample_y(c, j)
+    y0, y1, x0, x1 = sample_y(c, j), sample_y(c, j + 1), sample_x(c, j), sample_x(c, j + 1)
+    slope = (y1 - y0) / (x1 - x0)
+    h = slope * (x - x0) + y0
     if math.isnan(h):  # numpy's fallbacks for a non-finite slope
-        h = slope * (x - c.x[j + 1]) + c.y[j + 1]
-        if math.isnan(h) and c.y[j] == c.y[j + 1]:
-            h = c.y[j]
+        h = slope * (x - x1) + y1
+        if math.isnan(h) and y0 == y1:
+            h = y0
     return h
 
 
@@ -251,8 +271,8 @@ def sampled_slope(c: SampledConstants, x: float) -> float:
     """The slope of the segment holding x, the last one at x_(n-1) (section 3's discrete local angle); NaN outside."""
     if not sampled_within(c, x):
         return math.nan
-    k = min(sampled_bracket(c, x), len(c.x) - 2)
-    return (c.y[k + 1] - c.y[k]) / (c.x[k + 1] - c.x[k])
+    k = min(sampled_bracket(c, x), c.n - 2)
+    return (sample_y(c, k + 1) - sample_y(c, k)) / (sample_x(c, k + 1) - sample_x(c, k))
 
 
 @scalar
@@ -260,27 +280,28 @@ def sampled_bounds(c: SampledConstants, a: float, b: float) -> tuple[float, floa
     """The bounds of a sampled profile over a <= x <= b: the block table's lowest and highest sample and steepest
     segment over the blocks holding the segments of the stretch within the samples (docs/model.md 9.3, "Local
     bounds"): O(blocks spanned). (-inf, inf, inf) for an empty or NaN stretch."""
-    n = len(c.x)
-    a, b = max(a, c.x[0]), min(b, c.x[n - 1])
+    n = c.n
+    a, b = max(a, sample_x(c, 0)), min(b, sample_x(c, n - 1))
     if not a <= b:
         return -math.inf, math.inf, math.inf
     first = min(sampled_bracket(c, a), n - 2) // BLOCK
     last = min(sampled_bracket(c, b), n - 2) // BLOCK
     lo, hi, steep = math.inf, -math.inf, 0.0
     for m in range(first, last + 1):
-        lo = min(lo, c.low[m])
-        hi = max(hi, c.high[m])
-        steep = max(steep, c.steep[m])
+        low, high, steepest = block_bounds(c, m)
+        lo = min(lo, low)
+        hi = max(hi, high)
+        steep = max(steep, steepest)
     return lo, hi, steep
 
 
 def sampled_constants(x: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[SampledConstants, float]:
     """(the constants of the profile of samples (x, y), its steepest segment)."""
-    x, y = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y))
+    x, y = (np.asarray(v, dtype=np.float64) for v in (x, y))
     steepness = np.abs(np.diff(y) / np.diff(x))
-    return SampledConstants(float(x[0]), float(x[1] - x[0]), y, x, *sampled_blocks(y, steepness)), float(
-        np.max(steepness)
-    )
+    low, high, steep = sampled_blocks(y, steepness)
+    data = np.ascontiguousarray(np.concatenate([y, x, low, high, steep]), dtype=np.float64)
+    return SampledConstants(float(x[0]), float(x[1] - x[0]), len(x), len(low), data), float(np.max(steepness))
 
 
 class SampledSurface(Surface):

@@ -38,6 +38,7 @@ from fibrillar.physics.surface import (
     SampledConstants,
     SampledSurface,
     Surface,
+    sample_x,
     sampled_bounds,
     sampled_height,
     sampled_slope,
@@ -272,10 +273,9 @@ class PeriodicConstants(NamedTuple):
 @scalar
 def periodic_wrap(c: PeriodicConstants, x: float) -> float:
     """x0 + ((x - x0) mod P), kept within the line's samples (docs/model.md 5.1); NaN stays NaN."""
-    xs = c.line.x
-    x0 = xs[0]
+    x0 = sample_x(c.line, 0)
     u = x - c.period * math.floor((x - x0) / c.period)
-    return min(max(u, x0), xs[len(xs) - 1])
+    return min(max(u, x0), sample_x(c.line, c.line.n - 1))
 
 
 @scalar
@@ -297,8 +297,7 @@ def periodic_bounds(c: PeriodicConstants, a: float, b: float) -> tuple[float, fl
     and within one it keeps their order: so a stretch within one period is the line's over [wrap(a), wrap(b)],
     one across a period's end the line's over [wrap(a), end] and [start, wrap(b)], and a longer one the whole
     line's."""
-    xs = c.line.x
-    x0, x_end, period = xs[0], xs[len(xs) - 1], c.period
+    x0, x_end, period = sample_x(c.line, 0), sample_x(c.line, c.line.n - 1), c.period
     if not (a <= b and b - a < period):  # NaN, or a period or more: the whole line
         return sampled_bounds(c.line, x0, x_end)
     turns = math.floor((b - x0) / period) - math.floor((a - x0) / period)
