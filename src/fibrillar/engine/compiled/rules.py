@@ -1043,8 +1043,11 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx,
     theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s)
-        return
+        if side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
+            return
+        # it rests on its tip without adhering (side_to_tip: its law would let it go at once)
+        r_c = FP[i, REST_LENGTH]
+        S[i, RC] = r_c
     if x != x:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
@@ -1054,18 +1057,41 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx,
     transition(S, C, ev, cnt, i, s, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
 
+@_inline
+def lets_go_at_once(FP, LP, SP, S, C, seg, i, u, s):
+    """True if a tip that comes to rest on the surface at u at s would leave it again at the same s: its law
+    says detach there, or says slide and the slide from u at s reaches the slide floor (or finds no hold)
+    (docs/model.md 9.7, "A shaft that rests on its tip"). Continuous scheme only."""
+    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
+    if C[SLIDING_ON] == 0.0:
+        return effect_margin(LP, C, n, t, peel) < 0
+    verdict = classify(LP, n, t, peel)
+    if verdict != 1:
+        return verdict == 2
+    lower, upper = k_shear_limits(LP, n, peel)
+    S[i, SDIR] = (1.0 if t > upper else -1.0) * C[LEAN]  # the way it would slide (reengage's rule)
+    _, v, found = slide_end(FP, LP, SP, S, C, seg, i, u, s)
+    return not found or v < 0
+
+
 @_jit
-def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s):
-    """The shaft's lowest point against the surface is its tip: held there (mode 1)."""
+def side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
+    """The shaft's lowest point against the surface is its tip: held there (mode 1), unless its law would let
+    it go at once (lets_go_at_once; continuous scheme): then it rests on its tip without adhering, in side
+    contact (docs/model.md 9.7, "A shaft that rests on its tip"). Returns True if it is held."""
     th = S[i, THETA]
     x = FP[i, ROOT_X] - FP[i, REST_LENGTH] * math.cos(th)
+    ox, _ = offset(seg, s)
+    u = x - ox
+    if C[PAPER] == 0.0 and lets_go_at_once(FP, LP, SP, S, C, seg, i, u, s):
+        return False
     fxs, fys = 0.0, 0.0
     if S[i, MODE] == SIDE:  # the force the shaft carried until now
         fxs, fys = side_force(FP, SP, S, seg, i, s)
-    ox, _ = offset(seg, s)
-    S[i, U] = x - ox
+    S[i, U] = u
     xx, yy, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
     transition(S, C, ev, cnt, i, s, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+    return True
 
 
 @_jit
@@ -1082,8 +1108,9 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         return False, sb
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH]:  # the point of contact has reached the tip: tip contact
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb)
-        return True, sb
+        if side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, sb):
+            return True, sb
+        S[i, RC] = FP[i, REST_LENGTH]  # resting on its tip, not adhering (side_to_tip)
     return False, t
 
 
