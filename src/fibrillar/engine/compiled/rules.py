@@ -735,7 +735,9 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         S[i, SDIR] = law_dir * C[LEAN]
         transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
     else:
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
+        # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
+        through = 1.0 if not (tip_a[4] < k_slide_floor(LP, tip_a[6])) else 0.0
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, through)
     return True, hi
 
 
@@ -861,7 +863,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         # released where the slide began (counted in diagnostics.slid_off)
         x0, y0, fx0, fy0, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0, 0.0)
         return True, t
     if not (v_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
@@ -891,7 +893,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
-    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
+    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, 1.0)  # a slide that reached the floor
     return True, hi
 
 
@@ -899,8 +901,9 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_jit
-def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy):
-    """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
+def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy, through):
+    """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back. ``through``
+    is 1.0 where it left through its slide floor (on the slide side just before), else 0.0 (reengage)."""
     transition(S, C, ev, cnt, i, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
     # function of the tip's position only)
@@ -908,7 +911,7 @@ def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy):
         theta_c = S[i, MEMO_X + 7]
     else:
         theta_c = k_tip_state(FP, i, x, y)[2]
-    swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c)
+    swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through)
 
 
 @_jit
@@ -923,9 +926,9 @@ def _swing_tip_gap(FP, SP, seg, i, angle, s):
 
 
 @_jit
-def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
+def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through):
     """Swing-back from theta_c towards theta0 at L0 (eq. 5.2), sampled every SWEEP of tip travel;
-    the tip re-engages where it first meets the surface, unless the shaft touches first."""
+    the tip re-engages where it first meets the surface, unless the shaft touches first (``through``: detach's)."""
     if C[REATTACH_ON] == 0.0:
         S[i, PASSIVE] = 1.0
         swung_back(S, C, ev, cnt, i, s)
@@ -963,7 +966,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
             st = il.update(st, x, _swing_tip_gap(FP, SP, seg, i, x, s), C[GAP_TOL], True)
         th_hit = st[1]
         reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                 FP[i, ROOT_X] - length * math.cos(th_hit))  # fmt: skip
+                 FP[i, ROOT_X] - length * math.cos(th_hit), through)  # fmt: skip
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
     swung_back(S, C, ev, cnt, i, s)
@@ -1008,16 +1011,32 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     return m + 1
 
 
+@_inline
+def peels_again_at_the_floor(LP, C, n, t, peel):
+    """True for a tip on the slide side of its floor (F_n >= floor) whose shear t the law does not hold just below
+    the floor: outside by more than the force tolerance at F_n = floor - force_tol, the law's own margin (sliding
+    off changes nothing below the floor). Such a tip peels as soon as its normal force is back at the floor
+    (docs/model.md 9.6, "A re-engagement that would peel at once")."""
+    floor = k_slide_floor(LP, peel)
+    if n < floor:
+        return False
+    return k_hold_margin(LP, floor - C[FORCE_TOL], t, peel) < -2.0 * C[FORCE_TOL]
+
+
 @_jit
-def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
+def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit, through):
     """The swinging tip meets the surface at x_hit: it holds (or slides) there unless the law would
-    detach it at once, in which case it swings on to rest."""
+    detach it at once, in which case it swings on to rest. A tip that left through its slide floor
+    (``through`` 1.0) would also peel at once where it lands on the slide side of the floor with a shear that
+    the law does not hold just below the floor (peels_again_at_the_floor)."""
     ox, _ = offset(seg, s)
     u = x_hit - ox
     x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     verdict = classify(LP, n, t, peel)
     if C[SLIDING_ON] == 0.0:
         verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
+    if through != 0.0 and verdict != 2 and peels_again_at_the_floor(LP, C, n, t, peel):
+        verdict = 2
     if verdict == 2:
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], s) <= 0 else 0.0
         swung_back(S, C, ev, cnt, i, s)
@@ -1255,7 +1274,7 @@ def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
         th = theta_c + (theta0 - theta_c) * (1.0 if k_tip == m else k_tip * step)
         ox, _ = offset(seg, s)
         u = G[grid_index(G, FP[i, ROOT_X] - length * math.cos(th) - ox)]
-        reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, u + ox)
+        reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, u + ox, 0.0)
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
     swung_back(S, C, ev, cnt, i, s)
