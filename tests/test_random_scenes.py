@@ -16,16 +16,19 @@ The default suite runs a fixed (derandomized) sample; ``pytest -m slow`` runs 10
 ``python tests/count_random_scenes.py 1000`` counts the outcomes of a fixed 1000 without stopping at the first
 (all scenes, the open class below included).
 
-**Open: a spatula that peels and re-engages at once.** A Kendall tip can peel, re-engage a fraction of a
-nanometre along with a force still at the edge of its hold region (the swing-back relaxes a fibre loaded mostly
-in torsion by only picometres' worth of force), and peel again a few picometres of path later: thousands of
-cycles per step, until the event budget stops the fibre. It is certain where the hold region jumps at F_n = 0,
-holding more shear just on its compressive side (``compression_shear = "max"``, ``mu_c > 0``, or ``sliding``
-off, where a compressed tip holds any shear): the tip peels at F_n = 0- and re-engages with F_n > 0. All 9 of the
-fixed 1000 counted that still hit a bound are of that kind; fresh draws also found one with the default options
-at the reverse edge, F(pi) = 3 nN. That is not fixed yet: the jump cases are left out of the two property tests
-here, the 1000 fresh scenes are an expected failure, and two scenes that show it are strict expected failures,
-until it is.
+**Fixed: a spatula that peels and re-engages at once, at the jump of its hold region.** Where a Kendall tip's
+region holds more shear just above its slide floor than just below it (``compression_shear = "max"``,
+``mu_c > 0``, ``peel_angle = "shaft"``, or ``sliding`` off), a tip peeled through the floor and its swing-back
+landed it a fraction of a nanometre along, on the slide side again with the same shear; the path restored the
+axial load its release had removed within picometres, and it peeled again, thousands of times, until the event
+budget stopped it. Such a tip now does not re-engage (docs/model.md 9.6, "A re-engagement that would peel at
+once"), and the property below draws those options too.
+
+**Open: the reverse corner.** With the default options a spatula dragged against its lean can slide along its
+reverse limit, -F(pi), down to the floor, where that limit meets the peel curve tangentially, and stick-peel
+there with an amplitude of 0.43 nN every 36 pm of path (docs/model.md 9.6, "Open: the reverse corner"): one
+such scene is a strict expected failure below, and the 1000 fresh scenes an expected failure, until it is
+fixed.
 """
 
 from __future__ import annotations
@@ -70,14 +73,6 @@ def outcome(scene) -> dict:
     return {"bounds": bounds, "tension": tension, "limit": tension_bound(scene), "finite": finite, "error": None}
 
 
-def envelope_jumps(scene) -> bool:
-    """True for a Kendall tip whose hold region jumps at F_n = 0 (where the open defect of the module docstring is certain)."""
-    tip = scene.tip
-    if tip.law != "kendall":
-        return False
-    return not scene.effects.sliding or tip.compression_shear == "max" or tip.compression_friction_coefficient > 0
-
-
 def check(scene) -> None:
     out = outcome(scene)
     assert out["finite"], out["error"] or "a non-finite value in the trace or the summary"
@@ -88,19 +83,16 @@ def check(scene) -> None:
         )
 
 
-WITHOUT_THE_JUMPS = scenes(engine="compiled").filter(lambda scene: not envelope_jumps(scene))
-
-
 @settings(max_examples=40, derandomize=True, **SETTINGS)
-@given(WITHOUT_THE_JUMPS)
+@given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene):
     check(scene)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open: a spatula that peels and re-engages at once (module docstring)")
+@pytest.mark.xfail(strict=False, reason="open: the reverse corner (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
-@given(WITHOUT_THE_JUMPS)
+@given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
     """The same property on 1000 fresh random scenes (``pytest -m slow``)."""
     check(scene)
@@ -135,8 +127,50 @@ CHATTER = {
 }  # fmt: skip
 
 
-@pytest.mark.xfail(strict=True, reason="open: a spatula that peels and re-engages at once until the event budget "
-                   "stops it (this module's docstring)")  # fmt: skip
-@pytest.mark.parametrize("case", CHATTER)
+OPEN = "at the reverse edge, default options"
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        pytest.param(case, marks=[pytest.mark.xfail(strict=True, reason="open: the reverse corner (module docstring)")])
+        if case == OPEN
+        else case
+        for case in CHATTER
+    ],
+)
 def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
+    """Each scene of CHATTER ran out of events in a step before docs/model.md 9.6's rule on re-engagements that
+    would peel at once ("at the jump of the envelope": two budget hits, fibres 1 and 3 at step 1999, 3050
+    re-engagements in all); the reverse corner is still open."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
+
+
+@pytest.mark.parametrize("law", ["jkr", "kendall"])
+def test_the_re_engagement_rule_leaves_a_region_continuous_at_its_floor_alone(law):
+    """docs/model.md 9.6's re-engagement rule asks the law's margin just below the slide floor (force_tol below
+    it) at a landing force on the slide side. For the default JKR and Kendall laws, whose regions are continuous
+    at the floor, that margin is never below -2 force_tol where the landing force is held, so the rule changes
+    nothing there; with the options that make Kendall's region jump at F_n = 0 it does fire (the shear in the
+    jump)."""
+    from fibrillar.engine.numerics import FORCE_TOL
+
+    scene = scene_from_dict({"tip": {"law": law}})
+    lawobj = assemble(scene).law
+    peel = np.linspace(0.05, np.pi - 0.05, 41)
+    floor = lawobj.slide_floor(peel)
+    held = 0
+    for fraction in np.linspace(-1.0, 1.0, 81):
+        lower, upper = lawobj.shear_limits(floor, peel)
+        t = np.where(fraction < 0, -fraction * lower, fraction * upper)
+        for n in (floor, floor + 1e-12, floor + 1e-9):
+            inside = lawobj.hold_margin(n, t, peel) >= 0
+            below = lawobj.hold_margin(floor - FORCE_TOL, t, peel)
+            assert np.all(below[inside] >= -2 * FORCE_TOL), (law, fraction)
+            held += int(inside.sum())
+    assert held > 1000
+    if law == "kendall":
+        jump = scene_from_dict({"tip": {"law": "kendall", "compression_shear": "max"}})
+        k = assemble(jump).law
+        reverse = -0.5 * k.f_max  # held in compression against the lean, above F(pi) in tension
+        assert k.hold_margin(1e-9, reverse, 1.0) > 0 > k.hold_margin(-FORCE_TOL, reverse, 1.0) + 2 * FORCE_TOL

@@ -362,18 +362,17 @@ def test_a_spike_wall_is_refused_and_its_steepest_admitted_version_runs():
     assert simulate(scene).summary["diagnostics"]["event_budget_hits"] == 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: on this profile (H = 0.3, rms slope 1.66, steepest segment 80 deg, beyond atan(1/mu)) four "
-    "JKR fibres (58, 133, 132, 56, at steps 2886, 3035, 3405, 3478) run out of events in a step, each in the same "
-    "cycle at one path position, 248 times: held, it slides (1->2, friction_limit) 16-95 nm down a flank and "
-    "detaches there (2->3, adhesion_limit); its swing-back's shaft meets the surface and, turned clear, rests on "
-    "its tip at the very point the slide began (3->1, tip_touched: side_to_tip), held again with the same force. "
-    "Remove this mark when it passes.",
-)
 def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
     """Found by the roughness study (docs/validation.md, "Rough surfaces"): 250 JKR fibres, rms height 1 um,
-    H = 0.3, cut-offs 0.5 and 50 um, seed 1 (every seed of the study's five hit the budget 6 to 10 times)."""
+    H = 0.3, cut-offs 0.5 and 50 um, seed 1 (every seed of the study's five hit the budget 6 to 10 times).
+
+    Four fibres (58, 133, 132, 56, at steps 2886, 3035, 3405, 3478) ran out of events, each in one cycle at one
+    path position, 248 times: held at the edge of its region on a steep flank (the steepest segment 80 deg), it
+    slid at once (1->2) 16-133 nm down the flank and pulled off at the floor (2->3); its swing-back's shaft met
+    the flank and, turned clear, rested on its tip at the very point the slide began, where it was held again
+    (3->1, side_to_tip) with the force it first slid with. A shaft that rests on its tip is now held there only
+    where its law would keep it (docs/model.md 9.7, "A shaft that rests on its tip"): there it would slide to
+    the floor at once, so the shaft rests on its tip in side contact, and no fibre runs out of events."""
     scene = scene_from_dict(
         {
             "seed": 1,
