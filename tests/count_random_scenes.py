@@ -1,9 +1,10 @@
 """Count the outcomes of N random scenes (the property of ``test_random_scenes.py``) without stopping at the first.
 
-    python tests/count_random_scenes.py 1000 [--jsonl out.jsonl]
+    python tests/count_random_scenes.py 1000 [--self-affine] [--jsonl out.jsonl]
 
 The scenes are hypothesis's derandomized draws of ``strategies.scenes.scenes`` (the same N every time, on any
-machine), run on the compiled engine. Prints how many hit a bound, how many break the N-tip tension bound where
+machine), run on the compiled engine; ``--self-affine`` draws random self-affine profiles too (a quarter of the
+scenes, ``strategies.scenes.SURFACES``), a different set of scenes. Prints how many hit a bound, how many break the N-tip tension bound where
 it applies (docs/model.md 9.15) and how many give a non-finite value, and lists the scenes that did.
 """
 
@@ -22,7 +23,7 @@ from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from strategies.scenes import scenes  # noqa: E402
+from strategies.scenes import SURFACES, scenes  # noqa: E402
 from test_random_scenes import outcome  # noqa: E402
 
 
@@ -30,6 +31,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("count", type=int, nargs="?", default=1000)
     parser.add_argument("--jsonl", type=Path, help="write each scene's outcome as a JSON line")
+    parser.add_argument("--self-affine", action="store_true", help="draw random self-affine profiles too")
     args = parser.parse_args(argv)
     totals: Counter = Counter()
     rows: list[dict] = []
@@ -44,7 +46,7 @@ def main(argv=None) -> int:
         deadline=None,
         suppress_health_check=list(HealthCheck),
     )
-    @given(scenes(engine="compiled"))
+    @given(scenes(engine="compiled", surfaces=SURFACES + ("self_affine",) if args.self_affine else SURFACES))
     def run(scene):
         try:
             with np.errstate(all="raise"):  # as tests/conftest.py runs every test

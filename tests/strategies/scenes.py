@@ -51,21 +51,32 @@ def tips(draw) -> dict:
     return tip
 
 
+#: the surfaces drawn by default; ``SURFACES + ("self_affine",)`` adds random self-affine profiles
+SURFACES = ("flat", "sphere", "sinusoid")
+
+
 @st.composite
-def scene_tables(draw, count=EIGHT, schemes=("continuous",)) -> dict:
-    """A scene's tables; ``count`` a strategy for the number of fibres, ``schemes`` those to draw from."""
+def scene_tables(draw, count=EIGHT, schemes=("continuous",), surfaces=SURFACES) -> dict:
+    """A scene's tables; ``count`` a strategy for the number of fibres, ``schemes`` those to draw from, ``surfaces``
+    the surface kinds (a self-affine profile: rms height 0.1-1.5 um, H 0.3-0.9, cut-offs 0.2-2 and 5-30 um, its
+    own seed; validation refuses one whose highest crest reaches the backing, and it is assumed away)."""
     angle = draw(_float(25.0, 155.0))
     spread = draw(_float(0.0, 8.0)) if draw(st.booleans()) else 0.0
     length_spread = draw(_float(0.0, 2e-6)) if draw(st.booleans()) else 0.0
     # the crests (Delta + A/2 above the surface's origin) stay below the nominal fibre's root by 1 um
     room = NOMINAL_LENGTH * math.sin(math.radians(angle)) - 1e-6
-    kind = draw(st.sampled_from(["flat", "sphere", "sinusoid"]))
+    kind = draw(st.sampled_from(list(surfaces)))
     surface: dict = {"kind": kind}
     half = 0.0
     if kind == "sinusoid":
         amplitude = draw(_float(0.2e-6, min(5e-6, room)))
         surface.update(amplitude=amplitude, wavelength=draw(_float(1e-6, 35e-6)), phase_deg=draw(_float(0.0, 360.0)))
         half = amplitude / 2
+    elif kind == "self_affine":
+        rms = draw(_float(0.1e-6, min(1.5e-6, room / 4)))
+        surface.update(rms_height=rms, hurst=draw(_float(0.3, 0.9, 60)), short_cutoff=draw(_float(0.2e-6, 2e-6)),
+                       long_cutoff=draw(_float(5e-6, 30e-6)), seed=draw(st.integers(0, 10_000)))  # fmt: skip
+        half = 3 * rms  # the crests of a Gaussian profile, about; validation checks the real ones
     indentation = draw(_float(0.2e-6, max(0.2e-6, min(4e-6, room - half))))
     data = {
         "seed": draw(st.integers(0, 10_000)),
@@ -95,9 +106,9 @@ def scene_tables(draw, count=EIGHT, schemes=("continuous",)) -> dict:
 
 
 @st.composite
-def scenes(draw, count=EIGHT, schemes=("continuous",), engine: str | None = None):
+def scenes(draw, count=EIGHT, schemes=("continuous",), engine: str | None = None, surfaces=SURFACES):
     """Valid scenes (a refusal by validation is assumed away: rare, see the module's docstring)."""
-    data = draw(scene_tables(count=count, schemes=schemes))
+    data = draw(scene_tables(count=count, schemes=schemes, surfaces=surfaces))
     if engine is not None and data["numerics"]["scheme"] == "continuous":
         data["numerics"]["engine"] = engine
     try:
