@@ -149,10 +149,10 @@ def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
 @pytest.mark.parametrize("law", ["jkr", "kendall"])
 def test_the_re_engagement_rule_leaves_a_region_continuous_at_its_floor_alone(law):
     """docs/model.md 9.6's re-engagement rule asks the law's margin just below the slide floor (force_tol below
-    it) at a landing force on the slide side. For the default JKR and Kendall laws, whose regions are continuous
-    at the floor, that margin is never below -2 force_tol where the landing force is held, so the rule changes
-    nothing there; with the options that make Kendall's region jump at F_n = 0 it does fire (the shear in the
-    jump)."""
+    it) at a landing force on the slide side. For the default Kendall law, whose region is continuous at the
+    floor, that margin is never below -2 force_tol where the landing force is held; JKR's region does not go on
+    below its floor (its margin there at zero shear is not above 2 force_tol), so the rule leaves it out; with
+    the options that make Kendall's region jump at F_n = 0 it does fire (the shear in the jump)."""
     from fibrillar.engine.numerics import FORCE_TOL
 
     scene = scene_from_dict({"tip": {"law": law}})
@@ -169,6 +169,8 @@ def test_the_re_engagement_rule_leaves_a_region_continuous_at_its_floor_alone(la
             assert np.all(below[inside] >= -2 * FORCE_TOL), (law, fraction)
             held += int(inside.sum())
     assert held > 1000
+    goes_on = lawobj.hold_margin(floor - FORCE_TOL, np.zeros_like(peel), peel) > 2 * FORCE_TOL
+    assert np.all(goes_on) if law == "kendall" else not np.any(goes_on)
     if law == "kendall":
         jump = scene_from_dict({"tip": {"law": "kendall", "compression_shear": "max"}})
         k = assemble(jump).law

@@ -1014,13 +1014,15 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
 @_inline
 def peels_again_at_the_floor(LP, C, n, t, peel):
     """True for a tip on the slide side of its floor (F_n >= floor) whose shear t the law does not hold just below
-    the floor: outside by more than the force tolerance at F_n = floor - force_tol, the law's own margin (sliding
-    off changes nothing below the floor). Such a tip peels as soon as its normal force is back at the floor
-    (docs/model.md 9.6, "A re-engagement that would peel at once")."""
+    the floor, where the region goes on below its floor (it holds no shear there by more than twice the force
+    tolerance) but not at this shear (outside by more than twice the force tolerance): the law's own margins at
+    F_n = floor - force_tol (sliding off changes nothing below the floor). Such a tip peels as soon as its normal
+    force is back at the floor (docs/model.md 9.6, "A re-engagement that would peel at once")."""
     floor = k_slide_floor(LP, peel)
     if n < floor:
         return False
-    return k_hold_margin(LP, floor - C[FORCE_TOL], t, peel) < -2.0 * C[FORCE_TOL]
+    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
+    return k_hold_margin(LP, below, t, peel) < -tol and k_hold_margin(LP, below, 0.0, peel) > tol
 
 
 @_jit
