@@ -1029,15 +1029,16 @@ def peels_again_at_the_floor(LP, C, n, t, peel):
 def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit, through):
     """The swinging tip meets the surface at x_hit: it holds (or slides) there unless the law would
     detach it at once, in which case it swings on to rest. A tip that left through its slide floor
-    (``through`` 1.0) would also peel at once where it lands on the slide side of the floor with a shear that
-    the law does not hold just below the floor (peels_again_at_the_floor)."""
+    (``through`` 1.0) would also peel at once where it lands held on the slide side of the floor with a shear
+    that the law does not hold just below the floor (peels_again_at_the_floor; one the law slides is left to
+    the slide's rule, 9.5)."""
     ox, _ = offset(seg, s)
     u = x_hit - ox
     x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     verdict = classify(LP, n, t, peel)
     if C[SLIDING_ON] == 0.0:
         verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
-    if through != 0.0 and verdict != 2 and peels_again_at_the_floor(LP, C, n, t, peel):
+    if through != 0.0 and verdict == 0 and peels_again_at_the_floor(LP, C, n, t, peel):
         verdict = 2
     if verdict == 2:
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], s) <= 0 else 0.0
