@@ -22,6 +22,11 @@ within this rule on all ten scenes. The count moved those results a lot (max adh
 the scheme's answer depends on how it samples a swing-back, one more way in which it is set by its
 discretisation rather than by the physics.
 
+Three continuous runs were re-recorded (2026-12-20) for docs/model.md 9.6's rule on a re-engagement that would
+peel at once: ``kendall-peel-angle-shaft``, ``kendall-shaft-and-max`` and ``random-04``. Each had hit the event
+budget, with a spatula peeling at the jump of its hold region and re-engaging at once thousands of times. The
+commit that re-recorded them gives the old and new values.
+
 Scenes recorded as ``slow`` (the paper's scheme at 40 fibres, 3-19 s of CPU each) run under ``pytest -m slow``;
 the others take 24-27 s of CPU in all with a warm engine cache (``pytest tests/test_regression.py -n 0``,
 measured with ``/usr/bin/time`` on 2026-12-20), so about 15 s on 2 cores; a cold cache first compiles the
