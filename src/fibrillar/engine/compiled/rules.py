@@ -735,7 +735,9 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         S[i, SDIR] = law_dir * C[LEAN]
         transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
     else:
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
+        # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
+        through = 1.0 if not (tip_a[4] < k_slide_floor(LP, tip_a[6])) else 0.0
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, through)
     return True, hi
 
 
@@ -861,7 +863,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         # released where the slide began (counted in diagnostics.slid_off)
         x0, y0, fx0, fy0, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         cnt[SLID_OFF] += 1
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0)
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0, 0.0)
         return True, t
     if not (v_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
@@ -891,7 +893,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
-    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy)
+    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, 1.0)  # a slide that reached the floor
     return True, hi
 
 
@@ -899,8 +901,9 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_jit
-def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy):
-    """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back."""
+def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy, through):
+    """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back. ``through``
+    is 1.0 where it left through its slide floor (on the slide side just before), else 0.0 (reengage)."""
     transition(S, C, ev, cnt, i, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
     # function of the tip's position only)
@@ -908,7 +911,7 @@ def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy):
         theta_c = S[i, MEMO_X + 7]
     else:
         theta_c = k_tip_state(FP, i, x, y)[2]
-    swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c)
+    swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through)
 
 
 @_jit
@@ -923,9 +926,9 @@ def _swing_tip_gap(FP, SP, seg, i, angle, s):
 
 
 @_jit
-def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
+def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through):
     """Swing-back from theta_c towards theta0 at L0 (eq. 5.2), sampled every SWEEP of tip travel;
-    the tip re-engages where it first meets the surface, unless the shaft touches first."""
+    the tip re-engages where it first meets the surface, unless the shaft touches first (``through``: detach's)."""
     if C[REATTACH_ON] == 0.0:
         S[i, PASSIVE] = 1.0
         swung_back(S, C, ev, cnt, i, s)
@@ -963,7 +966,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c):
             st = il.update(st, x, _swing_tip_gap(FP, SP, seg, i, x, s), C[GAP_TOL], True)
         th_hit = st[1]
         reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
-                 FP[i, ROOT_X] - length * math.cos(th_hit))  # fmt: skip
+                 FP[i, ROOT_X] - length * math.cos(th_hit), through)  # fmt: skip
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
     swung_back(S, C, ev, cnt, i, s)
@@ -1008,16 +1011,35 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     return m + 1
 
 
+@_inline
+def peels_again_at_the_floor(LP, C, n, t, peel):
+    """True for a tip on the slide side of its floor (F_n >= floor) whose shear t the law does not hold just below
+    the floor, where the region goes on below its floor (it holds no shear there by more than twice the force
+    tolerance) but not at this shear (outside by more than twice the force tolerance): the law's own margins at
+    F_n = floor - force_tol (sliding off changes nothing below the floor). Such a tip peels as soon as its normal
+    force is back at the floor (docs/model.md 9.6, "A re-engagement that would peel at once")."""
+    floor = k_slide_floor(LP, peel)
+    if n < floor:
+        return False
+    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
+    return k_hold_margin(LP, below, t, peel) < -tol and k_hold_margin(LP, below, 0.0, peel) > tol
+
+
 @_jit
-def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit):
+def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit, through):
     """The swinging tip meets the surface at x_hit: it holds (or slides) there unless the law would
-    detach it at once, in which case it swings on to rest."""
+    detach it at once, in which case it swings on to rest. A tip that left through its slide floor
+    (``through`` 1.0) would also peel at once where it lands held on the slide side of the floor with a shear
+    that the law does not hold just below the floor (peels_again_at_the_floor; one the law slides is left to
+    the slide's rule, 9.5)."""
     ox, _ = offset(seg, s)
     u = x_hit - ox
     x, y, fx, fy, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
     verdict = classify(LP, n, t, peel)
     if C[SLIDING_ON] == 0.0:
         verdict = 0 if effect_margin(LP, C, n, t, peel) >= 0 else 2
+    if through != 0.0 and verdict == 0 and peels_again_at_the_floor(LP, C, n, t, peel):
+        verdict = 2
     if verdict == 2:
         S[i, EMBED] = 1.0 if S[i, REST_Y] - height(SP, seg, S[i, REST_X], s) <= 0 else 0.0
         swung_back(S, C, ev, cnt, i, s)
@@ -1043,8 +1065,11 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx,
     theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s)
-        return
+        if side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
+            return
+        # it rests on its tip without adhering (side_to_tip: its law would let it go at once)
+        r_c = FP[i, REST_LENGTH]
+        S[i, RC] = r_c
     if x != x:
         x = FP[i, ROOT_X] - r_c * math.cos(theta)
         y = FP[i, ROOT_Y] - r_c * math.sin(theta)
@@ -1054,18 +1079,41 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx,
     transition(S, C, ev, cnt, i, s, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
 
+@_inline
+def lets_go_at_once(FP, LP, SP, S, C, seg, i, u, s):
+    """True if a tip that comes to rest on the surface at u at s would leave it again at the same s: its law
+    says detach there, or says slide and the slide from u at s reaches the slide floor (or finds no hold)
+    (docs/model.md 9.7, "A shaft that rests on its tip"). Continuous scheme only."""
+    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
+    if C[SLIDING_ON] == 0.0:
+        return effect_margin(LP, C, n, t, peel) < 0
+    verdict = classify(LP, n, t, peel)
+    if verdict != 1:
+        return verdict == 2
+    lower, upper = k_shear_limits(LP, n, peel)
+    S[i, SDIR] = (1.0 if t > upper else -1.0) * C[LEAN]  # the way it would slide (reengage's rule)
+    _, v, found = slide_end(FP, LP, SP, S, C, seg, i, u, s)
+    return not found or v < 0
+
+
 @_jit
-def side_to_tip(FP, SP, S, C, seg, ev, cnt, i, s):
-    """The shaft's lowest point against the surface is its tip: held there (mode 1)."""
+def side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
+    """The shaft's lowest point against the surface is its tip: held there (mode 1), unless its law would let
+    it go at once (lets_go_at_once; continuous scheme): then it rests on its tip without adhering, in side
+    contact (docs/model.md 9.7, "A shaft that rests on its tip"). Returns True if it is held."""
     th = S[i, THETA]
     x = FP[i, ROOT_X] - FP[i, REST_LENGTH] * math.cos(th)
+    ox, _ = offset(seg, s)
+    u = x - ox
+    if C[PAPER] == 0.0 and lets_go_at_once(FP, LP, SP, S, C, seg, i, u, s):
+        return False
     fxs, fys = 0.0, 0.0
     if S[i, MODE] == SIDE:  # the force the shaft carried until now
         fxs, fys = side_force(FP, SP, S, seg, i, s)
-    ox, _ = offset(seg, s)
-    S[i, U] = x - ox
+    S[i, U] = u
     xx, yy, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, S[i, U], s)
     transition(S, C, ev, cnt, i, s, STABLE, TIP_TOUCHED, xx, yy, fxs, fys, fx, fy)
+    return True
 
 
 @_jit
@@ -1082,8 +1130,9 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         return False, sb
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH]:  # the point of contact has reached the tip: tip contact
-        side_to_tip(FP, SP, S, C, seg, ev, cnt, i, sb)
-        return True, sb
+        if side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, sb):
+            return True, sb
+        S[i, RC] = FP[i, REST_LENGTH]  # resting on its tip, not adhering (side_to_tip)
     return False, t
 
 
@@ -1228,7 +1277,7 @@ def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
         th = theta_c + (theta0 - theta_c) * (1.0 if k_tip == m else k_tip * step)
         ox, _ = offset(seg, s)
         u = G[grid_index(G, FP[i, ROOT_X] - length * math.cos(th) - ox)]
-        reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, u + ox)
+        reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, u + ox, 0.0)
         return
     S[i, EMBED] = 1.0 if g_last <= 0 else 0.0
     swung_back(S, C, ev, cnt, i, s)
