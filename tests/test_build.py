@@ -14,15 +14,14 @@ from fibrillar.scene.files import scene_from_dict
 
 RUN = textwrap.dedent(
     """
-    from fibrillar.engine.compiled.build import engine_steps, is_cached
-    from fibrillar.engine.compiled.driver import kernels_of
+    from fibrillar.engine.compiled.build import is_cached
     from fibrillar.scene.assembly import assemble
     from fibrillar.scene.files import scene_from_dict
-    from fibrillar import simulate
+    from fibrillar import Simulator, simulate
     scene = scene_from_dict({"array": {"count": 2}, "tip": {"law": "jkr"}, "surface": {"kind": "flat"},
                              "path": {"indentation": 1e-6, "load_distance": 4e-6, "drag_distance": 1e-6,
                                       "unload_distance": 4e-6}, "numerics": {"step": 5e-8}})
-    steps = engine_steps(*kernels_of(assemble(scene)))
+    steps = Simulator(assemble(scene)).steps  # the engine the scene runs on
     print("cached before:", is_cached(steps))
     summary = simulate(scene).summary
     print("engine:", summary["engine"])
@@ -69,6 +68,58 @@ def test_one_bound_engine_per_combination_of_kernels():
     assert build.engine_steps(*kernels("jkr", "flat")) is a
     b = build.engine_steps(*kernels("kendall", "flat"))
     assert b is not a and b.__name__ != a.__name__
+
+
+LAWS, ANALYTIC = ("jkr", "kendall"), ("sphere", "sinusoid", "flat")
+
+
+def test_the_bundled_laws_and_surfaces_share_one_engine():
+    """Every bundled law on every analytic surface runs on one bound engine (compiled once), its law and surface
+    chosen by the kind codes of its params; the laws on a sampled profile on one other, and the paper's scheme
+    (on its sampled grid) on a third."""
+    from fibrillar import Simulator
+
+    def engine(law, surface, **numerics):
+        scene = {"tip": {"law": law}, "surface": {"kind": surface}, "numerics": numerics}
+        return Simulator(assemble(scene_from_dict(scene)))
+
+    continuous = {engine(law, surface).steps for law in LAWS for surface in ANALYTIC}
+    rough = {engine(law, "self_affine").steps for law in LAWS}
+    paper = {engine(law, surface, scheme="paper").steps for law, surface in [("jkr", "sphere"), ("kendall", "flat")]}
+    assert len(continuous) == len(rough) == len(paper) == 1
+    assert len(continuous | rough | paper) == 3
+    # the kind codes: which law and which surface each scene's params select
+    kinds = {(law, s): tuple(engine(law, s).rule_params[j][0] for j in (1, 2)) for law in LAWS for s in ANALYTIC}
+    assert len(set(kinds.values())) == len(LAWS) * len(ANALYTIC)
+
+
+def test_a_part_that_is_no_member_of_the_union_gets_its_own_engine():
+    """A law (or surface) that is not bundled keeps a bound copy of its own: the union is not extended at run
+    time, so its cached machine code stays valid; the other role may still go through its union."""
+    from fibrillar.engine.compiled import union
+    from fibrillar.physics.kernels import LawKernel
+
+    fibre, law, surface = kernels("jkr", "flat")
+    other = LawKernel(*(numba_copy(f) for f in law[:3]), law.params)  # the same law, as another package's
+    bound = union.bind(other, surface, python=False)
+    assert bound.law is other and isinstance(bound.surface, union.KernelUnion)
+    assert isinstance(union.bind(law, surface, python=False).law, union.KernelUnion)
+    # and not where the rules run as Python: each part's own functions
+    assert union.bind(law, surface, python=True).law is law
+
+
+def kernels(law, surface):
+    return kernels_of(assemble(scene_from_dict({"tip": {"law": law}, "surface": {"kind": surface}})))
+
+
+def numba_copy(dispatcher):
+    """A compiled function with another Python function (same code) under it: what another package's law is."""
+    import types
+
+    import numba
+
+    f = dispatcher.py_func
+    return numba.njit(types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__))
 
 
 @pytest.mark.parametrize(

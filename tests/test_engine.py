@@ -109,7 +109,7 @@ def _shafts_near_the_surface(tables, seed, n=4000, name="sinusoid-kendall.toml")
 
     engine = Simulator(assemble(example(name, count=5, **tables)))
     rules = sys.modules[engine.steps.r.__name__]  # the copy bound to the scene's kernels
-    FP, SP, C, frac = engine.fibre_kernel.params, engine.surface_kernel.params, engine.constants, engine.frac
+    (FP, _, SP), C, frac = engine.rule_params, engine.constants, engine.frac  # as the engine passes them
     rng = np.random.default_rng(seed)
     shafts = []
     for _ in range(n):

@@ -274,7 +274,7 @@ def test_a_shaft_clear_of_a_crest_rests_on_it_not_on_a_tip_above_the_surface():
     ox, oy = (np.ascontiguousarray(v, dtype=float) for v in parts.path.offset(positions))
     seg = compiled.steps.step_segment(np.ascontiguousarray(positions, dtype=float), ox, oy, k)
     r = compiled.steps.r
-    FP, SP, C = compiled.fibre_kernel.params, compiled.surface_kernel.params, compiled.constants
+    (FP, _, SP), C = compiled.rule_params, compiled.constants  # the params as the engine passes them
     theta, r_c, free = r.solve_angle(FP, SP, C, seg, compiled.frac, i, theta0, away, sb)
     tip_gap = r._swing_tip_gap(FP, SP, seg, i, theta, sb)
     gap_at, r_at = r.clearance(FP, SP, C, seg, compiled.frac, i, theta, length, sb, r.WITH_TIP)

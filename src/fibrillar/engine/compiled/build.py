@@ -36,10 +36,6 @@ from fibrillar.engine.compiled import bound
 from fibrillar.physics.kernels import no_local_bounds
 
 _TEMPLATES = Path(__file__).resolve().parent
-#: kernel role -> the global name the templates call it by
-ROLES = ("k_tip_state", "k_hold_margin", "k_slide_floor", "k_shear_limits", "k_height", "k_slope", "k_bounds")
-#: the law kernels' roles: the copy calls each through a check of its output (CHECKED)
-LAW_ROLES = ("k_hold_margin", "k_slide_floor", "k_shear_limits")
 _BOUND: dict[str, ModuleType] = {}
 
 
@@ -127,6 +123,36 @@ def law_params(params) -> str:
     (fibrillar.physics.scalar; the NamedTuple under NUMBA_DISABLE_JIT) is held in an array of one
     (driver._packed), a float64 array as it is."""
     return "p[0][0]" if isinstance(params, np.void | tuple) else "p[0]"
+
+
+#: a union's roles: (the kernel object's field, the name the copy calls it by, its arguments after ``p``)
+UNION_ROLES = {
+    "law": (
+        ("hold_margin", "_unchecked_k_hold_margin", "normal, tangential, peel"),
+        ("slide_floor", "_unchecked_k_slide_floor", "peel"),
+        ("shear_limits", "_unchecked_k_shear_limits", "normal, peel"),
+    ),
+    "surface": (("height", "k_height", "x"), ("slope", "k_slope", "x"), ("bounds", "k_bounds", "a, b")),
+}
+
+
+def union_code(union) -> str:
+    """The copy's kernels of a union's role (fibrillar.engine.compiled.union): each calls member k of the union,
+    imported as ``_<role>_<k>_<field>``, with its own params, for the kind code k its params ``u`` carry
+    (``u = (k, slots)``; KernelUnion.params). A member's params are read as the bound copy of that member alone
+    reads them (a law's record from its array of one)."""
+    lines = []
+    last = len(union.members) - 1
+    slot = union.slot
+    for field, name, args in UNION_ROLES[union.role]:
+        lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
+        lines.append(f"def {name}(u, {args}):")
+        lines.append("    kind = u[0]")
+        for k, member in enumerate(union.members):
+            own = f"u[1][{slot[k]}]" + ("[0]" if union.role == "law" and law_params(member.params) == "p[0][0]" else "")
+            call = f"return _{union.role}_{k}_{field}({own}, {args})"
+            lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
+    return "\n".join(lines) + "\n"
 
 
 class EffectSlot(NamedTuple):
@@ -292,32 +318,35 @@ def engine_steps(
     """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on
     disk). ``python``: the rules of the copy run as Python, not compiled, calling the kernels as they are given
     (a part or an effect numba cannot compile, ``[numerics] engine = "python"``). ``paper``: the step loop
-    runs the paper's scheme (``steps.advance`` bound to ``steps.paper``)."""
-    functions = (
-        fibre_kernel.tip_state,
-        law_kernel.hold_margin,
-        law_kernel.slide_floor,
-        law_kernel.shear_limits,
-        surface_kernel.height,
-        surface_kernel.slope,
-        # a surface's bounds over a stretch (optional: SurfaceKernel.bounds)
-        getattr(surface_kernel, "bounds", None) or no_local_bounds,
-    )
+    runs the paper's scheme (``steps.advance_fibres`` calling ``rules.paper_advance``)."""
+    from fibrillar.engine.compiled.union import KernelUnion
+
+    # what the copy imports: (the name it calls it by, the function, the role it is described under)
+    imported: list[tuple[str, Any, str]] = [("k_tip_state", fibre_kernel.tip_state, "tip_state")]
+    unions = ""
+    for kernel, role in ((law_kernel, "law"), (surface_kernel, "surface")):
+        fields = UNION_ROLES[role]
+        if isinstance(kernel, KernelUnion):  # every member's functions, and the kernels that choose among them
+            for field, _, _ in fields:
+                for k, member in enumerate(kernel.members):
+                    imported.append((f"_{role}_{k}_{field}", _function(member, field), field))
+            unions += union_code(kernel)
+        else:
+            imported += [(name, _function(kernel, field), field) for field, name, _ in fields]
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
-    law_calls = (SCALED if any(slot.cls.scales_law() for slot in effects) else AS_IS).replace(
-        "{law}", law_params(law_kernel.params)
-    )
+    law_access = "p[0]" if isinstance(law_kernel, KernelUnion) else law_params(law_kernel.params)
+    law_calls = (SCALED if any(slot.cls.scales_law() for slot in effects) else AS_IS).replace("{law}", law_access)
     effects_code = _effects_code(effects)
-    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode())
+    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + unions.encode())
     digest.update(law_calls.encode() + effects_code.encode() + (AS_PYTHON.encode() if python else b""))
     digest.update(b"paper" * paper)
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
     for path in imported_sources(rules_text + steps_text):
         digest.update(path.read_bytes())
-    for f in functions:
-        digest.update(_fingerprint(f))
+    for name, f, _ in imported:
+        digest.update(name.encode() + _fingerprint(f))
     for slot in effects:  # the effects' hooks, and their constants' NamedTuple (its module file's state)
         digest.update(_fingerprint(slot.cls.on_transition) + _fingerprint(slot.cls.law_scale))
         constants = slot.cls.Constants
@@ -327,10 +356,10 @@ def engine_steps(
         return _BOUND[key]
     # the kernels reach the copies through fibrillar.engine.compiled.bound, under names unique to this key
     names = []
-    for role, f in zip(ROLES, functions, strict=True):
-        attr = f"{role}_{key}"
+    for name, f, _ in imported:
+        attr = f"{name.lstrip('_')}_{key}"
         setattr(bound, attr, f)
-        names.append(f"{attr} as {'_unchecked_' + role if role in LAW_ROLES else role}")
+        names.append(f"{attr} as {name}")
     directory = cache_dir() / "engines"
     directory.mkdir(parents=True, exist_ok=True)
     rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
@@ -339,15 +368,20 @@ def engine_steps(
             attr = f"effect_{j}_{part}_{key}"
             setattr(bound, attr, getattr(slot.cls, part))
             names.append(f"{attr} as _effect_{j}_{part}")
-    binding = f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}{law_calls}{effects_code}"
-    described = ", ".join(f"{role[2:]}={_qualname(f)}" for role, f in zip(ROLES, functions, strict=True))
+    binding = (
+        f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}{unions}{law_calls}{effects_code}"
+    )
+    by_role: dict[str, list[str]] = {}
+    for _, f, role in imported:
+        by_role.setdefault(role, []).append(_qualname(f))
+    described = ", ".join(f"{role}={'|'.join(fs)}" for role, fs in by_role.items())
     if effects:
         described += ", effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in effects)
     rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
     rules_copy = f"{KERNELS_LINE} {described}\n{rules_copy}"
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
     if paper:
-        steps_copy = steps_copy.replace("advance = continuous  # SCHEME", "advance = paper  # SCHEME (build)", 1)
+        steps_copy = _scheme(steps_copy)
     if python:
         rules_copy, steps_copy = (_uncompiled(text) for text in (rules_copy, steps_copy))
     _write(directory / f"{rules_name}.py", rules_copy)
@@ -361,6 +395,22 @@ def engine_steps(
         setattr(numba.config, "DISABLE_JIT", jit_was)  # noqa: B010
     _BOUND[key] = steps
     return steps
+
+
+def _scheme(steps_text: str) -> str:
+    """The step loop's copy calling the paper's scheme's rule (steps.PAPER_ADVANCE) where the template calls the
+    continuous scheme's (steps.ADVANCE), once."""
+    from fibrillar.engine.compiled import steps
+
+    if steps_text.count(steps.ADVANCE) != 2:  # the call, and the constant naming it
+        raise RuntimeError("the step loop's template calls the scheme's rule once (steps.ADVANCE)")
+    head, sep, call = steps_text.rpartition(steps.ADVANCE)
+    return head + steps.PAPER_ADVANCE + call
+
+
+def _function(kernel: Any, field: str) -> Any:
+    """A kernel's function ``field``; a surface's optional bounds default to :func:`no_local_bounds`."""
+    return getattr(kernel, field, None) or (no_local_bounds if field == "bounds" else None)
 
 
 def _uncompiled(text: str) -> str:

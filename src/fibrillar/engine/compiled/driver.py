@@ -28,6 +28,7 @@ from fibrillar.engine import numerics
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
+from fibrillar.engine.compiled.union import bind
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
 from fibrillar.engine.numerics import SimulationError, pressed_at_start
@@ -232,8 +233,10 @@ class Simulator:
             self.grid = np.ascontiguousarray(sampled.x, dtype=float)
             kernel = sampled.kernel()
             self.surface_kernel = uncompiled(kernel) if self.python else kernel
+        # the bundled laws and surfaces share one engine, their kernels chosen by a kind code (union.py)
+        self._bound = bind(self.law_kernel, self.surface_kernel, self.python)
         self.steps = engine_steps(
-            self.fibre_kernel, self.law_kernel, self.surface_kernel, self.slots, python=self.python, paper=self.paper
+            self.fibre_kernel, self._bound.law, self._bound.surface, self.slots, python=self.python, paper=self.paper
         )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
@@ -272,6 +275,12 @@ class Simulator:
             "paper": float(self.paper),
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS] + self._effect_constants(), dtype=np.float64)
+
+    @property
+    def rule_params(self) -> tuple[Any, Any, Any]:
+        """(FP, LP, SP): the fibre's, the law's and the surface's params as the bound rules take them (a law or
+        surface of the bundled union carries its kind code: fibrillar.engine.compiled.union)."""
+        return _packed(self.fibre_kernel.params), self._bound.law_params, self._bound.surface_params
 
     def _effect_constants(self) -> list[float]:
         """Every effect's constants, in slot order, as floats (finite: else the effect's fault, named)."""
@@ -366,8 +375,7 @@ class Simulator:
         S = self._initial_state()
         rest_x, rest_y = S[:, r.REST_X], S[:, r.REST_Y]
         pressed = pressed_at_start(rest_y - self.parts.surface_height(rest_x, positions[0]))
-        fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
-        FP, LP, SP = _packed(fk.params), _packed(lk.params, law=True), _packed(sk.params)
+        FP, LP, SP = self.rule_params
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(r.N_COUNTERS, dtype=np.int64)
@@ -456,8 +464,7 @@ class Simulator:
             s0 = float(self.path.positions(self.step)[0])
         if x0 is None or y0 is None:
             x0, y0 = (float(v) for v in self.path.offset(s0))
-        fk, lk, sk = self.fibre_kernel, self.law_kernel, self.surface_kernel
-        self._params = (_packed(fk.params), _packed(lk.params, law=True), _packed(sk.params))
+        self._params = self.rule_params
         self.counts = np.zeros((5, 5, 11), dtype=np.int64)
         S = self._initial_state()
         self._state = (S, np.zeros(r.N_COUNTERS, dtype=np.int64), np.zeros(self.count, complex))

@@ -54,22 +54,14 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
     return r.surely_clear(FP, SP, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb, r.SHAFT_ONLY)
 
 
-@_plain  # not forceinline: inlining the whole rule set into the loop doubled the first compilation
-def continuous(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
-    """One fibre through a step by the continuous scheme (rules.advance)."""
-    r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)
-
-
-@_plain
-def paper(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
-    """One fibre through a step by the paper's scheme (rules.paper_advance; G: the grid)."""
-    r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
-
-
-#: the scheme's rule for one fibre through a step: a module global, so that numba compiles only the scheme a
-#: run uses (the paper's would add a quarter to every first compilation); build.engine_steps binds ``paper``
-#: in the copy of this file for the paper's scheme
-advance = continuous  # SCHEME
+#: advance_fibres's call of the scheme's rule for one fibre through a step: the continuous scheme's
+#: (rules.advance) here; build.engine_steps binds the paper's (rules.paper_advance, which takes the grid G) in
+#: the copy of this file for the paper's scheme, so that numba compiles only the scheme a run uses (the paper's
+#: would add a quarter to every first compilation). A direct call, not a wrapper compiled on its own: every
+#: compiled function's machine code holds all it calls, so each level of calls above the rules costs a
+#: compilation of the whole rule set (docs/performance.md, "Compilation")
+ADVANCE = "r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)  # SCHEME"
+PAPER_ADVANCE = "r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)  # SCHEME (build)"
 
 
 @_plain
@@ -82,7 +74,7 @@ def advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i0):
             continue
         if ev.shape[0] - cnt[r.N_EV] < room(C):
             return i
-        advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb)
+        r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)  # SCHEME
         if cnt[r.OVERFLOW]:
             return S.shape[0]
     return S.shape[0]
