@@ -1,13 +1,15 @@
 """What the compiled engine's compilation costs a user: fresh processes, empty caches.
 
-    python benchmarks/compile.py               # fig5-jkr, then fig5-kendall, then fig5-jkr again (~1 min)
+    python benchmarks/compile.py               # fig5-jkr, fig5-kendall, sinusoid-kendall, self-affine-jkr, fig5-jkr
     python benchmarks/compile.py --functions   # and where the first compilation's time goes, per function
+    python benchmarks/compile.py --llvm        # and LLVM's part of it, per compiled function
 
 Each run is a new Python process that imports fibrillar and simulates three fibres of an example,
 with ``FIBRILLAR_CACHE_DIR`` (the bound engines) and ``NUMBA_CACHE_DIR`` (numba's cache of every
 other compiled function: the kernels, the shared parts of the engine) in a new temporary directory,
-shared by the three runs: the first compiles everything, the second a second kernel combination
-(the shared parts come from the cache), the third finds everything on disk. Prints wall and CPU
+shared by the runs: the first compiles everything, each later one what it does not find on disk (the
+bundled laws on the analytic surfaces share one engine, a sampled profile has its own: engine/compiled/union.py),
+the last finds everything on disk. Prints wall and CPU
 time (user + system of the child process), in seconds.
 """
 
@@ -28,7 +30,7 @@ _RUN = """
 import sys, tomllib
 from fibrillar import scene_from_dict, simulate
 data = tomllib.loads(open(sys.argv[1]).read())
-data["array"]["count"] = 3
+data.setdefault("array", {})["count"] = 3
 simulate(scene_from_dict(data))
 """
 
@@ -55,12 +57,45 @@ class Listener(event.Listener):
 
 
 data = tomllib.loads(open(sys.argv[1]).read())
-data["array"]["count"] = 3
+data.setdefault("array", {})["count"] = 3
 with event.install_listener("numba:compile", Listener()):
     simulate(scene_from_dict(data))
 print(f"{sum(own.values()):.1f} s CPU in numba:compile, {len(own)} functions; the largest (own time, compilations):")
 for name, spent in sorted(own.items(), key=lambda kv: -kv[1])[:15]:
     print(f"    {spent:6.2f} s  x{count[name]}  {name}")
+"""
+
+
+_LLVM = """
+import sys, time, tomllib
+from collections import defaultdict
+import numba.core.codegen as cg
+from fibrillar import scene_from_dict, simulate
+
+# LLVM's share of a first compilation: numba links the machine code of everything a compiled function calls into
+# that function's own module, then optimises and generates code for the whole module; per code library
+spent = defaultdict(lambda: [0.0, 0.0])
+optimise, finalise = cg.CPUCodeLibrary._optimize_final_module, cg.JITCodeLibrary._finalize_specific
+
+
+def timed(index, original):
+    def run(self, *args):
+        t = time.process_time()
+        original(self, *args)
+        spent[self.name][index] += time.process_time() - t
+    return run
+
+
+cg.CPUCodeLibrary._optimize_final_module = timed(0, optimise)
+cg.JITCodeLibrary._finalize_specific = timed(1, finalise)
+data = tomllib.loads(open(sys.argv[1]).read())
+data.setdefault("array", {})["count"] = 3
+t0 = time.process_time()
+simulate(scene_from_dict(data))
+o, f = (sum(v[j] for v in spent.values()) for j in (0, 1))
+print(f"{time.process_time() - t0:.1f} s CPU; LLVM: {o:.1f} s optimising linked modules, {f:.1f} s generating code")
+for name, (a, b) in sorted(spent.items(), key=lambda kv: -sum(kv[1]))[:10]:
+    print(f"    {a:6.2f} + {b:6.2f} s  {name}")
 """
 
 
@@ -78,6 +113,7 @@ def child(script: str, scene: str, env: dict) -> tuple[float, float, str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--functions", action="store_true", help="time each compiled function of the first run")
+    parser.add_argument("--llvm", action="store_true", help="LLVM's time in the first run, per compiled function")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
         env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
@@ -85,7 +121,9 @@ def main() -> None:
         print("| --- | ---: | ---: |")
         runs = [
             ("fig5-jkr, nothing cached", "fig5-jkr.toml"),
-            ("fig5-kendall, a second combination", "fig5-kendall.toml"),
+            ("fig5-kendall, a second law", "fig5-kendall.toml"),
+            ("sinusoid-kendall, a second surface", "sinusoid-kendall.toml"),
+            ("self-affine-jkr, a sampled profile", "self-affine-jkr.toml"),
             ("fig5-jkr again, all cached", "fig5-jkr.toml"),
         ]
         for label, name in runs:
@@ -96,6 +134,11 @@ def main() -> None:
             env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
             print()
             print(child(_FUNCTIONS, str(ROOT / "examples" / "fig5-jkr.toml"), env)[2])
+    if args.llvm:
+        with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
+            env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
+            print()
+            print(child(_LLVM, str(ROOT / "examples" / "fig5-jkr.toml"), env)[2])
 
 
 if __name__ == "__main__":
