@@ -70,39 +70,35 @@ def test_one_bound_engine_per_combination_of_kernels():
     assert b is not a and b.__name__ != a.__name__
 
 
-LAWS, ANALYTIC = ("jkr", "kendall"), ("sphere", "sinusoid", "flat")
+LAWS, SURFACES = ("jkr", "kendall"), ("sphere", "sinusoid", "flat", "self_affine")
 
 
-def test_the_bundled_laws_and_surfaces_share_one_engine():
-    """Every bundled law on every analytic surface runs on one bound engine (compiled once), its law and surface
-    chosen by the kind codes of its params; the laws on a sampled profile on one other, and the paper's scheme
-    (on its sampled grid) on a third."""
+def test_the_bundled_laws_share_one_engine_per_surface():
+    """Every bundled law on a surface runs on one bound engine (compiled once), its law chosen by the kind code
+    of its params (union.ROLES); each surface has its own, and the paper's scheme (on its sampled grid) one."""
     from fibrillar import Simulator
 
     def engine(law, surface, **numerics):
         scene = {"tip": {"law": law}, "surface": {"kind": surface}, "numerics": numerics}
         return Simulator(assemble(scene_from_dict(scene)))
 
-    continuous = {engine(law, surface).steps for law in LAWS for surface in ANALYTIC}
-    rough = {engine(law, "self_affine").steps for law in LAWS}
+    by_surface = {surface: {engine(law, surface).steps for law in LAWS} for surface in SURFACES}
     paper = {engine(law, surface, scheme="paper").steps for law, surface in [("jkr", "sphere"), ("kendall", "flat")]}
-    assert len(continuous) == len(rough) == len(paper) == 1
-    assert len(continuous | rough | paper) == 3
-    # the kind codes: which law and which surface each scene's params select
-    kinds = {(law, s): tuple(engine(law, s).rule_params[j][0] for j in (1, 2)) for law in LAWS for s in ANALYTIC}
-    assert len(set(kinds.values())) == len(LAWS) * len(ANALYTIC)
+    assert all(len(engines) == 1 for engines in by_surface.values()) and len(paper) == 1
+    assert len(set().union(*by_surface.values(), paper)) == len(SURFACES) + 1
+    # the kind codes: which law each scene's params select
+    assert {engine(law, "flat").rule_params[1][0] for law in LAWS} == set(range(len(LAWS)))
 
 
 def test_a_part_that_is_no_member_of_the_union_gets_its_own_engine():
-    """A law (or surface) that is not bundled keeps a bound copy of its own: the union is not extended at run
-    time, so its cached machine code stays valid; the other role may still go through its union."""
+    """A law that is not bundled keeps a bound copy of its own: the union is not extended at run time, so its
+    cached machine code stays valid."""
     from fibrillar.engine.compiled import union
     from fibrillar.physics.kernels import LawKernel
 
     fibre, law, surface = kernels("jkr", "flat")
     other = LawKernel(*(numba_copy(f) for f in law[:3]), law.params)  # the same law, as another package's
-    bound = union.bind(other, surface, python=False)
-    assert bound.law is other and isinstance(bound.surface, union.KernelUnion)
+    assert union.bind(other, surface, python=False).law is other
     assert isinstance(union.bind(law, surface, python=False).law, union.KernelUnion)
     # and not where the rules run as Python: each part's own functions
     assert union.bind(law, surface, python=True).law is law

@@ -135,8 +135,12 @@ def unions() -> tuple[KernelUnion, KernelUnion] | None:
     )
 
 
-#: the roles bound through their union
-ROLES = ("law", "surface")
+#: the roles bound through their union. The analytic surfaces' union compiles as cheaply as the laws' (one
+#: engine for all six combinations: 35.6 s of CPU, against 37.4 s for one combination before), but it made
+#: sinusoid-kendall's warm run 8-11 % slower (the three surfaces' code at every call of the surface in the
+#: rules), over the 3 % a change may cost a run; the laws' union costs none that can be measured (docs/
+#: performance.md, "One engine for the bundled laws"). So each surface has its engine, shared by the laws
+ROLES = ("law",)
 
 
 class Bound(NamedTuple):
