@@ -1,19 +1,18 @@
-"""One compiled engine for every bundled tip law and surface: their kernels chosen at run time by a kind code.
+"""One compiled engine for the bundled tip laws: their kernels chosen at run time by a kind code.
 
 A bound engine (:mod:`fibrillar.engine.compiled.build`) compiles the rules once per combination of kernels,
-and that compilation is most of a first run's time. The tip laws and surfaces that ship with fibrillar (the
-core's surfaces, the bundled JKR and Kendall plugins) are few and known, so they share one engine: each role
-(a law's hold margin, slide floor and shear limits; a surface's height, slope and bounds) is bound to a
-generated *union* kernel that calls member ``k`` of the union for the kind code ``k`` the engine's params
-carry (``build.union_code``), and every bundled law on every bundled surface runs on one compiled engine,
-compiled once and cached on disk. A part from any other package, or a kernel whose params are not of the
-member's numba type, gets its own engine as before (:func:`fibrillar.engine.compiled.build.engine_steps`).
+and that compilation is most of a first run's time. The tip laws that ship with fibrillar (the bundled JKR and
+Kendall plugins) are few and known, so on a given surface they share one engine: the law's roles (hold margin,
+slide floor, shear limits) are bound to generated *union* kernels that call member ``k`` of the union for the
+kind code ``k`` the law's params carry (``build.union_code``); a scene's law is a member if its kernel has the
+same functions and params of the same numba type. A law from any other package gets its own engine as before
+(:func:`fibrillar.engine.compiled.build.engine_steps`). The surfaces can be bound the same way (``ROLES``); that
+is off, because it slowed runs (see ``ROLES``).
 
 The union is built from the members' kernel objects (``kernel()``), whatever their params type: a record
 held in an array of one, or a float64 array. What the members are is this module's choice
-(:func:`bundled_laws`, :func:`bundled_surfaces`): the bundled plugins' laws and the core's surface kernels,
-each made from a part built with its own constructor and default parameters. Which member is which is
-decided by the kernel's functions (the same compiled functions) and the numba type of its params.
+(:func:`bundled_laws`, :func:`bundled_surfaces`): the bundled plugins' laws, the core's analytic surfaces,
+each made from a part built with its own constructor and default parameters.
 """
 
 from __future__ import annotations
