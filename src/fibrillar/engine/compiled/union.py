@@ -94,11 +94,12 @@ def bundled_laws() -> tuple[Any, ...]:
     for entry in get_registry().laws.values():
         if entry.cls.__module__.split(".")[0] not in BUNDLED_LAW_PACKAGES:
             continue
-        law = entry.cls.with_defaults()
+        cls: Any = entry.cls  # a TipContactLaw subclass (the registry's laws)
+        law = cls.with_defaults()
         if getattr(law, "on_scalars", False):  # as TipContactLaw.kernel compiles them (physics/laws.py)
-            jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
-            functions = [jit(law.scalar_functions[name]) for name in LAW_FUNCTIONS]
-            kernels.append(LawKernel(*functions, sc.record_of(law.constants())))
+            options: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
+            hold, floor, limits = (numba.njit(**options)(law.scalar_functions[name]) for name in LAW_FUNCTIONS)
+            kernels.append(LawKernel(hold, floor, limits, sc.record_of(law.constants())))
         elif (kernel := law.kernel()) is not None:
             kernels.append(kernel)
     return tuple(kernels)
