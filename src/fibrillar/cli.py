@@ -572,12 +572,12 @@ def cmd_limit(args: argparse.Namespace) -> int:
     check_executor(args)
     summary = run_limit(args.scene, args.output, angles, executor=args.executor, workers=args.workers,
                         progress=None if args.quiet else progress_bar(sys.stderr),
-                        retry_failed=args.retry_failed)  # fmt: skip
+                        retry_failed=args.retry_failed, loading=args.load)  # fmt: skip
     warn_problems()
     micro = 1e6
     critical = summary["critical_angle_deg"]
     print(
-        f"{summary['fibres']} fibres, {len(angles)} pull directions: largest tensile force "
+        f"{summary['fibres']} fibres, {len(angles)} pull directions ({summary['loading']} load): largest tensile force "
         f"{summary['largest_tensile_force'] * micro:.4g} uN (pulled at "
         f"{summary['pull_angle_at_largest_tensile_force_deg']} deg), critical angle "
         + ("n/a (no tension held)" if critical is None else f"{critical:.1f} deg")
@@ -594,6 +594,13 @@ def add_limit_parser(sub) -> None:
     p.add_argument("-o", "--output", type=Path, default=Path("limit"), help="results folder (default limit)")
     p.add_argument(
         "--angles", default="0:180:10", help="pull angles, deg: start:stop:step or a list (default 0:180:10)"
+    )
+    p.add_argument(
+        "--load",
+        choices=("dead", "guided"),
+        default="dead",
+        help="dead (default): the force prescribed along each pull, the backing free across it (a hanging load); "
+        "guided: the backing moved along the pull only, the force across it what the array carries",
     )
     p.add_argument("--executor", choices=("local", "serial", "dask"), default="local", help="as for sweep")
     p.add_argument("--workers", type=int, help="worker processes (default: every core)")

@@ -146,6 +146,21 @@ class ProtocolStep(FrozenModel):
         description="force control: the target's increment per committed step, N (default: adapted so that "
         "each step moves the backing about numerics.step)",
     )
+    loading: Literal["dead", "guided"] | None = Field(
+        None,
+        description="a force-controlled pull: dead (default: the force vector is prescribed along the pull, "
+        "the backing free to move across it too, as a hanging load) or guided (the backing moves along the pull "
+        "only, the force across it what the array carries) (docs/model.md 9.16)",
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _dead_by_default(cls, data: Any) -> Any:
+        """A force-controlled pull carries a dead load unless it says otherwise (written into the scene, so a
+        dumped scene, and the run folder's key, say which)."""
+        if isinstance(data, dict) and data.get("move") == "pull" and data.get("control") == "force":
+            data = {"loading": "dead", **data}
+        return data
 
     @field_validator("until", "hold", mode="before")
     @classmethod
@@ -190,6 +205,15 @@ class ProtocolStep(FrozenModel):
             if self.distance is None or until is not None:
                 raise conflict(self, ("hold", "distance", "until"), "a drag that holds a load ends at its distance "
                                "(give distance, not until)")  # fmt: skip
+        if self.loading is not None and (move != "pull" or self.control != "force"):
+            raise conflict(self, ("loading",), 'loading (dead or guided) is for a pull under control = "force"')
+        if self.loading == "dead" and until is not None and not until.detached and until.component != "load":
+            # a force along the pull has no component across it: one the pull's angle zeroes cannot grow
+            across = {"normal_force": math.sin(self.angle), "shear_force": math.cos(self.angle)}[until.component]
+            if abs(across) < 1e-9:
+                raise conflict_at(self, f"until.{until.component}", until.value,
+                                  f"a dead load at {math.degrees(self.angle):g} deg has no {until.component}: end at "
+                                  "{load = ...} (its magnitude) or detached")  # fmt: skip
         if until is not None and not until.detached:
             self._check_sign(until)
         return self
@@ -389,6 +413,10 @@ class _Run:
             force = self.array.trial(s, x, y)
         self.last = ((x, y), force)
         return force
+
+    def at(self, p) -> ArrayForce:
+        """:meth:`trial` at the world point p."""
+        return self.trial(float(p[0]), float(p[1]))
 
     def moment(self) -> tuple[float, float]:
         """The moment about the pivot of the fibres' forces on the surface at their tips, M = sum (r_i - P) x f_i
@@ -592,6 +620,13 @@ class _Run:
         """A target that grows from the present force to the end (or until the array lets go); each committed
         equilibrium the position along the move at which the array holds the target (docs/model.md 9.16)."""
         u, until = self.direction(step), step.until
+        if step.loading is not None:
+            report["loading"] = step.loading
+        if step.loading == "dead":
+            from fibrillar.physics.deadload import dead_load
+
+            dead_load(self, step, u, until, report)
+            return
         which = "load" if until.detached else until.component
         present = self.value(self.force, which, u)
         if until.detached:

@@ -33,6 +33,8 @@ COLUMNS = ("pull_angle_deg", "normal_force", "shear_force", "magnitude", "fibres
 SLIDE = 5e-6
 #: a tension below this fraction of the largest one is "no tension" (the critical angle's threshold)
 NO_TENSION = 0.01
+#: how each direction's pull loads the array (docs/model.md 9.16, 9.17): the first is the default
+LOADINGS = ("dead", "guided")
 
 
 class LimitUsageError(ValueError):
@@ -82,9 +84,12 @@ def ldp_as_protocol(params, pull: bool = False) -> dict[str, Any]:
     }
 
 
-def limit_sweep(scene_path: str | Path, angles: list[float]) -> Sweep:
+def limit_sweep(scene_path: str | Path, angles: list[float], loading: str = "dead") -> Sweep:
     """One point per pull angle: the scene's protocol up to its pull (or an ldp scene's load and drag, as a
-    protocol), then a force-controlled pull at it."""
+    protocol), then a force-controlled pull at it, a dead load or a guided one (``loading``, docs/model.md
+    9.16)."""
+    if loading not in LOADINGS:
+        raise LimitUsageError(f"loading must be one of {', '.join(LOADINGS)}, got {loading!r}")
     data = load_scene_data(scene_path)
     path = data.get("path")
     kind = path.get("kind", "ldp") if isinstance(path, dict) else "ldp" if path is None else None
@@ -106,7 +111,7 @@ def limit_sweep(scene_path: str | Path, angles: list[float]) -> Sweep:
     points, faults = [], []
     for index, beta in enumerate(angles):
         pull = {"move": "pull", "angle_deg": float(beta), "control": "force", "until": "detached",
-                "max_travel": SLIDE}  # fmt: skip
+                "max_travel": SLIDE, "loading": loading}  # fmt: skip
         raw = {**data, "path": {**path, "steps": [*steps, pull]}, "output": {**data.get("output", {}), **RUN_OUTPUT}}
         try:
             scene = scene_from_dict(raw, source=f"{scene_path} (pulled at {beta:g} deg)")
@@ -223,19 +228,22 @@ def draw(rows: list[dict], scene, path: Path) -> Path:
     ax.axvline(0, color="0.6", lw=0.8)
     ax.set_xlabel("shear force $F_t$ (uN), > 0 resists the drag")
     ax.set_ylabel("normal force $F_n$ (uN), compressive > 0, tensile < 0")
-    ax.set_title(f"Limit surface: {n} fibres, {scene.tip.law} tips, {scene.surface.kind}; labels: pull angle, deg")
+    loading = scene.path.steps[-1].loading
+    ax.set_title(f"Limit surface ({loading} load): {n} fibres, {scene.tip.law} tips, {scene.surface.kind}; labels: "
+                 "pull angle, deg", fontsize=10)  # fmt: skip
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
     return save(fig, path)
 
 
 def run_limit(scene_path: str | Path, directory: str | Path, angles: list[float], executor: str = "local",
-              workers: int | None = None, progress=None, retry_failed: bool = False) -> dict[str, Any]:  # fmt: skip
+              workers: int | None = None, progress=None, retry_failed: bool = False,
+              loading: str = "dead") -> dict[str, Any]:  # fmt: skip
     """Run (or resume) every direction, then write limit.csv, limit.png and summary.json; returns the summary."""
     from fibrillar.studies.runner import run_sweep
 
     directory = Path(directory)
-    sweep = limit_sweep(scene_path, angles)
+    sweep = limit_sweep(scene_path, angles, loading)
     counts = run_sweep(
         sweep, directory, executor=executor, workers=workers, progress=progress, retry_failed=retry_failed
     )
@@ -245,6 +253,7 @@ def run_limit(scene_path: str | Path, directory: str | Path, angles: list[float]
     draw(rows, scene, directory / "limit.png")
     summary = {
         **critical_angle(rows),
+        "loading": loading,
         "fibres": scene.array.count,
         "pull_angles_deg": angles,
         "failed": counts["failed_total"],

@@ -1,0 +1,88 @@
+"""A dead load: a pull whose force vector is prescribed along the pull (loading = "dead", docs/model.md 9.16),
+on the analytic limits of identical fibres, against the guided load it must lie inside (9.17), and on bad
+input."""
+
+import math
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from fibrillar.physics.deadload import FOLD_RTOL
+from fibrillar.plugins.registry import get_registry
+from test_protocol import PRESS, held_steps_match_their_targets, identical, run
+
+
+def pull(angle_deg: float, loading: str = "dead") -> dict:
+    return {"move": "pull", "angle_deg": angle_deg, "control": "force", "until": "detached", "loading": loading}
+
+
+def across_is_balanced(result, rtol: float) -> dict:
+    """The pull's report: every balanced step's force across the pull within force_rtol of its scale."""
+    report = result.summary["protocol"]["cycles"][0]["steps"][-1]
+    assert report["loading"] == "dead"
+    assert 0.0 <= report["largest_relative_cross_force_error"] <= rtol * (1 + 1e-9)
+    return report
+
+
+def test_identical_vertical_jkr_fibres_under_a_dead_load_let_go_at_n_f_jkr():
+    count = 20
+    scene, path, result = run(identical("jkr", count, 90.0, [PRESS, pull(90.0)]))
+    tip = scene.tip
+    f_jkr = 1.5 * math.pi * tip.tip_radius * tip.work_of_adhesion  # JKR 1971
+    limit = result.summary["protocol"]["cycles"][0]["limit"]
+    # the fold is located to FOLD_RTOL force_rtol of the force (an increment that fine is not held past it)
+    rel = 2 * FOLD_RTOL * scene.path.force_rtol
+    assert -limit["normal_force"] == pytest.approx(count * f_jkr, rel=rel)
+    assert limit["magnitude"] == pytest.approx(count * f_jkr, rel=rel)
+    assert abs(limit["shear_force"]) <= 1e-6 * count * f_jkr  # the force along the pull: none across it
+    assert limit["fibres_attached_at_failure"] == count
+    assert result.summary["transitions"]["1->3"] == count
+    across_is_balanced(result, scene.path.force_rtol)
+    held_steps_match_their_targets(path, result, scene.path.force_rtol)
+
+
+@pytest.mark.parametrize("pull_deg", [30.0, 60.0, 120.0])
+def test_identical_kendall_fibres_under_a_dead_load_let_go_at_kendalls_force_for_the_pull_angle(pull_deg):
+    """Kendall 1975 (eq. 4.3) with alpha the force's own angle (peel_angle = "force"): under a dead load along
+    the pull the force's angle is the pull's, so N identical tips let go at N F(alpha) with alpha the pull's
+    angle to the surface, measured from the tips' side (alpha = atan2(sin beta, -d cos beta), d the drag
+    direction)."""
+    count = 10
+    scene, path, result = run(identical("kendall", count, 51.0, [PRESS, pull(pull_deg)]))
+    law = get_registry().law("kendall")(scene.tip, scene.fibre)
+    d, beta = path.drag_direction, math.radians(pull_deg)
+    alpha = math.atan2(math.sin(beta), -d * math.cos(beta))
+    limit = result.summary["protocol"]["cycles"][0]["limit"]
+    largest = limit["largest"]
+    f_x, f_y = -d * largest["shear_force"] / count, -largest["normal_force"] / count  # one tip's force
+    assert math.atan2(f_y, f_x) == pytest.approx(alpha, abs=1e-5)  # along the pull
+    envelope = float(law.peel_force(alpha))
+    # on the envelope, or at a fold of the array's path just short of it (as under a guided load)
+    assert envelope * (1 - 1e-3) <= largest["magnitude"] / count <= envelope * (1 + 1e-9)
+    assert largest["fibres_attached_at_failure"] == count
+    across_is_balanced(result, scene.path.force_rtol)
+    held_steps_match_their_targets(path, result, scene.path.force_rtol)
+
+
+def test_a_bad_dead_load_fails_at_validation_with_the_key_and_the_reason(tmp_path):
+    """loading on a step that is not a force-controlled pull, and a dead load's end on a component its pull
+    has none of: exit 2, one line each."""
+    scene = tmp_path / "bad.toml"
+    scene.write_text(
+        '[array]\ncount = 5\n[path]\nkind = "protocol"\n'
+        '[[path.steps]]\nmove = "approach"\ndistance = 1e-6\nloading = "dead"\n'
+        '[[path.steps]]\nmove = "pull"\nangle_deg = 0.0\ncontrol = "force"\nuntil = {normal_force = -1e-7}\n'
+        '[[path.steps]]\nmove = "pull"\ncontrol = "force"\nuntil = "detached"\nloading = "hanging"\n'
+    )
+    exe = shutil.which("fibrillar")
+    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
+    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    for message in (
+        'path.steps.0.loading: loading (dead or guided) is for a pull under control = "force"',
+        "path.steps.1.until.normal_force: a dead load at 0 deg has no normal_force",
+        "path.steps.2.loading: must be 'dead' or 'guided' (got 'hanging')",
+    ):
+        assert f"{scene}: {message}" in result.stderr, result.stderr
