@@ -55,18 +55,27 @@ def preload(law: str, count: int, angle_deg: float, seed: int = 1, spreads: bool
     }
 
 
+@pytest.mark.parametrize("loading", ["guided", "dead"])
 @pytest.mark.parametrize("law", ["jkr", "kendall"])
-def test_the_limit_surface_of_identical_fibres_is_n_times_one_fibres(tmp_path, law):
+def test_the_limit_surface_of_identical_fibres_is_n_times_one_fibres(tmp_path, law, loading):
+    """N times one fibre's: to the root finder's tolerance under a guided load. Under a dead load to 5e-4: its
+    fold is located to FOLD_RTOL force_rtol of the force, but a pull whose tips peel and touch again (jumps, at
+    which the 2-D solve keeps the nearest position rather than the target) reaches it by increments that
+    rounding makes differ between the two arrays (measured: Kendall tips at 90 deg, 192 and 167 jumps, 2.0e-4
+    in the shear; the other directions agree to 3e-9)."""
     angles = [20.0, 60.0, 90.0, 130.0]
-    one = run_limit(write(tmp_path, preload(law, 1, 60.0), "one.toml"), tmp_path / "one", angles, executor="serial")
-    many = run_limit(write(tmp_path, preload(law, 7, 60.0), "many.toml"), tmp_path / "many", angles, executor="serial")
+    rel = 1e-6 if loading == "guided" else 5e-4
+    one = run_limit(write(tmp_path, preload(law, 1, 60.0), "one.toml"), tmp_path / "one", angles, executor="serial",
+                    loading=loading)  # fmt: skip
+    many = run_limit(write(tmp_path, preload(law, 7, 60.0), "many.toml"), tmp_path / "many", angles,
+                     executor="serial", loading=loading)  # fmt: skip
     for a, b in zip(one["directions"], many["directions"], strict=True):
         assert a["status"] == b["status"] == "ok"
         for key in ("normal_force", "shear_force", "magnitude"):
-            assert b[key] == pytest.approx(7 * a[key], rel=1e-6, abs=1e-15)
+            assert b[key] == pytest.approx(7 * a[key], rel=rel, abs=1e-15)
         assert (a["fibres_attached_at_failure"], b["fibres_attached_at_failure"]) == (1, 7)
-    assert many["largest_tensile_force"] == pytest.approx(7 * one["largest_tensile_force"], rel=1e-6)
-    assert many["critical_angle_deg"] == pytest.approx(one["critical_angle_deg"], abs=1e-4)
+    assert many["largest_tensile_force"] == pytest.approx(7 * one["largest_tensile_force"], rel=rel)
+    assert many["critical_angle_deg"] == pytest.approx(one["critical_angle_deg"], abs=1e-4 if rel < 1e-5 else 1e-2)
 
 
 def hold_region_check(scene, row) -> None:

@@ -59,7 +59,7 @@ def held_steps_match_their_targets(path, result, rtol):
 def test_identical_vertical_jkr_fibres_under_force_control_let_go_at_n_f_jkr():
     count = 20
     scene, path, result = run(identical("jkr", count, 90.0, [PRESS, {"move": "pull", "control": "force",
-                                                                      "until": "detached"}]))  # fmt: skip
+                                                                      "until": "detached", "loading": "guided"}]))  # fmt: skip
     tip = scene.tip
     f_jkr = 1.5 * math.pi * tip.tip_radius * tip.work_of_adhesion  # JKR 1971
     limit = result.summary["protocol"]["cycles"][0]["limit"]
@@ -78,7 +78,8 @@ def test_identical_kendall_fibres_let_go_where_kendalls_peel_force_says(pull_deg
     (peel_angle = "force"); identical fibres let go together, each carrying an Nth of the array's force."""
     count = 10
     scene, path, result = run(identical("kendall", count, 51.0, [PRESS, {"move": "pull", "angle_deg": pull_deg,
-                                                                          "control": "force", "until": "detached"}]))  # fmt: skip
+                                                                          "control": "force", "until": "detached",
+                                                                          "loading": "guided"}]))  # fmt: skip
     law = get_registry().law("kendall")(scene.tip, scene.fibre)
     # the cascade: the last step, in which every tip peels off for good
     last = len(result.trace) - 1
