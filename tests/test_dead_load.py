@@ -86,3 +86,31 @@ def test_a_bad_dead_load_fails_at_validation_with_the_key_and_the_reason(tmp_pat
         "path.steps.2.loading: must be 'dead' or 'guided' (got 'hanging')",
     ):
         assert f"{scene}: {message}" in result.stderr, result.stderr
+
+
+def test_a_free_backing_that_finds_no_balancing_turn_stops_the_run_and_says_where():
+    """One vertical fibre 10 um to the -x side of the pivot, pressed: its push has a moment about the pivot
+    that only grows as the backing turns one way and falls to zero (the tip lifted off) the other way, never
+    changing sign: no turn within 0.2 rad balances it, and the run stops (exit 1) naming the step, the force
+    and the turn."""
+    from fibrillar.engine.numerics import SimulationError
+    from fibrillar.engine.select import simulate
+    from fibrillar.scene.files import scene_from_dict
+
+    data = identical("jkr", 1, 90.0, [{"move": "approach", "distance": 1e-6}], rotation="free",
+                     pivot={"x": 10e-6, "y": 0.0})  # fmt: skip
+    with pytest.raises(SimulationError) as raised:
+        simulate(scene_from_dict(data))
+    message = str(raised.value)
+    assert (
+        "protocol step 1 (approach): the backing, free to turn about its pivot, finds no turn within 11.4592 deg"
+        in (message)
+    )
+    assert "of 0 deg that balances the fibres' moment (" in message
+    import re
+
+    found = re.search(r"moment \((\S+) N m, with normal_force = (\S+) N, shear_force = (\S+) N at the committed turn\) "
+                      r"at path position (\S+) m", message)  # fmt: skip
+    assert found, message
+    moment, normal, _, position = (float(v) for v in found.groups())
+    assert moment > 0 and normal > 0 and 0 < position <= 1e-6  # the tip pushes (compressive), to the pivot's -x

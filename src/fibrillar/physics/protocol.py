@@ -374,6 +374,7 @@ class _Run:
         self.hold_guess = (0.0, 0.0)  #: a holding drag's last height offset, m, and stiffness dF_n/dy, N/m
         self.last = None  #: the pending trial: ((x, y), force)
         self.touching_committed = int(sum(array.mode_counts()[m] for m in TOUCHING))
+        self.current = (0, "")  #: the step being run: (its number, its move)
         self.committed = 0  #: steps committed after the start (the trace's row of the last one)
         self.max_tension = 0.0
         #: each force-controlled committed step: (trace row, controlled component, target, force held)
@@ -457,6 +458,7 @@ class _Run:
 
         psi0 = self.turn
         m0 = at(psi0)
+        force0 = seen["last"][1]
         tol = rtol * seen["last"][3]
         if abs(m0) <= tol:
             return settle(psi0)
@@ -483,10 +485,12 @@ class _Run:
                     self.turn_slope = (r_hi - r_lo) / (t_hi - t_lo)
                     return settle(root.t, root.jump)
                 prev, m_prev, d = psi, m, 2 * d
+        number, move = self.current
         raise ControlError(
-            f"the backing, free to turn about its pivot, finds no turn within {math.degrees(2 * MAX_TURN):g} deg of "
-            f"{math.degrees(self.turn):.6g} deg that balances the fibres' moment ({m0:.6g} N m) at path position "
-            f"{s:.6g} m"
+            f"protocol step {number} ({move}): the backing, free to turn about its pivot, finds no turn within "
+            f"{math.degrees(2 * MAX_TURN):g} deg of {math.degrees(self.turn):.6g} deg that balances the fibres' moment "
+            f"({m0:.6g} N m, with normal_force = {force0.normal_force:.6g} N, shear_force = {force0.shear_force:.6g} N "
+            f"at the committed turn) at path position {s:.6g} m"
         )
 
     def back(self) -> None:
@@ -877,6 +881,7 @@ class Protocol(ControlledPath):
                 report = {"cycle": cycle, "step": number, "move": step.move, "control": step.control,
                           "ended": None, "jumps": 0}  # fmt: skip
                 s0, trials0, n0, held0 = run.s, run.trials, run.committed, len(run.held_steps)
+                run.current = (number, step.move)
                 if step.control == "force":
                     run.force_controlled(step, report)
                 else:
