@@ -2,6 +2,7 @@
 
     python benchmarks/limit.py                  # examples/protocols/limit-jkr.toml at 250 fibres, 2 workers
     python benchmarks/limit.py --fibres 60 --workers 1 --law kendall
+    python benchmarks/limit.py --law kendall --load guided   # the guided load (docs/model.md 9.16)
 
 Runs ``fibrillar limit`` (fibrillar.studies.limit.run_limit) on the example's preload and drag with the
 array's count set, into a fresh temporary folder (nothing resumed), on the local executor, and prints the
@@ -14,6 +15,7 @@ angle.
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import tempfile
 import time
@@ -36,6 +38,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--law", default="jkr")
     parser.add_argument("--angles", default="0:180:10")
+    parser.add_argument("--load", choices=("dead", "guided"), default="dead")
     args = parser.parse_args()
     data = tomllib.loads((ROOT / "examples" / "protocols" / "limit-jkr.toml").read_text())
     data["array"]["count"] = args.fibres
@@ -45,7 +48,8 @@ def main() -> None:
         scene = Path(folder) / "scene.toml"
         scene.write_text(tomli_w.dumps(data))
         one = {**data, "path": {**data["path"], "steps": [*data["path"]["steps"], {"move": "pull", "control": "force",
-                                                                                 "until": "detached"}]}}  # fmt: skip
+                                                                                 "until": "detached",
+                                                                                 "loading": args.load}]}}  # fmt: skip
         simulate(scene_from_dict(one))  # the engine compiled (or loaded) before timing
         t0 = time.process_time()
         simulate(scene_from_dict(data))
@@ -54,16 +58,22 @@ def main() -> None:
         t0 = time.process_time()
         simulate(scene_from_dict(one))
         per_direction = time.process_time() - t0
-        cpu0 = cpu()
+        cpu0, load0 = cpu(), os.getloadavg()[0]
         t0 = time.perf_counter()
-        summary = run_limit(scene, Path(folder) / "limit", angles, executor="local", workers=args.workers)
+        summary = run_limit(
+            scene, Path(folder) / "limit", angles, executor="local", workers=args.workers, loading=args.load
+        )
         wall = time.perf_counter() - t0
         used = cpu() - cpu0
+    load = os.getloadavg()[0]
+    critical = summary["critical_angle_deg"]
+    errors = sum(1 for r in summary["directions"] if r["status"] != "ok")
     print(
-        f"{args.fibres} {args.law} fibres, {len(angles)} directions, {args.workers} workers: {wall:.1f} s wall, "
+        f"{args.fibres} {args.law} fibres, {args.load} load, {len(angles)} directions ({errors} not ok), "
+        f"{args.workers} workers, load average {load0:.1f} -> {load:.1f}: {wall:.1f} s wall, "
         f"{used:.1f} s CPU; preload and drag {preload:.2f} s CPU, one whole direction (90 deg) {per_direction:.2f} s "
         f"CPU; largest tension {summary['largest_tensile_force'] * 1e6:.3f} uN, critical angle "
-        f"{summary['critical_angle_deg']:.1f} deg"
+        + ("none" if critical is None else f"{critical:.1f} deg")
     )
 
 

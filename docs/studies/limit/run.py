@@ -1,6 +1,7 @@
 """The limit surfaces of docs/validation.md ("The limit surface and the critical angle"), resumable:
 
-    python docs/studies/limit/run.py -o limit-study --workers 2
+    python docs/studies/limit/run.py -o limit-study --workers 2                  # dead loads (the default)
+    python docs/studies/limit/run.py -o limit-study-guided --workers 2 --load guided
 
 Runs ``fibrillar limit`` on each scene of this folder (JKR and Kendall tips, theta0 = 51 and 60 deg, sphere
 and flat, 250 fibres, 19 directions) and prints a Markdown table of the critical angles and the largest
@@ -22,6 +23,8 @@ def main() -> None:
     parser.add_argument("-o", "--output", type=Path, default=Path("limit-study"))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--angles", default="0:180:10")
+    parser.add_argument("--load", choices=("dead", "guided"), default="dead")
+    parser.add_argument("--only", help="run only the scenes whose name contains this (e.g. kendall)")
     args = parser.parse_args()
     angles = parse_angles(args.angles)
     print(
@@ -29,8 +32,15 @@ def main() -> None:
     )
     print("| --- | ---: | --- | ---: | ---: | ---: | ---: |")
     for scene in sorted(HERE.glob("*.toml")):
+        if args.only and args.only not in scene.stem:
+            continue
         law, angle, surface = scene.stem.split("-")
-        s = run_limit(scene, args.output / scene.stem, angles, executor="local", workers=args.workers)
+        s = run_limit(
+            scene, args.output / scene.stem, angles, executor="local", workers=args.workers, loading=args.load
+        )
+        errors = [r["pull_angle_deg"] for r in s["directions"] if r["status"] != "ok"]
+        if errors:
+            print(f"<!-- {scene.stem}: no limit at {errors} deg -->")
         critical = "none" if s["critical_angle_deg"] is None else f"{s['critical_angle_deg']:.1f}"
         tension = f"{s['largest_tensile_force'] * 1e6:.3f} | {s['pull_angle_at_largest_tensile_force_deg']}"
         print(f"| {law} | {angle} | {surface} | {critical} | {s['pull_angle_at_critical_angle_deg']} | {tension} |")

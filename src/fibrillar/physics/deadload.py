@@ -87,16 +87,16 @@ class _Solve:
         p = np.array([self.run.x, self.run.y]) + ab[0] * self.u + ab[1] * self.n
         return float(p[0]), float(p[1])
 
-    def probe(self, present: np.ndarray) -> np.ndarray:
-        """The stiffness at the committed state: a trial of h along u and one along n (shortened by quarters
-        while either lets a tip go)."""
-        run, h = self.run, self.h
+    def probe(self, present: np.ndarray, signs=(1.0, 1.0)) -> np.ndarray:
+        """The stiffness at the committed state, one-sided into a quadrant: a trial of h along signs[0] u and
+        one along signs[1] n (shortened by quarters while either lets a tip go)."""
+        run, h = self.run, 1e-2 * self.h
         for _ in range(8):
             cols, kept = [], True
-            for ab in ((h, 0.0), (0.0, h)):
+            for k, ab in enumerate(((signs[0] * h, 0.0), (0.0, signs[1] * h))):
                 force = run.trial(*self.point(ab))
                 kept = kept and run.touching() >= run.touching_committed
-                cols.append((self.lc(force) - present) / h)
+                cols.append((self.lc(force) - present) / (signs[k] * h))
             run.back()
             if kept:
                 break
@@ -106,11 +106,29 @@ class _Solve:
     def newton(self, present: np.ndarray, target: np.ndarray, tol: float):
         """(a, b, force, jump): the position from the committed one at which (L, C) = target within tol, pending;
         or, if the iteration closes on a position to the position tolerance with the force still off the
-        target (it jumps past it there, at an event), that position with jump True; or None."""
+        target (it jumps past it there, at an event), that position with jump True; or None.
+
+        The force is piecewise smooth about the committed state (a tip that slides sticks if the surface moves
+        back, and slides on if it moves ahead), so one stiffness may not reach a target another does: the
+        iteration starts from the last stiffness found, and if it fails, from each of the four one-sided ones
+        (one quadrant of directions each, one of which lies wholly within any half-plane of directions)."""
+        starts = [] if self.jacobian is None else [self.jacobian]
+        for k, signs in enumerate([None, (1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)]):
+            if k == 0:
+                if not starts:
+                    continue
+                jac = starts[0]
+            else:
+                jac = self.probe(present, signs)
+            found = self.iterate(present, target, tol, jac)
+            if found is not None:
+                return found
+        return None
+
+    def iterate(self, present: np.ndarray, target: np.ndarray, tol: float, jac: np.ndarray):
+        """Newton from the committed state with the stiffness ``jac``, updated by Broyden's formula."""
         run = self.run
-        if self.jacobian is None:
-            self.jacobian = self.probe(present)
-        jac = self.jacobian.copy()
+        jac = jac.copy()
         ab = np.zeros(2)
         r = present - target
         for _ in range(MAX_NEWTON):
@@ -131,22 +149,14 @@ class _Solve:
             if self.touched and run.touching() == 0:
                 return None
             r_new = self.lc(force) - target
-            ab, r = nxt, r_new
-            if abs(r[0]) <= tol and abs(r[1]) <= tol:
+            step_ab = nxt - ab
+            if abs(r_new[0]) <= tol and abs(r_new[1]) <= tol:
                 self.jacobian = jac
-                return ab, force, False
-            # the stiffness where it is (the force is piecewise smooth in the chord's direction, as tips stick or
-            # slide: a difference at the committed state may mix pieces): two probes a little further out, each
-            # taken back the other way if a tip lets go in it
-            delta = 1e-3 * max(math.hypot(*ab), 1e-3 * self.h)
-            touching = run.touching()
-            cols = []
-            for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
-                ahead = self.lc(run.trial(*self.point(ab + delta * e))) - target
-                if run.touching() < touching:
-                    ahead = 2 * r - (self.lc(run.trial(*self.point(ab - delta * e))) - target)
-                cols.append((ahead - r) / delta)
-            jac = np.column_stack(cols)
+                return nxt, force, False
+            denominator = float(step_ab @ step_ab)
+            if denominator > 0:  # Broyden's update
+                jac += np.outer(r_new - r - jac @ step_ab, step_ab) / denominator
+            ab, r = nxt, r_new
         return None
 
     def run_step(self, end: float) -> None:
@@ -197,7 +207,6 @@ class _Solve:
                     target[1] = 0.0
                 found = self.newton(present, target, tol)
                 if found is None:
-                    self.jacobian = None  # probe again at the committed state before a finer target
                     rise *= 0.5
             if found is None and releasing:  # no increment held at a kink (tips sliding): one guided step
                 guided = max(self.guided_increment(present), floor)
@@ -207,7 +216,7 @@ class _Solve:
                 self.jacobian = None
                 if status == "failed":  # the guided step's own cascade, reported by it
                     failure = report["failure"]
-                    failure["largest"] = best[1] if best is not None else {k: v for k, v in failure.items()}
+                    failure["largest"] = best[1] if best is not None else None  # never held along the pull
                     report["ended"] = "failed"
                     return
                 continue
@@ -215,7 +224,7 @@ class _Solve:
                 failure = self.cascade(present[0] + floor, phase)
                 if failure is None:  # held again past a partial cascade: the ramp goes on from there
                     continue
-                failure["largest"] = best[1] if best is not None else {k: v for k, v in failure.items()}
+                failure["largest"] = best[1] if best is not None else None  # never held along the pull
                 report["failure"], report["ended"] = failure, "failed"
                 return
             ab, force, jump = found
@@ -239,7 +248,7 @@ class _Solve:
             if run.s >= run.step_end:  # it holds each target only by sliding on: a failure by sliding
                 failure = {**self.fields(float(target[0])), "how": "slid", "cascade_events": 0,
                            "cascade_travel": 0.0}  # fmt: skip
-                failure["largest"] = best[1] if best else dict(failure)
+                failure["largest"] = best[1] if best is not None else None
                 report["failure"], report["ended"] = failure, "failed"
                 return
             if self.step.force_step is None:  # about one numerics.step per committed step

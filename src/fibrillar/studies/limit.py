@@ -135,6 +135,8 @@ def limit_rows(sweep: Sweep, directory: Path) -> list[dict[str, Any]]:
             limit = summary["protocol"]["cycles"][0]["limit"]
             if limit is None:
                 row["status"] = "error: the pull ended without a failure"
+            elif limit["largest"] is None:
+                row["status"] = "error: the dead load held no force along the pull before the array let go"
             else:
                 largest = limit["largest"]
                 row.update({k: largest[k] for k in ("normal_force", "shear_force", "magnitude")})
