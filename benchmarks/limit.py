@@ -2,7 +2,7 @@
 
     python benchmarks/limit.py                  # examples/protocols/limit-jkr.toml at 250 fibres, 2 workers
     python benchmarks/limit.py --fibres 60 --workers 1 --law kendall
-    python benchmarks/limit.py --law kendall --load guided   # the guided load (docs/model.md 9.16)
+    python benchmarks/limit.py --law kendall --load dead     # a dead load (docs/model.md 9.16)
 
 Runs ``fibrillar limit`` (fibrillar.studies.limit.run_limit) on the example's preload and drag with the
 array's count set, into a fresh temporary folder (nothing resumed), on the local executor, and prints the
@@ -38,7 +38,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--law", default="jkr")
     parser.add_argument("--angles", default="0:180:10")
-    parser.add_argument("--load", choices=("dead", "guided"), default="dead")
+    parser.add_argument("--load", choices=("guided", "dead"), default="guided")
     args = parser.parse_args()
     data = tomllib.loads((ROOT / "examples" / "protocols" / "limit-jkr.toml").read_text())
     data["array"]["count"] = args.fibres

@@ -74,6 +74,7 @@ def test_a_bad_dead_load_fails_at_validation_with_the_key_and_the_reason(tmp_pat
         '[array]\ncount = 5\n[path]\nkind = "protocol"\n'
         '[[path.steps]]\nmove = "approach"\ndistance = 1e-6\nloading = "dead"\n'
         '[[path.steps]]\nmove = "pull"\nangle_deg = 0.0\ncontrol = "force"\nuntil = {normal_force = -1e-7}\n'
+        'loading = "dead"\n'
         '[[path.steps]]\nmove = "pull"\ncontrol = "force"\nuntil = "detached"\nloading = "hanging"\n'
     )
     exe = shutil.which("fibrillar")

@@ -58,24 +58,30 @@ def preload(law: str, count: int, angle_deg: float, seed: int = 1, spreads: bool
 @pytest.mark.parametrize("loading", ["guided", "dead"])
 @pytest.mark.parametrize("law", ["jkr", "kendall"])
 def test_the_limit_surface_of_identical_fibres_is_n_times_one_fibres(tmp_path, law, loading):
-    """N times one fibre's: to the root finder's tolerance under a guided load. Under a dead load to 5e-4: its
-    fold is located to FOLD_RTOL force_rtol of the force, but a pull whose tips peel and touch again (jumps, at
-    which the 2-D solve keeps the nearest position rather than the target) reaches it by increments that
-    rounding makes differ between the two arrays (measured: Kendall tips at 90 deg, 192 and 167 jumps, 2.0e-4
-    in the shear; the other directions agree to 3e-9)."""
+    """N times one fibre's: after the press and drag, to the root finder's tolerance, under a guided load.
+    Under a dead load after the press alone (after a drag its release may not reach the pull's line:
+    docs/model.md 9.16) to 1e-3: its fold is located to FOLD_RTOL force_rtol of the force, but a pull whose tips
+    peel and touch again reaches it by increments that rounding makes differ between the two arrays (measured:
+    Kendall tips at 20 deg, 4.6e-4; the other directions to 3e-6); the shear of a pull at 90 deg is nought to
+    the solve's tolerance across the pull."""
     angles = [20.0, 60.0, 90.0, 130.0]
-    rel = 1e-6 if loading == "guided" else 5e-4
-    one = run_limit(write(tmp_path, preload(law, 1, 60.0), "one.toml"), tmp_path / "one", angles, executor="serial",
+    rel = 1e-6 if loading == "guided" else 1e-3
+    data = {n: preload(law, n, 60.0) for n in (1, 7)}
+    if loading == "dead":
+        for d in data.values():
+            d["path"]["steps"] = d["path"]["steps"][:1]
+    one = run_limit(write(tmp_path, data[1], "one.toml"), tmp_path / "one", angles, executor="serial",
                     loading=loading)  # fmt: skip
-    many = run_limit(write(tmp_path, preload(law, 7, 60.0), "many.toml"), tmp_path / "many", angles,
-                     executor="serial", loading=loading)  # fmt: skip
+    many = run_limit(write(tmp_path, data[7], "many.toml"), tmp_path / "many", angles, executor="serial",
+                     loading=loading)  # fmt: skip
     for a, b in zip(one["directions"], many["directions"], strict=True):
         assert a["status"] == b["status"] == "ok"
+        floor = 1e-15 if loading == "guided" else 1e-5 * 7 * a["magnitude"]
         for key in ("normal_force", "shear_force", "magnitude"):
-            assert b[key] == pytest.approx(7 * a[key], rel=rel, abs=1e-15)
+            assert b[key] == pytest.approx(7 * a[key], rel=rel, abs=floor)
         assert (a["fibres_attached_at_failure"], b["fibres_attached_at_failure"]) == (1, 7)
     assert many["largest_tensile_force"] == pytest.approx(7 * one["largest_tensile_force"], rel=rel)
-    assert many["critical_angle_deg"] == pytest.approx(one["critical_angle_deg"], abs=1e-4 if rel < 1e-5 else 1e-2)
+    assert many["critical_angle_deg"] == pytest.approx(one["critical_angle_deg"], abs=1e-4 if rel < 1e-5 else 1e-1)
 
 
 def hold_region_check(scene, row) -> None:

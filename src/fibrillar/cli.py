@@ -597,10 +597,11 @@ def add_limit_parser(sub) -> None:
     )
     p.add_argument(
         "--load",
-        choices=("dead", "guided"),
-        default="dead",
-        help="dead (default): the force prescribed along each pull, the backing free across it (a hanging load); "
-        "guided: the backing moved along the pull only, the force across it what the array carries",
+        choices=("guided", "dead"),
+        default="guided",
+        help="guided (default): the backing moved along each pull only, the force across it what the array "
+        "carries; dead: the force prescribed along the pull, the backing free across it (a hanging load; "
+        "docs/model.md 9.16 says where its 2-D solve holds)",
     )
     p.add_argument("--executor", choices=("local", "serial", "dask"), default="local", help="as for sweep")
     p.add_argument("--workers", type=int, help="worker processes (default: every core)")

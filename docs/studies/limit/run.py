@@ -1,7 +1,7 @@
 """The limit surfaces of docs/validation.md ("The limit surface and the critical angle"), resumable:
 
-    python docs/studies/limit/run.py -o limit-study --workers 2                  # dead loads (the default)
-    python docs/studies/limit/run.py -o limit-study-guided --workers 2 --load guided
+    python docs/studies/limit/run.py -o limit-study --workers 2                  # guided loads (the default)
+    python docs/studies/limit/run.py -o limit-study-dead --workers 2 --load dead --only kendall-51-flat
 
 Runs ``fibrillar limit`` on each scene of this folder (JKR and Kendall tips, theta0 = 51 and 60 deg, sphere
 and flat, 250 fibres, 19 directions) and prints a Markdown table of the critical angles and the largest
@@ -23,7 +23,7 @@ def main() -> None:
     parser.add_argument("-o", "--output", type=Path, default=Path("limit-study"))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--angles", default="0:180:10")
-    parser.add_argument("--load", choices=("dead", "guided"), default="dead")
+    parser.add_argument("--load", choices=("guided", "dead"), default="guided")
     parser.add_argument("--only", help="run only the scenes whose name contains this (e.g. kendall)")
     args = parser.parse_args()
     angles = parse_angles(args.angles)

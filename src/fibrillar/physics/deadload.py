@@ -240,7 +240,7 @@ class _Solve:
                                                                    abs(held[1] - target[1]) / scale)  # fmt: skip
             along = target[1] == 0.0 and (not releasing or target[0] == goal)
             releasing = releasing and not along
-            if along and (best is None or held[0] > best[0]):
+            if along and not jump and (best is None or held[0] > best[0]):  # (a jump is off its target)
                 best = (float(held[0]), self.fields(float(target[0])))
             if along and target[0] >= end:
                 report["ended"] = "reached"

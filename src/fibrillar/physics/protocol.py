@@ -148,19 +148,10 @@ class ProtocolStep(FrozenModel):
     )
     loading: Literal["dead", "guided"] | None = Field(
         None,
-        description="a force-controlled pull: dead (default: the force vector is prescribed along the pull, "
-        "the backing free to move across it too, as a hanging load) or guided (the backing moves along the pull "
-        "only, the force across it what the array carries) (docs/model.md 9.16)",
+        description="a force-controlled pull: guided (the default: the backing moves along the pull only, the "
+        "force across it what the array carries) or dead (the force vector prescribed along the pull, the "
+        "backing free to move across it too, as a hanging load) (docs/model.md 9.16)",
     )
-
-    @model_validator(mode="before")
-    @classmethod
-    def _dead_by_default(cls, data: Any) -> Any:
-        """A force-controlled pull carries a dead load unless it says otherwise (written into the scene, so a
-        dumped scene, and the run folder's key, say which)."""
-        if isinstance(data, dict) and data.get("move") == "pull" and data.get("control") == "force":
-            data = {"loading": "dead", **data}
-        return data
 
     @field_validator("until", "hold", mode="before")
     @classmethod
@@ -624,8 +615,8 @@ class _Run:
         """A target that grows from the present force to the end (or until the array lets go); each committed
         equilibrium the position along the move at which the array holds the target (docs/model.md 9.16)."""
         u, until = self.direction(step), step.until
-        if step.loading is not None:
-            report["loading"] = step.loading
+        if step.move == "pull":
+            report["loading"] = step.loading or "guided"
         if step.loading == "dead":
             from fibrillar.physics.deadload import dead_load
 

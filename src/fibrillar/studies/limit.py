@@ -34,7 +34,7 @@ SLIDE = 5e-6
 #: a tension below this fraction of the largest one is "no tension" (the critical angle's threshold)
 NO_TENSION = 0.01
 #: how each direction's pull loads the array (docs/model.md 9.16, 9.17): the first is the default
-LOADINGS = ("dead", "guided")
+LOADINGS = ("guided", "dead")
 
 
 class LimitUsageError(ValueError):
@@ -84,7 +84,7 @@ def ldp_as_protocol(params, pull: bool = False) -> dict[str, Any]:
     }
 
 
-def limit_sweep(scene_path: str | Path, angles: list[float], loading: str = "dead") -> Sweep:
+def limit_sweep(scene_path: str | Path, angles: list[float], loading: str = "guided") -> Sweep:
     """One point per pull angle: the scene's protocol up to its pull (or an ldp scene's load and drag, as a
     protocol), then a force-controlled pull at it, a dead load or a guided one (``loading``, docs/model.md
     9.16)."""
@@ -111,7 +111,9 @@ def limit_sweep(scene_path: str | Path, angles: list[float], loading: str = "dea
     points, faults = [], []
     for index, beta in enumerate(angles):
         pull = {"move": "pull", "angle_deg": float(beta), "control": "force", "until": "detached",
-                "max_travel": SLIDE, "loading": loading}  # fmt: skip
+                "max_travel": SLIDE}  # fmt: skip
+        if loading != "guided":  # (a guided pull as before: the same scene, the same run folder)
+            pull["loading"] = loading
         raw = {**data, "path": {**path, "steps": [*steps, pull]}, "output": {**data.get("output", {}), **RUN_OUTPUT}}
         try:
             scene = scene_from_dict(raw, source=f"{scene_path} (pulled at {beta:g} deg)")
@@ -230,7 +232,7 @@ def draw(rows: list[dict], scene, path: Path) -> Path:
     ax.axvline(0, color="0.6", lw=0.8)
     ax.set_xlabel("shear force $F_t$ (uN), > 0 resists the drag")
     ax.set_ylabel("normal force $F_n$ (uN), compressive > 0, tensile < 0")
-    loading = scene.path.steps[-1].loading
+    loading = scene.path.steps[-1].loading or "guided"
     ax.set_title(f"Limit surface ({loading} load): {n} fibres, {scene.tip.law} tips, {scene.surface.kind}; labels: "
                  "pull angle, deg", fontsize=10)  # fmt: skip
     ax.legend(loc="lower right", fontsize=8)
@@ -240,7 +242,7 @@ def draw(rows: list[dict], scene, path: Path) -> Path:
 
 def run_limit(scene_path: str | Path, directory: str | Path, angles: list[float], executor: str = "local",
               workers: int | None = None, progress=None, retry_failed: bool = False,
-              loading: str = "dead") -> dict[str, Any]:  # fmt: skip
+              loading: str = "guided") -> dict[str, Any]:  # fmt: skip
     """Run (or resume) every direction, then write limit.csv, limit.png and summary.json; returns the summary."""
     from fibrillar.studies.runner import run_sweep
 
