@@ -146,6 +146,12 @@ class ProtocolStep(FrozenModel):
         description="force control: the target's increment per committed step, N (default: adapted so that "
         "each step moves the backing about numerics.step)",
     )
+    loading: Literal["dead", "guided"] | None = Field(
+        None,
+        description="a force-controlled pull: guided (the default: the backing moves along the pull only, the "
+        "force across it what the array carries) or dead (the force vector prescribed along the pull, the "
+        "backing free to move across it too, as a hanging load) (docs/model.md 9.16)",
+    )
 
     @field_validator("until", "hold", mode="before")
     @classmethod
@@ -190,6 +196,15 @@ class ProtocolStep(FrozenModel):
             if self.distance is None or until is not None:
                 raise conflict(self, ("hold", "distance", "until"), "a drag that holds a load ends at its distance "
                                "(give distance, not until)")  # fmt: skip
+        if self.loading is not None and (move != "pull" or self.control != "force"):
+            raise conflict(self, ("loading",), 'loading (dead or guided) is for a pull under control = "force"')
+        if self.loading == "dead" and until is not None and not until.detached and until.component != "load":
+            # a force along the pull has no component across it: one the pull's angle zeroes cannot grow
+            across = {"normal_force": math.sin(self.angle), "shear_force": math.cos(self.angle)}[until.component]
+            if abs(across) < 1e-9:
+                raise conflict_at(self, f"until.{until.component}", until.value,
+                                  f"a dead load at {math.degrees(self.angle):g} deg has no {until.component}: end at "
+                                  "{load = ...} (its magnitude) or detached")  # fmt: skip
         if until is not None and not until.detached:
             self._check_sign(until)
         return self
@@ -350,6 +365,7 @@ class _Run:
         self.hold_guess = (0.0, 0.0)  #: a holding drag's last height offset, m, and stiffness dF_n/dy, N/m
         self.last = None  #: the pending trial: ((x, y), force)
         self.touching_committed = int(sum(array.mode_counts()[m] for m in TOUCHING))
+        self.current = (0, "")  #: the step being run: (its number, its move)
         self.committed = 0  #: steps committed after the start (the trace's row of the last one)
         self.max_tension = 0.0
         #: each force-controlled committed step: (trace row, controlled component, target, force held)
@@ -390,6 +406,10 @@ class _Run:
         self.last = ((x, y), force)
         return force
 
+    def at(self, p) -> ArrayForce:
+        """:meth:`trial` at the world point p."""
+        return self.trial(float(p[0]), float(p[1]))
+
     def moment(self) -> tuple[float, float]:
         """The moment about the pivot of the fibres' forces on the surface at their tips, M = sum (r_i - P) x f_i
         (docs/model.md 9.16), N m, at the pending trial, and the scale its tolerance is a fraction of: the larger
@@ -429,6 +449,7 @@ class _Run:
 
         psi0 = self.turn
         m0 = at(psi0)
+        force0 = seen["last"][1]
         tol = rtol * seen["last"][3]
         if abs(m0) <= tol:
             return settle(psi0)
@@ -455,10 +476,12 @@ class _Run:
                     self.turn_slope = (r_hi - r_lo) / (t_hi - t_lo)
                     return settle(root.t, root.jump)
                 prev, m_prev, d = psi, m, 2 * d
+        number, move = self.current
         raise ControlError(
-            f"the backing, free to turn about its pivot, finds no turn within {math.degrees(2 * MAX_TURN):g} deg of "
-            f"{math.degrees(self.turn):.6g} deg that balances the fibres' moment ({m0:.6g} N m) at path position "
-            f"{s:.6g} m"
+            f"protocol step {number} ({move}): the backing, free to turn about its pivot, finds no turn within "
+            f"{math.degrees(2 * MAX_TURN):g} deg of {math.degrees(self.turn):.6g} deg that balances the fibres' moment "
+            f"({m0:.6g} N m, with normal_force = {force0.normal_force:.6g} N, shear_force = {force0.shear_force:.6g} N "
+            f"at the committed turn) at path position {s:.6g} m"
         )
 
     def back(self) -> None:
@@ -592,6 +615,13 @@ class _Run:
         """A target that grows from the present force to the end (or until the array lets go); each committed
         equilibrium the position along the move at which the array holds the target (docs/model.md 9.16)."""
         u, until = self.direction(step), step.until
+        if step.move == "pull":
+            report["loading"] = step.loading or "guided"
+        if step.loading == "dead":
+            from fibrillar.physics.deadload import dead_load
+
+            dead_load(self, step, u, until, report)
+            return
         which = "load" if until.detached else until.component
         present = self.value(self.force, which, u)
         if until.detached:
@@ -842,6 +872,7 @@ class Protocol(ControlledPath):
                 report = {"cycle": cycle, "step": number, "move": step.move, "control": step.control,
                           "ended": None, "jumps": 0}  # fmt: skip
                 s0, trials0, n0, held0 = run.s, run.trials, run.committed, len(run.held_steps)
+                run.current = (number, step.move)
                 if step.control == "force":
                     run.force_controlled(step, report)
                 else:
