@@ -53,7 +53,7 @@ def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
     cli = [sys.executable, "-m", "fibrillar.cli", "cache"]
     shown = subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
     [line] = [line for line in shown.splitlines() if "MB  compiled" in line]
-    assert "fibrillar_jkr.JKR.hold_margin" in line and "_flat" in line and "1 combination(s)" in shown
+    assert "fibrillar_jkr.JKR.hold_margin" in line and "Flat.height" in line and "1 combination(s)" in shown
     cleared = subprocess.run([*cli, "--clear"], env=env, capture_output=True, text=True, check=True).stdout
     assert cleared.startswith("removed 1 compiled engine(s)")
     assert [p.name for p in (tmp_path / "engines").rglob("*") if p.is_file()] == ["notes.txt"]
