@@ -197,7 +197,7 @@ def test_an_effect_numba_cannot_compile_runs_in_python_with_a_warning(registry, 
         del registry.effects["listy"]
         scene_model.cache_clear()
     assert compile_problem(_Listy).startswith("numba cannot compile on_transition")
-    assert "effect 'listy': numba cannot compile on_transition" in caplog.text and "run in Python" in caplog.text
+    assert "effect 'listy': numba cannot compile on_transition" in caplog.text and "run as Python" in caplog.text
     assert not hasattr(runs["listy"][0].steps.run_steps, "signatures")  # the rules of that copy are Python
     # the same physics, compiled or not
     assert np.array_equal(runs["wear"][1].events, runs["listy"][1].events)

@@ -29,17 +29,14 @@ Where and how the hooks are called, and what a law scale means, is ``docs/model.
 from __future__ import annotations
 
 import functools
-import logging
 import typing
 from typing import Any, ClassVar, NamedTuple
 
 from fibrillar.physics import scalar as sc
 from fibrillar.physics.params import KindParams
 
-#: the hooks an effect may write, with the number of arguments each takes after the constants and the state
-HOOKS = {"on_transition": 3, "law_scale": 0}
-
-logger = logging.getLogger("fibrillar")
+#: the hooks an effect may write: what each takes after its constants (its state row, then floats) and returns
+HOOKS = {"on_transition": sc.Contract("afff", 0), "law_scale": sc.Contract("a", 1)}
 
 
 class NoConstants(NamedTuple):
@@ -66,6 +63,9 @@ class Effect:
     """
 
     name: ClassVar[str]
+    #: how the one-line warning of a hook numba cannot compile names it (fibrillar.physics.scalar.compiled_functions)
+    PART: ClassVar[str] = "effect"
+    SECTION: ClassVar[str] = "'Adding an effect'"
     Params: ClassVar[type[KindParams]] = KindParams
     #: the NamedTuple of the constants the hooks read, floats only
     Constants: ClassVar[type] = NoConstants
@@ -112,28 +112,8 @@ class Effect:
 def compile_problem(cls: type[Effect]) -> str:
     """Why numba cannot compile the effect ``cls``'s hooks ('' if it can), each for its constants (a NamedTuple of
     floats), its state (a row of floats) and floats, without numba's reference counting, as the rules that call
-    them run (code that allocates fails here). Checked once per process, with a one-line warning where it
-    fails: the engine then runs its rules in Python (fibrillar.engine.compiled.build, ``python``)."""
-    import numba
-    import numpy as np
-
-    if sc.jit_disabled():
-        return ""
+    them run (code that allocates fails here): :func:`fibrillar.physics.scalar.compiled_problem`, as for a tip
+    law, with its one-line warning where it fails; the engine then runs its rules in Python
+    (fibrillar.engine.compiled.build, ``python``)."""
     constants = cls.Constants(*[0.0] * len(cls.Constants._fields))  # type: ignore[attr-defined]  # a NamedTuple class
-    arguments = (numba.typeof(constants), numba.typeof(np.zeros((1, max(len(cls.state), 1)))[0, :]))
-    for name, extra in HOOKS.items():
-        try:
-            numba.njit(error_model="numpy", _nrt=False)(getattr(cls, name)).compile(  # type: ignore[call-overload]
-                (*arguments, *[numba.float64] * extra)
-            )
-        except Exception as exc:  # numba's typing and lowering errors: the effect still runs, uncompiled
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            problem = f"numba cannot compile {name}: {first}"
-            logger.warning(
-                "effect %r: %s; the run's rules run in Python, about 50 times slower (docs/extending.md, "
-                "'Adding an effect')",
-                getattr(cls, "name", cls.__qualname__),
-                problem,
-            )
-            return problem
-    return ""
+    return sc.compiled_problem(cls, {name: getattr(cls, name) for name in HOOKS}, HOOKS, constants)

@@ -44,7 +44,8 @@ logger = logging.getLogger("fibrillar")
 class Contract(NamedTuple):
     """What one of a part's scalar functions takes after its constants, and what it returns."""
 
-    #: one letter per argument: "f" a float, "i" an int (a row of a fibre model's constants)
+    #: one letter per argument: "f" a float, "i" an int (a row of a fibre model's constants), "a" a row of floats
+    #: (an effect's state)
     args: str
     #: how many floats it returns (a tuple of them if more than one)
     outputs: int
@@ -145,7 +146,7 @@ def compiled_functions(cls: type, functions: dict[str, Any], contract: dict[str,
         if jit_disabled():  # everything runs as Python (to profile it): the functions as they are
             _COMPILED[key] = (dict(functions), "")
             return _COMPILED[key][0]
-        kinds = {"f": numba.float64, "i": numba.int64}
+        kinds = {"f": numba.float64, "i": numba.int64, "a": numba.float64[::1]}
         compiled: dict[str, Any] = {}
         problem = ""
         for name, fn in functions.items():
