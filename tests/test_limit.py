@@ -4,9 +4,6 @@ inside N times one tip's hold region (docs/model.md 9.15), the example runs from
 import csv
 import json
 import math
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,20 +12,20 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fibrillar.engine.numerics import FORCE_TOL
 from fibrillar.engine.select import simulate
 from fibrillar.physics import protocol
 from fibrillar.plugins.registry import get_registry
 from fibrillar.scene.files import load_scene, scene_from_dict
 from fibrillar.studies.limit import COLUMNS, LimitUsageError, ldp_as_protocol, parse_angles, run_limit
+from strategies.command import fibrillar as command
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "protocols" / "limit-jkr.toml"
 
 
 def fibrillar(*args):
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    return subprocess.run([*command, *args], capture_output=True, text=True, timeout=600)
+    return command(*args, timeout=600)
 
 
 def write(tmp_path: Path, data: dict, name: str = "scene.toml") -> Path:
@@ -92,7 +89,9 @@ def hold_region_check(scene, row) -> None:
     law = get_registry().law(scene.tip.law)(scene.tip, scene.fibre)
     normal, shear = row["normal_force"], row["shear_force"]
     assert math.isfinite(normal) and math.isfinite(shear)
-    slack = 1e-9 * n * 1e-7 + 1e-15
+    # each tip's boundary is located to FORCE_TOL (docs/model.md 9.2): N tips sum to within N of it (a fold
+    # drawn at JKR, 3 fibres, 45 deg, seed 1959 lay 4.8e-14 N outside, where the old 1.3e-15 N slack failed it)
+    slack = n * FORCE_TOL + 1e-15
     if scene.tip.law == "jkr":
         assert normal >= -n * law.pull_off - slack
         assert abs(shear) <= law.mu * (n * law.adhesive_offset + normal) + slack
