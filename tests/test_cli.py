@@ -1,21 +1,17 @@
 """The fibrillar command, run as a user runs it."""
 
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from fibrillar.cli import main
+from strategies.command import fibrillar
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(*args, cwd=None):
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    return subprocess.run([*command, *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return fibrillar(*args, cwd=cwd)
 
 
 def test_laws_lists_distribution_class_and_parameters(capsys):

@@ -3,14 +3,12 @@ on the analytic limits of identical fibres, against the guided load it must lie 
 input."""
 
 import math
-import shutil
-import subprocess
-import sys
 
 import pytest
 
 from fibrillar.physics.deadload import FOLD_RTOL
 from fibrillar.plugins.registry import get_registry
+from strategies.command import fibrillar
 from test_protocol import PRESS, held_steps_match_their_targets, identical, run
 
 
@@ -77,9 +75,7 @@ def test_a_bad_dead_load_fails_at_validation_with_the_key_and_the_reason(tmp_pat
         'loading = "dead"\n'
         '[[path.steps]]\nmove = "pull"\ncontrol = "force"\nuntil = "detached"\nloading = "hanging"\n'
     )
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    result = fibrillar("validate", str(scene))
     assert result.returncode == 2 and "Traceback" not in result.stderr
     for message in (
         'path.steps.0.loading: loading (dead or guided) is for a pull under control = "force"',

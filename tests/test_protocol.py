@@ -2,9 +2,6 @@
 analytic limits of identical fibres, against the displacement runs they must reproduce, and on bad input."""
 
 import math
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +15,7 @@ from fibrillar.physics.protocol import _Run
 from fibrillar.plugins.registry import get_registry
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import dump_scene, load_scene, parse_scene
+from strategies.command import fibrillar
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "protocols" / "press-drag-pull.toml"
@@ -206,9 +204,7 @@ def test_bad_protocols_fail_at_validation_with_the_key_and_the_reason(tmp_path, 
     body, message = BAD[case]
     scene = tmp_path / "bad.toml"
     scene.write_text('[array]\ncount = 5\n[path]\nkind = "protocol"\n' + body)
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    result = fibrillar("validate", str(scene))
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
     assert f"{scene}: {message}" in result.stderr
@@ -220,9 +216,7 @@ def test_bad_values_of_the_backing_keys_each_fail_with_the_key_and_the_reason(tm
     scene.write_text('[array]\ncount = 5\n[path]\nkind = "protocol"\nstart_x = 1.0\ngap_reference = "median"\n'
                      'rotation = "gimbal"\npivot = {x = 0.0, y = -1e-5}\n[[path.steps]]\nmove = "pull"\n'
                      'distance = 1e-6\n')  # fmt: skip
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    result = fibrillar("validate", str(scene))
     assert result.returncode == 2 and "Traceback" not in result.stderr
     for message in (
         "path.start_x: must be at most 0.01 (got 1.0)",
@@ -252,9 +246,7 @@ def test_a_tilt_that_turns_a_fibre_past_the_backing_is_refused(tmp_path):
     scene = tmp_path / "tilted.toml"
     scene.write_text('[array]\nangle_deg = 150.0\n[path]\nkind = "protocol"\ntilt_deg = 40.0\n'
                      '[[path.steps]]\nmove = "approach"\ndistance = 1e-6\n')  # fmt: skip
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    result = subprocess.run([*command, "validate", str(scene)], capture_output=True, text=True, timeout=120)
+    result = fibrillar("validate", str(scene))
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert f"{scene}: path.tilt_deg: tilted by 40 deg the rest angles span" in result.stderr
 
@@ -263,10 +255,7 @@ def test_an_end_never_reached_stops_the_run_with_status_1_and_says_why(tmp_path)
     scene = tmp_path / "press.toml"
     scene.write_text('[array]\ncount = 3\n[surface]\nkind = "flat"\n[path]\nkind = "protocol"\nmax_travel = 2e-6\n'
                      '[[path.steps]]\nmove = "approach"\nuntil = {normal_force = 1e-3}\n')  # fmt: skip
-    exe = shutil.which("fibrillar")
-    command = [exe] if exe else [sys.executable, "-m", "fibrillar.cli"]
-    result = subprocess.run([*command, "run", str(scene), "-o", str(tmp_path / "out"), "-q"],
-                            capture_output=True, text=True, timeout=300)  # fmt: skip
+    result = fibrillar("run", str(scene), "-o", str(tmp_path / "out"), "-q", timeout=300)
     assert result.returncode == 1 and "Traceback" not in result.stderr
     assert "protocol step 1 (approach): its end (normal_force = 0.001 N) was not reached within max_travel" in (
         result.stderr
