@@ -389,3 +389,61 @@ def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
         }
     )
     assert simulate(scene).summary["diagnostics"]["event_budget_hits"] == 0
+
+
+def _alone_in(scene, fibres, observers=()):
+    """Run ``scene`` with only ``fibres`` active: every other fibre is set aside (passive) from the start, which
+    cannot change what the active ones do (docs/model.md 9.12a, the fault replay's own way of isolating a fibre),
+    so a fibre of a 250-fibre run is reproduced exactly, on the same surface and path, at a 250th of the cost."""
+    from fibrillar import Simulator
+    from fibrillar.engine.compiled import rules as r
+
+    class Alone(Simulator):
+        def _initial_state(self):
+            S = super()._initial_state()
+            off = np.ones(self.count, dtype=bool)
+            off[list(fibres)] = False
+            S[off, r.PASSIVE] = 1.0
+            return S
+
+    return Alone(assemble(scene), observers=observers).run()
+
+
+def test_a_jkr_tip_sliding_over_a_vertex_of_a_rough_profile_finds_its_hold_20_nm_on():
+    """Found by the roughness study (docs/validation.md, "Rough surfaces: the roughness study"): 250 JKR fibres,
+    rms height 1 um, H = 0.8, cut-offs 0.5 and 50 um, seed 1 (at 5bcc686 one slide off, `slid_off` 1; four JKR
+    runs at 1-2 um of the study had one each). Fibre 136, alone here (it hit the same bound alone), slides with
+    the drag from s = 22.9 um. In the step ending at s = 32.30 um its tip, held, would be 46.8 nN past its shear
+    limit; slid along the surface (its profile straight between samples 62.5 nm apart) the excess is 44.5 nN
+    1 nm along but 46.77 nN at the secant's trial point 3.1 nm along, across a vertex, so the secant saw almost
+    no drop, its growing steps started at one fibre length and found no change of sign there, and the tip slid
+    off: released and re-engaged 0.9 nm on (2->3, 3->1, 1->2 at one path position). The limit is met again
+    19.5 nm along. The slide's second look at uniform steps over a fibre length (docs/model.md 9.5, "A second
+    look before sliding off") finds it, so the tip slides on: no slide off, no detachment there."""
+    from fibrillar.engine.observers import default_observers
+
+    scene = scene_from_dict(
+        {
+            "seed": 1,
+            "tip": {"law": "jkr"},
+            "surface": {
+                "kind": "self_affine",
+                "rms_height": 1e-6,
+                "hurst": 0.8,
+                "short_cutoff": 0.5e-6,
+                "long_cutoff": 50e-6,
+            },  # fmt: skip
+            "path": {"indentation": 2e-6},
+            "output": {"events": "all", "fibres": [136]},
+        }
+    )
+    log = default_observers(scene)
+    result = _alone_in(scene, [136], observers=log)
+    assert result.summary["diagnostics"] == CLEAN
+    ev = result.events
+    assert np.all(ev["fibre"] == 136)
+    before = ev[ev["path_position"] < 32.2e-6]
+    assert (before["before"][-1], before["after"][-1]) == (1, 2)  # sliding, from
+    assert before["path_position"][-1] == pytest.approx(22.90e-6, abs=0.01e-6)  # 22.9 um on
+    there = (ev["path_position"] > 32.2e-6) & (ev["path_position"] < 32.4e-6)
+    assert not np.any(there & (ev["after"] == 3)), "the tip detached where its slide holds again 19.5 nm on"
