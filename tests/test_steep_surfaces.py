@@ -447,3 +447,42 @@ def test_a_jkr_tip_sliding_over_a_vertex_of_a_rough_profile_finds_its_hold_20_nm
     assert before["path_position"][-1] == pytest.approx(22.90e-6, abs=0.01e-6)  # 22.9 um on
     there = (ev["path_position"] > 32.2e-6) & (ev["path_position"] < 32.4e-6)
     assert not np.any(there & (ev["after"] == 3)), "the tip detached where its slide holds again 19.5 nm on"
+
+
+def test_a_spatulas_swing_back_meets_the_flank_with_its_shaft_not_back_on_the_tip_it_peeled_from():
+    """Found by the roughness study (docs/validation.md, "Rough surfaces: the roughness study"): 250 Kendall fibres,
+    rms height 1 um, H = 0.3, cut-offs 0.5 and 50 um, seed 5 (at 5bcc686: 14 event-budget hits; every run at
+    H = 0.3 had 11-14). Fibre 2, alone here (alone, at 5bcc686, it hit the budget twice, at steps 2385 and 2386),
+    peels at s = 23.84 um with 14.4 nN on its tip, almost all shear (1->3). At 5bcc686 its swing-back's shaft met
+    the flank, and the contact was taken at the tip, at the very point it peeled from, where the tip was held
+    (3->1, tip_touched) with the force it peeled at, and peeled at once: 500 times in a step. With the tip's gap
+    compared with the shaft's refined minimum (docs/model.md 9.7, "The tip against the shaft's minimum") the
+    shaft touches 0.47 um from its tip: side contact (3->4), no cycle. (Not the rule "A shaft that rests on its
+    tip": with it switched off, this test passes too, measured.)"""
+    scene = scene_from_dict(
+        {
+            "seed": 5,
+            "tip": {"law": "kendall"},
+            "surface": {
+                "kind": "self_affine",
+                "rms_height": 1e-6,
+                "hurst": 0.3,
+                "short_cutoff": 0.5e-6,
+                "long_cutoff": 50e-6,
+            },  # fmt: skip
+            "path": {"indentation": 2e-6},
+            "output": {"events": "all", "fibres": [2]},
+        }
+    )
+    from fibrillar.engine.observers import default_observers
+
+    result = _alone_in(scene, [2], observers=default_observers(scene))
+    assert result.summary["diagnostics"] == CLEAN
+    ev = result.events
+    peels = ev[(ev["before"] == 1) & (ev["after"] == 3)]
+    assert np.bincount(peels["step"]).max() < 50  # a spatula's stick-peel (16 at most in a step), not a cycle
+    # the peel at 23.84 um: the swing-back rests the shaft on its tip (3 -> 4), and it is not held there
+    k = int(
+        np.flatnonzero((ev["before"] == 1) & (ev["after"] == 3) & (np.abs(ev["path_position"] - 23.8439e-6) < 1e-10))[0]
+    )
+    assert (ev["before"][k + 1], ev["after"][k + 1], ev["cause"][k + 1]) == (3, 4, Cause.SHAFT_TOUCHED)
