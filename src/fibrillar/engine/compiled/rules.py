@@ -110,13 +110,22 @@ STATE_COLUMNS = (
     "surface_cos",
     "surface_sin",
     # the factor by which this fibre's tip law is scaled in force (1: the scene's law), set by the scene's
-    # effects after each transition (docs/model.md 9.19); the effects' own columns follow the last one
+    # effects after each transition (docs/model.md 9.19)
     "law_scale",
+    # a proof kept from step to step (docs/model.md 9.3, "A proof carried over"): every sample of the straight
+    # shaft whose first and last samples were at (x_a, y_a), (x_b, y_b) in the surface's frame clears the
+    # surface by at least `clear_low` (0: no proof); the effects' own columns follow the last one
+    "clear_low",
+    "clear_xa",
+    "clear_ya",
+    "clear_xb",
+    "clear_yb",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
 SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
 LAW_SCALE = 29
+CLEAR_LOW, CLEAR_XA, CLEAR_YA, CLEAR_XB, CLEAR_YB = 30, 31, 32, 33, 34
 #: the least law scale: a scale an effect wears below it is held there, so that no law call divides by a
 #: scale that has underflowed to 0 ((1 - f)^k after some thousands of detachments). A tip at it has no
 #: adhesion the engine can resolve: its forces are 1e-12 of the law's, below the force tolerance (docs/model.md 9.19)
@@ -464,20 +473,21 @@ CLEAR_SLACK = 1e-9
 
 
 @_inline
-def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
-    """True if the surface's height and slope bounds prove that ``clearance`` (same arguments) is > 0, so that
-    it need not be sampled: one height evaluation, at the shaft's lowest sample (docs/model.md 9.3, "Shafts
-    that cannot touch"), and where the surface states its bounds over a stretch, those under the shaft and
-    then under each piece of it ("Local bounds"). False where the bounds prove nothing."""
+def clear_bound(FP, SP, C, seg, frac, i, theta, length, s, tip):
+    """(b, m): a lower bound b on the clearance of every sample ``clearance`` (same arguments) would take, from
+    the surface's height and slope bounds (-inf where they prove nothing), and the margin m it must exceed for
+    the refined clearance to be > 0 (docs/model.md 9.3, "Shafts that cannot touch", "Local bounds"): one
+    height evaluation, at the shaft's lowest sample, and where the surface states its bounds over a stretch,
+    those under the shaft and then under each piece of it."""
     low, high, steep = C[HEIGHT_MIN], C[HEIGHT_MAX], C[SLOPE_MAX]
     if not (high - low < np.inf or steep < np.inf):
-        return False
+        return -np.inf, np.inf
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
     r0, r_top = length * frac[0], length * frac[top]
     g_top = _shaft_gap(FP, SP, seg, i, c, sn, r_top, s)
     if not g_top == g_top:  # NaN (off the surface's domain): sample it
-        return False
+        return -np.inf, np.inf
     # the surface's bounds over the stretch under the shaft, where it states them (SurfaceKernel.bounds):
     # every sample's x lies between its ends' (computed as _shaft_gap does: each operation is monotone in r)
     ox, oy = offset(seg, s)
@@ -495,7 +505,7 @@ def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
     step = dr * abs(sn) + min(steep * dr * abs(c) if steep < np.inf else np.inf, high - low)
     margin = CLEAR_SLACK * length + 0.125 * step
     if lowest > margin or not local_high < np.inf:
-        return lowest > margin
+        return lowest, margin
     # ... and, piece by piece of the shaft, above the surface's highest point under that piece
     # (docs/model.md 9.3, "Local bounds"): pieces of about two feature lengths of x
     width, span = dr * abs(c), 2.0 * C[FEATURE]
@@ -509,9 +519,77 @@ def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
         _, piece_high, _ = k_bounds(SP, min(x_a, x_b), max(x_a, x_b))
         pieces = min(pieces, min(FP[i, ROOT_Y] - ra * sn, FP[i, ROOT_Y] - rb * sn) - (oy + piece_high))
         if not pieces > margin:
-            return False
+            return max(lowest, pieces), margin
         j0 = j1
-    return True
+    return max(lowest, pieces), margin
+
+
+@_inline
+def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
+    """True if the surface's height and slope bounds prove that ``clearance`` (same arguments) is > 0, so that
+    it need not be sampled (clear_bound). False where the bounds prove nothing."""
+    b, m = clear_bound(FP, SP, C, seg, frac, i, theta, length, s, tip)
+    return b > m
+
+
+@_inline
+def _sample_ends(FP, seg, frac, i, c, sn, length, s):
+    """The first and last shaft-only samples' positions in the surface's frame, as _shaft_gap computes them."""
+    ox, oy = offset(seg, s)
+    top = frac.size - 2
+    r0, r_top = length * frac[0], length * frac[top]
+    return (FP[i, ROOT_X] - r0 * c - ox, FP[i, ROOT_Y] - r0 * sn - oy,
+            FP[i, ROOT_X] - r_top * c - ox, FP[i, ROOT_Y] - r_top * sn - oy)  # fmt: skip
+
+
+@_inline
+def keep_clear(FP, S, seg, frac, i, theta, length, s, lowest):
+    """Keep, for fibre i, the proof that every shaft-only sample of this shaft clears the surface by ``lowest``
+    (> 0 and finite; a bound from clear_bound, or the clearance ``clearance`` found: docs/model.md 9.3,
+    "A proof carried over")."""
+    if not (lowest > 0 and lowest < np.inf):
+        return
+    xa, ya, xb, yb = _sample_ends(FP, seg, frac, i, math.cos(theta), math.sin(theta), length, s)
+    S[i, CLEAR_LOW], S[i, CLEAR_XA], S[i, CLEAR_YA], S[i, CLEAR_XB], S[i, CLEAR_YB] = lowest, xa, ya, xb, yb
+
+
+@_inline
+def kept_clear(FP, S, C, seg, frac, i, theta, length, s):
+    """True if fibre i's kept proof shows this shaft's shaft-only samples clear (docs/model.md 9.3, "A proof
+    carried over"): sample j of a shaft lies at the same fraction between its first and last samples on every
+    shaft, so it has moved by no more than the larger of the ends' moves, dx across and dy up or down, and its
+    clearance has fallen by at most dy + S dx (S the surface's global slope bound); the refined clearance is
+    then > 0 where what is left exceeds the margin of "Shafts that cannot touch" with the global bounds."""
+    low = S[i, CLEAR_LOW]
+    if not low > 0:
+        return False
+    c, sn = math.cos(theta), math.sin(theta)
+    xa, ya, xb, yb = _sample_ends(FP, seg, frac, i, c, sn, length, s)
+    dx = max(abs(xa - S[i, CLEAR_XA]), abs(xb - S[i, CLEAR_XB]))
+    dy = max(abs(ya - S[i, CLEAR_YA]), abs(yb - S[i, CLEAR_YB]))
+    steep = C[SLOPE_MAX]
+    if steep < np.inf:
+        fall = dy + steep * dx
+    elif dx == 0.0:
+        fall = dy
+    else:
+        return False
+    dr = length * frac[1] - length * frac[0]
+    step = dr * abs(sn) + min(steep * dr * abs(c) if steep < np.inf else np.inf, C[HEIGHT_MAX] - C[HEIGHT_MIN])
+    return low - fall > CLEAR_SLACK * length + 0.125 * step
+
+
+@_inline
+def shaft_clear(FP, SP, S, C, seg, frac, i, theta, length, s):
+    """surely_clear for a shaft-only check, with fibre i's kept proof asked first and a new proof kept: the same
+    answer where the bounds prove the shaft clear, and True also where the proof carried over does."""
+    if kept_clear(FP, S, C, seg, frac, i, theta, length, s):
+        return True
+    b, m = clear_bound(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY)
+    if b > m:
+        keep_clear(FP, S, seg, frac, i, theta, length, s, b)
+        return True
+    return False
 
 
 @_inline
@@ -672,10 +750,11 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     tip_gap = S[i, REST_Y] - height(SP, seg, x0, sb)
     if not (side_candidate(C, theta0, tip_gap, world_angle(SP, seg, x0, sb)) and S[i, EMBED] == 0.0):
         return np.inf
-    if surely_clear(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY):
+    if shaft_clear(FP, SP, S, C, seg, frac, i, theta0, length, sb):
         return np.inf
     gap_end = clearance(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
     if not gap_end <= 0:
+        keep_clear(FP, S, seg, frac, i, theta0, length, sb, gap_end)  # no sample is lower (9.3)
         return np.inf
     g0 = clearance(FP, SP, C, seg, frac, i, theta0, length, t, SHAFT_ONLY)[0]
     if g0 <= 0:
@@ -1144,9 +1223,11 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
     if not side_candidate(C, theta, 0.0, world_angle(SP, seg, x, sb)):
         return
-    if surely_clear(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY):
+    if shaft_clear(FP, SP, S, C, seg, frac, i, theta, length, sb):
         return
-    if not clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0] < 0:
+    gap = clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0]
+    if not gap < 0:
+        keep_clear(FP, S, seg, frac, i, theta, length, sb, gap)  # no sample is lower (9.3)
         return
     enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb, theta, x, y, fx, fy)
 

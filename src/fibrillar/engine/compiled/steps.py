@@ -35,8 +35,8 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
     """True for a free fibre to which nothing can happen in this step, so that it need not be advanced:
     passive, or with its rest tip above the surface at the step's end and its rest shaft sure to clear
     it (side contact off; on a concave surface, no side-contact candidate; or clear by the surface's
-    bounds, rules.surely_clear). Exactly what ``free`` would find (it would return at once, with no
-    event and no change of state); every other fibre is advanced."""
+    bounds or by the proof kept from an earlier step, rules.shaft_clear). Exactly what ``free`` would
+    find (it would return at once, with no event and no change of state); every other fibre is advanced."""
     if S[i, r.MODE] != r.NONE:
         return False
     if S[i, r.PASSIVE] != 0.0:
@@ -51,7 +51,7 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
         return True
     if C[r.CONCAVE] != 0.0 and not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, r.world_angle(SP, seg, x0, sb)):
         return True
-    return r.surely_clear(FP, SP, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb, r.SHAFT_ONLY)
+    return r.shaft_clear(FP, SP, S, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb)
 
 
 #: advance_fibres's call of the scheme's rule for one fibre through a step: the continuous scheme's
