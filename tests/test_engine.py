@@ -179,6 +179,63 @@ def test_the_local_bounds_change_no_event():
     assert np.array_equal(bounded.trace.normal_force, unbounded.trace.normal_force)
 
 
+def _sample_gaps(rules, FP, SP, seg, frac, i, theta, length, s, tip):
+    """Every sample's clearance of a shaft, as clearance computes each (no skipping, no refinement)."""
+    top = frac.size - 1 if tip != rules.SHAFT_ONLY else frac.size - 2
+    c, sn = np.cos(theta), np.sin(theta)
+    return np.array([rules._shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s) for j in range(top + 1)])
+
+
+@pytest.mark.parametrize("name", ["self-affine-jkr.toml", "sinusoid-kendall.toml"])
+def test_the_clearance_bound_is_below_every_sample(name):
+    """rules.clear_bound's bound (height, slope from the sample nearest the tip, piece by piece: docs/model.md
+    9.3) lies below every sample's clearance, for shafts at any angle near the surface and for shafts whose tip
+    rests on the profile (a held tip's), where the slope from the tip is what proves them clear."""
+    from fibrillar.physics.kernels import ROOT_X, ROOT_Y
+
+    rules, FP, SP, C, shafts = _shafts_near_the_surface({}, seed=3, n=1500, name=name)
+    rng = np.random.default_rng(4)
+    held = []
+    for seg, frac, i, _, length, s, _ in shafts[:750]:  # the tip put on the surface: a held tip's shaft
+        theta = rng.uniform(0.3, 2.8)
+        tip_x = FP[i, ROOT_X] - length * np.cos(theta)
+        oy = FP[i, ROOT_Y] - length * np.sin(theta) - rules.k_height(SP, tip_x - seg[1])
+        held.append(((seg[0], seg[1], oy, 0.0, 0.0), frac, i, theta, length, s, rules.SHAFT_ONLY))
+    proven = {"near": 0, "held": 0}
+    for kind, group in (("near", shafts), ("held", held)):
+        for shaft in group:
+            bound, margin = rules.clear_bound(FP, SP, C, *shaft)
+            gaps = _sample_gaps(rules, FP, SP, *shaft)
+            assert not bound > gaps.min(), (kind, bound, gaps.min())
+            if bound > margin:
+                proven[kind] += 1
+                assert rules.clearance(FP, SP, C, *shaft)[0] > 0
+    assert proven["near"] > 100 and proven["held"] > 50, proven  # both kinds are proven clear, some of them
+
+
+def test_a_proof_carried_over_calls_clear_only_what_is_clear():
+    """rules.kept_clear (docs/model.md 9.3, "A proof carried over"): a proof kept for one shaft (its clearance,
+    or the bound) calls another shaft clear only where that shaft's sampled clearance is > 0, for shafts moved
+    by up to a micron and turned, as a free shaft moves with the backing and a held one turns about its tip."""
+    rules, FP, SP, C, shafts = _shafts_near_the_surface({}, seed=9, n=3000, name="self-affine-jkr.toml")
+    S = np.zeros((FP.shape[0], len(rules.STATE_COLUMNS)))
+    rng = np.random.default_rng(10)
+    carried = 0
+    for seg, frac, i, theta, length, s, _ in shafts:
+        first = (seg, frac, i, theta, length, s, rules.SHAFT_ONLY)
+        gap = rules.clearance(FP, SP, C, *first)[0]
+        S[i] = 0.0
+        rules.keep_clear(FP, S, seg, frac, i, theta, length, s, gap)
+        assert (S[i, rules.CLEAR_LOW] > 0) == (gap > 0)
+        move = 10.0 ** rng.uniform(-9, -6) * rng.choice([-1.0, 1.0], size=2)
+        moved = ((seg[0], seg[1] + move[0], seg[2] + move[1], 0.0, 0.0), frac, i)
+        turned = (theta + rng.normal(0, 1e-3), length * (1 + rng.normal(0, 1e-3)), s)
+        if rules.kept_clear(FP, S, C, *moved, *turned):
+            carried += 1
+            assert rules.clearance(FP, SP, C, *moved, *turned, rules.SHAFT_ONLY)[0] > 0
+    assert carried > 300, carried
+
+
 @pytest.mark.parametrize(
     ("tables", "name"),
     [({}, "sinusoid-kendall.toml"), (STEEP_JKR_SINUSOID, "sinusoid-kendall.toml"), ({}, "self-affine-jkr.toml")],

@@ -506,21 +506,34 @@ def clear_bound(FP, SP, C, seg, frac, i, theta, length, s, tip):
     margin = CLEAR_SLACK * length + 0.125 * step
     if lowest > margin or not local_high < np.inf:
         return lowest, margin
-    # ... and, piece by piece of the shaft, above the surface's highest point under that piece
-    # (docs/model.md 9.3, "Local bounds"): pieces of about two feature lengths of x
+    # ... and, piece by piece of the shaft from its last sample towards the root, the larger of two bounds
+    # (docs/model.md 9.3, "Local bounds"): above the surface's highest point under the piece, and above
+    # g_top + d (sin theta - S |cos theta|), d = r_top - r, S the steepest segment from the last sample's x out
+    # to the piece's far end (the slope bound, from the sample nearest the tip, with the slope that lies
+    # between). Pieces of about two feature lengths of x
     width, span = dr * abs(c), 2.0 * C[FEATURE]
     per = max(int(span / width), 1) if span > 0 and width * top > span else top
     pieces = np.inf
-    j0 = 0
-    while j0 < top:
-        j1 = min(j0 + per, top)
+    steep_out = 0.0
+    j1 = top
+    while j1 > 0:
+        j0 = max(j1 - per, 0)
         ra, rb = length * frac[j0], length * frac[j1]
         x_a, x_b = FP[i, ROOT_X] - ra * c - ox, FP[i, ROOT_X] - rb * c - ox
-        _, piece_high, _ = k_bounds(SP, min(x_a, x_b), max(x_a, x_b))
-        pieces = min(pieces, min(FP[i, ROOT_Y] - ra * sn, FP[i, ROOT_Y] - rb * sn) - (oy + piece_high))
-        if not pieces > margin:
-            return max(lowest, pieces), margin
-        j0 = j1
+        _, piece_high, piece_steep = k_bounds(SP, min(x_a, x_b), max(x_a, x_b))
+        bound = min(FP[i, ROOT_Y] - ra * sn, FP[i, ROOT_Y] - rb * sn) - (oy + piece_high)
+        steep_out = max(steep_out, piece_steep)
+        if steep_out < np.inf:
+            rise = sn - steep_out * abs(c)  # per unit of d; the bound is least at the piece's near end or far end
+            bound = max(bound, g_top + min((r_top - rb) * rise, (r_top - ra) * rise))
+        pieces = min(pieces, bound)
+        if not pieces > margin:  # not proven: the bound over the whole shaft, below the margin
+            return lowest, margin
+        # the samples left (r_0 .. r_j0) lie above the highest point under the whole shaft by at least
+        rest = min(FP[i, ROOT_Y] - r0 * sn, FP[i, ROOT_Y] - ra * sn) - (oy + high)
+        if rest > margin:
+            return max(lowest, min(pieces, rest)), margin
+        j1 = j0
     return max(lowest, pieces), margin
 
 
