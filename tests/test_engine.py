@@ -157,7 +157,8 @@ def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
         if rules.surely_clear(FP, flat, C, *shaft):
             sure_globally += 1
             assert rules.surely_clear(FP, SP, C, *shaft)  # the local bounds are never looser
-    # measured: 1,537 against 960, of the 1,579 shafts whose clearance is > 0
+    # measured: 1,545 against 1,176, of the 1,579 shafts whose clearance is > 0 (1,537 and 960 before the slope
+    # bound was taken piece by piece from the sample nearest the tip)
     assert sure > 1.3 * sure_globally and sure < 3800, (sure, sure_globally)
 
 
