@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -181,3 +182,30 @@ def test_the_cache_key_covers_every_module_the_templates_import():
     text = "".join((build._TEMPLATES / name).read_text() for name in ("rules.py", "steps.py"))
     found = {"/".join(path.parts[-2:]) for path in build.imported_sources(text)}
     assert {"compiled/illinois.py", "compiled/record.py", "physics/kernels.py", "physics/modes.py"} <= found
+
+
+def _ast_imports(text):
+    """What the cache key's walk found before (ast): every absolute import's module, and module.name."""
+    import ast
+
+    names = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+    return names
+
+
+def test_the_import_scan_finds_what_ast_finds():
+    """build.imported_names (a scan of import lines, for speed) finds every import ast finds, in every source file
+    of the package; where it finds more, those are the docstrings' examples, which only add files to the key."""
+    import fibrillar
+
+    root = Path(fibrillar.__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_text()
+        assert set(_ast_imports(text)) <= set(build.imported_names(text)), path
+    text = "".join((build._TEMPLATES / name).read_text() for name in ("rules.py", "steps.py"))
+    fibrillar_only = {n for n in _ast_imports(text) if n.startswith("fibrillar.")}
+    assert fibrillar_only == {n for n in build.imported_names(text) if n.startswith("fibrillar.")}

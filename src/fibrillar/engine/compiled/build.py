@@ -17,12 +17,12 @@ template or kernel gets a fresh copy and never a stale cache.
 
 from __future__ import annotations
 
-import ast
 import functools
 import hashlib
 import importlib.util
 import marshal
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -235,33 +235,47 @@ def _fingerprint(dispatcher) -> bytes:
     return b"\0".join(parts)
 
 
+#: an import statement at the start of a line: ``from M import a, b`` (or a parenthesised list, over lines) and
+#: ``import M, N as O`` (imported_names)
+_IMPORT = re.compile(r"^[ \t]*(?:from[ \t]+([\w.]+)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)|import[ \t]+([^\n]*))", re.M)
+
+
+def imported_names(text: str) -> list[str]:
+    """Every module (``from M import ...``: M, and M.name for each name) that the source ``text`` imports at the
+    start of a line, the ``import`` statements inside functions included; relative imports are left out. What
+    ``ast`` finds in the package's sources (tests/test_build.py checks it on the templates), in a tenth of the
+    time: this runs at every start of a run (the cache key), and parsing the modules cost 0.05-0.1 s of it."""
+    names: list[str] = []
+    for match in _IMPORT.finditer(text):
+        module, listed, plain = match.groups()
+        if module is not None:
+            listed = re.sub(r"#[^\n]*", "", listed).strip("() \t\n")
+            names.append(module)
+            names += [f"{module}.{n.split()[0]}" for n in listed.split(",") if n.strip()]
+        else:
+            names += [n.split()[0] for n in plain.split("#")[0].split(",") if n.strip()]
+    return names
+
+
 @functools.cache
 def imported_sources(text: str) -> tuple[Path, ...]:
     """The files of every ``fibrillar`` module that the source ``text`` imports, directly or through
     those modules' own imports, in a fixed order (the package's ``__init__`` files are not followed).
-    Found once per process (walking the imports costs 0.2 s; the installed files do not change under it)."""
+    Found once per process (the installed files do not change under it)."""
     found: dict[str, Path] = {}
     pending = [text]
     while pending:
-        tree = ast.parse(pending.pop())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-            elif isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            else:
+        for name in imported_names(pending.pop()):
+            if not name.startswith("fibrillar.") or name in found:
                 continue
-            for name in names:
-                if not name.startswith("fibrillar.") or name in found:
-                    continue
-                spec = importlib.util.find_spec(name) if _is_module(name) else None
-                if spec is None or not spec.origin or not spec.origin.endswith(".py"):
-                    continue
-                path = Path(spec.origin)
-                if path.name == "__init__.py":
-                    continue
-                found[name] = path
-                pending.append(path.read_text())
+            spec = importlib.util.find_spec(name) if _is_module(name) else None
+            if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+                continue
+            path = Path(spec.origin)
+            if path.name == "__init__.py":
+                continue
+            found[name] = path
+            pending.append(path.read_text())
     return tuple(found[name] for name in sorted(found))
 
 
