@@ -5,14 +5,16 @@
     python benchmarks/startup.py --python OTHER/bin/python   # another install (a base checkout, a user's venv)
 
 The whole process is ``fibrillar run SCENE -o DIR --overwrite --quiet`` (``python -c`` running what the
-``fibrillar`` script runs) in a fresh process, its output discarded; each is timed by wall clock and by its CPU time (user +
-system of the child, ``resource.getrusage``), which a shared machine does not inflate as it does the wall
-time. The first run fills the engine cache (``$FIBRILLAR_CACHE_DIR``, as set: use your own) and is not
-counted. The breakdown runs the same steps as ``fibrillar run`` one by one in a fresh process and reads
-``time.process_time`` between them: importing the command, reading the scene, building the simulator
-(assembling the scene, binding the engine, loading the parts' and the engine's machine code), simulating,
-and writing the folder (the summary, the trace, the event log, the figure). Every figure is printed with
-the load average beside it.
+``fibrillar`` script runs) in a fresh process, its output discarded; each is timed by wall clock and by its
+CPU time (user + system of the child, ``resource.getrusage``), which a shared machine does not inflate as it
+does the wall time. ``PYTHONDONTWRITEBYTECODE`` is removed from the children's environment (an install
+compiles its modules' bytecode; without it every module is compiled from source at every start, which cost
+0.45 s of CPU here: ``--keep-env`` keeps it). The first run fills the engine cache (``$FIBRILLAR_CACHE_DIR``,
+as set: use your own) and is not counted. The breakdown runs the same steps as ``fibrillar run`` one by one in
+a fresh process and reads ``time.process_time`` between them: importing the command, reading the scene,
+building the simulator (assembling the scene, binding the engine, loading the parts' and the engine's machine
+code), simulating, and writing the folder (the summary, the trace, the event log, the figure). Every figure is
+printed with the load average beside it.
 """
 
 from __future__ import annotations
@@ -104,8 +106,11 @@ def main() -> None:
     parser.add_argument("--breakdown", type=int, default=3, help="breakdown runs (default 3; the best is shown)")
     parser.add_argument("--python", default=sys.executable, help="the Python of the install to time")
     parser.add_argument("--no-plot", action="store_true", help="fibrillar run --no-plot (no ldp.png)")
+    parser.add_argument("--keep-env", action="store_true", help="keep PYTHONDONTWRITEBYTECODE if it is set")
     args = parser.parse_args()
     env = dict(os.environ)
+    if not args.keep_env:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
     out = Path(tempfile.mkdtemp(prefix="fibrillar-startup-")) / "run"
     run = [args.python, "-c", _SCRIPT, "run", args.scene, "-o", str(out), "--overwrite", "--quiet"]
     if args.no_plot:
@@ -120,8 +125,9 @@ def main() -> None:
         loads.append(os.getloadavg()[0])
     walls.sort()
     cpus.sort()
-    print(f"whole process, {args.repeat} runs: wall min {walls[0]:.3f} median {walls[len(walls) // 2]:.3f} s; "
-          f"CPU min {cpus[0]:.3f} median {cpus[len(cpus) // 2]:.3f} s; load average {min(loads):.1f}-{max(loads):.1f}")  # fmt: skip
+    middle = len(walls) // 2
+    print(f"whole process, {args.repeat} runs: wall min {walls[0]:.3f} median {walls[middle]:.3f} s; CPU min "
+          f"{cpus[0]:.3f} median {cpus[middle]:.3f} s; load average {min(loads):.1f}-{max(loads):.1f}")  # fmt: skip
     best: list[float] | None = None
     modules: list[str] = []
     for _ in range(args.breakdown):

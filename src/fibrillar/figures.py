@@ -88,8 +88,14 @@ def ldp_figure(result) -> Figure:
     Normal force is plotted compressive > 0, tensile < 0, as in the paper; the
     star is at (shear at maximum adhesion, -maximum adhesion).
     """
-    fig = Figure(figsize=(11.0, 4.6), layout="constrained")
+    # fixed margins, not layout="constrained": the constrained layout measures every label in a draw of its own
+    # before the real one, which was 40 % of the figure's time and 0.15 s of every fibrillar run (docs/
+    # performance.md, "Start-up"); these leave room for tick labels of up to six characters ("-1,500")
+    width, height = 11.0, 4.6
+    fig = Figure(figsize=(width, height))
     force_ax, time_ax = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    fig.subplots_adjust(left=0.75 / width, right=1 - 0.15 / width, bottom=0.55 / height, top=1 - 0.55 / height,
+                        wspace=0.17)  # fmt: skip
     draw_ldp(force_ax, time_ax, result)
     sc = result.summary["scene"]
     numerics = sc["numerics"]
