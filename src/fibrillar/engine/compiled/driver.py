@@ -287,6 +287,14 @@ class Simulator:
         surface of the bundled union carries its kind code: fibrillar.engine.compiled.union)."""
         return _packed(self.fibre_kernel.params), self._bound.law_params, self._bound.surface_params
 
+    def _band(self, FP: np.ndarray) -> np.ndarray:
+        """The free fibres' slope bands (steps.slope_band) of the fibre params ``FP``, made once per FP (a trial
+        whose backing turns brings new ones)."""
+        made = getattr(self, "_bands", None)
+        if made is None or made[0] is not FP:
+            self._bands = made = (FP, self.steps.slope_band(FP[:, r.REST_ANGLE]))
+        return made[1]
+
     def _effect_constants(self) -> list[float]:
         """Every effect's constants, in slot order, as floats (finite: else the effect's fault, named)."""
         values: list[float] = []
@@ -381,6 +389,7 @@ class Simulator:
         rest_x, rest_y = S[:, r.REST_X], S[:, r.REST_Y]
         pressed = pressed_at_start(rest_y - self.parts.surface_height(rest_x, positions[0]))
         FP, LP, SP = self.rule_params
+        band = self._band(FP)
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(r.N_COUNTERS, dtype=np.int64)
@@ -400,7 +409,7 @@ class Simulator:
             start = (S.copy(), f_prev.copy())
             try:
                 status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
-                    FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k1, f_prev,
+                    FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1, f_prev,
                     ev, cnt, counts, keep, kept, out, modes, sign,
                 )  # fmt: skip
             except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
@@ -518,8 +527,8 @@ class Simulator:
         start = (self._state[0], self._state[2])  # the committed state and forces: the step's start, untouched
         try:
             status, _, fibre, self._ev, self._kept, n_kept = self.steps.run_steps(
-                FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k + 1, f_prev,
-                self._ev, cnt, self._trial_counts, True, self._kept, self._out, self._modes, sign,
+                FP, LP, SP, S, self.constants, self.frac, self.grid, self._band(FP), positions, ox, oy, k, k + 1,
+                f_prev, self._ev, cnt, self._trial_counts, True, self._kept, self._out, self._modes, sign,
             )  # fmt: skip
         except self._faults as exc:
             raise self._located(exc, k, k + 1, start, positions, ox, oy, (FP, LP, SP), sign, step + 1) from exc
@@ -653,7 +662,8 @@ class Simulator:
         ) -> Exception | None:  # the error of step k from state S, or None (S is advanced)
             try:
                 self.steps.run_steps(
-                    FP, LP, SP, S, self.constants, self.frac, self.grid, positions, ox, oy, k, k + 1, f_prev,
+                    FP, LP, SP, S, self.constants, self.frac, self.grid, self._band(FP), positions, ox, oy, k, k + 1,
+                    f_prev,
                     np.zeros((1024, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, dtype=np.int64),
                     np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
                     np.zeros((positions.size, rec.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,

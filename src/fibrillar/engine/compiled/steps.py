@@ -10,6 +10,8 @@ can hand each step's events to the observers and report progress.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -30,13 +32,36 @@ def room(C):
     return np.int64(r.EVENTS_PER_ROUND * (C[r.BUDGET] + 1) + r.EVENTS_AFTER_ROUNDS)
 
 
+#: the margin, in radians, by which the angle between a free fibre's rest shaft and the surface under its rest tip
+#: must lie inside (0, pi) for slope_band to call the shaft surely no side-contact candidate: far above the
+#: rounding of atan and of the difference (1e-16 rad), so that the band never says what side_candidate would not
+BAND_MARGIN = 1e-6
+
+
+def slope_band(rest_angle: np.ndarray) -> np.ndarray:
+    """Each fibre's band (low, high) of surface slopes m under its rest tip for which its rest shaft is surely no
+    side-contact candidate on a concave surface: rules.side_candidate's sin(theta0 - atan m) > 0 holds when
+    theta0 - atan m lies in [BAND_MARGIN, pi - BAND_MARGIN], i.e. (atan being monotone) when
+    tan(theta0 - pi + 2 margin) < m < tan(theta0 - 2 margin), each end open (+-inf) where its angle passes
+    +-pi/2; an empty band (inf, -inf) for a rest angle outside (2 margin, pi - 2 margin). _quiet tests the band
+    first and computes the angle (an atan and a sin, a third of a free fibre's check) only outside it."""
+    theta = np.asarray(rest_angle, dtype=float)
+    d = 2.0 * BAND_MARGIN
+    with np.errstate(all="ignore"):
+        high = np.where(theta - d >= 0.5 * np.pi, np.inf, np.tan(theta - d))
+        low = np.where(theta - np.pi + d <= -0.5 * np.pi, -np.inf, np.tan(theta - np.pi + d))
+    valid = (theta > d) & (theta < np.pi - d)
+    return np.ascontiguousarray(np.stack([np.where(valid, low, np.inf), np.where(valid, high, -np.inf)], axis=1))
+
+
 @_plain_inline
-def _quiet(FP, SP, S, C, seg, frac, i, sb):
+def _quiet(FP, SP, S, C, seg, frac, i, sb, band):
     """True for a free fibre to which nothing can happen in this step, so that it need not be advanced:
     passive, or with its rest tip above the surface at the step's end and its rest shaft sure to clear
-    it (side contact off; on a concave surface, no side-contact candidate; or clear by the surface's
-    bounds, rules.surely_clear). Exactly what ``free`` would find (it would return at once, with no
-    event and no change of state); every other fibre is advanced."""
+    it (side contact off; on a concave surface, no side-contact candidate, which the slope under the rest tip
+    inside the fibre's ``band`` (slope_band) proves at once; or clear by the surface's bounds,
+    rules.surely_clear). Never true where ``free`` would do anything (it would return at once, with no event and
+    no change of state); every other fibre is advanced."""
     if S[i, r.MODE] != r.NONE:
         return False
     if S[i, r.PASSIVE] != 0.0:
@@ -49,8 +74,13 @@ def _quiet(FP, SP, S, C, seg, frac, i, sb):
         return False
     if C[r.SIDE_ON] == 0.0:
         return True
-    if C[r.CONCAVE] != 0.0 and not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, r.world_angle(SP, seg, x0, sb)):
-        return True
+    if C[r.CONCAVE] != 0.0:
+        ox, _ = r.offset(seg, sb)
+        slope = r.k_slope(SP, x0 - ox)  # as rules.world_angle takes it
+        if band[i, 0] < slope < band[i, 1]:
+            return True
+        if not r.side_candidate(C, FP[i, r.REST_ANGLE], gap_end, math.atan(slope)):
+            return True
     return r.surely_clear(FP, SP, C, seg, frac, i, FP[i, r.REST_ANGLE], FP[i, r.REST_LENGTH], sb, r.SHAFT_ONLY)
 
 
@@ -65,12 +95,12 @@ PAPER_ADVANCE = "r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa,
 
 
 @_plain
-def advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i0):
+def advance_fibres(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i0):
     """Fibres i0, i0 + 1, ... through the step [sa, sb] while the event buffer has room for one more
     fibre's events, by the continuous scheme or (C[PAPER]; G: the grid) the paper's; returns the first
-    fibre not advanced (all: S.shape[0])."""
+    fibre not advanced (all: S.shape[0]). ``band``: the free fibres' slope bands (slope_band)."""
     for i in range(i0, S.shape[0]):
-        if _quiet(FP, SP, S, C, seg, frac, i, sb):
+        if _quiet(FP, SP, S, C, seg, frac, i, sb, band):
             continue
         if ev.shape[0] - cnt[r.N_EV] < room(C):
             return i
@@ -132,12 +162,13 @@ def segment(positions, ox, oy, ka, kb):
 
 
 @_jit
-def run_steps(FP, LP, SP, S, C, frac, G, positions, ox, oy, k0, k1, f_prev,
+def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev,
               ev, cnt, counts, keep, kept, out, modes, drag_sign):  # fmt: skip
     """Steps k0 .. k1 - 1 (step 0 is the start: initial contact). Returns (status, k, fibre, ev, kept, n_kept):
     status 0 done, 1 a non-finite force of ``fibre`` at step k (nothing of step k is kept), 2 ``fibre``'s
     events overflowed the event buffer at step k (rules.EVENTS_PER_ROUND is wrong: a bug). G: the paper's
-    scheme's grid (any array of two or more floats for the continuous scheme)."""
+    scheme's grid (any array of two or more floats for the continuous scheme); ``band``: slope_band of FP's
+    rest angles."""
     n_fibres = S.shape[0]
     f_new = np.empty(n_fibres, dtype=np.complex128)
     n_kept = np.int64(0)  # not the literal 0: numba would compile finish_step for it as well
@@ -152,7 +183,7 @@ def run_steps(FP, LP, SP, S, C, frac, G, positions, ox, oy, k0, k1, f_prev,
             i = np.int64(0)
             while i < n_fibres:
                 ev = rec.grow(ev, cnt[r.N_EV] + room(C))
-                i = advance_fibres(FP, LP, SP, S, C, seg, frac, G, ev, cnt, sa, sb, i)
+                i = advance_fibres(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i)
             if cnt[r.OVERFLOW]:
                 return 2, k, cnt[r.OVERFLOW] - 1, ev, kept, n_kept
         forces(FP, SP, S, C, seg, sb, f_new)
