@@ -11,6 +11,7 @@ the plugin and its distribution; ``--debug`` shows the traceback), or, for
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import math
 import re
@@ -27,6 +28,7 @@ from fibrillar import __version__
 from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.select import simulate
 from fibrillar.outdir import OutputError, RunFolder, cleanup_on_signals
+from fibrillar.plotting import Plotter
 from fibrillar.plugins.registry import PluginError, get_registry
 from fibrillar.plugins.registry import logger as plugin_logger
 from fibrillar.scene.files import SceneError, dump_scene, load_scene
@@ -227,9 +229,12 @@ def _run(args: argparse.Namespace) -> int:
         )
     warn_problems()
     bar = None if args.quiet else _progress_bar
+    # ldp.png is drawn by a second process started now, which imports matplotlib while this one simulates
+    # (fibrillar.plotting: a third of a warm run's time was the figure's)
+    plotter = contextlib.nullcontext(None) if args.no_plot else Plotter()
     try:
         # the folder is checked and claimed before simulating; leaving the block unpublished removes it
-        with RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
+        with plotter, RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
             try:
                 result = simulate(scene, progress=bar and bar(sys.stderr))
             except SimulationError as exc:
@@ -238,8 +243,12 @@ def _run(args: argparse.Namespace) -> int:
                 print(f"error: {args.scene}: {exc}", file=sys.stderr)
                 return 1
             names = result.write_files(
-                folder.path, plot=not args.no_plot, progress=bar and (lambda name: bar(sys.stderr, f"writing {name} "))
+                folder.path, plot=False, progress=bar and (lambda name: bar(sys.stderr, f"writing {name} "))
             )
+            if isinstance(plotter, Plotter):  # in the order write_files gives them: the figure before the manifest
+                manifest = names.pop("manifest")
+                names["plot"] = plotter.draw(result, folder.path / "ldp.png").name
+                names["manifest"] = manifest
             folder.commit()
     except OutputError as exc:
         raise UsageError(str(exc)) from None

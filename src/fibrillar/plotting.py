@@ -1,0 +1,108 @@
+"""A run's ``ldp.png`` drawn by a second process, started as the run starts, so that importing matplotlib and
+drawing overlap the simulation instead of following it (``fibrillar run``; docs/performance.md, "Start-up").
+
+matplotlib's import (0.3-0.4 s of CPU) and the figure (0.2 s) were a third of a warm ``fibrillar run`` of
+fig5-jkr. :class:`Plotter` starts ``python -c "...serve()"`` before the run simulates: the child imports
+matplotlib and the figure code on the machine's other core and then waits for the run's trace on its stdin.
+:meth:`Plotter.draw` sends it the trace and the summary (pickled) with the file to write, and waits: the child
+draws the same figure as :func:`fibrillar.figures.ldp_figure` and writes it with :func:`fibrillar.figures.save`
+(atomically) into the run's folder, before the folder is committed. If the child cannot (it failed to start,
+crashed, or said anything but ``ok``), the figure is drawn here, in the parent, as before: a run's folder never
+lacks its figure for it. The child ignores Ctrl-C (it runs in a session of its own; the parent ends it) and
+exits at once when its stdin closes with nothing on it (the run failed or was interrupted).
+"""
+
+from __future__ import annotations
+
+import logging
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+logger = logging.getLogger("fibrillar")
+
+#: the trace columns the figure draws (figures.draw_ldp)
+COLUMNS = ("phase", "shear_force", "normal_force", "path_position", "peak_tension_in_step")
+
+#: what the child runs
+_CHILD = "from fibrillar.plotting import serve; serve()"
+
+#: the longest the parent waits for the child's figure, s, before drawing it itself
+TIMEOUT = 300.0
+
+
+def serve() -> None:
+    """The child: import the figure code, read (summary, trace columns, path) from stdin, draw, write, say ok."""
+    from types import SimpleNamespace
+
+    from fibrillar.figures import ldp_figure, save  # matplotlib: imported while the parent simulates
+
+    data = sys.stdin.buffer.read()
+    if not data:  # the run ended without a trace: nothing to draw
+        return
+    summary, columns, path = pickle.loads(data)
+    result = SimpleNamespace(summary=summary, trace=SimpleNamespace(**columns))
+    save(ldp_figure(result), Path(path))
+    sys.stdout.write("ok\n")
+
+
+class Plotter:
+    """The child process that draws one run's ``ldp.png`` (see the module's docstring). Use it as a context
+    manager, or call :meth:`close`: the child never outlives the run."""
+
+    def __init__(self) -> None:
+        self._child: subprocess.Popen[bytes] | None = None
+        try:
+            self._child = subprocess.Popen(
+                [sys.executable, "-c", _CHILD],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                start_new_session=True,  # no Ctrl-C from the terminal: the parent ends it
+            )
+        except OSError as exc:  # no second process: the parent draws the figure itself
+            logger.debug("fibrillar: cannot start the figure's process (%s); drawing it in this one", exc)
+
+    def draw(self, result: Any, path: Path) -> Path:
+        """Write ``result``'s ldp.png to ``path``: by the child, or here if the child cannot."""
+        child, self._child = self._child, None
+        if child is not None:
+            trace = result.trace
+            payload = pickle.dumps(
+                (result.summary, {name: getattr(trace, name) for name in COLUMNS}, str(path)),
+                protocol=pickle.HIGHEST_PROTOCOL,
+            )
+            try:
+                out, err = child.communicate(payload, timeout=TIMEOUT)
+            except (OSError, subprocess.TimeoutExpired) as exc:
+                _end(child)
+                out, err = b"", str(exc).encode()
+            if child.returncode == 0 and out == b"ok\n" and path.is_file():
+                return path
+            logger.debug("fibrillar: the figure's process failed (%s); drawing it in this one", err.decode()[-2000:])
+        from fibrillar.figures import ldp_figure, save
+
+        return save(ldp_figure(result), path)
+
+    def close(self) -> None:
+        """End the child if it has not drawn (the run stopped before its figure)."""
+        child, self._child = self._child, None
+        if child is not None:
+            _end(child)
+
+    def __enter__(self) -> Plotter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _end(child: subprocess.Popen[bytes]) -> None:
+    """Stop ``child`` (closing its stdin first: it exits at once if it is waiting) and reap it."""
+    try:
+        child.communicate(b"", timeout=0.5)
+    except (OSError, ValueError, subprocess.TimeoutExpired):
+        child.kill()
+        child.communicate()
