@@ -239,13 +239,15 @@ def test_an_exception_while_writing_keeps_the_old_run_and_leaves_nothing(tmp_pat
     assert main(["run", str(sc), "-o", str(out), "-q", "--no-plot"]) == 0
     old = read_run(out).manifest
     import fibrillar.figures as figures
+    import fibrillar.plotting as plotting
 
     for error, status in ((OSError(28, "No space left on device"), 2), (KeyboardInterrupt(), 130)):
 
         def broken(*args, error=error, **kwargs):
             raise error
 
-        monkeypatch.setattr(figures, "save", broken)
+        monkeypatch.setattr(figures, "save", broken)  # the figure drawn in this process (the API's write_files)
+        monkeypatch.setattr(plotting.Plotter, "draw", broken)  # and by fibrillar run's figure process
         assert main(["run", str(sc), "-o", str(out), "-q"]) == status
         err = capsys.readouterr().err
         assert "Traceback" not in err
