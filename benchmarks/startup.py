@@ -32,7 +32,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 #: what the ``fibrillar`` console script runs
-_SCRIPT = "import sys; from fibrillar.cli import main; sys.exit(main())"
+_SCRIPT = """
+import sys
+try:
+    from fibrillar.cli import entry
+except ImportError:  # before the console script ended the process at once (a base checkout)
+    from fibrillar.cli import main
+    entry = lambda: sys.exit(main())
+entry()
+"""
 
 #: the steps of fibrillar run (cli._run), timed one by one in a fresh process
 _BREAKDOWN = """
@@ -117,17 +125,22 @@ def main() -> None:
         run.append("--no-plot")
     child(run, env)  # fills the engine cache if it is empty (not counted)
     print(f"# {args.python}: fibrillar run {Path(args.scene).name}, cache warm ({env.get('FIBRILLAR_CACHE_DIR', '~')})")
-    walls, cpus, loads = [], [], []
-    for _ in range(args.repeat):
-        wall, cpu, _ = child(run, env)
-        walls.append(wall)
-        cpus.append(cpu)
-        loads.append(os.getloadavg()[0])
-    walls.sort()
-    cpus.sort()
-    middle = len(walls) // 2
-    print(f"whole process, {args.repeat} runs: wall min {walls[0]:.3f} median {walls[middle]:.3f} s; CPU min "
-          f"{cpus[0]:.3f} median {cpus[middle]:.3f} s; load average {min(loads):.1f}-{max(loads):.1f}")  # fmt: skip
+    variants = [("whole process", run)]
+    if not args.no_plot:  # the run's own process, which the figure's process (fibrillar.plotting) overlaps
+        variants.append(("--no-plot", [*run, "--no-plot"]))
+    for label, argv in variants:
+        walls, cpus, loads = [], [], []
+        for _ in range(args.repeat):
+            wall, cpu, _ = child(argv, env)
+            walls.append(wall)
+            cpus.append(cpu)
+            loads.append(os.getloadavg()[0])
+        walls.sort()
+        cpus.sort()
+        middle = len(walls) // 2
+        spread = f"{min(loads):.1f}-{max(loads):.1f}"
+        print(f"{label}, {args.repeat} runs: wall min {walls[0]:.3f} median {walls[middle]:.3f} s; CPU (its children "
+              f"included) min {cpus[0]:.3f} median {cpus[middle]:.3f} s; load average {spread}")  # fmt: skip
     best: list[float] | None = None
     modules: list[str] = []
     for _ in range(args.breakdown):

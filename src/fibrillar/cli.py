@@ -856,5 +856,24 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def entry() -> None:
+    """The ``fibrillar`` console script: :func:`main`, then the process ends at once (``os._exit``) once its
+    output is flushed and the ``atexit`` functions have run (temporary folders, worker pools, logging). What it
+    skips is the interpreter's teardown of every module and object, numba's and LLVM's included, which took
+    0.4 s of CPU after a warm ``fibrillar run`` (a quarter of the process; docs/performance.md, "Start-up").
+    Every file a command writes is closed and synced before main returns."""
+    import atexit
+    import os
+
+    status = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed pipe: nothing more can be said
+        pass
+    atexit._run_exitfuncs()
+    os._exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -15,6 +15,7 @@ exits at once when its stdin closes with nothing on it (the run failed or was in
 from __future__ import annotations
 
 import logging
+import os
 import pickle
 import subprocess
 import sys
@@ -46,6 +47,9 @@ def serve() -> None:
     result = SimpleNamespace(summary=summary, trace=SimpleNamespace(**columns))
     save(ldp_figure(result), Path(path))
     sys.stdout.write("ok\n")
+    sys.stdout.flush()
+    # the parent waits for this process's end: skip the teardown of matplotlib's and numpy's modules (0.1-0.2 s)
+    os._exit(0)
 
 
 class Plotter:
