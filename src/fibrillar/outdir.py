@@ -61,6 +61,21 @@ _CHUNK = 1 << 20
 SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
 #: folders being written, for that cleanup
 _ACTIVE: list[RunFolder] = []
+#: the process ids of helpers that write into an unpublished folder (fibrillar run's figure process,
+#: fibrillar.plotting): cleanup_on_signals's handler kills and reaps them before it removes the folders, so that
+#: none writes into (or makes again) a folder being removed. A helper is listed while it runs (hold_helper)
+_HELPERS: list[int] = []
+
+
+def hold_helper(pid: int) -> None:
+    """List a helper process (_HELPERS) until :func:`release_helper`."""
+    _HELPERS.append(pid)
+
+
+def release_helper(pid: int) -> None:
+    """The helper ``pid`` has ended (or will write nothing more)."""
+    if pid in _HELPERS:
+        _HELPERS.remove(pid)
 
 
 class OutputError(Exception):
@@ -496,6 +511,12 @@ def cleanup_on_signals() -> Iterator[None]:
     def handler(signum: int, frame: FrameType | None) -> None:
         for s in SIGNALS:  # a second Ctrl-C must not cut the cleanup short
             signal.signal(s, signal.SIG_IGN)
+        for pid in list(_HELPERS):  # a process that writes into a folder ends before the folder goes
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+            except OSError:  # gone already
+                pass
         published = any(folder.published for folder in _ACTIVE)
         for folder in list(_ACTIVE):
             folder.discard()

@@ -22,6 +22,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from fibrillar.outdir import hold_helper, release_helper
+
 logger = logging.getLogger("fibrillar")
 
 #: the trace columns the figure draws (figures.draw_ldp)
@@ -45,6 +47,8 @@ def serve() -> None:
         return
     summary, columns, path = pickle.loads(data)
     result = SimpleNamespace(summary=summary, trace=SimpleNamespace(**columns))
+    if not Path(path).parent.is_dir():  # the run's folder is gone (the run was stopped): make nothing again
+        sys.exit(1)
     save(ldp_figure(result), Path(path))
     sys.stdout.write("ok\n")
     sys.stdout.flush()
@@ -68,10 +72,12 @@ class Plotter:
             )
         except OSError as exc:  # no second process: the parent draws the figure itself
             logger.debug("fibrillar: cannot start the figure's process (%s); drawing it in this one", exc)
+        else:  # a Ctrl-C or SIGTERM ends it before the run's folder is removed (outdir.cleanup_on_signals)
+            hold_helper(self._child.pid)
 
     def draw(self, result: Any, path: Path) -> Path:
         """Write ``result``'s ldp.png to ``path``: by the child, or here if the child cannot."""
-        child, self._child = self._child, None
+        child = self._child
         if child is not None:
             trace = result.trace
             payload = pickle.dumps(
@@ -83,6 +89,8 @@ class Plotter:
             except (OSError, subprocess.TimeoutExpired) as exc:
                 _end(child)
                 out, err = b"", str(exc).encode()
+            self._child = None  # drawn, or failed and ended (anything raised before this leaves it to close())
+            release_helper(child.pid)
             if child.returncode == 0 and out == b"ok\n" and path.is_file():
                 return path
             logger.debug("fibrillar: the figure's process failed (%s); drawing it in this one", err.decode()[-2000:])
@@ -110,3 +118,4 @@ def _end(child: subprocess.Popen[bytes]) -> None:
     except (OSError, ValueError, subprocess.TimeoutExpired):
         child.kill()
         child.communicate()
+    release_helper(child.pid)
