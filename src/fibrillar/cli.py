@@ -229,9 +229,11 @@ def _run(args: argparse.Namespace) -> int:
         )
     warn_problems()
     bar = None if args.quiet else _progress_bar
-    # ldp.png is drawn by a second process started now, which imports matplotlib while this one simulates
-    # (fibrillar.plotting: a third of a warm run's time was the figure's)
-    plotter = contextlib.nullcontext(None) if args.no_plot else Plotter()
+    # from the console script, ldp.png is drawn by a second process started now, which imports matplotlib while
+    # this one simulates (fibrillar.plotting: a third of a warm run's time was the figure's); main() called in a
+    # process that lives on (a test, a script) draws it itself, once matplotlib is imported, more cheaply
+    separate = FIGURE_PROCESS and not args.no_plot
+    plotter = Plotter() if separate else contextlib.nullcontext(None)
     try:
         # the folder is checked and claimed before simulating; leaving the block unpublished removes it
         with plotter, RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
@@ -243,7 +245,9 @@ def _run(args: argparse.Namespace) -> int:
                 print(f"error: {args.scene}: {exc}", file=sys.stderr)
                 return 1
             names = result.write_files(
-                folder.path, plot=False, progress=bar and (lambda name: bar(sys.stderr, f"writing {name} "))
+                folder.path,
+                plot=not (args.no_plot or separate),
+                progress=bar and (lambda name: bar(sys.stderr, f"writing {name} ")),
             )
             if isinstance(plotter, Plotter):  # in the order write_files gives them: the figure before the manifest
                 manifest = names.pop("manifest")
@@ -856,15 +860,22 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+#: fibrillar run draws ldp.png in a second process (fibrillar.plotting.Plotter): set by the console script (entry)
+FIGURE_PROCESS = False
+
+
 def entry() -> None:
     """The ``fibrillar`` console script: :func:`main`, then the process ends at once (``os._exit``) once its
     output is flushed and the ``atexit`` functions have run (temporary folders, worker pools, logging). What it
     skips is the interpreter's teardown of every module and object, numba's and LLVM's included, which took
     0.4 s of CPU after a warm ``fibrillar run`` (a quarter of the process; docs/performance.md, "Start-up").
-    Every file a command writes is closed and synced before main returns."""
+    Every file a command writes is closed and synced before main returns. ``fibrillar run`` started so draws
+    its ldp.png in a second process (:data:`FIGURE_PROCESS`)."""
     import atexit
     import os
 
+    global FIGURE_PROCESS
+    FIGURE_PROCESS = True
     status = main()
     try:
         sys.stdout.flush()

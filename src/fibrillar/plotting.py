@@ -9,7 +9,9 @@ draws the same figure as :func:`fibrillar.figures.ldp_figure` and writes it with
 (atomically) into the run's folder, before the folder is committed. If the child cannot (it failed to start,
 crashed, or said anything but ``ok``), the figure is drawn here, in the parent, as before: a run's folder never
 lacks its figure for it. The child ignores Ctrl-C (it runs in a session of its own; the parent ends it) and
-exits at once when its stdin closes with nothing on it (the run failed or was interrupted).
+exits at once when its stdin closes with nothing on it (the run failed or was interrupted). Only the console
+script does this (``cli.FIGURE_PROCESS``, set by ``cli.entry``): ``cli.main`` called in a process that goes on
+(tests, scripts) draws the figure itself, as matplotlib, once imported there, costs it only the drawing.
 """
 
 from __future__ import annotations
