@@ -30,14 +30,14 @@ def _no_candidate(theta0: float, slope: float) -> bool:
     where=st.floats(0.0, 1.0),
 )
 def test_a_slope_inside_the_band_is_never_a_candidate(theta0, where):
-    low, high = steps.slope_band(np.array([theta0]))[0]
+    low, high = (float(v) for v in steps.slope_band(np.array([theta0]))[0])
     if not low < high:  # an empty band: _quiet asks side_candidate itself
         return
     # a slope inside the band, from its low end to its high end (an open end: a large finite slope)
     lo = max(low, -1e12)
     hi = min(high, 1e12)
     slope = lo + where * (hi - lo)
-    for m in (slope, np.nextafter(lo, np.inf), np.nextafter(hi, -np.inf)):
+    for m in (slope, math.nextafter(lo, math.inf), math.nextafter(hi, -math.inf)):
         if low < m < high:
             assert _no_candidate(theta0, float(m)), (theta0, m, low, high)
 
