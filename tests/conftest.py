@@ -11,6 +11,17 @@ settings.register_profile("default", max_examples=100, deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "default")
 
 
+def pytest_configure(config):
+    """FIBRILLAR_TEST_PROFILE=<folder>: log each test's compilations and bound engines (tests/compile_profile.py)."""
+    folder = os.environ.get("FIBRILLAR_TEST_PROFILE")
+    if folder:
+        from pathlib import Path
+
+        from compile_profile import CompileProfile
+
+        config.pluginmanager.register(CompileProfile(Path(folder)), "fibrillar-compile-profile")
+
+
 @pytest.fixture(autouse=True)
 def _numpy_errors_raise():
     with np.errstate(all="raise"):

@@ -135,10 +135,12 @@ def test_the_templates_bind_one_import(template, starts):
     compile(bound, template, "exec")
 
 
-def test_the_engine_runs_as_python_under_numba_disable_jit(tmp_path):
-    """NUMBA_DISABLE_JIT=1 runs the bound rules as Python (to profile them), with the same transitions."""
-    env = {**os.environ, "FIBRILLAR_CACHE_DIR": str(tmp_path)}
+def test_the_engine_runs_as_python_under_numba_disable_jit():
+    """NUMBA_DISABLE_JIT=1 runs the bound rules as Python (to profile them), with the same transitions. Both
+    runs use the suite's engine cache (the compiled run's engine is JKR on the flat, which other tests compile
+    too; a fresh cache is test_a_new_process_finds_the_compiled_engine_on_disk's)."""
     run = [sys.executable, "-c", RUN]
+    env = dict(os.environ)
     python = subprocess.run(run, env={**env, "NUMBA_DISABLE_JIT": "1"}, capture_output=True, text=True, check=True)
     compiled = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
     line = next(s for s in compiled.stdout.splitlines() if s.startswith("transitions:"))

@@ -5,6 +5,7 @@ analytic limit (its own tests, collected here), and the errors a scene or a plug
 import importlib
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pluggy
@@ -132,26 +133,69 @@ def test_the_effect_hook_is_no_observer_hook():
     assert "fibrillar_effects" not in OBSERVER_HOOKS
 
 
-def test_a_counting_effect_sees_every_transition(registry):
-    """on_transition is called once per change of mode, from rules.transition (markers are not transitions)."""
+class _ProbeParams(KindParams):
+    start_scale: float = 1.0
+    wear_out: bool = False
+
+
+class _ProbeConstants(NamedTuple):
+    start_scale: float
+    wear_out: float
+
+
+class _Probe(Effect):
+    """Counts every transition of its fibre (state[0]) and scales the law by ``start_scale`` (state[1] = 1); with
+    ``wear_out``, the scale turns -1 at the first detachment (an effect's bug). One effect for the two tests that
+    run an effect of their own, so that they share one compiled engine (an engine per effect set costs a
+    compilation of the rules, about 40 s of CPU)."""
+
+    name = "probe"
+    Params = _ProbeParams
+    Constants = _ProbeConstants
+    state = {"transitions": 0.0, "scale": 1.0}
+
+    def constants(self):
+        return _ProbeConstants(self.params.start_scale, float(self.params.wear_out))
+
+    @scalar
+    def on_transition(c, state, before, after, cause):
+        state[0] += 1.0
+        if c.wear_out == 1.0 and cause == 2.0:
+            state[1] = -1.0
+
+    @scalar
+    def law_scale(c, state):
+        return state[1] if state[1] < 0.0 else c.start_scale * state[1]
+
+
+def _probed(registry, table):
+    """The wear example's scene with the probe effect's ``table`` instead of wear, on the compiled engine."""
     from fibrillar.engine.select import Simulator
     from fibrillar.scene.assembly import assemble
 
-    registry.effects["counts"] = Entry("counts", _Counts, "tests", "tests")
-    try:
-        from fibrillar.scene.models import scene_model
+    data = example_tests.scene()
+    data["effects"] = {"probe": table}
+    return Simulator(assemble(scene_from_dict(data, registry=registry), registry))
 
-        scene_model.cache_clear()
-        data = example_tests.scene()
-        data["effects"] = {"counts": {}}
-        parts = assemble(scene_from_dict(data, registry=registry), registry)
-        engine = Simulator(parts)
-        result = engine.run()
-        changes = sum(v for k, v in result.summary["transitions"].items() if "->" in k)
-        assert engine.effect_state()["counts"]["transitions"].tolist() == [changes] and changes > 0
-    finally:
-        del registry.effects["counts"]
-        scene_model.cache_clear()
+
+@pytest.fixture
+def probe(registry):
+    from fibrillar.scene.models import scene_model
+
+    registry.effects["probe"] = Entry("probe", _Probe, "tests", "tests")
+    scene_model.cache_clear()
+    yield
+    del registry.effects["probe"]
+    scene_model.cache_clear()
+
+
+def test_a_counting_effect_sees_every_transition(registry, probe):
+    """on_transition is called once per change of mode, from rules.transition (markers are not transitions)."""
+    engine = _probed(registry, {})
+    result = engine.run()
+    changes = sum(v for k, v in result.summary["transitions"].items() if "->" in k)
+    assert engine.effect_state()["probe"]["transitions"].tolist() == [changes] and changes > 0
+    assert engine.effect_state()["probe"]["scale"].tolist() == [1.0]  # the law as it is: a scale of 1, exact
 
 
 def test_an_effect_params_default_to_the_base():
@@ -206,38 +250,12 @@ def test_an_effect_numba_cannot_compile_runs_in_python_with_a_warning(registry, 
     )
 
 
-class _Worn(Effect):
-    """A law scale that starts below the least one and turns negative at the first detachment (an effect's bug)."""
-
-    name = "worn"
-    state = {"scale": 1e-300}
-
-    @scalar
-    def on_transition(c, state, before, after, cause):
-        if cause == 2.0:
-            state[0] = -1.0
-
-    @scalar
-    def law_scale(c, state):
-        return state[0]
-
-
-def test_a_worn_out_scale_is_held_at_the_least_and_a_negative_one_stops_the_run(registry):
+def test_a_worn_out_scale_is_held_at_the_least_and_a_negative_one_stops_the_run(registry, probe):
+    """A law scale that starts below the least one (1e-300) is held there, and one that turns negative at the
+    first detachment (an effect's bug) stops the run, naming the fibre and the effect."""
     from fibrillar import SimulationError
-    from fibrillar.engine.select import Simulator
-    from fibrillar.scene.assembly import assemble
-    from fibrillar.scene.models import scene_model
 
-    registry.effects["worn"] = Entry("worn", _Worn, "tests", "tests")
-    scene_model.cache_clear()
-    try:
-        data = example_tests.scene()
-        data["effects"] = {"worn": {}}
-        parts = assemble(scene_from_dict(data, registry=registry), registry)
-        engine = Simulator(parts)
-        assert engine._initial_state()[0, r.LAW_SCALE] == r.LAW_SCALE_MIN  # 1e-300 would underflow a division
-        with pytest.raises(SimulationError, match=r"fibre 0's law scale is -1.0: the effect 'worn' must return"):
-            engine.run()
-    finally:
-        del registry.effects["worn"]
-        scene_model.cache_clear()
+    engine = _probed(registry, {"start_scale": 1e-300, "wear_out": True})
+    assert engine._initial_state()[0, r.LAW_SCALE] == r.LAW_SCALE_MIN  # 1e-300 would underflow a division
+    with pytest.raises(SimulationError, match=r"fibre 0's law scale is -1.0: the effect 'probe' must return"):
+        engine.run()
