@@ -151,21 +151,26 @@ def summarise(folder: Path) -> None:
     print(f"numba compiling: CPU {compile_cpu:.0f} s, wall {sum(t['compile_wall'] for t in tests):.0f} s")
     for t in totals:
         print(f"  worker {t['worker']}: process CPU {t['cpu']:.0f} s, children {t['children_cpu']:.0f} s")
-    engines = defaultdict(list)  # key -> [(test, worker, cached)]
+    users = defaultdict(set)  # key -> the tests that bound it
     kernels = {}
     for t in tests:
         for e in t["engines"]:
-            engines[e["key"]].append((t["test"], t["worker"], e["cached"]))
+            users[e["key"]].add(t["test"])
             kernels[e["key"]] = (e["kernels"], e["python"], e["paper"])
-    print(f"\n{len(engines)} bound engines (key: compiled by worker (first test), uses)")
-    for key, uses in engines.items():
+    compiled = defaultdict(list)  # key -> [(worker, test, CPU s)]: its step loop's compilations
+    for t in tests:
+        for c in t["compiled"]:
+            module, _, function = c["function"].rpartition(".")
+            if module.startswith("fibrillar_steps_") and function == "run_steps":
+                compiled[module.removeprefix("fibrillar_steps_")].append((t["worker"], t["test"], c["cpu"]))
+    print(f"\n{len(users)} bound engines, {sum(map(len, compiled.values()))} compilations of one")
+    for key, bound in users.items():
         described, python, paper = kernels[key]
-        fresh = [(test, worker) for test, worker, cached in uses if not cached]
-        firsts = {}
-        for test, worker in fresh:
-            firsts.setdefault(worker, test)
-        flags = ("python " if python else "") + ("paper " if paper else "")
-        print(f"{key} {flags}uses {len(uses)}; compiled by {firsts or 'none (cached)'}\n    {described}")
+        flags = ("rules as Python; " if python else "") + ("paper's scheme; " if paper else "")
+        done = (
+            "; ".join(f"{cpu:.1f} s CPU by {worker} in {test}" for worker, test, cpu in compiled[key]) or "not compiled"
+        )
+        print(f"{key}: {flags}bound by {len(bound)} tests; {done}\n    {described}")
     functions = defaultdict(lambda: [0, 0.0])
     for t in tests:
         for c in t["compiled"]:
