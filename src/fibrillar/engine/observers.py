@@ -30,14 +30,15 @@ class EventLog:
         transitions = {tuple(int(v) for v in k.split("->")) for k in out.kinds if "->" in k}
         self.causes = np.array(sorted(causes), dtype=np.int8) if out.kinds else None
         self.transitions = transitions
-        self.chunks: list[np.ndarray] = []
+        self._rows = np.empty(0, dtype=EVENT_DTYPE)  # the kept events are self._rows[: self._count]
+        self._count = 0
 
     @hookimpl
     def fibrillar_events(self, step, events):
         if not self.keep or events.size == 0:
             return
-        if self.fibres is None and self.causes is None:  # every event: kept as handed over, copied once by rows()
-            self.chunks.append(events)
+        if self.fibres is None and self.causes is None:  # every event
+            self._append(events)
             return
         mask = np.ones(events.size, dtype=bool)
         if self.fibres is not None:
@@ -50,10 +51,39 @@ class EventLog:
                 )
             mask &= by_kind
         if mask.any():
-            self.chunks.append(events[mask])
+            self._append(events[mask])
+
+    #: the room for the first rows kept (16.5 MB), and how it grows when full: 8 times up to LARGE rows
+    #: (264 MB), twice beyond. Room never written costs no memory (np.empty: the pages a process has not
+    #: touched are not given it), only address space; what costs is a fresh page written (the kernel clears
+    #: it) and the rows copied at a growth, so the room grows by a large factor while it is small
+    FIRST_ROOM = 1 << 18
+    LARGE = 1 << 22
+
+    def _append(self, events: np.ndarray) -> None:
+        """Copy ``events`` after the rows kept. One buffer for the run, grown geometrically: a spatula run's
+        1.8 M events, kept as the steps' arrays and concatenated at the end, cost two fresh 112 MB arrays, whose
+        page faults (the kernel clearing the pages) were 10-15 % of the run (docs/performance.md, "One engine")."""
+        if events.dtype != EVENT_DTYPE:
+            raise TypeError(f"events must have fibrillar.events.EVENT_DTYPE, not {events.dtype}")
+        end = self._count + events.size
+        if end > self._rows.size:
+            size = self._rows.size
+            room = np.empty(max(end, self.FIRST_ROOM, size * (8 if size < self.LARGE else 2)), dtype=EVENT_DTYPE)
+            _bytes(room)[: self._count * EVENT_DTYPE.itemsize] = _bytes(self._rows[: self._count])
+            self._rows = room
+        _bytes(self._rows[self._count : end])[:] = _bytes(np.ascontiguousarray(events))
+        self._count = end
 
     def rows(self) -> np.ndarray:
-        return np.concatenate(self.chunks) if self.chunks else np.empty(0, dtype=EVENT_DTYPE)
+        """The events kept, in the order they were handed over (a view of the log's buffer)."""
+        return self._rows[: self._count]
+
+
+def _bytes(rows: np.ndarray) -> np.ndarray:
+    """The bytes of contiguous rows of one dtype: copied as bytes, structured rows cost a tenth of numpy's
+    field-by-field copy (EVENT_DTYPE is packed and unaligned)."""
+    return rows.reshape(-1).view(np.uint8)
 
 
 class DebugLog:

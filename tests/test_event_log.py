@@ -1,0 +1,82 @@
+"""The run's event log (engine/observers.py EventLog): what it is handed, kept in order in one growing buffer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from fibrillar.engine.events import EVENT_DTYPE
+from fibrillar.engine.observers import EventLog
+from fibrillar.scene.files import parse_scene
+
+SCENE = """\
+[array]
+count = 2
+[tip]
+law = "jkr"
+[surface]
+kind = "flat"
+"""
+
+
+def _rows(start: int, count: int) -> np.ndarray:
+    """``count`` distinct events, numbered from ``start`` (each field set from the number)."""
+    rows = np.zeros(count, dtype=EVENT_DTYPE)
+    k = np.arange(start, start + count)
+    rows["step"], rows["order"], rows["fibre"] = k, 2 * k, k % 7
+    rows["path_position"], rows["tip_x"], rows["force_y"] = k * 1e-9, -k * 1e-9, k * 1e-12
+    rows["before"], rows["after"], rows["cause"] = k % 5, (k + 1) % 5, k % 11
+    return rows
+
+
+def _log(scene: str = SCENE) -> EventLog:
+    return EventLog(parse_scene(scene))
+
+
+@given(st.lists(st.integers(0, 40), max_size=30))
+def test_the_log_keeps_every_event_in_the_order_handed_over_across_its_growths(sizes):
+    log = _log()
+    log.FIRST_ROOM = 8  # grow often: 8, 64, ...
+    handed, start = [], 0
+    for step, size in enumerate(sizes):
+        rows = _rows(start, size)
+        log.fibrillar_events(step=step, events=rows)
+        handed.append(rows.copy())
+        start += size
+    kept = log.rows()
+    expected = np.concatenate(handed) if handed else np.empty(0, dtype=EVENT_DTYPE)
+    assert kept.dtype == EVENT_DTYPE
+    assert kept.tobytes() == expected.tobytes()
+
+
+def test_what_the_log_gave_stays_as_it_was_when_more_is_kept():
+    log = _log()
+    log.FIRST_ROOM = 4
+    log.fibrillar_events(step=0, events=_rows(0, 3))
+    first = log.rows().copy()
+    given_out = log.rows()
+    for step in range(1, 10):  # through several growths
+        log.fibrillar_events(step=step, events=_rows(3 * step, 3))
+    assert given_out.tobytes() == first.tobytes()
+    assert log.rows().size == 30
+
+
+def test_a_strided_or_filtered_hand_over_is_kept_too():
+    log = _log(SCENE + "[output]\nfibres = [1]\n")
+    rows = _rows(0, 20)
+    log.fibrillar_events(step=0, events=rows[::2])  # not contiguous
+    expected = rows[::2][rows[::2]["fibre"] == 1]
+    assert log.rows().tobytes() == expected.tobytes()
+
+
+def test_rows_of_another_dtype_are_refused():
+    with pytest.raises(TypeError, match="EVENT_DTYPE"):
+        _log().fibrillar_events(step=0, events=np.zeros(3, dtype=[("step", "i8")]))
+
+
+def test_an_event_log_that_keeps_nothing_has_no_rows():
+    log = _log(SCENE + '[output]\nevents = "none"\n')
+    log.fibrillar_events(step=0, events=_rows(0, 5))
+    assert log.rows().size == 0 and log.rows().dtype == EVENT_DTYPE
