@@ -697,9 +697,12 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     tip_0 = tip_at(FP, SP, S, C, seg, i, u, t0) if remembers(S, seg, i, u, t0) else NO_TIP
     tip_mid = tip_at(FP, SP, S, C, seg, i, u, mid)
     m_mid = banded_margin(LP, C, tip_mid[4], tip_mid[5], tip_mid[6], banded)
-    tip_end = tip_at(FP, SP, S, C, seg, i, u, sb)
-    m_end = banded_margin(LP, C, tip_end[4], tip_end[5], tip_end[6], banded)
     first_half = m_mid < 0
+    # the end is needed only where the middle is still inside (a crossing in the first half decides)
+    tip_end, m_end = NO_TIP, -1.0
+    if not first_half:
+        tip_end = tip_at(FP, SP, S, C, seg, i, u, sb)
+        m_end = banded_margin(LP, C, tip_end[4], tip_end[5], tip_end[6], banded)
     if not (first_half or m_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, sb, u, u)
         return False, t
