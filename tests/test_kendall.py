@@ -127,6 +127,30 @@ class TestForceReading:
         below = float(LAW.hold_margin(-1e-18, tangential, 0.0))
         assert above == approx(below, rel=1e-9, abs=1e-17)
 
+    @given(forces, forces)
+    def test_margin_without_an_angle_is_the_atan2_form(self, normal, tangential):
+        """hold_margin takes 1 - cos(alpha) from the force itself (docs/model.md §4, Kendall); it is the margin of
+        alpha = atan2(-F_n, F_t), c = 2 sin^2(alpha / 2), to a few units in the last place of the forces."""
+        if not normal < 0:  # compression: the shear limits only, no peel angle
+            return
+        alpha = math.atan2(-normal, tangential)
+        size = math.hypot(normal, tangential)
+        lower, upper = LAW.shear_limits(normal, 0.0)
+        by_angle = min(float(peel(alpha)) - size, upper - tangential, tangential - lower)
+        margin = float(LAW.hold_margin(normal, tangential, 0.0))
+        assert abs(margin - by_angle) <= 8 * np.finfo(float).eps * (F_MAX + size)
+
+    @pytest.mark.parametrize("alpha_deg", [0.0, 1e-6, 0.5, 30.0, 89.9, 90.0, 90.1, 150.0, 179.9, 180.0])
+    def test_one_minus_cos_without_an_angle(self, alpha_deg):
+        """The no-angle 1 - cos(alpha) against 2 sin^2(alpha / 2) on the circle of unit force, both sides of
+        alpha = 90 deg (where the form changes) and near 0 and 180 deg (where 1 - cos would cancel)."""
+        from fibrillar_kendall import one_minus_cos_of_force
+
+        alpha = math.radians(alpha_deg)
+        n, t = -math.sin(alpha), math.cos(alpha)
+        expected = 2.0 * math.sin(0.5 * alpha) ** 2
+        assert one_minus_cos_of_force(n, t, math.hypot(n, t)) == approx(expected, rel=2e-15, abs=1e-300)
+
     def test_f_max_is_the_peel_force_at_zero_to_the_bit(self):
         assert LAW.f_max == float(LAW.peel_force(0.0))
         assert LAW.classify(-1e-30, LAW.f_max, 0.0) == LAW.classify(1e-30, LAW.f_max, 0.0) == Contact.HOLD

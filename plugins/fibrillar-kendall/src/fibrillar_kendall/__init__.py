@@ -110,9 +110,28 @@ class KendallConstants(NamedTuple):
 
 @scalar
 def scalar_peel_force(c: KendallConstants, alpha: float) -> float:
-    """F(alpha) = 2 W b / (c + hypot(c, sqrt(2W/(dE)))), c = 2 sin^2(alpha/2) (eq. 4.3, stable form)."""
-    one_minus_cos = 2.0 * math.sin(0.5 * alpha) ** 2
-    return c.numerator / (one_minus_cos + math.hypot(one_minus_cos, c.root_strain))
+    """F(alpha) = 2 W b / (c + sqrt(c^2 + 2W/(dE))), c = 2 sin^2(alpha/2) (eq. 4.3, stable form)."""
+    return peel_force_at(c, 2.0 * math.sin(0.5 * alpha) ** 2)
+
+
+@scalar
+def peel_force_at(c: KendallConstants, one_minus_cos: float) -> float:
+    """F(alpha) = 2 W b / (c + sqrt(c^2 + 2W/(dE))) from c = 1 - cos(alpha) in [0, 2] (eq. 4.3, stable form;
+    c^2 + 2W/(dE) neither overflows nor underflows for any valid parameters, so no hypot is needed)."""
+    return c.numerator / (one_minus_cos + math.sqrt(one_minus_cos * one_minus_cos + c.root_strain * c.root_strain))
+
+
+@scalar
+def one_minus_cos_of_force(normal: float, tangential: float, size: float) -> float:
+    """1 - cos(alpha) of the force's own peel angle alpha = atan2(-F_n, F_t), from the force (F_n, F_t) and its
+    size |F| = hypot(F_n, F_t) > 0, with no angle (docs/model.md §4, Kendall): cos(alpha) = F_t / |F| and
+    sin(alpha) = -F_n / |F|, so 1 - cos(alpha) = sin^2(alpha) / (1 + cos(alpha)) where F_t > 0 (no cancellation
+    near alpha = 0) and (|F| - F_t) / |F| = 1 - F_t / |F| elsewhere (no cancellation where F_t <= 0)."""
+    cos = tangential / size
+    if cos > 0:
+        sin = normal / size
+        return sin * sin / (1.0 + cos)
+    return 1.0 - cos
 
 
 @scalar
@@ -165,11 +184,11 @@ class Kendall(TipContactLaw):
         slide = min(upper - tangential, tangential - lower)
         if not normal < 0:  # compressed: the shear limits only (the peel force is not needed)
             return slide
-        alpha = math.atan2(-normal, tangential) if c.by_force else peel_angle
-        peel = scalar_peel_force(c, alpha) - math.hypot(normal, tangential)
-        if c.by_force:
-            peel = min(peel, slide)
-        return peel
+        size = math.hypot(normal, tangential)
+        if not c.by_force:
+            return scalar_peel_force(c, peel_angle) - size
+        # alpha = atan2(-F_n, F_t), the force's direction: F(alpha) from 1 - cos(alpha) with no angle computed
+        return min(peel_force_at(c, one_minus_cos_of_force(normal, tangential, size)) - size, slide)
 
     @scalar
     def slide_floor(c: KendallConstants, peel_angle: float) -> float:
