@@ -306,9 +306,14 @@ def tip_at(FP, SP, S, C, seg, i, u, s):
         m = S[i, MEMO_X : MEMO_X + 9]
         return m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
     if S[i, SURFACE_U] != u:  # the surface at u: computed once while the tip is held there
-        angle = math.atan(k_slope(SP, u))
+        slope = k_slope(SP, u)
+        angle = math.atan(slope)
         S[i, SURFACE_U], S[i, SURFACE_H], S[i, SURFACE_ANGLE] = u, k_height(SP, u), angle
-        S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
+        if abs(slope) < 1e150:  # cos(atan h') = 1 / sqrt(1 + h'^2), sin = h' cos: no cos or sin to compute
+            cos = 1.0 / math.sqrt(1.0 + slope * slope)
+            S[i, SURFACE_COS], S[i, SURFACE_SIN] = cos, slope * cos
+        else:
+            S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
     ox, oy = offset(seg, s)
     x, y = ox + u, oy + S[i, SURFACE_H]  # the tip, pinned to the surface at u
     fx, fy, theta, length = k_tip_state(FP, i, x, y)
