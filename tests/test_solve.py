@@ -20,7 +20,7 @@ def search(f, a, b, xtol, ftol=0.0, either_side=False):
     st_ = il.start(a, b, f(a), f(b))
     calls = 2
     while not il.done(st_, xtol, ftol):
-        x = il.trial(st_, xtol)
+        x = il.trial(st_)
         st_ = il.update(st_, x, f(x), ftol, either_side)
         calls += 1
     return st_[0], st_[1], st_[2], st_[3], calls
@@ -59,36 +59,3 @@ def test_the_search_is_bounded():
         lo, hi, _, _, calls = search(f, 0.0, 1.0, 0.0)
         assert calls - 2 <= il.MAXITER
         assert hi - lo < 1e-12
-
-
-def test_curved_functions_take_no_more_evaluations_than_illinois_alone():
-    """The inverse quadratic steps (Chandrupatla's test) on smooth curved functions: an exponential and the cubic,
-    roots across the bracket. Illinois alone took 87 and 68 trials on these (measured before they were added)."""
-    import math
-
-    total = {"exp": 0, "cubic": 0}
-    for k in range(1, 10):
-        r = k / 10
-        total["exp"] += search(lambda x, r=r: math.exp(3 * x) - math.exp(3 * r), 0.0, 1.0, 1e-12)[4] - 2
-        total["cubic"] += search(_cubic(r), -1.0, 1.0, 1e-12)[4] - 2
-    assert total["exp"] <= 80 and total["cubic"] <= 72
-
-
-def test_a_root_found_from_one_side_is_bracketed_at_once():
-    """A step that lands on the end it came from (the root found from one side, to rounding) is taken half the
-    tolerance across it: the next trial ends the search, not a bisection from the far end."""
-    for root in (0.6, 0.3, 0.7):  # linear: the first secant is the root to rounding, on either side of it
-        lo, hi, _, f_hi, calls = search(lambda x, r=root: 3.0 * x - 3.0 * r, 0.0, 1.0, 1e-12)
-        assert (abs(hi - lo) <= 1e-12 or f_hi == 0) and calls - 2 <= 2
-
-
-@given(st.floats(0.0, 1.0), st.floats(1e-15, 1e-3))
-def test_a_trial_keeps_half_the_tolerance_inside_the_bracket(frac, xtol):
-    st_ = il.start(0.0, 1.0, 1.0, -1.0)
-    st_ = il.update(st_, frac, 1.0 - 2.0 * frac, 0.0, False)
-    x = il.trial(st_, xtol)
-    lo, hi = sorted((st_[0], st_[1]))
-    if hi - lo > xtol:
-        assert lo + 0.5 * xtol * (1 - 1e-12) <= x <= hi - 0.5 * xtol * (1 - 1e-12)
-    else:
-        assert x == 0.5 * (lo + hi)

@@ -122,16 +122,6 @@ def peel_force_at(c: KendallConstants, one_minus_cos: float) -> float:
 
 
 @scalar
-def force_size(normal: float, tangential: float) -> float:
-    """|F| = hypot(F_n, F_t): the root of the sum of squares where that neither underflows nor overflows (any
-    force a tip can carry; a libm hypot costs several times a square root), else hypot itself."""
-    squares = normal * normal + tangential * tangential
-    if 1e-280 < squares < 1e280:  # N^2: the root is |F| to rounding
-        return math.sqrt(squares)
-    return math.hypot(normal, tangential)
-
-
-@scalar
 def one_minus_cos_of_force(normal: float, tangential: float, size: float) -> float:
     """1 - cos(alpha) of the force's own peel angle alpha = atan2(-F_n, F_t), from the force (F_n, F_t) and its
     size |F| = hypot(F_n, F_t) > 0, with no angle (docs/model.md §4, Kendall): cos(alpha) = F_t / |F| and
@@ -194,7 +184,7 @@ class Kendall(TipContactLaw):
         slide = min(upper - tangential, tangential - lower)
         if not normal < 0:  # compressed: the shear limits only (the peel force is not needed)
             return slide
-        size = force_size(normal, tangential)
+        size = math.hypot(normal, tangential)
         if not c.by_force:
             return scalar_peel_force(c, peel_angle) - size
         # alpha = atan2(-F_n, F_t), the force's direction: F(alpha) from 1 - cos(alpha) with no angle computed

@@ -306,14 +306,9 @@ def tip_at(FP, SP, S, C, seg, i, u, s):
         m = S[i, MEMO_X : MEMO_X + 9]
         return m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
     if S[i, SURFACE_U] != u:  # the surface at u: computed once while the tip is held there
-        slope = k_slope(SP, u)
-        angle = math.atan(slope)
+        angle = math.atan(k_slope(SP, u))
         S[i, SURFACE_U], S[i, SURFACE_H], S[i, SURFACE_ANGLE] = u, k_height(SP, u), angle
-        if abs(slope) < 1e150:  # cos(atan h') = 1 / sqrt(1 + h'^2), sin = h' cos: no cos or sin to compute
-            cos = 1.0 / math.sqrt(1.0 + slope * slope)
-            S[i, SURFACE_COS], S[i, SURFACE_SIN] = cos, slope * cos
-        else:
-            S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
+        S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
     ox, oy = offset(seg, s)
     x, y = ox + u, oy + S[i, SURFACE_H]  # the tip, pinned to the surface at u
     fx, fy, theta, length = k_tip_state(FP, i, x, y)
@@ -579,7 +574,7 @@ def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
     if fa != 0 and fb != 0:
         st = il.start(a, b, fa, fb)
         while not il.done(st, 1e-12, 0.0):
-            x = il.trial(st, 1e-12)
+            x = il.trial(st)
             st = il.update(st, x, clearance(FP, SP, C, seg, frac, i, theta0 + away * x, length, s, WITH_TIP)[0], 0.0,
                            False)  # fmt: skip
         phi = st[1]
@@ -653,7 +648,7 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         g0 = y0 - height(SP, seg, x0, t)
         st = il.start(t, sb, max(g0, TINY), gap_end)
         while not il.done(st, C[S_TOL], C[GAP_TOL]):
-            s = il.trial(st, C[S_TOL])
+            s = il.trial(st)
             st = il.update(st, s, y0 - height(SP, seg, x0, s), C[GAP_TOL], False)
         s_touch = st[1]
     s_side = free_side(FP, SP, S, C, seg, frac, i, t, sb)
@@ -687,7 +682,7 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
         return t
     st = il.start(t, sb, max(g0, TINY), gap_end)
     while not il.done(st, C[S_TOL], 0.0):
-        s = il.trial(st, C[S_TOL])
+        s = il.trial(st)
         st = il.update(st, s, clearance(FP, SP, C, seg, frac, i, theta0, length, s, SHAFT_ONLY)[0], 0.0, False)
     return st[1]
 
@@ -723,7 +718,7 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         b, fb, tip_b = sb, m_end, tip_end
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
-        s = il.trial(st, C[S_TOL])
+        s = il.trial(st)
         tip = tip_at(FP, SP, S, C, seg, i, u, s)
         st = il.update(st, s, banded_margin(LP, C, tip[4], tip[5], tip[6], banded), C[FORCE_TOL], False)
         if st[6] > 0:  # the bracket's end that moved (il.update's last mover): keep the tip there
@@ -832,7 +827,7 @@ def slide_end(FP, LP, SP, S, C, seg, i, u0, s):
         return u0, -max(e0, TINY), False
     st = il.start(a, b, fa, fb)
     while not il.done(st, C[U_TOL], C[FORCE_TOL]):
-        x = il.trial(st, C[U_TOL])
+        x = il.trial(st)
         ex, mx = slide_state(FP, LP, SP, S, C, seg, i, x, s, law_dir)
         st = il.update(st, x, _slides_on(ex, mx, watch), C[FORCE_TOL], True)
     u = st[1]
@@ -884,7 +879,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     g0 = max(n_0 - k_slide_floor(LP, peel_0), TINY)
     st = il.start(t0, target, g0, v_end)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
-        s = il.trial(st, C[S_TOL])
+        s = il.trial(st)
         st = il.update(st, s, slide_end(FP, LP, SP, S, C, seg, i, u0, s)[1], C[FORCE_TOL], False)
     hi = st[1]
     if st[3] < -C[FORCE_TOL]:
@@ -970,7 +965,7 @@ def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through):
         b = theta_c + (theta0 - theta_c) * (1.0 if k_tip + 1 == m else (k_tip + 1) * step)
         st = il.start(a, b, g_k, g_k1)
         while not il.done(st, 1e-13, C[GAP_TOL]):
-            x = il.trial(st, 1e-13)
+            x = il.trial(st)
             st = il.update(st, x, _swing_tip_gap(FP, SP, seg, i, x, s), C[GAP_TOL], True)
         th_hit = st[1]
         reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s,
