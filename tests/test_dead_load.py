@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from fibrillar.engine.numerics import FORCE_TOL
 from fibrillar.physics.deadload import FOLD_RTOL
 from fibrillar.plugins.registry import get_registry
 from strategies.command import fibrillar
@@ -38,7 +39,7 @@ def test_identical_vertical_jkr_fibres_under_a_dead_load_let_go_at_n_f_jkr():
     assert limit["fibres_attached_at_failure"] == count
     assert result.summary["transitions"]["1->3"] == count
     across_is_balanced(result, scene.path.force_rtol)
-    held_steps_match_their_targets(path, result, scene.path.force_rtol)
+    held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
 
 
 @pytest.mark.parametrize("pull_deg", [30.0, 60.0, 120.0])
@@ -61,7 +62,43 @@ def test_identical_kendall_fibres_under_a_dead_load_let_go_at_kendalls_force_for
     assert envelope * (1 - 1e-3) <= largest["magnitude"] / count <= envelope * (1 + 1e-9)
     assert largest["fibres_attached_at_failure"] == count
     across_is_balanced(result, scene.path.force_rtol)
-    held_steps_match_their_targets(path, result, scene.path.force_rtol)
+    held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
+
+
+DRAGGED = [{"move": "approach", "distance": 0.6e-6}, {"move": "drag", "distance": 1e-6}]  # test_limit's preload
+
+
+def hold_limit(law, beta: float, d: float) -> float:
+    """The largest force along the pull at beta (rad) one tip holds on a flat, from its hold region
+    (docs/model.md 4): the ray from the origin along the force f = -T u leaves the region there. JKR: the
+    truncated wedge, T sin(beta) <= F_JKR and T |cos(beta)| <= mu (F_o - T sin(beta)); Kendall
+    (peel_angle = "force"): F(alpha), alpha the force's angle to the surface from the tips' side."""
+    if hasattr(law, "pull_off"):
+        friction = law.mu * law.adhesive_offset / (abs(math.cos(beta)) + law.mu * math.sin(beta))
+        return min(law.pull_off / math.sin(beta), friction)
+    return float(law.peel_force(math.atan2(math.sin(beta), -d * math.cos(beta))))
+
+
+@pytest.mark.parametrize("law_name", ["jkr", "kendall"])
+@pytest.mark.parametrize("pull_deg", [30.0, 90.0, 150.0])
+def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tips_hold_region(law_name, pull_deg):
+    """After a press and a 1 um drag (the tips slid, the force far across most pulls), identical fibres under a
+    dead load at beta carry their force along the pull and let go where the ray along it leaves N times one
+    tip's hold region (:func:`hold_limit`): the release must first bring the drag's force onto the pull's line.
+    A pull whose limit is friction's (JKR at 30 and 150 deg) slides there; the rest let go."""
+    count = 5
+    scene, path, result = run(identical(law_name, count, 60.0, [*DRAGGED, pull(pull_deg)], gap=0.3e-6))
+    law = get_registry().law(law_name)(scene.tip, scene.fibre)
+    d, beta = path.drag_direction, math.radians(pull_deg)
+    report = across_is_balanced(result, scene.path.force_rtol)
+    largest = report["failure"]["largest"]
+    assert largest is not None, report["failure"]  # it held a force along the pull
+    f_x, f_y = -d * largest["shear_force"] / count, -largest["normal_force"] / count  # one tip's force
+    assert math.atan2(f_y, f_x) == pytest.approx(math.atan2(math.sin(beta), -d * math.cos(beta)), abs=1e-5)
+    expected = hold_limit(law, beta, d)
+    assert largest["magnitude"] / count == pytest.approx(expected, rel=1e-3)
+    assert largest["magnitude"] / count <= expected * (1 + 1e-6)
+    held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
 
 
 def test_a_bad_dead_load_fails_at_validation_with_the_key_and_the_reason(tmp_path):

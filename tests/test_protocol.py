@@ -42,8 +42,9 @@ def run(data: dict):
 PRESS = {"move": "approach", "until": {"normal_force": 0.3e-6}}
 
 
-def held_steps_match_their_targets(path, result, rtol):
-    """Every force-controlled committed step holds its target (force_rtol of the target, or of its increment)."""
+def held_steps_match_their_targets(path, result, rtol, floor: float = 0.0):
+    """Every force-controlled committed step holds its target (force_rtol of the target, or of its increment, or
+    ``floor``: a dead load's N FORCE_TOL, docs/model.md 9.16)."""
     trace = result.trace
     assert path.held_steps
     for row, which, target, held in path.held_steps:
@@ -51,7 +52,7 @@ def held_steps_match_their_targets(path, result, rtol):
         assert value == pytest.approx(held, rel=1e-12, abs=1e-20)
         steps = [t for _, w, t, _ in path.held_steps if w == which]
         increment = max(np.abs(np.diff(steps)).max(initial=0.0), 1e-15)
-        assert abs(held - target) <= rtol * max(abs(target), increment) * (1 + 1e-9)
+        assert abs(held - target) <= max(rtol * max(abs(target), increment), floor) * (1 + 1e-9)
 
 
 def test_identical_vertical_jkr_fibres_under_force_control_let_go_at_n_f_jkr():

@@ -7,8 +7,11 @@ p at which the array's force has the target load T along the pull u and none acr
     L(p) = -f(p) . u = T,     C(p) = -f(p) . n = 0,     n = u turned by +90 deg,
 
 (f the fibres' total force on the surface, the trace's signs as in :func:`fibrillar.physics.protocol._load`).
-From the preload's force, which has a component across the pull, C falls to zero by at most the ramp's
-increment per committed step while L grows by it; then C stays zero and L grows until the array lets go.
+From the preload's force, which has a component across the pull, the release takes the force in a straight line
+to the pull's line at the present load (zero force if that is a push); where no increment towards it is held,
+to the line at half that load, and so on down to zero force (every tip's hold region is star-shaped about the
+origin); then C stays zero and L grows until the array lets go. A dead load's max_travel bounds the tips' slide
+along the surface, not the backing's travel (the fibres swing by microns as the load turns them).
 
 How it is solved: a 2-D Newton iteration on trial steps (each a chord from the committed state, so (L, C) is a
 function of p alone), with the stiffness d(L, C)/dp probed by two trials (one along u, one along n) and
@@ -28,6 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fibrillar.engine.numerics import FORCE_TOL
 from fibrillar.physics.control import ArrayForce, ControlError
 
 if TYPE_CHECKING:
@@ -41,6 +45,15 @@ MAX_NEWTON = 12
 MAX_CHORD_STEPS = 4
 #: the fold is the load past which no increment of this many force_rtol of the force is held
 FOLD_RTOL = 10.0
+#: the release's goal on the pull's line is lowered by this factor where no increment towards it is held
+GOAL_FACTOR = 0.5
+#: a goal below this fraction of the release's first goal is zero force
+GOAL_FLOOR = 1e-2
+#: the backing's travel, beyond max_travel, a dead load may take, in the longest fibre's rest length (the fibres
+#: swing about their roots as the load turns them; the tips' slide is what max_travel bounds)
+SWING_LENGTHS = 4.0
+#: the shortest increment the stiffness's prediction may shorten the force's to, a fraction of the first
+MIN_SHRINK = 1e-2
 
 
 def _components(force: ArrayForce, u, n, d: float) -> np.ndarray:
@@ -79,6 +92,28 @@ class _Solve:
         self.window = MAX_CHORD_STEPS * run.step
         self.jacobian: np.ndarray | None = None  #: d(L, C) / d(a, b), p = committed + a u + b n, N/m
         self.touched = run.touching_committed > 0
+        self.tips0 = self.tips()  #: each tip's place on the surface at the pull's start (NaN: not touching)
+
+    def tips(self) -> np.ndarray:
+        """Each tip's place along the surface, x from the surface's origin, m, at the committed state (NaN for a
+        tip that does not touch: no force on the surface)."""
+        tips = self.run.array.tip_forces()  # type: ignore[attr-defined]  # the compiled engine's (9.12b)
+        place = tips[:, 0] - self.run.x
+        place[(tips[:, 2] == 0.0) & (tips[:, 3] == 0.0)] = np.nan
+        return place
+
+    def resolution(self) -> float:
+        """The finest force the engine resolves for the array, N: each touching tip's force is located to
+        FORCE_TOL (a sliding tip's place on its limit, docs/model.md 9.2, 9.5), so N touching tips sum to within
+        N FORCE_TOL; a 2-D search asked for less wanders in that noise."""
+        return self.run.touching_committed * FORCE_TOL
+
+    def slide(self) -> float:
+        """How far the pad has slid on the surface since the pull began: the mean, over the tips that touch
+        now and touched then, of their change of place along the surface, m (0 while the fibres only swing)."""
+        moved = self.tips() - self.tips0
+        moved = moved[np.isfinite(moved)]
+        return abs(float(moved.mean())) if moved.size else 0.0
 
     def lc(self, force: ArrayForce) -> np.ndarray:
         return _components(force, self.u, self.n, self.run.d)
@@ -160,7 +195,7 @@ class _Solve:
         return None
 
     def run_step(self, end: float) -> None:
-        """The ramp, the fold and the cascade (see the module docstring)."""
+        """The release, the ramp, the fold and the cascade (see the module docstring)."""
         run, report = self.run, self.report
         rtol = run.path.params.force_rtol
         from fibrillar.physics.protocol import PHASES
@@ -171,19 +206,26 @@ class _Solve:
         if df == 0.0:
             k = self.probe(present)
             self.jacobian = k
-            df = max(abs(k[0, 0]) * self.h, 1e-15)
+            # the force one numerics.step makes along the pull, or in the stiffest direction if that is none (a
+            # tip sliding along the pull)
+            df = max(abs(k[0, 0]) * self.h, float(np.abs(k).max()) * self.h, 1e-15)
         best = None  # (L, the failure fields) of the largest load held along the pull
-        run.step_end = run.s + run.travel_limit(self.step)
+        self.max_slide = run.travel_limit(self.step)
+        longest = float(np.max(run.array.fibres.rest_length))  # type: ignore[attr-defined]
+        run.step_end = run.s + self.max_slide + SWING_LENGTHS * longest
         goal = max(float(present[0]), 0.0)  # the load along the pull the release goes to
+        first_goal = goal
         releasing = abs(present[1]) > rtol * max(float(np.abs(present).max()), 1e-15)
+        report["release_goals"] = [goal] if releasing else []
         while True:
             present = self.lc(run.force)
             df = max(df, 1e-9 * float(np.abs(present).max()), 1e-15)
             # an increment finer than this is the fold: it is located to FOLD_RTOL force_rtol of the force
             floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 1e-15)
-            # the increment: first straight towards the force along the pull with the present load (none if it
-            # is a push: the preload released), then the load up by df (to the end); each shortened so that the
-            # predicted move is at most one numerics.step
+            # the increment: first straight towards the goal on the pull's line (at first the present load, or
+            # none if it is a push: the preload released), then the load up by df (to the end); each shortened so
+            # that the predicted move is at most one numerics.step (but not below MIN_SHRINK of it: where the
+            # stiffness is near singular, a sliding tip's, Newton's own window bounds the move)
             if releasing:
                 gap = np.array([goal, 0.0]) - present
                 rise = gap * min(1.0, df / max(math.hypot(*gap), 1e-300))
@@ -196,11 +238,11 @@ class _Solve:
             except np.linalg.LinAlgError:
                 predicted = math.inf
             if predicted > self.h:
-                rise *= self.h / predicted if math.isfinite(predicted) else 0.5
+                rise *= max(self.h / predicted, MIN_SHRINK) if math.isfinite(predicted) else MIN_SHRINK
             found = None
             while found is None and float(np.abs(rise).max()) >= floor:
                 target = present + rise
-                tol = rtol * max(abs(target[0]), float(np.abs(rise).max()))
+                tol = max(rtol * max(abs(target[0]), float(np.abs(rise).max())), self.resolution())
                 if releasing and math.hypot(target[0] - goal, target[1]) <= tol:
                     target = np.array([goal, 0.0])
                 if abs(target[1]) <= tol:
@@ -208,7 +250,15 @@ class _Solve:
                 found = self.newton(present, target, tol)
                 if found is None:
                     rise *= 0.5
-            if found is None and releasing:  # no increment held at a kink (tips sliding): one guided step
+            if found is None and releasing and goal > 0.0:
+                # no increment towards the goal is held (the force path leaves what the array holds: its tips
+                # would slide or peel): head for the pull's line at a smaller load, down to zero force, which every
+                # tip holds (each tip's hold region is star-shaped about the origin, docs/model.md 4)
+                goal = goal * GOAL_FACTOR if goal * GOAL_FACTOR >= GOAL_FLOOR * first_goal else 0.0
+                report["release_goals"].append(goal)
+                self.jacobian = None
+                continue
+            if found is None and releasing:  # not even towards zero force, at a kink: one guided step
                 guided = max(self.guided_increment(present), floor)
                 status, _ = run.advance(tuple(self.u), "load", float(present[0]) + guided, 1.0, self.h,
                                         rtol * max(abs(present[0]) + guided, guided), report)  # fmt: skip
@@ -216,6 +266,7 @@ class _Solve:
                 self.jacobian = None
                 if status == "failed":  # the guided step's own cascade, reported by it
                     failure = report["failure"]
+                    failure["cross_force"] = float(self.lc(run.force)[1])
                     failure["largest"] = best[1] if best is not None else None  # never held along the pull
                     report["ended"] = "failed"
                     return
@@ -234,18 +285,22 @@ class _Solve:
             held = self.lc(force)
             # (a jump holds what it holds, not its target: recorded as held, as the fold's tip of a guided load is)
             run.held_steps.append((run.committed, "load", float(held[0] if jump else target[0]), float(held[0])))
-            scale = max(abs(target[0]), float(np.abs(rise).max()))  # the tolerance's scale (tol = force_rtol scale)
+            scale = tol / rtol  # the tolerance's scale (tol = force_rtol scale, or the engine's resolution)
             if not jump:
                 report["largest_relative_cross_force_error"] = max(report["largest_relative_cross_force_error"],
                                                                    abs(held[1] - target[1]) / scale)  # fmt: skip
             along = target[1] == 0.0 and (not releasing or target[0] == goal)
+            if releasing and along:
+                report["released_at"] = {"load": float(held[0]), "path_position": run.s}
             releasing = releasing and not along
             if along and not jump and (best is None or held[0] > best[0]):  # (a jump is off its target)
                 best = (float(held[0]), self.fields(float(target[0])))
             if along and target[0] >= end:
                 report["ended"] = "reached"
                 return
-            if run.s >= run.step_end:  # it holds each target only by sliding on: a failure by sliding
+            slid = self.slide()
+            report["tip_slide"] = slid
+            if slid >= self.max_slide or run.s >= run.step_end:  # it holds each target only by sliding on
                 failure = {**self.fields(float(target[0])), "how": "slid", "cascade_events": 0,
                            "cascade_travel": 0.0}  # fmt: skip
                 failure["largest"] = best[1] if best is not None else None
@@ -276,7 +331,7 @@ class _Solve:
         travelled, events = 0.0, 0
         tol = run.path.params.force_rtol * max(abs(load), 1e-15)
         while True:
-            if run.s >= run.step_end:
+            if run.s >= run.step_end or self.slide() >= self.max_slide:  # still touching: it slides on
                 failure["how"] = "slid"
                 break
             x, y = run.x + run.step * self.u[0], run.y + run.step * self.u[1]
