@@ -266,7 +266,8 @@ class _Solve:
                 self.jacobian = None
                 if status == "failed":  # the guided step's own cascade, reported by it
                     failure = report["failure"]
-                    failure["cross_force"] = float(self.lc(run.force)[1])
+                    last = ArrayForce(failure["normal_force"], failure["shear_force"], 0)  # the last equilibrium's
+                    failure["cross_force"] = float(self.lc(last)[1])
                     failure["largest"] = best[1] if best is not None else None  # never held along the pull
                     report["ended"] = "failed"
                     return

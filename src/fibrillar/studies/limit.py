@@ -138,7 +138,13 @@ def limit_rows(sweep: Sweep, directory: Path) -> list[dict[str, Any]]:
             if limit is None:
                 row["status"] = "error: the pull ended without a failure"
             elif limit["largest"] is None:
-                row["status"] = "error: the dead load held no force along the pull before the array let go"
+                row["status"] = (
+                    "error: the dead load held no force along the pull before the array "
+                    + ("slid" if limit.get("how") == "slid" else "let go")
+                    + f" (its last equilibrium at path position {limit['path_position']:.6g} m: normal force "
+                    f"{limit['normal_force']:.6g} N, shear force {limit['shear_force']:.6g} N, load along the pull "
+                    f"{limit['load']:.6g} N, {limit['fibres_attached_at_failure']} tips touching)"
+                )
             else:
                 largest = limit["largest"]
                 row.update({k: largest[k] for k in ("normal_force", "shear_force", "magnitude")})
