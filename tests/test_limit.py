@@ -217,3 +217,25 @@ def test_directions_started_from_one_preload_are_those_run_from_scratch(tmp_path
         b = json.loads((tmp_path / "shared" / "runs" / run.name / "summary.json").read_text())
         a.pop("wall_time_s"), b.pop("wall_time_s")
         assert a == b
+
+
+def test_a_direction_with_no_dead_load_limit_says_where_it_let_go_and_its_force(tmp_path):
+    """A dead-load pull that never held its force along the pull (docs/model.md 9.17) is an error row naming
+    how it ended, its last equilibrium's path position and force, and the tips touching."""
+    from types import SimpleNamespace
+
+    from fibrillar.studies.limit import limit_rows
+
+    limit = {"how": "detached", "path_position": 2.5e-5, "normal_force": 3e-7, "shear_force": 1.2e-6,
+             "load": -4e-7, "fibres_attached_at_failure": 17, "largest": None}  # fmt: skip
+    run = tmp_path / "runs" / "k"
+    run.mkdir(parents=True)
+    (run / "summary.json").write_text(json.dumps({"protocol": {"cycles": [{"limit": limit}]}}))
+    sweep = SimpleNamespace(points=[SimpleNamespace(key="k", values={"pull_angle_deg": 30.0})])
+    (row,) = limit_rows(sweep, tmp_path)
+    assert row["status"] == (
+        "error: the dead load held no force along the pull before the array let go (its last equilibrium at path "
+        "position 2.5e-05 m: normal force 3e-07 N, shear force 1.2e-06 N, load along the pull -4e-07 N, 17 tips "
+        "touching)"
+    )
+    assert "normal_force" not in row  # no limit: the row has no force of its own
