@@ -6,9 +6,10 @@ import math
 
 import pytest
 
-from fibrillar.engine.numerics import FORCE_TOL
+from fibrillar.engine.numerics import FORCE_TOL, STICK_TOL
 from fibrillar.physics.deadload import FOLD_RTOL
 from fibrillar.plugins.registry import get_registry
+from fibrillar.studies.limit import SLIDE
 from strategies.command import fibrillar
 from test_protocol import PRESS, held_steps_match_their_targets, identical, run
 
@@ -68,26 +69,33 @@ def test_identical_kendall_fibres_under_a_dead_load_let_go_at_kendalls_force_for
 DRAGGED = [{"move": "approach", "distance": 0.6e-6}, {"move": "drag", "distance": 1e-6}]  # test_limit's preload
 
 
-def hold_limit(law, beta: float, d: float) -> float:
+def hold_limit(law, beta: float, d: float, band: float = 0.0) -> float:
     """The largest force along the pull at beta (rad) one tip holds on a flat, from its hold region
     (docs/model.md 4): the ray from the origin along the force f = -T u leaves the region there. JKR: the
     truncated wedge, T sin(beta) <= F_JKR and T |cos(beta)| <= mu (F_o - T sin(beta)); Kendall
-    (peel_angle = "force"): F(alpha), alpha the force's angle to the surface from the tips' side."""
+    (peel_angle = "force"): F(alpha), alpha the force's angle to the surface from the tips' side. ``band``: a
+    held tip slides again only that far past its friction limit (STICK_TOL, docs/model.md 9.5)."""
     if hasattr(law, "pull_off"):
-        friction = law.mu * law.adhesive_offset / (abs(math.cos(beta)) + law.mu * math.sin(beta))
-        return min(law.pull_off / math.sin(beta), friction)
+        friction = (law.mu * law.adhesive_offset + band) / (abs(math.cos(beta)) + law.mu * math.sin(beta))
+        return min(law.pull_off / math.sin(beta) if math.sin(beta) > 1e-12 else math.inf, friction)
     return float(law.peel_force(math.atan2(math.sin(beta), -d * math.cos(beta))))
 
 
-@pytest.mark.parametrize("law_name", ["jkr", "kendall"])
-@pytest.mark.parametrize("pull_deg", [30.0, 90.0, 150.0])
+@pytest.mark.parametrize(
+    ("law_name", "pull_deg"), [("jkr", 0.0), ("jkr", 90.0), ("jkr", 120.0), ("jkr", 150.0), ("kendall", 30.0),
+                               ("kendall", 150.0)]
+)  # fmt: skip
 def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tips_hold_region(law_name, pull_deg):
-    """After a press and a 1 um drag (the tips slid, the force far across most pulls), identical fibres under a
-    dead load at beta carry their force along the pull and let go where the ray along it leaves N times one
-    tip's hold region (:func:`hold_limit`): the release must first bring the drag's force onto the pull's line.
-    A pull whose limit is friction's (JKR at 30 and 150 deg) slides there; the rest let go."""
+    """After a press and a 1 um drag (the tips slid, the force across most pulls), identical fibres under a dead
+    load at beta, with the travel fibrillar limit gives each direction (SLIDE), carry their force along the pull
+    and let go (or, at 0 deg on a flat, slide) where the ray along it leaves N times one tip's hold region
+    (:func:`hold_limit`). They swing by microns as the load turns them (the Kendall pull at 30 deg moves the
+    backing 9 um): a dead load's max_travel bounds the tips' slide, not that swing (docs/model.md 9.16). Before
+    it did, and before the first increment came from the stiffest direction, the JKR pulls at 120 and 150 deg
+    stopped "slid" at 0.84 and 0.89 of their limit and the one at 0 deg held nothing along the pull."""
     count = 5
-    scene, path, result = run(identical(law_name, count, 60.0, [*DRAGGED, pull(pull_deg)], gap=0.3e-6))
+    steps = [*DRAGGED, {**pull(pull_deg), "max_travel": SLIDE}]
+    scene, path, result = run(identical(law_name, count, 60.0, steps, gap=0.3e-6))
     law = get_registry().law(law_name)(scene.tip, scene.fibre)
     d, beta = path.drag_direction, math.radians(pull_deg)
     report = across_is_balanced(result, scene.path.force_rtol)
@@ -95,9 +103,10 @@ def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tip
     assert largest is not None, report["failure"]  # it held a force along the pull
     f_x, f_y = -d * largest["shear_force"] / count, -largest["normal_force"] / count  # one tip's force
     assert math.atan2(f_y, f_x) == pytest.approx(math.atan2(math.sin(beta), -d * math.cos(beta)), abs=1e-5)
+    # on the region's edge, or within the hysteresis band past a friction limit (measured: 0.01 nN of shear more
+    # at 0, 120 and 150 deg), or at a fold of the array's path just short of it (as under a guided load)
     expected = hold_limit(law, beta, d)
-    assert largest["magnitude"] / count == pytest.approx(expected, rel=1e-3)
-    assert largest["magnitude"] / count <= expected * (1 + 1e-6)
+    assert expected * (1 - 1e-3) <= largest["magnitude"] / count <= hold_limit(law, beta, d, STICK_TOL) * (1 + 1e-6)
     held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
 
 
