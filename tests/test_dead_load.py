@@ -7,11 +7,16 @@ import math
 import pytest
 
 from fibrillar.engine.numerics import FORCE_TOL, STICK_TOL
-from fibrillar.physics.deadload import FOLD_RTOL
+from fibrillar.physics.deadload import FOLD_RTOL, TIP_FORCE_TOL
 from fibrillar.plugins.registry import get_registry
 from fibrillar.studies.limit import SLIDE
 from strategies.command import fibrillar
 from test_protocol import PRESS, held_steps_match_their_targets, identical, run
+
+
+def test_the_dead_loads_resolution_is_the_engines():
+    """The 2-D solve's tolerance floor is N times the engines' location of a tip's force (docs/model.md 9.16)."""
+    assert TIP_FORCE_TOL == FORCE_TOL
 
 
 def pull(angle_deg: float, loading: str = "dead") -> dict:

@@ -31,7 +31,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fibrillar.engine.numerics import FORCE_TOL
 from fibrillar.physics.control import ArrayForce, ControlError
 
 if TYPE_CHECKING:
@@ -45,6 +44,9 @@ MAX_NEWTON = 12
 MAX_CHORD_STEPS = 4
 #: the fold is the load past which no increment of this many force_rtol of the force is held
 FOLD_RTOL = 10.0
+#: how finely the engines locate each tip's force, N (their FORCE_TOL, docs/model.md 9.2; physics imports no engine,
+#: tests/test_dead_load.py checks that the two agree)
+TIP_FORCE_TOL = 1e-13
 #: the release's goal on the pull's line is lowered by this factor where no increment towards it is held
 GOAL_FACTOR = 0.5
 #: a goal below this fraction of the release's first goal is zero force
@@ -106,7 +108,7 @@ class _Solve:
         """The finest force the engine resolves for the array, N: each touching tip's force is located to
         FORCE_TOL (a sliding tip's place on its limit, docs/model.md 9.2, 9.5), so N touching tips sum to within
         N FORCE_TOL; a 2-D search asked for less wanders in that noise."""
-        return self.run.touching_committed * FORCE_TOL
+        return self.run.touching_committed * TIP_FORCE_TOL
 
     def slide(self) -> float:
         """How far the pad has slid on the surface since the pull began: the mean, over the tips that touch
