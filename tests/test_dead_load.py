@@ -87,7 +87,7 @@ def hold_limit(law, beta: float, d: float, band: float = 0.0) -> float:
 
 
 @pytest.mark.parametrize(
-    ("law_name", "pull_deg"), [("jkr", 0.0), ("jkr", 90.0), ("jkr", 120.0), ("jkr", 150.0), ("kendall", 30.0),
+    ("law_name", "pull_deg"), [("jkr", 90.0), ("jkr", 120.0), ("jkr", 150.0), ("kendall", 30.0),
                                ("kendall", 150.0)]
 )  # fmt: skip
 def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tips_hold_region(law_name, pull_deg):

@@ -54,8 +54,6 @@ GOAL_FLOOR = 1e-2
 #: the backing's travel, beyond max_travel, a dead load may take, in the longest fibre's rest length (the fibres
 #: swing about their roots as the load turns them; the tips' slide is what max_travel bounds)
 SWING_LENGTHS = 4.0
-#: the shortest increment the stiffness's prediction may shorten the force's to, a fraction of the first
-MIN_SHRINK = 1e-2
 
 
 def _components(force: ArrayForce, u, n, d: float) -> np.ndarray:
@@ -226,8 +224,7 @@ class _Solve:
             floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 1e-15)
             # the increment: first straight towards the goal on the pull's line (at first the present load, or
             # none if it is a push: the preload released), then the load up by df (to the end); each shortened so
-            # that the predicted move is at most one numerics.step (but not below MIN_SHRINK of it: where the
-            # stiffness is near singular, a sliding tip's, Newton's own window bounds the move)
+            # that the predicted move is at most one numerics.step
             if releasing:
                 gap = np.array([goal, 0.0]) - present
                 rise = gap * min(1.0, df / max(math.hypot(*gap), 1e-300))
@@ -240,7 +237,7 @@ class _Solve:
             except np.linalg.LinAlgError:
                 predicted = math.inf
             if predicted > self.h:
-                rise *= max(self.h / predicted, MIN_SHRINK) if math.isfinite(predicted) else MIN_SHRINK
+                rise *= self.h / predicted if math.isfinite(predicted) else 0.5
             found = None
             while found is None and float(np.abs(rise).max()) >= floor:
                 target = present + rise
