@@ -409,6 +409,24 @@ def _alone_in(scene, fibres, observers=()):
     return Alone(assemble(scene), observers=observers).run()
 
 
+def _study_fibre_alone(law, hurst, seed, fibre):
+    """One fibre of a roughness-study scene (250 fibres, rms height 1 um, cut-offs 0.5 and 50 um, indentation
+    2 um; docs/studies/roughness-*.toml) run alone, its events kept."""
+    from fibrillar.engine.observers import default_observers
+
+    surface = {"kind": "self_affine", "rms_height": 1e-6, "hurst": hurst, "short_cutoff": 0.5e-6, "long_cutoff": 50e-6}
+    scene = scene_from_dict(
+        {
+            "seed": seed,
+            "tip": {"law": law},
+            "surface": surface,
+            "path": {"indentation": 2e-6},
+            "output": {"events": "all", "fibres": [fibre]},
+        }
+    )
+    return _alone_in(scene, [fibre], observers=default_observers(scene))
+
+
 def test_a_jkr_tip_sliding_over_a_vertex_of_a_rough_profile_finds_its_hold_20_nm_on():
     """Found by the roughness study (docs/validation.md, "Rough surfaces: the roughness study"): 250 JKR fibres,
     rms height 1 um, H = 0.8, cut-offs 0.5 and 50 um, seed 1 (at 5bcc686 one slide off, `slid_off` 1; four JKR
@@ -420,25 +438,7 @@ def test_a_jkr_tip_sliding_over_a_vertex_of_a_rough_profile_finds_its_hold_20_nm
     off: released and re-engaged 0.9 nm on (2->3, 3->1, 1->2 at one path position). The limit is met again
     19.5 nm along. The slide's second look at uniform steps over a fibre length (docs/model.md 9.5, "A second
     look before sliding off") finds it, so the tip slides on: no slide off, no detachment there."""
-    from fibrillar.engine.observers import default_observers
-
-    scene = scene_from_dict(
-        {
-            "seed": 1,
-            "tip": {"law": "jkr"},
-            "surface": {
-                "kind": "self_affine",
-                "rms_height": 1e-6,
-                "hurst": 0.8,
-                "short_cutoff": 0.5e-6,
-                "long_cutoff": 50e-6,
-            },  # fmt: skip
-            "path": {"indentation": 2e-6},
-            "output": {"events": "all", "fibres": [136]},
-        }
-    )
-    log = default_observers(scene)
-    result = _alone_in(scene, [136], observers=log)
+    result = _study_fibre_alone("jkr", hurst=0.8, seed=1, fibre=136)
     assert result.summary["diagnostics"] == CLEAN
     ev = result.events
     assert np.all(ev["fibre"] == 136)
@@ -459,24 +459,7 @@ def test_a_spatulas_swing_back_meets_the_flank_with_its_shaft_not_back_on_the_ti
     compared with the shaft's refined minimum (docs/model.md 9.7, "The tip against the shaft's minimum") the
     shaft touches 0.47 um from its tip: side contact (3->4), no cycle. (Not the rule "A shaft that rests on its
     tip": with it switched off, this test passes too, measured.)"""
-    scene = scene_from_dict(
-        {
-            "seed": 5,
-            "tip": {"law": "kendall"},
-            "surface": {
-                "kind": "self_affine",
-                "rms_height": 1e-6,
-                "hurst": 0.3,
-                "short_cutoff": 0.5e-6,
-                "long_cutoff": 50e-6,
-            },  # fmt: skip
-            "path": {"indentation": 2e-6},
-            "output": {"events": "all", "fibres": [2]},
-        }
-    )
-    from fibrillar.engine.observers import default_observers
-
-    result = _alone_in(scene, [2], observers=default_observers(scene))
+    result = _study_fibre_alone("kendall", hurst=0.3, seed=5, fibre=2)
     assert result.summary["diagnostics"] == CLEAN
     ev = result.events
     peels = ev[(ev["before"] == 1) & (ev["after"] == 3)]
