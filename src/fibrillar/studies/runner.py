@@ -3,9 +3,14 @@
 Each finished run is kept in ``DIR/runs/<key>/`` (``key``: the hash of its resolved scene), with
 ``summary.json`` written last, whole, as the mark that it finished; a run that failed keeps
 ``error.json`` instead. A rerun skips every run so marked, so a sweep killed at any moment loses at
-most the runs in flight. ``DIR/results.csv`` is rewritten whole after every run, one row per point in
+most the runs in flight. ``DIR/results.csv`` is rewritten whole as runs finish, one row per point in
 grid order (``pending`` until it has run), so it is the same table however the sweep was interrupted
-and on whichever executor it ran (wall times aside). Runs are computed in the workers and written by
+and on whichever executor it ran (wall times aside). A rewrite costs time ∝ the points, so after
+every run it cost a sweep of n points time ∝ n² in this process, which a cluster's workers wait on (a
+pad of 3,160 rows: 0.18 s a rewrite, ~280 s in all); it is rewritten after a run only once a second
+passed since the last rewrite, and twenty of its own rewrite times (at most 1/20 of this process's
+time), and after the last run or when the sweep is stopped. The runs' files, which a rerun resumes
+from, are written as each run finishes. Runs are computed in the workers and written by
 this process, so a remote cluster needs no shared disk.
 """
 
@@ -17,6 +22,7 @@ import io
 import json
 import os
 import sys
+import time
 import traceback
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -45,6 +51,10 @@ SUMMARY_SCALARS = (
 )
 #: summary.json's tables of counts, flattened to "table.key" columns
 SUMMARY_TABLES = ("diagnostics", "events_by_cause", "final_modes", "transitions")
+#: results.csv is rewritten after a run once this many seconds have passed since it was last written, and
+#: at least 1/RESULTS_SHARE times its own rewrite's time (and after the last run)
+RESULTS_EVERY_S = 1.0
+RESULTS_SHARE = 0.05
 #: the environment that keeps each worker to one thread of BLAS (and of numba's parallel layer)
 ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
 
@@ -324,13 +334,23 @@ def run_sweep(
     if progress:
         progress(0, 0, total)
     if tasks:
-        for point, outcome in RUNNERS[executor](tasks, workers or default_workers(), scheduler):
-            keep(runs / point.key, point, outcome)
-            records[point.key] = finished(runs / point.key)
-            counts["failed" if "error" in outcome else "ok"] += 1
-            atomic_write(directory / RESULTS, results_table(sweep, records))
-            if progress:
-                progress(counts["ok"] + counts["failed"], counts["failed"], total)
+        written, stale, cost = time.monotonic(), False, 0.0
+        try:
+            for point, outcome in RUNNERS[executor](tasks, workers or default_workers(), scheduler):
+                keep(runs / point.key, point, outcome)
+                records[point.key] = finished(runs / point.key)
+                counts["failed" if "error" in outcome else "ok"] += 1
+                stale = True
+                now = time.monotonic()
+                if now - written >= max(RESULTS_EVERY_S, cost / RESULTS_SHARE):
+                    atomic_write(directory / RESULTS, results_table(sweep, records))
+                    written, stale = time.monotonic(), False
+                    cost = written - now
+                if progress:
+                    progress(counts["ok"] + counts["failed"], counts["failed"], total)
+        finally:  # after the last run, or when stopped (Ctrl-C): the table as the runs' files are
+            if stale:
+                atomic_write(directory / RESULTS, results_table(sweep, records))
     counts["failed_total"] = sum(1 for p in sweep.points if (r := records[p.key]) is not None and "error" in r)
     return counts
 
