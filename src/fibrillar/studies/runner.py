@@ -57,6 +57,16 @@ RESULTS_EVERY_S = 1.0
 RESULTS_SHARE = 0.05
 #: the environment that keeps each worker to one thread of BLAS (and of numba's parallel layer)
 ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+#: a private Dask cluster's settings (docs/performance.md, "A pad"): its workers' statistical profiler
+#: (a stack sample every 10 ms, for the dashboard's profile page that no one opens on a private cluster) off,
+#: and its processes' system and memory monitors every 5 s and 1 s rather than 0.5 s and 0.1 s: an idle
+#: worker's own threads then take 1.4 % of a core rather than 3 %, which on a machine of few cores the rows
+#: get back. A cluster at --scheduler keeps its own settings.
+QUIET_DASK = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 def run_one(scene_toml: str, trace: bool) -> dict[str, Any]:
@@ -242,16 +252,19 @@ def _dask_session(workers, scheduler):
         if scheduler:
             client = stack.enter_context(Client(scheduler))
         else:  # a private cluster on this machine, reachable from loopback only
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    host="127.0.0.1",
-                    dashboard_address="127.0.0.1:0",
-                    env=ONE_THREAD,
+            import dask
+
+            with dask.config.set(QUIET_DASK):  # the nannies hand it to their workers as they start them
+                cluster = stack.enter_context(
+                    LocalCluster(
+                        n_workers=workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address="127.0.0.1:0",
+                        env=ONE_THREAD,
+                    )
                 )
-            )
             client = stack.enter_context(Client(cluster))
 
         def run(tasks):
