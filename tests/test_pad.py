@@ -126,3 +126,28 @@ def test_the_pad_example_runs(tmp_path):
     assert main(["pad", str(ROOT / "examples" / "pad-self-affine.toml"), "-o", str(tmp_path / "pad"), "-q"]) == 0
     summary = json.loads((tmp_path / "pad" / "summary.json").read_text())
     assert summary["complete"] and summary["fibres"] == 1000 and summary["max_adhesion"] > 0
+
+
+def _rows_table(path):
+    """rows.csv without the columns that differ from run to run (wall time) or folder to folder (the run's
+    key: a hash of the row's scene, which names its line's file by its path)."""
+    with open(path, newline="") as f:
+        return [{k: v for k, v in r.items() if k not in ("wall_time_s", "run")} for r in csv.DictReader(f)]
+
+
+def test_a_pads_results_are_the_same_on_every_executor_and_number_of_workers(tmp_path):
+    """The seed fixes a pad's result on any executor: summary, trace and rows bit for bit (wall times aside)."""
+    pytest.importorskip("distributed")
+    scene = _pad(rows=4, count=3)
+    runs = {}
+    for executor, workers in (("serial", 1), ("local", 2), ("dask", 1), ("dask", 2)):
+        folder = tmp_path / f"{executor}-{workers}"
+        summary = run_pad(scene, folder, executor=executor, workers=workers)
+        assert summary["complete"], summary
+        summary = {k: v for k, v in summary.items() if not k.endswith("wall_time_s")}
+        runs[executor, workers] = (summary, (folder / "trace.csv").read_bytes(), _rows_table(folder / "rows.csv"))
+    reference = runs["serial", 1]
+    for where, run in runs.items():
+        assert run[0] == reference[0], where
+        assert run[1] == reference[1], where
+        assert run[2] == reference[2], where
