@@ -234,7 +234,7 @@ def bookkeeping(rows_list: list[int], count: int) -> None:
             for _ in range(5):
                 pad_module._read_trace(run / "trace.csv")
             read = (time.process_time() - c0) / 5
-            print(f"| {rows:,} | {validation * 1e3:.1f} | {rewrite * 1e3:.1f} | {every:.0f} | {read * 1e3:.1f} | "
+            print(f"| {rows:,} | {validation * 1e3:.1f} | {rewrite * 1e3:.1f} | {every:.1f} | {read * 1e3:.1f} | "
                   f"{load:.1f} |", flush=True)  # fmt: skip
     finally:
         shutil.rmtree(folder, ignore_errors=True)
