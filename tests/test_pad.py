@@ -151,3 +151,41 @@ def test_a_pads_results_are_the_same_on_every_executor_and_number_of_workers(tmp
         assert run[0] == reference[0], where
         assert run[1] == reference[1], where
         assert run[2] == reference[2], where
+
+
+def test_a_row_runs_where_its_line_is_not_on_disk(tmp_path):
+    """On a cluster that does not see this disk a row's line goes with it (runner.run_shipped): the same
+    record as where the file is read, though the file is gone from the path its scene names."""
+    from fibrillar.scene.files import dump_scene
+    from fibrillar.studies.runner import run_one, run_shipped, scene_files
+
+    scene = _pad(rows=2, count=3)
+    sweep = pad_sweep(scene, tmp_path / "pad", surface_table=table_for(scene, tmp_path))
+    point = sweep.points[1]
+    toml = dump_scene(point.scene)
+    (path,) = scene_files(point.scene)
+    here = run_one(toml, True)
+    data = Path(path).read_bytes()
+    Path(path).rename(tmp_path / "elsewhere.npy")
+    assert "cannot read the file" in run_one(toml, True)["error"]
+    there = run_shipped(toml, True, {path: data})
+    here["summary"].pop("wall_time_s"), there["summary"].pop("wall_time_s")
+    assert there["summary"] == here["summary"] and there["trace"] == here["trace"]
+
+
+def test_a_pad_on_a_dask_scheduler_ships_its_lines_and_gives_the_same_results(tmp_path):
+    """--scheduler: a cluster that may not share this disk. The rows' lines are scattered to it; the pad's
+    results are those of local processes."""
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    scene = _pad(rows=3, count=3)
+    local = run_pad(scene, tmp_path / "local", executor="local", workers=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address="127.0.0.1:0") as cluster:  # fmt: skip
+        remote = run_pad(scene, tmp_path / "remote", executor="dask", scheduler=cluster.scheduler_address)
+    assert remote["complete"]
+    same = [k for k in local if not k.endswith("wall_time_s")]
+    assert {k: remote[k] for k in same} == {k: local[k] for k in same}
+    assert (tmp_path / "remote" / "trace.csv").read_bytes() == (tmp_path / "local" / "trace.csv").read_bytes()
+    assert _rows_table(tmp_path / "remote" / "rows.csv") == _rows_table(tmp_path / "local" / "rows.csv")

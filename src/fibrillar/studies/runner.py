@@ -81,6 +81,43 @@ def run_one(scene_toml: str, trace: bool) -> dict[str, Any]:
     return {"summary": result.summary, "trace": result.trace_csv() if trace else None}
 
 
+def scene_files(scene) -> list[str]:
+    """The files a resolved scene reads (a measured surface's profile or map), by their absolute paths."""
+    return [scene.surface.file] if scene.surface.kind == "measured" else []
+
+
+#: where a worker keeps the files shipped to it, one folder per file's content hash
+SHIPPED = "fibrillar-shipped"
+
+
+def run_shipped(scene_toml: str, trace: bool, files: dict[str, bytes]) -> dict[str, Any]:
+    """:func:`run_one` on a worker that need not see this machine's disk (a cluster at --scheduler): the
+    scene's files (path -> bytes, :func:`scene_files`) are written into the worker's temporary folder, by
+    content, and the scene names them there. The summary names the file as given, so the record is the
+    one a shared disk would give, bit for bit (the run reads the same bytes)."""
+    import hashlib
+    import tempfile
+    import tomllib
+
+    import tomli_w
+
+    raw = tomllib.loads(scene_toml)
+    given = raw["surface"]["file"]
+    data = files[given]
+    folder = Path(tempfile.gettempdir()) / SHIPPED / hashlib.sha256(data).hexdigest()[:32]
+    local = folder / Path(given).name  # its name kept: a reader may go by its suffix
+    if not local.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{local.name}.{os.getpid()}.tmp"
+        tmp.write_bytes(data)
+        tmp.replace(local)
+    raw["surface"]["file"] = str(local)
+    outcome = run_one(tomli_w.dumps(raw), trace)
+    if "summary" in outcome:
+        outcome["summary"]["scene"]["surface"]["file"] = given
+    return outcome
+
+
 def finished(folder: Path) -> dict | None:
     """The record of a run that finished (its summary, or its error), else None."""
     for name in ("summary.json", "error.json"):
@@ -268,12 +305,39 @@ def _dask_session(workers, scheduler):
             client = stack.enter_context(Client(cluster))
 
         def run(tasks):
-            futures = {
-                client.submit(run_one, *payload, key=f"fibrillar-run-{point.key}", pure=False): point
-                for point, payload in tasks
-            }
+            if not scheduler:  # a private cluster shares this machine's disk
+                futures = {
+                    client.submit(run_one, *payload, key=f"fibrillar-run-{point.key}", pure=False): point
+                    for point, payload in tasks
+                }
+                for future in as_completed(futures):
+                    yield futures[future], future.result()
+                return
+            # a cluster's workers need not see this disk: the files the scenes read go with the runs, each
+            # scattered to the cluster once and dropped once no run left needs it (a pad's rows: each its line)
+            tasks = list(tasks)
+            users: dict[str, int] = {}
+            for point, _ in tasks:
+                for path in scene_files(point.scene):
+                    users[path] = users.get(path, 0) + 1
+            shipped: dict[str, Any] = {}
+            futures = {}
+            for point, payload in tasks:
+                files = {}
+                for path in scene_files(point.scene):
+                    if path not in shipped:
+                        shipped[path] = client.scatter(Path(path).read_bytes())
+                    files[path] = shipped[path]
+                submit = (run_shipped, *payload, files) if files else (run_one, *payload)
+                futures[client.submit(*submit, key=f"fibrillar-run-{point.key}", pure=False)] = point
             for future in as_completed(futures):
-                yield futures[future], future.result()
+                point = futures[future]
+                outcome = future.result()
+                for path in scene_files(point.scene):
+                    users[path] -= 1
+                    if not users[path]:
+                        shipped.pop(path).release()
+                yield point, outcome
 
         yield run
 
