@@ -21,15 +21,16 @@ average before the pad. ``--dask-defaults``: the private cluster with Dask's def
 ``runner.QUIET_DASK``; ``--table-every-run``: results.csv rewritten after every row, as before.
 
 ``--breakdown`` runs the rows on the executor's workers as ``run_sweep`` does (one task per row, the
-runner's ``run_one``), and splits each worker's CPU (``psutil``, before the workers close) into its rows'
-own thread CPU (the first row, which loads the compiled engine from the disk cache, apart), and the rest
+runner's ``run_one``), and splits each worker's CPU (``psutil``, which comes with Dask; read before the
+workers close) into its rows' own thread CPU (the first row, which loads the compiled engine from the disk cache, apart), and the rest
 (its start and imports, and on Dask its event loop, heartbeats and monitors); on Dask also how long a
 thread that sleeps 1 ms waits for the GIL while the rows run (what the worker's event loop waits), and
 Dask's own cost per task (200 tasks that return a row's 0.7 MB trace and do nothing else).
 
 ``--bookkeeping`` times the parent's serial work per row on pads of ``--rows`` rows, with no rows run: its
 validation (``pad_sweep``), one rewrite of ``results.csv`` with every row finished, and reading one row's
-trace for the totals (``combine``).
+trace for the totals (``combine``), and writing one row's files as it finishes (``runner.keep``: its scene,
+trace and summary, each written whole and synced).
 """
 
 from __future__ import annotations
@@ -208,8 +209,8 @@ def bookkeeping(rows_list: list[int], count: int) -> None:
         summary = json.loads((run / "summary.json").read_text())
         line = folder / "one" / "lines" / "row-000000.npy"
         print("\n| rows | validation per row (ms) | one results.csv (ms) | after every row, in all (s) | "
-              "reading a row's trace (ms) | load |")  # fmt: skip
-        print("| ---: | ---: | ---: | ---: | ---: | ---: |")
+              "writing a row's files, CPU / wall (ms) | reading a row's trace (ms) | load |")  # fmt: skip
+        print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for rows in rows_list:
             scene = scene_from_dict(pad_scene(rows, count, rows * 3e-6 + 30e-6))
             pad = folder / f"pad-{rows}"
@@ -234,8 +235,15 @@ def bookkeeping(rows_list: list[int], count: int) -> None:
             for _ in range(5):
                 pad_module._read_trace(run / "trace.csv")
             read = (time.process_time() - c0) / 5
-            print(f"| {rows:,} | {validation * 1e3:.1f} | {rewrite * 1e3:.1f} | {every:.1f} | {read * 1e3:.1f} | "
-                  f"{load:.1f} |", flush=True)  # fmt: skip
+            outcome = {"summary": summary, "trace": (run / "trace.csv").read_text()}
+            t0, c0 = time.perf_counter(), time.process_time()
+            for p in sweep.points[:20]:  # its three files, each written whole and synced
+                runner.keep(pad / "runs" / p.key, p, outcome)
+            n = min(20, rows)
+            kept = ((time.process_time() - c0) / n, (time.perf_counter() - t0) / n)
+            print(f"| {rows:,} | {validation * 1e3:.1f} | {rewrite * 1e3:.1f} | {every:.1f} | "
+                  f"{kept[0] * 1e3:.1f} / {kept[1] * 1e3:.1f} | {read * 1e3:.1f} | {load:.1f} |",
+                  flush=True)  # fmt: skip
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
