@@ -22,8 +22,9 @@ average before the pad. ``--dask-defaults``: the private cluster with Dask's def
 
 ``--breakdown`` runs the rows on the executor's workers as ``run_sweep`` does (one task per row, the
 runner's ``run_one``), and splits each worker's CPU (``psutil``, which comes with Dask; read before the
-workers close) into its rows' own thread CPU (the first row, which loads the compiled engine from the disk cache, apart), and the rest
-(its start and imports, and on Dask its event loop, heartbeats and monitors); on Dask also how long a
+workers close) into its rows' own thread CPU (the first row, which loads the compiled engine from the
+disk cache, apart), and the rest (its start and imports, and on Dask its event loop, heartbeats and
+monitors); on Dask also how long a
 thread that sleeps 1 ms waits for the GIL while the rows run (what the worker's event loop waits), and
 Dask's own cost per task (200 tasks that return a row's 0.7 MB trace and do nothing else).
 
