@@ -3,6 +3,7 @@
     python benchmarks/pad.py --rows 1 3 10 30 100 300     # cost against rows (~8 min on 2 cores)
     python benchmarks/pad.py --rows 333                   # the 1 mm^2 pad: 333 x 333 fibres (~5 min)
     python benchmarks/pad.py --rows 24 --executor dask --workers 1 2   # a local Dask cluster's scaling
+    python benchmarks/pad.py --rows 48 --executor local dask --workers 1 2 --repeat 2   # both, interleaved
     python benchmarks/pad.py --rows 333 1000 --lines      # the lines' synthesis only (--direct: as before the FFT)
     python benchmarks/pad.py --rows 24 --workers 2 --breakdown [--executor dask]   # where a worker's CPU goes
     python benchmarks/pad.py --rows 333 1000 3160 --bookkeeping   # the parent's serial work per row
@@ -12,7 +13,8 @@ Each pad is JKR fibres at 3 um pitch both ways, ``count`` per row (333 by defaul
 ``fibrillar.studies.pad.run_pad`` on local processes (``--workers``, default every core; several: one pad per
 count) or on a local Dask cluster (``--executor dask``: ``distributed.LocalCluster``, one thread per worker,
 started and closed by each pad, which its wall time includes) into a fresh temporary folder, so nothing is
-resumed. The engine is compiled (warm) before the first pad. Prints a
+resumed; with several executors, each pad runs on each in turn, and their summaries (wall times aside)
+must be equal. The engine is compiled (warm) before the first pad. Prints a
 Markdown table: rows, fibres, wall time, the lines' synthesis, the CPU time of the workers (``os.times``
 of the finished worker processes: on a shared machine the wall time also holds the others' share), the
 CPU time per row and per fibre, this process's CPU time (on Dask: the scheduler, the nannies and the client,
@@ -254,7 +256,9 @@ def main() -> None:
     parser.add_argument("--rows", type=int, nargs="+", default=[1, 3, 10, 30, 100, 300])
     parser.add_argument("--count", type=int, default=333, help="fibres per row (default 333: 1 mm at 3 um)")
     parser.add_argument("--workers", type=int, nargs="+", default=None, help="one pad per count (default every core)")
-    parser.add_argument("--executor", choices=("local", "dask"), default="local")
+    parser.add_argument("--executor", choices=("local", "dask"), nargs="+", default=["local"],
+                        help="several: interleaved, each pad on each in turn")  # fmt: skip
+    parser.add_argument("--repeat", type=int, default=1, help="rounds of the whole table (interleaved)")
     parser.add_argument("--lines", action="store_true", help="time only the rows' lines (write_lines), in CPU s")
     parser.add_argument("--direct", action="store_true", help="with --lines: the direct sum, batches of 64 (as before)")
     parser.add_argument("--breakdown", action="store_true", help="split each worker's CPU (see above)")
@@ -274,7 +278,7 @@ def main() -> None:
         runner.RESULTS_EVERY_S, runner.RESULTS_SHARE = 0.0, math.inf
     counts = args.workers or [len(os.sched_getaffinity(0))]
     print(f"# numpy {np.__version__}, numba {numba.__version__}, Python {platform.python_version()}, "
-          f"executor {args.executor}, {args.count} fibres per row")  # fmt: skip
+          f"executor {' and '.join(args.executor)}, {args.count} fibres per row")  # fmt: skip
     # warm: compile the engine the rows run (JKR on a measured line: each row's surface) once, serially, into
     # the disk cache that every worker process then loads it from
     folder = tempfile.mkdtemp(prefix="fibrillar-pad-warm-")
@@ -284,31 +288,38 @@ def main() -> None:
         shutil.rmtree(folder, ignore_errors=True)
     width = max(args.rows) * 3e-6 + 30e-6
     if args.breakdown:
+        for _ in range(args.repeat):
+            for workers in counts:
+                for rows in args.rows:
+                    for executor in args.executor:
+                        breakdown(scene_from_dict(pad_scene(rows, args.count, width)), executor, workers)
+        return
+    print("\n| executor | workers | rows | fibres | wall (s) | lines (s) | workers' CPU (s) | CPU per row (s) | "
+          "CPU per fibre (ms) | this process's CPU (s) | load |")  # fmt: skip
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    results: dict[int, dict] = {}  # rows -> the pad's summary, wall times aside: the same on every executor
+    for _ in range(args.repeat):
         for workers in counts:
             for rows in args.rows:
-                breakdown(scene_from_dict(pad_scene(rows, args.count, width)), args.executor, workers)
-        return
-    print("\n| workers | rows | fibres | wall (s) | lines (s) | workers' CPU (s) | CPU per row (s) | "
-          "CPU per fibre (ms) | this process's CPU (s) | load |")  # fmt: skip
-    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for workers in counts:
-        for rows in args.rows:
-            scene = scene_from_dict(pad_scene(rows, args.count, width))
-            folder = tempfile.mkdtemp(prefix="fibrillar-pad-")
-            load = os.getloadavg()[0]
-            try:
-                t0, c0 = time.perf_counter(), os.times()
-                summary = run_pad(scene, folder, executor=args.executor, workers=workers)
-                wall, c1 = time.perf_counter() - t0, os.times()
-            finally:
-                shutil.rmtree(folder, ignore_errors=True)
-            assert summary["complete"], summary
-            # the finished worker processes' (a Dask worker's through its nanny, which waits for it)
-            cpu = (c1.children_user + c1.children_system) - (c0.children_user + c0.children_system)
-            own = (c1.user + c1.system) - (c0.user + c0.system)
-            print(f"| {workers} | {rows} | {rows * args.count:,} | {wall:.1f} | {summary['lines_wall_time_s']:.1f} | "
-                  f"{cpu:.1f} | {cpu / rows:.2f} | {cpu / rows / args.count * 1e3:.2f} | {own:.1f} | {load:.1f} |",
-                  flush=True)  # fmt: skip
+                for executor in args.executor:
+                    scene = scene_from_dict(pad_scene(rows, args.count, width))
+                    folder = tempfile.mkdtemp(prefix="fibrillar-pad-")
+                    load = os.getloadavg()[0]
+                    try:
+                        t0, c0 = time.perf_counter(), os.times()
+                        summary = run_pad(scene, folder, executor=executor, workers=workers)
+                        wall, c1 = time.perf_counter() - t0, os.times()
+                    finally:
+                        shutil.rmtree(folder, ignore_errors=True)
+                    assert summary["complete"], summary
+                    same = {k: v for k, v in summary.items() if not k.endswith("wall_time_s")}
+                    assert results.setdefault(rows, same) == same, f"{executor}, {workers} workers: another result"
+                    # the finished worker processes' (a Dask worker's through its nanny, which waits for it)
+                    cpu = (c1.children_user + c1.children_system) - (c0.children_user + c0.children_system)
+                    own = (c1.user + c1.system) - (c0.user + c0.system)
+                    print(f"| {executor} | {workers} | {rows} | {rows * args.count:,} | {wall:.1f} | "
+                          f"{summary['lines_wall_time_s']:.1f} | {cpu:.1f} | {cpu / rows:.2f} | "
+                          f"{cpu / rows / args.count * 1e3:.2f} | {own:.1f} | {load:.1f} |", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":
