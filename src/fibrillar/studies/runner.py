@@ -411,22 +411,22 @@ def run_sweep(
     if progress:
         progress(0, 0, total)
     if tasks:
-        written, stale, cost = time.monotonic(), False, 0.0
+        written, behind, cost = time.monotonic(), False, 0.0
         try:
             for point, outcome in RUNNERS[executor](tasks, workers or default_workers(), scheduler):
                 keep(runs / point.key, point, outcome)
                 records[point.key] = finished(runs / point.key)
                 counts["failed" if "error" in outcome else "ok"] += 1
-                stale = True
+                behind = True
                 now = time.monotonic()
                 if now - written >= max(RESULTS_EVERY_S, cost / RESULTS_SHARE):
                     atomic_write(directory / RESULTS, results_table(sweep, records))
-                    written, stale = time.monotonic(), False
+                    written, behind = time.monotonic(), False
                     cost = written - now
                 if progress:
                     progress(counts["ok"] + counts["failed"], counts["failed"], total)
         finally:  # after the last run, or when stopped (Ctrl-C): the table as the runs' files are
-            if stale:
+            if behind:
                 atomic_write(directory / RESULTS, results_table(sweep, records))
     counts["failed_total"] = sum(1 for p in sweep.points if (r := records[p.key]) is not None and "error" in r)
     return counts
