@@ -59,9 +59,9 @@ RESULTS_SHARE = 0.05
 ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
 #: a private Dask cluster's settings (docs/performance.md, "A pad"): its workers' statistical profiler
 #: (a stack sample every 10 ms, for the dashboard's profile page that no one opens on a private cluster) off,
-#: and its processes' system and memory monitors every 5 s and 1 s rather than 0.5 s and 0.1 s: an idle
-#: worker's own threads then take 1.4 % of a core rather than 3 %, which on a machine of few cores the rows
-#: get back. A cluster at --scheduler keeps its own settings.
+#: and its processes' system and memory monitors every 5 s and 1 s rather than 0.5 s and 0.1 s: a worker's
+#: own threads then take 1.4-2 % of a core while the rows run rather than 3 %, which on a machine of few
+#: cores the rows get back. A cluster at --scheduler keeps its own settings.
 QUIET_DASK = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.interval": "5s",
