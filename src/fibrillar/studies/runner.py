@@ -11,7 +11,8 @@ pad of 3,160 rows: 0.18 s a rewrite, ~280 s in all); it is rewritten after a run
 passed since the last rewrite, and twenty of its own rewrite times (at most 1/20 of this process's
 time), and after the last run or when the sweep is stopped. The runs' files, which a rerun resumes
 from, are written as each run finishes. Runs are computed in the workers and written by
-this process, so a remote cluster needs no shared disk.
+this process, and on a cluster at ``--scheduler`` the files the scenes read (a measured surface's, a
+pad's rows' lines) go with the runs (:func:`run_shipped`), so a remote cluster needs no shared disk.
 """
 
 from __future__ import annotations
