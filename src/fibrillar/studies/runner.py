@@ -3,10 +3,16 @@
 Each finished run is kept in ``DIR/runs/<key>/`` (``key``: the hash of its resolved scene), with
 ``summary.json`` written last, whole, as the mark that it finished; a run that failed keeps
 ``error.json`` instead. A rerun skips every run so marked, so a sweep killed at any moment loses at
-most the runs in flight. ``DIR/results.csv`` is rewritten whole after every run, one row per point in
+most the runs in flight. ``DIR/results.csv`` is rewritten whole as runs finish, one row per point in
 grid order (``pending`` until it has run), so it is the same table however the sweep was interrupted
-and on whichever executor it ran (wall times aside). Runs are computed in the workers and written by
-this process, so a remote cluster needs no shared disk.
+and on whichever executor it ran (wall times aside). A rewrite costs time ∝ the points, so after
+every run it cost a sweep of n points time ∝ n² in this process, which a cluster's workers wait on (a
+pad of 3,160 rows: 0.18 s a rewrite, ~280 s in all); it is rewritten after a run only once a second
+passed since the last rewrite, and twenty of its own rewrite times (at most 1/20 of this process's
+time), and after the last run or when the sweep is stopped. The runs' files, which a rerun resumes
+from, are written as each run finishes. Runs are computed in the workers and written by
+this process, and on a cluster at ``--scheduler`` the files the scenes read (a measured surface's, a
+pad's rows' lines) go with the runs (:func:`run_shipped`), so a remote cluster needs no shared disk.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import io
 import json
 import os
 import sys
+import time
 import traceback
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -45,8 +52,22 @@ SUMMARY_SCALARS = (
 )
 #: summary.json's tables of counts, flattened to "table.key" columns
 SUMMARY_TABLES = ("diagnostics", "events_by_cause", "final_modes", "transitions")
+#: results.csv is rewritten after a run once this many seconds have passed since it was last written, and
+#: at least 1/RESULTS_SHARE times its own rewrite's time (and after the last run)
+RESULTS_EVERY_S = 1.0
+RESULTS_SHARE = 0.05
 #: the environment that keeps each worker to one thread of BLAS (and of numba's parallel layer)
 ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+#: a private Dask cluster's settings (docs/performance.md, "A pad"): its workers' statistical profiler
+#: (a stack sample every 10 ms, for the dashboard's profile page that no one opens on a private cluster) off,
+#: and its processes' system and memory monitors every 5 s and 1 s rather than 0.5 s and 0.1 s: a worker's
+#: own threads then take 1.4-2 % of a core while the rows run rather than 3 %, which on a machine of few
+#: cores the rows get back. A cluster at --scheduler keeps its own settings.
+QUIET_DASK = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 def run_one(scene_toml: str, trace: bool) -> dict[str, Any]:
@@ -59,6 +80,43 @@ def run_one(scene_toml: str, trace: bool) -> dict[str, Any]:
     except Exception as exc:  # recorded, and the sweep goes on
         return {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
     return {"summary": result.summary, "trace": result.trace_csv() if trace else None}
+
+
+def scene_files(scene) -> list[str]:
+    """The files a resolved scene reads (a measured surface's profile or map), by their absolute paths."""
+    return [scene.surface.file] if scene.surface.kind == "measured" else []
+
+
+#: where a worker keeps the files shipped to it, one folder per file's content hash
+SHIPPED = "fibrillar-shipped"
+
+
+def run_shipped(scene_toml: str, trace: bool, files: dict[str, bytes]) -> dict[str, Any]:
+    """:func:`run_one` on a worker that need not see this machine's disk (a cluster at --scheduler): the
+    scene's files (path -> bytes, :func:`scene_files`) are written into the worker's temporary folder, by
+    content, and the scene names them there. The summary names the file as given, so the record is the
+    one a shared disk would give, bit for bit (the run reads the same bytes)."""
+    import hashlib
+    import tempfile
+    import tomllib
+
+    import tomli_w
+
+    raw = tomllib.loads(scene_toml)
+    given = raw["surface"]["file"]
+    data = files[given]
+    folder = Path(tempfile.gettempdir()) / SHIPPED / hashlib.sha256(data).hexdigest()[:32]
+    local = folder / Path(given).name  # its name kept: a reader may go by its suffix
+    if not local.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{local.name}.{os.getpid()}.tmp"
+        tmp.write_bytes(data)
+        tmp.replace(local)
+    raw["surface"]["file"] = str(local)
+    outcome = run_one(tomli_w.dumps(raw), trace)
+    if "summary" in outcome:
+        outcome["summary"]["scene"]["surface"]["file"] = given
+    return outcome
 
 
 def finished(folder: Path) -> dict | None:
@@ -232,25 +290,55 @@ def _dask_session(workers, scheduler):
         if scheduler:
             client = stack.enter_context(Client(scheduler))
         else:  # a private cluster on this machine, reachable from loopback only
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    host="127.0.0.1",
-                    dashboard_address="127.0.0.1:0",
-                    env=ONE_THREAD,
+            import dask
+
+            with dask.config.set(QUIET_DASK):  # the nannies hand it to their workers as they start them
+                cluster = stack.enter_context(
+                    LocalCluster(
+                        n_workers=workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address="127.0.0.1:0",
+                        env=ONE_THREAD,
+                    )
                 )
-            )
             client = stack.enter_context(Client(cluster))
 
         def run(tasks):
-            futures = {
-                client.submit(run_one, *payload, key=f"fibrillar-run-{point.key}", pure=False): point
-                for point, payload in tasks
-            }
+            if not scheduler:  # a private cluster shares this machine's disk
+                futures = {
+                    client.submit(run_one, *payload, key=f"fibrillar-run-{point.key}", pure=False): point
+                    for point, payload in tasks
+                }
+                for future in as_completed(futures):
+                    yield futures[future], future.result()
+                return
+            # a cluster's workers need not see this disk: the files the scenes read go with the runs, each
+            # scattered to the cluster once and dropped once no run left needs it (a pad's rows: each its line)
+            tasks = list(tasks)
+            users: dict[str, int] = {}
+            for point, _ in tasks:
+                for path in scene_files(point.scene):
+                    users[path] = users.get(path, 0) + 1
+            shipped: dict[str, Any] = {}
+            futures = {}
+            for point, payload in tasks:
+                files = {}
+                for path in scene_files(point.scene):
+                    if path not in shipped:
+                        shipped[path] = client.scatter(Path(path).read_bytes())
+                    files[path] = shipped[path]
+                submit = (run_shipped, *payload, files) if files else (run_one, *payload)
+                futures[client.submit(*submit, key=f"fibrillar-run-{point.key}", pure=False)] = point
             for future in as_completed(futures):
-                yield futures[future], future.result()
+                point = futures[future]
+                outcome = future.result()
+                for path in scene_files(point.scene):
+                    users[path] -= 1
+                    if not users[path]:
+                        shipped.pop(path).release()
+                yield point, outcome
 
         yield run
 
@@ -324,13 +412,23 @@ def run_sweep(
     if progress:
         progress(0, 0, total)
     if tasks:
-        for point, outcome in RUNNERS[executor](tasks, workers or default_workers(), scheduler):
-            keep(runs / point.key, point, outcome)
-            records[point.key] = finished(runs / point.key)
-            counts["failed" if "error" in outcome else "ok"] += 1
-            atomic_write(directory / RESULTS, results_table(sweep, records))
-            if progress:
-                progress(counts["ok"] + counts["failed"], counts["failed"], total)
+        written, behind, cost = time.monotonic(), False, 0.0
+        try:
+            for point, outcome in RUNNERS[executor](tasks, workers or default_workers(), scheduler):
+                keep(runs / point.key, point, outcome)
+                records[point.key] = finished(runs / point.key)
+                counts["failed" if "error" in outcome else "ok"] += 1
+                behind = True
+                now = time.monotonic()
+                if now - written >= max(RESULTS_EVERY_S, cost / RESULTS_SHARE):
+                    atomic_write(directory / RESULTS, results_table(sweep, records))
+                    written, behind = time.monotonic(), False
+                    cost = written - now
+                if progress:
+                    progress(counts["ok"] + counts["failed"], counts["failed"], total)
+        finally:  # after the last run, or when stopped (Ctrl-C): the table as the runs' files are
+            if behind:
+                atomic_write(directory / RESULTS, results_table(sweep, records))
     counts["failed_total"] = sum(1 for p in sweep.points if (r := records[p.key]) is not None and "error" in r)
     return counts
 
