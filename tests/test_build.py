@@ -7,9 +7,11 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from fibrillar_jkr import JKR
 
-from fibrillar.engine.compiled import build
+from fibrillar.engine.compiled import build, indirect, thunks
 from fibrillar.engine.compiled.driver import kernels_of
+from fibrillar.physics.kernels import LawKernel
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import scene_from_dict
 
@@ -53,70 +55,78 @@ def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
     (tmp_path / "engines" / "notes.txt").write_text("mine")
     cli = [sys.executable, "-m", "fibrillar.cli", "cache"]
     shown = subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
-    [line] = [line for line in shown.splitlines() if "MB  compiled" in line]
-    assert "fibrillar_jkr.JKR.hold_margin" in line and "Flat.height" in line and "1 combination(s)" in shown
+    listed = [line for line in shown.splitlines() if "MB  compiled" in line]
+    assert len(listed) == 3 and "1 engine(s), 2 part(s)" in shown
+    for part in ("law=any (through its buffer), surface=any (through its buffer)", "JKR.hold_margin", "Flat.height"):
+        assert sum(part in line for line in listed) == 1
     cleared = subprocess.run([*cli, "--clear"], env=env, capture_output=True, text=True, check=True).stdout
-    assert cleared.startswith("removed 1 compiled engine(s)")
-    assert [p.name for p in (tmp_path / "engines").rglob("*") if p.is_file()] == ["notes.txt"]
-    assert "0 combination(s)" in subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
+    assert cleared.startswith("removed 3 compiled module(s)")
+    assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == ["notes.txt"]
+    assert "0 engine(s), 0 part(s)" in subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
 
 
 def test_one_bound_engine_per_combination_of_kernels():
-    def kernels(law, surface):
-        return kernels_of(assemble(scene_from_dict({"tip": {"law": law}, "surface": {"kind": surface}})))
-
-    a = build.engine_steps(*kernels("jkr", "flat"))
-    assert build.engine_steps(*kernels("jkr", "flat")) is a
-    b = build.engine_steps(*kernels("kendall", "flat"))
+    """Kernels bound by name (as the rules run as Python bind them) give one copy per combination."""
+    a = build.engine_steps(*kernels("jkr", "flat"), python=True)
+    assert build.engine_steps(*kernels("jkr", "flat"), python=True) is a
+    b = build.engine_steps(*kernels("kendall", "flat"), python=True)
     assert b is not a and b.__name__ != a.__name__
 
 
 LAWS, SURFACES = ("jkr", "kendall"), ("sphere", "sinusoid", "flat", "self_affine")
 
 
-def test_the_bundled_laws_share_one_engine_per_surface():
-    """Every bundled law on a surface runs on one bound engine (compiled once), its law chosen by the kind code
-    of its params (union.ROLES); each surface has its own, and the paper's scheme (on its sampled grid) one."""
+def test_every_law_and_surface_share_one_compiled_engine():
+    """Compiled, every law on every surface runs on one bound engine (compiled once), its parts called through
+    their buffers (fibrillar.engine.compiled.indirect); the paper's scheme has one of its own."""
     from fibrillar import Simulator
 
     def engine(law, surface, **numerics):
         scene = {"tip": {"law": law}, "surface": {"kind": surface}, "numerics": numerics}
         return Simulator(assemble(scene_from_dict(scene)))
 
-    by_surface = {surface: {engine(law, surface).steps for law in LAWS} for surface in SURFACES}
+    engines = {engine(law, surface).steps for law in LAWS for surface in SURFACES}
     paper = {engine(law, surface, scheme="paper").steps for law, surface in [("jkr", "sphere"), ("kendall", "flat")]}
-    assert all(len(engines) == 1 for engines in by_surface.values()) and len(paper) == 1
-    assert len(set().union(*by_surface.values(), paper)) == len(SURFACES) + 1
-    # the kind codes: which law each scene's params select
-    assert {engine(law, "flat").rule_params[1][0] for law in LAWS} == set(range(len(LAWS)))
+    assert len(engines) == 1 and len(paper) == 1 and engines != paper
+    # each scene's buffers hold its own parts' thunks
+    sims = [engine(law, "flat") for law in LAWS]
+    addresses = [tuple(s.rule_params[1][: len(indirect.ROLES["law"])]) for s in sims]
+    assert addresses[0] != addresses[1] and all(all(a) for a in addresses)
 
 
-def test_a_part_that_is_no_member_of_the_union_gets_its_own_engine():
-    """A law that is not bundled keeps a bound copy of its own: the union is not extended at run time, so its
-    cached machine code stays valid."""
-    from fibrillar.engine.compiled import union
-    from fibrillar.physics.kernels import LawKernel
+def test_a_law_of_another_package_runs_through_thunks_of_its_own():
+    """A law of another package (here: JKR's margin halved) shares the compiled engine, through thunks of its
+    own that compute what its functions compute; where the rules run as Python, each part's own functions are
+    bound."""
+    import ctypes
+
+    import numba
 
     fibre, law, surface = kernels("jkr", "flat")
-    other = LawKernel(*(numba_copy(f) for f in law[:3]), law.params)  # the same law, as another package's
-    assert union.bind(other, surface, python=False).law is other
-    assert isinstance(union.bind(law, surface, python=False).law, union.KernelUnion)
-    # and not where the rules run as Python: each part's own functions
-    assert union.bind(law, surface, python=True).law is law
+    other = LawKernel(numba.njit(_halved_hold_margin), law.slide_floor, law.shear_limits, law.params)
+    bound = thunks.bind(other, surface, python=False)
+    assert bound.law == indirect.Through("law") and bound.surface == indirect.Through("surface")
+    own = thunks.bind(law, surface, python=False).law_params
+    assert tuple(bound.law_params[:3]) != tuple(own[:3])
+    # the thunk, called as the rules call it (a C function of the params' address, its floats and an out array)
+    hold = ctypes.CFUNCTYPE(None, ctypes.c_void_p, *[ctypes.c_double] * 3, ctypes.POINTER(ctypes.c_double))
+    out = (ctypes.c_double * 1)()
+    params = bound.law_params.ctypes.data + 8 * indirect.HEADER
+    for n, t, peel in [(1e-8, 2e-9, 0.0), (-3e-9, 1e-9, 0.2), (0.0, -5e-8, 1.0)]:
+        hold(int(bound.law_params[0]))(params, n, t, peel, out)
+        assert out[0] == 0.5 * law.hold_margin(law.params, n, t, peel)
+    assert thunks.bind(law, surface, python=True).law is law
+
+
+_JKR_MARGIN = JKR.hold_margin  # the scalar function (on the class: fibrillar.physics.scalar.ScalarMethod)
+
+
+def _halved_hold_margin(c, normal, tangential, peel):
+    return 0.5 * _JKR_MARGIN(c, normal, tangential, peel)
 
 
 def kernels(law, surface):
     return kernels_of(assemble(scene_from_dict({"tip": {"law": law}, "surface": {"kind": surface}})))
-
-
-def numba_copy(dispatcher):
-    """A compiled function with another Python function (same code) under it: what another package's law is."""
-    import types
-
-    import numba
-
-    f = dispatcher.py_func
-    return numba.njit(types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__))
 
 
 @pytest.mark.parametrize(

@@ -279,15 +279,19 @@ def cmd_cache(args: argparse.Namespace) -> int:
     where = cache.cache_dir()
     if args.clear:
         count, size = cache.clear()
-        print(f"removed {count} compiled engine(s), {size / 1e6:.1f} MB, from {where / 'engines'}")
+        print(f"removed {count} compiled module(s), {size / 1e6:.1f} MB, from {where}")
         return 0
-    engines = cache.cached_engines()
-    print(f"compiled engine cache: {where / 'engines'} (set $FIBRILLAR_CACHE_DIR to move it)")
-    for engine in engines:
-        state = "compiled" if engine.compiled else "not compiled yet"
-        print(f"  {engine.key}  {engine.size / 1e6:6.1f} MB  {state}  {engine.kernels}")
-    total = sum(e.size for e in engines)
-    print(f"{len(engines)} combination(s), {total / 1e6:.1f} MB; `fibrillar cache --clear` removes them")
+    engines, parts = cache.cached_engines(), cache.cached_thunks()
+    print(f"compiled engine cache: {where} (set $FIBRILLAR_CACHE_DIR to move it)")
+    for title, found in (("the rules (engines/)", engines), ("the parts' functions (thunks/)", parts)):
+        print(f" {title}:")
+        for engine in found:
+            state = "compiled" if engine.compiled else "not compiled yet"
+            print(f"  {engine.key}  {engine.size / 1e6:6.1f} MB  {state}  {engine.kernels}")
+    total = sum(e.size for e in engines + parts)
+    print(
+        f"{len(engines)} engine(s), {len(parts)} part(s), {total / 1e6:.1f} MB; `fibrillar cache --clear` removes them"
+    )
     return 0
 
 

@@ -9,6 +9,12 @@ files per combination of kernels, with their ``# BIND`` lines importing the
 real ones. numba then compiles calls it can inline, and caches each copy beside
 it; a new process finds the copy and its cache and starts at once.
 
+A compiled run binds its law and surface as :class:`fibrillar.engine.compiled.indirect.Through`: the copy
+calls every law's and every surface's functions through the part's buffer (``through_code``), so one copy
+per fibre model, scheme and set of effects serves every law and surface, and a new part costs only its
+thunks (:mod:`fibrillar.engine.compiled.thunks`). Kernels bound by name (the copy imports them) remain for
+the rules run as Python, which call each part's own functions.
+
 The copies live in ``$FIBRILLAR_CACHE_DIR`` (default ``~/.cache/fibrillar``,
 or ``$XDG_CACHE_HOME/fibrillar``), one pair per combination, named by a hash of
 the templates and of each kernel's code and module file, so that a changed
@@ -125,8 +131,9 @@ def law_params(params) -> str:
     return "p[0][0]" if isinstance(params, np.void | tuple) else "p[0]"
 
 
-#: a union's roles: (the kernel object's field, the name the copy calls it by, its arguments after ``p``)
-UNION_ROLES = {
+#: a role's functions as the copy calls them: (the kernel object's field, the name the copy calls it by, its
+#: arguments after ``p``)
+ROLE_CALLS = {
     "law": (
         ("hold_margin", "_unchecked_k_hold_margin", "normal, tangential, peel"),
         ("slide_floor", "_unchecked_k_slide_floor", "peel"),
@@ -136,22 +143,19 @@ UNION_ROLES = {
 }
 
 
-def union_code(union) -> str:
-    """The copy's kernels of a union's role (fibrillar.engine.compiled.union): each calls member k of the union,
-    imported as ``_<role>_<k>_<field>``, with its own params, for the kind code k its params ``u`` carry
-    (``u = (k, slots)``; KernelUnion.params). A member's params are read as the bound copy of that member alone
-    reads them (a law's record from its array of one)."""
+def through_code(role: str) -> str:
+    """The copy's kernels of a role called through the part's buffer (fibrillar.engine.compiled.indirect): each
+    calls the thunk in its slot, with the buffer the rules pass where they pass a bound kernel's params."""
+    from fibrillar.engine.compiled import indirect
+
     lines = []
-    last = len(union.members) - 1
-    slot = union.slot
-    for field, name, args in UNION_ROLES[union.role]:
+    for (field, name, args), (slot_name, nargs, nout) in zip(ROLE_CALLS[role], indirect.ROLES[role], strict=True):
+        if field != slot_name:
+            raise RuntimeError(f"the {role}'s functions are called in one order: {field} is not {slot_name}")
+        slot = [f for f, _, _ in indirect.ROLES[role]].index(field)
         lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
         lines.append(f"def {name}(u, {args}):")
-        lines.append("    kind = u[0]")
-        for k, member in enumerate(union.members):
-            own = f"u[1][{slot[k]}]" + ("[0]" if union.role == "law" and law_params(member.params) == "p[0][0]" else "")
-            call = f"return _{union.role}_{k}_{field}({own}, {args})"
-            lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
+        lines.append(f"    return _indirect.{indirect.call_name(nargs, nout)}(u, {slot}, {args})")
     return "\n".join(lines) + "\n"
 
 
@@ -330,34 +334,36 @@ def engine_steps(
     paper: bool = False,
 ) -> ModuleType:
     """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on
-    disk). ``python``: the rules of the copy run as Python, not compiled, calling the kernels as they are given
+    disk); a law or surface kernel may be :class:`~fibrillar.engine.compiled.indirect.Through` (any part of the
+    role, called through its buffer). ``python``: the rules of the copy run as Python, not compiled, calling the kernels as they are given
     (a part or an effect numba cannot compile, ``[numerics] engine = "python"``). ``paper``: the step loop
     runs the paper's scheme (``steps.advance_fibres`` calling ``rules.paper_advance``)."""
-    from fibrillar.engine.compiled.union import KernelUnion
+    from fibrillar.engine.compiled.indirect import Through
 
     # what the copy imports: (the name it calls it by, the function, the role it is described under)
     imported: list[tuple[str, Any, str]] = [("k_tip_state", fibre_kernel.tip_state, "tip_state")]
-    unions = ""
+    calls = ""
+    through = []
     for kernel, role in ((law_kernel, "law"), (surface_kernel, "surface")):
-        fields = UNION_ROLES[role]
-        if isinstance(kernel, KernelUnion):  # every member's functions, and the kernels that choose among them
-            for field, _, _ in fields:
-                for k, member in enumerate(kernel.members):
-                    imported.append((f"_{role}_{k}_{field}", _function(member, field), field))
-            unions += union_code(kernel)
+        fields = ROLE_CALLS[role]
+        if isinstance(kernel, Through):  # any part of the role, its functions called through its buffer
+            calls += through_code(role)
+            through.append(role)
         else:
             imported += [(name, _function(kernel, field), field) for field, name, _ in fields]
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
-    law_access = "p[0]" if isinstance(law_kernel, KernelUnion) else law_params(law_kernel.params)
+    law_access = "p[0]" if isinstance(law_kernel, Through) else law_params(law_kernel.params)
+    if through:
+        calls = "from fibrillar.engine.compiled import indirect as _indirect\n" + calls
     law_calls = (SCALED if any(slot.cls.scales_law() for slot in effects) else AS_IS).replace("{law}", law_access)
     effects_code = _effects_code(effects)
-    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + unions.encode())
+    digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + calls.encode())
     digest.update(law_calls.encode() + effects_code.encode() + (AS_PYTHON.encode() if python else b""))
     digest.update(b"paper" * paper)
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
-    for path in imported_sources(rules_text + steps_text):
+    for path in imported_sources(rules_text + steps_text + calls):
         digest.update(path.read_bytes())
     for name, f, _ in imported:
         digest.update(name.encode() + _fingerprint(f))
@@ -383,11 +389,13 @@ def engine_steps(
             setattr(bound, attr, getattr(slot.cls, part))
             names.append(f"{attr} as _effect_{j}_{part}")
     binding = (
-        f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}{unions}{law_calls}{effects_code}"
+        f"from fibrillar.engine.compiled.bound import {', '.join(names)}\n{CHECKED}{calls}{law_calls}{effects_code}"
     )
     by_role: dict[str, list[str]] = {}
     for _, f, role in imported:
         by_role.setdefault(role, []).append(_qualname(f))
+    for role in through:
+        by_role[role] = ["any (through its buffer)"]
     described = ", ".join(f"{role}={'|'.join(fs)}" for role, fs in by_role.items())
     if effects:
         described += ", effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in effects)

@@ -1,9 +1,11 @@
 """What the compiled engine keeps on disk, and clearing it (``fibrillar cache``).
 
-Each law/surface/fibre combination run on the compiled engine leaves a pair of bound copies of the
-rules (:mod:`fibrillar.engine.compiled.build`) in ``cache_dir()/engines`` and numba's machine code of
-them beside them (``__pycache__``, about 5 MB a combination). Only those files are listed or removed:
-never anything else in the folder, which a user may have pointed anywhere (``$FIBRILLAR_CACHE_DIR``).
+The compiled engine leaves a pair of bound copies of the rules (:mod:`fibrillar.engine.compiled.build`) in
+``cache_dir()/engines`` per fibre model, scheme and set of effects (every law and surface share them), and
+numba's machine code of them beside them (``__pycache__``, about 5 MB a copy); and each law's and surface's
+thunks (:mod:`fibrillar.engine.compiled.thunks`), a small module and its machine code per part, in
+``cache_dir()/thunks``. Only those files are listed or removed: never anything else in the folder, which a
+user may have pointed anywhere (``$FIBRILLAR_CACHE_DIR``).
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ from fibrillar.engine.compiled.build import KERNELS_LINE, cache_dir
 
 #: a bound copy's module name: which template, and the combination's key
 _COPY = re.compile(r"^fibrillar_(rules|steps)_([0-9a-f]{20})$")
+#: a part's thunks' module name, and its key
+_THUNKS = re.compile(r"^fibrillar_(thunks)_([0-9a-f]{20})$")
+#: the first line of a thunks module starts with this, then names the part's functions
+THUNKS_LINE = "# fibrillar thunks:"
 
 
 @dataclass(frozen=True)
@@ -33,38 +39,49 @@ class CachedEngine:
         return sum(f.stat().st_size for f in self.files if f.exists())
 
 
-def _key_of(path: Path) -> str | None:
-    """The combination's key of a bound copy or of numba's cache of one (``NAME.func-LINE.py311.nbi``)."""
-    match = _COPY.match(path.name.split(".")[0])
+def _key_of(path: Path, pattern: re.Pattern[str] = _COPY) -> str | None:
+    """The key of a bound copy (or a thunks module: ``pattern``) or of numba's cache of one
+    (``NAME.func-LINE.py311.nbi``)."""
+    match = pattern.match(path.name.split(".")[0])
     return match.group(2) if match else None
 
 
-def cached_engines(directory: Path | None = None) -> list[CachedEngine]:
-    """Every combination with files under ``directory`` (default: the engine cache), by key."""
-    engines = (directory or cache_dir()) / "engines"
-    if not engines.is_dir():
+def _cached(folder: Path, pattern: re.Pattern[str], described: str, line: str) -> list[CachedEngine]:
+    """Every module of ``pattern`` with files under ``folder``, by key; ``described``: the module that holds the
+    description, whose line starting with ``line`` says what it binds."""
+    if not folder.is_dir():
         return []
     files: dict[str, list[Path]] = {}
-    for path in [*engines.iterdir(), *(engines / "__pycache__").glob("*")]:
-        key = _key_of(path)
+    for path in [*folder.iterdir(), *(folder / "__pycache__").glob("*")]:
+        key = _key_of(path, pattern)
         if key is not None and path.is_file():
             files.setdefault(key, []).append(path)
     found = []
     for key, paths in sorted(files.items()):
-        rules = engines / f"fibrillar_rules_{key}.py"
+        source = folder / described.format(key=key)
         kernels = ""
-        if rules.exists():
-            kernels = next((line[len(KERNELS_LINE) :].strip() for line in rules.read_text().splitlines()
-                            if line.startswith(KERNELS_LINE)), "")  # fmt: skip
+        if source.exists():
+            kernels = next((text[len(line) :].strip() for text in source.read_text().splitlines()
+                            if text.startswith(line)), "")  # fmt: skip
         compiled = any(p.suffix == ".nbc" for p in paths)
         found.append(CachedEngine(key, kernels or "(kernels not recorded)", tuple(sorted(paths)), compiled))
     return found
 
 
+def cached_engines(directory: Path | None = None) -> list[CachedEngine]:
+    """Every bound copy of the rules with files under ``directory`` (default: the engine cache), by key."""
+    return _cached((directory or cache_dir()) / "engines", _COPY, "fibrillar_rules_{key}.py", KERNELS_LINE)
+
+
+def cached_thunks(directory: Path | None = None) -> list[CachedEngine]:
+    """Every part's thunks with files under ``directory`` (default: the engine cache), by key."""
+    return _cached((directory or cache_dir()) / "thunks", _THUNKS, "fibrillar_thunks_{key}.py", THUNKS_LINE)
+
+
 def clear(directory: Path | None = None) -> tuple[int, int]:
-    """Remove every combination's files; returns (combinations, bytes) removed. A process running one of
-    them keeps its machine code in memory; the next run of it compiles it again."""
-    engines = cached_engines(directory)
+    """Remove every bound copy's and every part's thunks' files; returns (modules, bytes) removed. A process
+    running one of them keeps its machine code in memory; the next run of it compiles it again."""
+    engines = cached_engines(directory) + cached_thunks(directory)
     removed = 0
     for engine in engines:
         removed += engine.size

@@ -28,7 +28,7 @@ from fibrillar.engine import numerics
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
-from fibrillar.engine.compiled.union import bind
+from fibrillar.engine.compiled.thunks import bind
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
 from fibrillar.engine.numerics import SimulationError, pressed_at_start
@@ -238,7 +238,7 @@ class Simulator:
             self.grid = np.ascontiguousarray(sampled.x, dtype=float)
             kernel = sampled.kernel()
             self.surface_kernel = uncompiled(kernel) if self.python else kernel
-        # the bundled laws and surfaces share one engine, their kernels chosen by a kind code (union.py)
+        # compiled, every law and surface share one engine: their functions called through their buffers (thunks.py)
         self._bound = bind(self.law_kernel, self.surface_kernel, self.python)
         self.steps = engine_steps(
             self.fibre_kernel, self._bound.law, self._bound.surface, self.slots, python=self.python, paper=self.paper
@@ -283,8 +283,8 @@ class Simulator:
 
     @property
     def rule_params(self) -> tuple[Any, Any, Any]:
-        """(FP, LP, SP): the fibre's, the law's and the surface's params as the bound rules take them (a law or
-        surface of the bundled union carries its kind code: fibrillar.engine.compiled.union)."""
+        """(FP, LP, SP): the fibre's, the law's and the surface's params as the bound rules take them (compiled: the
+        law's and the surface's buffers, fibrillar.engine.compiled.indirect)."""
         return _packed(self.fibre_kernel.params), self._bound.law_params, self._bound.surface_params
 
     def _band(self, FP: np.ndarray) -> np.ndarray:

@@ -1,0 +1,197 @@
+"""The parts' functions called through function pointers: the rules compiled once, for every law and surface.
+
+A bound engine (:mod:`fibrillar.engine.compiled.build`) that imports a law's or a surface's compiled functions
+inlines them into the rules, and so compiles the rules again for every combination (35-40 s of CPU each). Here
+each function of a part is compiled on its own into a small C-callable *thunk* (``numba.cfunc``, cached on disk
+beside the bound copies), and the rules call it through its address, which they read at run time from the
+part's *buffer*: an int64 array holding the thunks' addresses (:data:`HEADER` words) and then the part's params
+as numba holds them in memory (a record's pointer, a NamedTuple's struct, a float64 array's struct). Every
+law's and every surface's buffer has the same numba type, so one compilation of the rules serves them all, and
+a new part costs only its thunks' compilation (a second or two).
+
+The thunks' calling convention is ``void f(i8* params, double a_1 .. a_n, double* out)``: the params' address
+(inside the buffer), the function's float arguments, and where to write its outputs. The thunk reads the params
+back as their numba type (:func:`reader`) and calls the part's own compiled function on them, so a result is
+computed by the very code the bound copy ran, bit for bit; the call costs about 5 ns more than an inlined one
+(docs/performance.md, "Compilation").
+
+The params are written into the buffer by a function compiled without reference counting: an array inside
+them is held as numba's struct with no meminfo, pointing at the numpy array's data, so the buffer is valid
+while the part's params live (the driver keeps them: :class:`Packed`).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+#: words of a buffer before the params: the addresses of a part's thunks, one per function of its role (ROLES)
+HEADER = 4
+
+#: a role's functions the rules call through the buffer: (name, float arguments, outputs), in slot order
+ROLES = {
+    "law": (("hold_margin", 3, 1), ("slide_floor", 1, 1), ("shear_limits", 2, 2)),
+    "surface": (("height", 1, 1), ("slope", 1, 1), ("bounds", 2, 3)),
+}
+
+
+def _thunk_type(nargs: int) -> ir.FunctionType:
+    dbl = ir.DoubleType()
+    return ir.FunctionType(ir.VoidType(), [ir.IntType(8).as_pointer(), *[dbl] * nargs, dbl.as_pointer()])
+
+
+def _call_codegen(nout: int):  # type: ignore[no-untyped-def]  # numba's codegen callback
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        buf, slot, *floats = args
+        data = context.make_array(signature.args[0])(context, builder, buf).data  # i64*
+        address = builder.load(builder.gep(data, [slot]))
+        fn = builder.inttoptr(address, _thunk_type(len(floats)).as_pointer())
+        params = builder.bitcast(builder.gep(data, [ir.Constant(ir.IntType(64), HEADER)]), ir.IntType(8).as_pointer())
+        out = builder.alloca(ir.DoubleType(), size=ir.Constant(ir.IntType(32), nout))
+        builder.call(fn, [params, *floats, out])
+        values = [builder.load(builder.gep(out, [ir.Constant(ir.IntType(32), k)])) for k in range(nout)]
+        if nout == 1:
+            return values[0]
+        return context.make_tuple(builder, signature.return_type, values)
+
+    return codegen
+
+
+def _returns(nout: int) -> Any:
+    return types.float64 if nout == 1 else types.UniTuple(types.float64, nout)
+
+
+def _check(buf: Any) -> None:
+    if not (isinstance(buf, types.Array) and buf.dtype == types.int64 and buf.ndim == 1):
+        raise numba.core.errors.TypingError(f"a part's buffer is a 1-D int64 array, not {buf}")
+
+
+# the calls the rules make, one per shape (float arguments, outputs): module-level names, so that a cached
+# bound copy finds them again
+
+
+@intrinsic
+def call_1_1(typingctx, buf, slot, a):  # type: ignore[no-untyped-def]
+    """The buffer's thunk ``slot`` on one float: one float."""
+    _check(buf)
+    return _returns(1)(buf, slot, a), _call_codegen(1)
+
+
+@intrinsic
+def call_2_2(typingctx, buf, slot, a, b):  # type: ignore[no-untyped-def]
+    """The buffer's thunk ``slot`` on two floats: two floats."""
+    _check(buf)
+    return _returns(2)(buf, slot, a, b), _call_codegen(2)
+
+
+@intrinsic
+def call_2_3(typingctx, buf, slot, a, b):  # type: ignore[no-untyped-def]
+    """The buffer's thunk ``slot`` on two floats: three floats."""
+    _check(buf)
+    return _returns(3)(buf, slot, a, b), _call_codegen(3)
+
+
+@intrinsic
+def call_3_1(typingctx, buf, slot, a, b, c):  # type: ignore[no-untyped-def]
+    """The buffer's thunk ``slot`` on three floats: one float."""
+    _check(buf)
+    return _returns(1)(buf, slot, a, b, c), _call_codegen(1)
+
+
+def call_name(nargs: int, nout: int) -> str:
+    """The intrinsic above that calls a thunk of ``nargs`` floats and ``nout`` outputs."""
+    name = f"call_{nargs}_{nout}"
+    if name not in globals():
+        raise ValueError(f"no call for a part's function of {nargs} floats and {nout} outputs")
+    return name
+
+
+def thunk_signature(nargs: int) -> Any:
+    """The numba signature of a thunk of ``nargs`` float arguments."""
+    return types.void(types.voidptr, *[types.float64] * nargs, types.CPointer(types.float64))
+
+
+# -- the params in the buffer, and read back in a thunk --------------------------------------------------------
+
+
+def _value_size(ty: Any) -> int:
+    from numba.core.registry import cpu_target
+
+    context = cpu_target.target_context
+    return int(context.get_abi_sizeof(context.get_value_type(ty)))
+
+
+@functools.cache
+def reader(ty: Any) -> Any:
+    """An intrinsic ``read(p)`` returning the value of numba type ``ty`` held at the address ``p`` (a voidptr)."""
+
+    @intrinsic
+    def read(typingctx, p):  # type: ignore[no-untyped-def]
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            ptr = builder.bitcast(args[0], context.get_value_type(ty).as_pointer())
+            return builder.load(ptr)
+
+        return ty(p), codegen
+
+    return read
+
+
+@intrinsic
+def _write(typingctx, value, out):  # type: ignore[no-untyped-def]
+    """Store ``value`` as numba holds it at the data of ``out`` (an int64 array) after its header."""
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        data = context.make_array(signature.args[1])(context, builder, args[1]).data
+        start = builder.gep(data, [ir.Constant(ir.IntType(64), HEADER)])
+        builder.store(args[0], builder.bitcast(start, context.get_value_type(signature.args[0]).as_pointer()))
+        return context.get_dummy_value()
+
+    return types.none(value, out), codegen
+
+
+@intrinsic
+def put(typingctx, out, k, value):  # type: ignore[no-untyped-def]
+    """``out[k] = value`` for ``out`` a thunk's float64 pointer (numba.carray needs reference counting)."""
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        builder.store(args[2], builder.gep(args[0], [args[1]]))
+        return context.get_dummy_value()
+
+    return types.none(out, k, types.float64), codegen
+
+
+# without reference counting: an array in the params is stored with no meminfo, and so outlives this call
+@numba.njit(cache=True, _nrt=False)
+def _store(value, out):  # type: ignore[no-untyped-def]
+    _write(value, out)
+
+
+class Packed(NamedTuple):
+    """A part's buffer as the rules take it, and the params it points into (kept alive with it)."""
+
+    buffer: np.ndarray
+    params: Any
+
+
+def pack(addresses: tuple[int, ...], params: Any) -> Packed:
+    """The buffer of a part whose thunks are at ``addresses`` (slot order) and whose params are ``params``."""
+    if len(addresses) > HEADER:
+        raise ValueError(f"a part has at most {HEADER} functions called through pointers")
+    words = -(-_value_size(numba.typeof(params)) // 8)
+    buffer = np.zeros(HEADER + words, dtype=np.int64)
+    buffer[: len(addresses)] = addresses
+    _store(params, buffer)
+    return Packed(buffer, params)
+
+
+class Through(NamedTuple):
+    """In place of a kernel, for :func:`fibrillar.engine.compiled.build.engine_steps`: every part of ``role`` is
+    called through its buffer (the copy's kernels of the role are build.through_code's)."""
+
+    role: str

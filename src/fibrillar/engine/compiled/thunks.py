@@ -1,0 +1,142 @@
+"""A part's compiled functions as C-callable thunks, and the buffer the rules call them through.
+
+:mod:`fibrillar.engine.compiled.indirect` says why and how (one compiled rule set for every law and surface).
+Here a kernel (a LawKernel or SurfaceKernel) becomes its thunks: a generated module, one ``numba.cfunc`` per
+function of its role, written to the cache folder under a name that hashes the template, each function's code
+and module file (build's fingerprint) and the params' numba type, so that numba caches the thunks on disk and a
+changed part gets fresh ones. :func:`buffer` returns the part's buffer: the thunks' addresses and its params.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+
+from fibrillar.engine.compiled import bound, build, indirect
+from fibrillar.engine.compiled.cache import THUNKS_LINE
+from fibrillar.physics.kernels import no_local_bounds
+
+#: one thunk: read the params back (``_read``; ``[0]``: a law's record is held in an array of one), call the
+#: part's function, write its outputs
+THUNK = """
+
+@numba.cfunc(indirect.thunk_signature({nargs}), cache=True, error_model="numpy", _nrt=False)
+def {name}(p, {args}, out):
+    {outs} = _{name}(_read(p){access}, {args})
+{puts}
+"""
+
+HEAD = """{line} {described}
+import numba
+
+from fibrillar.engine.compiled import indirect
+from fibrillar.engine.compiled.bound import {imports}
+
+_read = indirect.reader(_params_type)
+"""
+
+#: the thunk modules loaded in this process, by key
+_LOADED: dict[str, Any] = {}
+
+
+def held(params: Any) -> Any:
+    """The params as the buffer holds them: a record in an array of one (numba passes a lone record by a pointer
+    into memory it may not own), anything else as it is."""
+    return np.array([params]) if isinstance(params, np.void) else params
+
+
+def _functions(kernel: Any, role: str) -> list[tuple[str, Any, int, int]]:
+    """(name, compiled function, float arguments, outputs) of ``kernel``'s role, in slot order."""
+    found = []
+    for name, nargs, nout in indirect.ROLES[role]:
+        fn = getattr(kernel, name, None) or (no_local_bounds if name == "bounds" else None)
+        if fn is None:
+            raise TypeError(f"the {role} kernel has no {name}")
+        found.append((name, fn, nargs, nout))
+    return found
+
+
+def thunks(kernel: Any, role: str) -> tuple[int, ...]:
+    """The addresses of ``kernel``'s thunks for ``role`` ("law" or "surface"), in slot order: compiled, or loaded
+    from the disk cache."""
+    params = held(kernel.params)
+    functions = _functions(kernel, role)
+    ptype = numba.typeof(params)
+    access = "[0]" if isinstance(kernel.params, np.void) else ""
+    body = ""
+    for name, _, nargs, nout in functions:
+        args = ", ".join(f"a{k}" for k in range(nargs))
+        outs = ", ".join(f"r{k}" for k in range(nout))
+        puts = "\n".join(f"    indirect.put(out, {k}, r{k})" for k in range(nout))
+        body += THUNK.format(name=name, nargs=nargs, args=args, outs=outs, puts=puts, access=access)
+    digest = hashlib.sha256((HEAD + body + str(ptype)).encode())
+    for path in build.imported_sources(HEAD + body):
+        digest.update(path.read_bytes())
+    for name, fn, _, _ in functions:
+        digest.update(name.encode() + build._fingerprint(fn))
+    key = digest.hexdigest()[:20]
+    module = _LOADED.get(key)
+    if module is None:
+        names = [f"{_attr('params_type', key)} as _params_type"]
+        setattr(bound, _attr("params_type", key), ptype)
+        for name, fn, _, _ in functions:
+            setattr(bound, _attr(name, key), fn)
+            names.append(f"{_attr(name, key)} as _{name}")
+        described = ", ".join(f"{name}={build._qualname(fn)}" for name, fn, _, _ in functions)
+        text = HEAD.format(line=THUNKS_LINE, described=described, imports=", ".join(names)) + body
+        directory = build.cache_dir() / "thunks"
+        directory.mkdir(parents=True, exist_ok=True)
+        path = directory / f"fibrillar_thunks_{key}.py"
+        build._write(path, text)
+        module = _LOADED[key] = build._load(f"fibrillar_thunks_{key}", path)
+    return tuple(int(getattr(module, name).address) for name, _, _, _ in functions)
+
+
+def _attr(name: str, key: str) -> str:
+    return f"thunk_{name}_{key}"
+
+
+def buffer(kernel: Any, role: str) -> indirect.Packed:
+    """``kernel``'s buffer for ``role``: its thunks' addresses and its params, as the rules take them."""
+    return indirect.pack(thunks(kernel, role), held(kernel.params))
+
+
+#: the roles whose parts the compiled rules call through their buffers (the rest are bound into a copy of the
+#: rules per part, as build.engine_steps binds a kernel)
+THROUGH = ("law", "surface")
+
+
+class Bound(NamedTuple):
+    """A scene's law and surface as the engine is bound to them (``build.engine_steps`` takes a kernel, or
+    :class:`indirect.Through`), their params as the bound rules take them, and what those point into."""
+
+    law: Any
+    surface: Any
+    law_params: Any
+    surface_params: Any
+    keep: tuple[Any, ...] = ()
+
+
+def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
+    """The scene's law and surface as the rules take them: through their buffers where compiled (one compiled
+    rule set for every part of the roles in :data:`THROUGH`), their own functions where the rules run as
+    Python (``python``, or everything under NUMBA_DISABLE_JIT)."""
+    from fibrillar.engine.compiled.driver import _packed
+    from fibrillar.physics.scalar import jit_disabled
+
+    law, surface = law_kernel, surface_kernel
+    lp, sp = _packed(law_kernel.params, law=True), _packed(surface_kernel.params)
+    keep: list[Any] = []
+    if not (python or jit_disabled()):
+        if "law" in THROUGH:
+            packed = buffer(law_kernel, "law")
+            law, lp = indirect.Through("law"), packed.buffer
+            keep.append(packed)
+        if "surface" in THROUGH:
+            packed = buffer(surface_kernel, "surface")
+            surface, sp = indirect.Through("surface"), packed.buffer
+            keep.append(packed)
+    return Bound(law, surface, lp, sp, tuple(keep))
