@@ -7,13 +7,13 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from fibrillar_jkr import JKR
 
 from fibrillar.engine.compiled import build, indirect, thunks
 from fibrillar.engine.compiled.driver import kernels_of
 from fibrillar.physics.kernels import LawKernel
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import scene_from_dict
+from fibrillar_jkr import JKR
 
 RUN = textwrap.dedent(
     """

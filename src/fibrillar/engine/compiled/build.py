@@ -335,9 +335,9 @@ def engine_steps(
 ) -> ModuleType:
     """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on
     disk); a law or surface kernel may be :class:`~fibrillar.engine.compiled.indirect.Through` (any part of the
-    role, called through its buffer). ``python``: the rules of the copy run as Python, not compiled, calling the kernels as they are given
-    (a part or an effect numba cannot compile, ``[numerics] engine = "python"``). ``paper``: the step loop
-    runs the paper's scheme (``steps.advance_fibres`` calling ``rules.paper_advance``)."""
+    role, called through its buffer). ``python``: the rules of the copy run as Python, not compiled, calling
+    the kernels as they are given (a part or an effect numba cannot compile, ``[numerics] engine = "python"``).
+    ``paper``: the step loop runs the paper's scheme (``steps.advance_fibres`` calling ``rules.paper_advance``)."""
     from fibrillar.engine.compiled.indirect import Through
 
     # what the copy imports: (the name it calls it by, the function, the role it is described under)
