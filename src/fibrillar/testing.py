@@ -305,6 +305,21 @@ def _compiled_agrees(law: TipContactLaw, scale: float, data: st.DataObject) -> N
             f"{what} compiled gives {compiled!r}, as Python {python!r}, at normal {n!r}, tangential {t!r}, "
             f"peel {peel!r}"
         )
+    # the engine calls the compiled functions through the law's thunks (fibrillar.engine.compiled.indirect):
+    # the same machine code, so the same bits
+    from fibrillar.engine.compiled import thunks
+
+    packed = thunks.buffer(kernel, "law")
+    through = [
+        *thunks.call(packed, "law", "hold_margin", n, t, peel),
+        *thunks.call(packed, "law", "slide_floor", peel),
+        *thunks.call(packed, "law", "shear_limits", n, peel),
+    ]
+    for (what, compiled, _), called in zip(pairs, through, strict=True):
+        assert called == compiled or (math.isnan(called) and math.isnan(compiled)), (
+            f"{what} through the engine's thunk gives {called!r}, compiled {compiled!r}, at normal {n!r}, "
+            f"tangential {t!r}, peel {peel!r}"
+        )
 
 
 def _scale(law: Law) -> float:
@@ -638,7 +653,10 @@ class _SurfaceForms:
             self.problem = compiled_problem(type(surface), surface.scalar_functions, surface.CONTRACT, params)
         kernel = self.kernel
         if kernel is not None:
+            from fibrillar.engine.compiled import thunks
+
             self.p = kernel.params
+            self.packed = thunks.buffer(kernel, "surface")  # as the engine calls it
             self.height: Callable[[float], float] = lambda x: kernel.height(self.p, x)
             self.slope: Callable[[float], float] = lambda x: kernel.slope(self.p, x)
             bounds = (kernel.height_min, kernel.height_max, kernel.slope_max)
@@ -669,6 +687,8 @@ class _SurfaceForms:
         return 0.5 * (lo + hi) if math.isfinite(hi - lo) else 0.0
 
     def compiled_agrees(self, x: float) -> None:
+        from fibrillar.engine.compiled import thunks
+
         if not self.surface.on_scalars:
             return  # a hand-written kernel: its numpy methods are the reference (methods_agree)
         c = self.surface.constants()
@@ -677,6 +697,11 @@ class _SurfaceForms:
             python = fn[name](c, x)
             assert _agree(compiled, python, self.height_scale if name == "height" else self.slope_scale(x)), (
                 f"{name} compiled gives {compiled!r}, as Python {python!r}, at x = {x!r} m"
+            )
+            # the engine calls it through the surface's thunk (fibrillar.engine.compiled.indirect): the same bits
+            (called,) = thunks.call(self.packed, "surface", name, x)
+            assert called == compiled or (math.isnan(called) and math.isnan(compiled)), (
+                f"{name} through the engine's thunk gives {called!r}, compiled {compiled!r}, at x = {x!r} m"
             )
 
     @property

@@ -140,3 +140,19 @@ def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
             surface, sp = indirect.Through("surface"), packed.buffer
             keep.append(packed)
     return Bound(law, surface, lp, sp, tuple(keep))
+
+
+def call(packed: indirect.Packed, role: str, name: str, *args: float) -> tuple[float, ...]:
+    """The thunk ``name`` of a part's buffer called from Python (ctypes) as the rules call it: its outputs. What
+    ``fibrillar.testing.check_law`` and ``check_surface`` hold equal to the part's compiled functions."""
+    import ctypes
+
+    slots = {f: (k, nargs, nout) for k, (f, nargs, nout) in enumerate(indirect.ROLES[role])}
+    slot, nargs, nout = slots[name]
+    if len(args) != nargs:
+        raise TypeError(f"{role} {name} takes {nargs} floats, got {len(args)}")
+    c_type = ctypes.CFUNCTYPE(None, ctypes.c_void_p, *[ctypes.c_double] * nargs, ctypes.POINTER(ctypes.c_double))
+    out = (ctypes.c_double * nout)()
+    params = packed.buffer.ctypes.data + 8 * indirect.HEADER
+    c_type(int(packed.buffer[slot]))(params, *(float(a) for a in args), out)
+    return tuple(out)
