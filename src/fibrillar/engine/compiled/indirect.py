@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 
 import numba
 import numpy as np
-from llvmlite import ir
+from llvmlite import ir  # type: ignore[import-untyped]
 from numba import types
 from numba.extending import intrinsic
 
@@ -46,8 +46,8 @@ def _thunk_type(nargs: int) -> ir.FunctionType:
     return ir.FunctionType(ir.VoidType(), [ir.IntType(8).as_pointer(), *[dbl] * nargs, dbl.as_pointer()])
 
 
-def _call_codegen(nout: int):  # type: ignore[no-untyped-def]  # numba's codegen callback
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+def _call_codegen(nout: int):
+    def codegen(context, builder, signature, args):
         buf, slot, *floats = args
         data = context.make_array(signature.args[0])(context, builder, buf).data  # i64*
         address = builder.load(builder.gep(data, [slot]))
@@ -77,28 +77,28 @@ def _check(buf: Any) -> None:
 
 
 @intrinsic
-def call_1_1(typingctx, buf, slot, a):  # type: ignore[no-untyped-def]
+def call_1_1(typingctx, buf, slot, a):
     """The buffer's thunk ``slot`` on one float: one float."""
     _check(buf)
     return _returns(1)(buf, slot, a), _call_codegen(1)
 
 
 @intrinsic
-def call_2_2(typingctx, buf, slot, a, b):  # type: ignore[no-untyped-def]
+def call_2_2(typingctx, buf, slot, a, b):
     """The buffer's thunk ``slot`` on two floats: two floats."""
     _check(buf)
     return _returns(2)(buf, slot, a, b), _call_codegen(2)
 
 
 @intrinsic
-def call_2_3(typingctx, buf, slot, a, b):  # type: ignore[no-untyped-def]
+def call_2_3(typingctx, buf, slot, a, b):
     """The buffer's thunk ``slot`` on two floats: three floats."""
     _check(buf)
     return _returns(3)(buf, slot, a, b), _call_codegen(3)
 
 
 @intrinsic
-def call_3_1(typingctx, buf, slot, a, b, c):  # type: ignore[no-untyped-def]
+def call_3_1(typingctx, buf, slot, a, b, c):
     """The buffer's thunk ``slot`` on three floats: one float."""
     _check(buf)
     return _returns(1)(buf, slot, a, b, c), _call_codegen(1)
@@ -132,8 +132,8 @@ def reader(ty: Any) -> Any:
     """An intrinsic ``read(p)`` returning the value of numba type ``ty`` held at the address ``p`` (a voidptr)."""
 
     @intrinsic
-    def read(typingctx, p):  # type: ignore[no-untyped-def]
-        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def read(typingctx, p):
+        def codegen(context, builder, signature, args):
             ptr = builder.bitcast(args[0], context.get_value_type(ty).as_pointer())
             return builder.load(ptr)
 
@@ -143,10 +143,10 @@ def reader(ty: Any) -> Any:
 
 
 @intrinsic
-def _write(typingctx, value, out):  # type: ignore[no-untyped-def]
+def _write(typingctx, value, out):
     """Store ``value`` as numba holds it at the data of ``out`` (an int64 array) after its header."""
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         data = context.make_array(signature.args[1])(context, builder, args[1]).data
         start = builder.gep(data, [ir.Constant(ir.IntType(64), HEADER)])
         builder.store(args[0], builder.bitcast(start, context.get_value_type(signature.args[0]).as_pointer()))
@@ -156,10 +156,10 @@ def _write(typingctx, value, out):  # type: ignore[no-untyped-def]
 
 
 @intrinsic
-def put(typingctx, out, k, value):  # type: ignore[no-untyped-def]
+def put(typingctx, out, k, value):
     """``out[k] = value`` for ``out`` a thunk's float64 pointer (numba.carray needs reference counting)."""
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         builder.store(args[2], builder.gep(args[0], [args[1]]))
         return context.get_dummy_value()
 
@@ -167,8 +167,8 @@ def put(typingctx, out, k, value):  # type: ignore[no-untyped-def]
 
 
 # without reference counting: an array in the params is stored with no meminfo, and so outlives this call
-@numba.njit(cache=True, _nrt=False)
-def _store(value, out):  # type: ignore[no-untyped-def]
+@numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # _nrt: numba's own option
+def _store(value, out):
     _write(value, out)
 
 
