@@ -97,7 +97,7 @@ def test_a_law_without_a_kernel_runs_as_python_and_compiled_refuses_it(tmp_path,
 STEEP_JKR_SINUSOID = {"tip": {"law": "jkr"}, "surface": {"amplitude": 3e-6, "wavelength": 5e-6}}
 
 
-def _shafts_near_the_surface(tables, seed, n=4000, name="sinusoid-kendall.toml"):
+def _shafts_near_the_surface(tables, seed, n=4000, name="sinusoid-kendall.toml", kernel=False):
     """The bound copy of the rules for a 5-fibre scene (the sinusoid example's, else ``name``'s), its
     parameter arrays, and ``n`` random shafts (fibre, angle, length from 0.7 to 1.3 of its own, the tip
     within a few microns of the surface's mean line, tip sampled or not) as ``clearance``'s trailing arguments."""
@@ -120,6 +120,8 @@ def _shafts_near_the_surface(tables, seed, n=4000, name="sinusoid-kendall.toml")
         seg = (0.0, rng.uniform(-1e-5, 1e-5), oy, 0.0, 0.0)
         tip = rules.WITH_TIP if rng.random() < 0.5 else rules.SHAFT_ONLY
         shafts.append((seg, frac, i, theta, length, 0.0, tip))
+    if kernel:  # and the surface's kernel, whose params SP holds
+        return rules, FP, SP, C, shafts, engine.surface_kernel
     return rules, FP, SP, C, shafts
 
 
@@ -141,14 +143,17 @@ def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
     (SurfaceKernel.bounds, docs/model.md 9.3, "Local bounds") says clear only where the sampled clearance is
     > 0, and proves far more shafts clear than the profile's global bounds do (its highest crest and steepest
     segment; the same rules with every block of the table holding those)."""
-    rules, FP, SP, C, shafts = _shafts_near_the_surface({}, seed=5, name="self-affine-jkr.toml")
-    # the block table with the global bounds in every block (SP: the periodic profile's constants; its line's data
+    from fibrillar.engine.compiled import thunks
+
+    rules, FP, SP, C, shafts, kernel = _shafts_near_the_surface({}, seed=5, name="self-affine-jkr.toml", kernel=True)
+    # the block table with the global bounds in every block (the periodic profile's constants; its line's data
     # holds the heights, the positions, then the table's lows, highs and steepest segments, SampledConstants)
-    line = SP.line
+    line = kernel.params.line
     data = line.data.copy()
     for k, value in enumerate((C[rules.HEIGHT_MIN], C[rules.HEIGHT_MAX], C[rules.SLOPE_MAX])):
         data[2 * line.n + k * line.blocks : 2 * line.n + (k + 1) * line.blocks] = value
-    flat = SP._replace(line=line._replace(data=data))
+    packed = thunks.buffer(kernel._replace(params=kernel.params._replace(line=line._replace(data=data))), "surface")
+    flat = packed.buffer  # the surface's buffer, as the rules take it (SP is the scene's)
     sure = sure_globally = 0
     for shaft in shafts:
         if rules.surely_clear(FP, SP, C, *shaft):
