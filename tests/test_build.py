@@ -55,12 +55,10 @@ def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
     (tmp_path / "engines" / "notes.txt").write_text("mine")
     cli = [sys.executable, "-m", "fibrillar.cli", "cache"]
     shown = subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
-    listed = [line for line in shown.splitlines() if "MB  compiled" in line]
-    assert len(listed) == 3 and "1 engine(s), 2 part(s)" in shown
-    for part in ("law=any (through its buffer), surface=any (through its buffer)", "JKR.hold_margin", "Flat.height"):
-        assert sum(part in line for line in listed) == 1
+    [line] = [line for line in shown.splitlines() if "MB  compiled" in line]
+    assert "fibrillar_jkr.JKR.hold_margin" in line and "Flat.height" in line and "1 engine(s), 0 part(s)" in shown
     cleared = subprocess.run([*cli, "--clear"], env=env, capture_output=True, text=True, check=True).stdout
-    assert cleared.startswith("removed 3 compiled module(s)")
+    assert cleared.startswith("removed 1 compiled module(s)")
     assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == ["notes.txt"]
     assert "0 engine(s), 0 part(s)" in subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
 
@@ -73,25 +71,32 @@ def test_one_bound_engine_per_combination_of_kernels():
     assert b is not a and b.__name__ != a.__name__
 
 
-LAWS, SURFACES = ("jkr", "kendall"), ("sphere", "sinusoid", "flat", "self_affine")
+LAWS, ANALYTIC = ("jkr", "kendall"), ("sphere", "sinusoid", "flat")
 
 
-def test_every_law_and_surface_share_one_compiled_engine():
-    """Compiled, every law on every surface runs on one bound engine (compiled once), its parts called through
-    their buffers (fibrillar.engine.compiled.indirect); the paper's scheme has one of its own."""
+def test_the_bundled_parts_have_an_engine_per_surface_and_every_other_part_shares_one():
+    """Compiled, a bundled law on a bundled analytic surface runs on that surface's engine, the law chosen by the
+    kind code of its params (union.py: inlined, the fastest runs); every other scene (a sampled profile, a law of
+    another package) on the one engine that calls the parts through their buffers (indirect.py); the paper's
+    scheme (on its sampled grid) has its own."""
     from fibrillar import Simulator
 
     def engine(law, surface, **numerics):
         scene = {"tip": {"law": law}, "surface": {"kind": surface}, "numerics": numerics}
         return Simulator(assemble(scene_from_dict(scene)))
 
-    engines = {engine(law, surface).steps for law in LAWS for surface in SURFACES}
-    paper = {engine(law, surface, scheme="paper").steps for law, surface in [("jkr", "sphere"), ("kendall", "flat")]}
-    assert len(engines) == 1 and len(paper) == 1 and engines != paper
+    by_surface = {surface: {engine(law, surface).steps for law in LAWS} for surface in ANALYTIC}
+    assert all(len(engines) == 1 for engines in by_surface.values())
+    assert len(set().union(*by_surface.values())) == len(ANALYTIC)
+    # the kind codes: which law each scene's params select
+    assert {engine(law, "flat").rule_params[1][0] for law in LAWS} == set(range(len(LAWS)))
+    sampled = [engine(law, "self_affine") for law in LAWS]
+    assert len({s.steps for s in sampled}) == 1 and not {s.steps for s in sampled} & set().union(*by_surface.values())
     # each scene's buffers hold its own parts' thunks
-    sims = [engine(law, "flat") for law in LAWS]
-    addresses = [tuple(s.rule_params[1][: len(indirect.ROLES["law"])]) for s in sims]
+    addresses = [tuple(s.rule_params[1][: len(indirect.ROLES["law"])]) for s in sampled]
     assert addresses[0] != addresses[1] and all(all(a) for a in addresses)
+    paper = {engine(law, surface, scheme="paper").steps for law, surface in [("jkr", "sphere"), ("kendall", "flat")]}
+    assert len(paper) == 1 and not paper & {sampled[0].steps}
 
 
 def test_a_law_of_another_package_runs_through_thunks_of_its_own():
@@ -106,8 +111,8 @@ def test_a_law_of_another_package_runs_through_thunks_of_its_own():
     other = LawKernel(numba.njit(_halved_hold_margin), law.slide_floor, law.shear_limits, law.params)
     bound = thunks.bind(other, surface, python=False)
     assert bound.law == indirect.Through("law") and bound.surface == indirect.Through("surface")
-    own = thunks.bind(law, surface, python=False).law_params
-    assert tuple(bound.law_params[:3]) != tuple(own[:3])
+    own = thunks.buffer(law, "law").buffer
+    assert tuple(bound.law_params[:3]) != tuple(own[:3])  # a module of thunks per kernel
     # the thunk, called as the rules call it (a C function of the params' address, its floats and an out array)
     hold = ctypes.CFUNCTYPE(None, ctypes.c_void_p, *[ctypes.c_double] * 3, ctypes.POINTER(ctypes.c_double))
     out = (ctypes.c_double * 1)()

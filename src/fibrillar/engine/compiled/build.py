@@ -159,6 +159,25 @@ def through_code(role: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def union_code(union) -> str:
+    """The copy's kernels of a union's role (fibrillar.engine.compiled.union): each calls member k of the union,
+    imported as ``_<role>_<k>_<field>``, with its own params, for the kind code k its params ``u`` carry
+    (``u = (k, slots)``; KernelUnion.params). A member's params are read as the bound copy of that member alone
+    reads them (a law's record from its array of one)."""
+    lines = []
+    last = len(union.members) - 1
+    slot = union.slot
+    for field, name, args in ROLE_CALLS[union.role]:
+        lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
+        lines.append(f"def {name}(u, {args}):")
+        lines.append("    kind = u[0]")
+        for k, member in enumerate(union.members):
+            own = f"u[1][{slot[k]}]" + ("[0]" if union.role == "law" and law_params(member.params) == "p[0][0]" else "")
+            call = f"return _{union.role}_{k}_{field}({own}, {args})"
+            lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
+    return "\n".join(lines) + "\n"
+
+
 class EffectSlot(NamedTuple):
     """Where one of a scene's effects lives in the compiled engine: its class, its first state column in S and
     how many, its first constant in C and how many (fibrillar.physics.effect)."""
@@ -339,6 +358,7 @@ def engine_steps(
     the kernels as they are given (a part or an effect numba cannot compile, ``[numerics] engine = "python"``).
     ``paper``: the step loop runs the paper's scheme (``steps.advance_fibres`` calling ``rules.paper_advance``)."""
     from fibrillar.engine.compiled.indirect import Through
+    from fibrillar.engine.compiled.union import KernelUnion
 
     # what the copy imports: (the name it calls it by, the function, the role it is described under)
     imported: list[tuple[str, Any, str]] = [("k_tip_state", fibre_kernel.tip_state, "tip_state")]
@@ -349,11 +369,16 @@ def engine_steps(
         if isinstance(kernel, Through):  # any part of the role, its functions called through its buffer
             calls += through_code(role)
             through.append(role)
+        elif isinstance(kernel, KernelUnion):  # every member's functions, and the kernels that choose among them
+            for field, _, _ in fields:
+                for k, member in enumerate(kernel.members):
+                    imported.append((f"_{role}_{k}_{field}", _function(member, field), field))
+            calls += union_code(kernel)
         else:
             imported += [(name, _function(kernel, field), field) for field, name, _ in fields]
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
-    law_access = "p[0]" if isinstance(law_kernel, Through) else law_params(law_kernel.params)
+    law_access = "p[0]" if isinstance(law_kernel, KernelUnion | Through) else law_params(law_kernel.params)
     if through:
         calls = "from fibrillar.engine.compiled import indirect as _indirect\n" + calls
     law_calls = (SCALED if any(slot.cls.scales_law() for slot in effects) else AS_IS).replace("{law}", law_access)

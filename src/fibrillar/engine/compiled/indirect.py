@@ -29,6 +29,7 @@ import numba
 import numpy as np
 from llvmlite import ir  # type: ignore[import-untyped]
 from numba import types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 #: words of a buffer before the params: the addresses of a part's thunks, one per function of its role (ROLES)
@@ -53,7 +54,8 @@ def _call_codegen(nout: int):
         address = builder.load(builder.gep(data, [slot]))
         fn = builder.inttoptr(address, _thunk_type(len(floats)).as_pointer())
         params = builder.bitcast(builder.gep(data, [ir.Constant(ir.IntType(64), HEADER)]), ir.IntType(8).as_pointer())
-        out = builder.alloca(ir.DoubleType(), size=ir.Constant(ir.IntType(32), nout))
+        # in the function's entry block: an alloca in a loop's body would take fresh stack at every call
+        out = cgutils.alloca_once(builder, ir.DoubleType(), size=nout)
         builder.call(fn, [params, *floats, out])
         values = [builder.load(builder.gep(out, [ir.Constant(ir.IntType(32), k)])) for k in range(nout)]
         if nout == 1:

@@ -104,14 +104,10 @@ def buffer(kernel: Any, role: str) -> indirect.Packed:
     return indirect.pack(thunks(kernel, role), held(kernel.params))
 
 
-#: the roles whose parts the compiled rules call through their buffers (the rest are bound into a copy of the
-#: rules per part, as build.engine_steps binds a kernel)
-THROUGH = ("law", "surface")
-
-
 class Bound(NamedTuple):
-    """A scene's law and surface as the engine is bound to them (``build.engine_steps`` takes a kernel, or
-    :class:`indirect.Through`), their params as the bound rules take them, and what those point into."""
+    """A scene's law and surface as the engine is bound to them (``build.engine_steps`` takes a kernel, a
+    KernelUnion or :class:`indirect.Through`), their params as the bound rules take them, and what those point
+    into."""
 
     law: Any
     surface: Any
@@ -121,25 +117,26 @@ class Bound(NamedTuple):
 
 
 def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
-    """The scene's law and surface as the rules take them: through their buffers where compiled (one compiled
-    rule set for every part of the roles in :data:`THROUGH`), their own functions where the rules run as
-    Python (``python``, or everything under NUMBA_DISABLE_JIT)."""
+    """The scene's law and surface as the rules take them. Compiled: a bundled law on a bundled analytic surface
+    inlined into that surface's copy of the rules, the law chosen by its kind code (fibrillar.engine.compiled.union:
+    the fastest runs); every other scene through the parts' buffers, on the one copy of the rules that serves every
+    law and surface (a new part costs its thunks' compilation, not the rules'). Where the rules run as Python
+    (``python``, or everything under NUMBA_DISABLE_JIT), each part's own functions."""
     from fibrillar.engine.compiled.driver import _packed
+    from fibrillar.engine.compiled.union import unions
     from fibrillar.physics.scalar import jit_disabled
 
-    law, surface = law_kernel, surface_kernel
     lp, sp = _packed(law_kernel.params, law=True), _packed(surface_kernel.params)
-    keep: list[Any] = []
-    if not (python or jit_disabled()):
-        if "law" in THROUGH:
-            packed = buffer(law_kernel, "law")
-            law, lp = indirect.Through("law"), packed.buffer
-            keep.append(packed)
-        if "surface" in THROUGH:
-            packed = buffer(surface_kernel, "surface")
-            surface, sp = indirect.Through("surface"), packed.buffer
-            keep.append(packed)
-    return Bound(law, surface, lp, sp, tuple(keep))
+    if python or jit_disabled():
+        return Bound(law_kernel, surface_kernel, lp, sp)
+    found = unions()
+    if found is not None:
+        law_union, surface_union = found
+        kind = law_union.kind_of(law_kernel, lp)
+        if kind is not None and surface_union.kind_of(surface_kernel, sp) is not None:
+            return Bound(law_union, surface_kernel, law_union.params(kind, lp), sp)
+    law, surface = buffer(law_kernel, "law"), buffer(surface_kernel, "surface")
+    return Bound(indirect.Through("law"), indirect.Through("surface"), law.buffer, surface.buffer, (law, surface))
 
 
 def call(packed: indirect.Packed, role: str, name: str, *args: float) -> tuple[float, ...]:
