@@ -1,7 +1,8 @@
 """What the compiled engine keeps on disk, and clearing it (``fibrillar cache``).
 
 The compiled engine leaves a pair of bound copies of the rules (:mod:`fibrillar.engine.compiled.build`) in
-``cache_dir()/engines`` per fibre model, scheme and set of effects (every law and surface share them), and
+``cache_dir()/engines`` per fibre model, scheme and set of effects, and per bundled analytic surface or one
+shared by every other part (:func:`fibrillar.engine.compiled.thunks.bind`), and
 numba's machine code of them beside them (``__pycache__``, about 5 MB a copy); and each law's and surface's
 thunks (:mod:`fibrillar.engine.compiled.thunks`), a small module and its machine code per part, in
 ``cache_dir()/thunks``. Only those files are listed or removed: never anything else in the folder, which a
