@@ -1,6 +1,7 @@
 """What the compiled engine's compilation costs a user: fresh processes, empty caches.
 
-    python benchmarks/compile.py               # fig5-jkr, fig5-kendall, sinusoid-kendall, self-affine-jkr, fig5-jkr
+    python benchmarks/compile.py               # fig5-jkr, fig5-kendall, sinusoid-kendall, self-affine-jkr,
+                                               # measured-profile, fig5-jkr
     python benchmarks/compile.py --functions   # and where the first compilation's time goes, per function
     python benchmarks/compile.py --llvm        # and LLVM's part of it, per compiled function
 
@@ -8,8 +9,9 @@ Each run is a new Python process that imports fibrillar and simulates three fibr
 with ``FIBRILLAR_CACHE_DIR`` (the bound engines) and ``NUMBA_CACHE_DIR`` (numba's cache of every
 other compiled function: the kernels, the shared parts of the engine) in a new temporary directory,
 shared by the runs: the first compiles everything, each later one what it does not find on disk (the
-bundled laws share a copy per analytic surface, every other part one copy of function pointers, where a new part compiles only its thunks: engine/compiled/thunks.py),
-the last finds everything on disk. Prints wall and CPU
+bundled laws share a copy of the rules per analytic surface; every other part one copy that calls it through
+function pointers, where a new part compiles only its thunks: engine/compiled/thunks.py), the last finds
+everything on disk. Prints wall and CPU
 time (user + system of the child process), in seconds.
 """
 
@@ -124,6 +126,7 @@ def main() -> None:
             ("fig5-kendall, a second law", "fig5-kendall.toml"),
             ("sinusoid-kendall, a second surface", "sinusoid-kendall.toml"),
             ("self-affine-jkr, a sampled profile", "self-affine-jkr.toml"),
+            ("measured-profile, a second sampled profile", "measured-profile.toml"),
             ("fig5-jkr again, all cached", "fig5-jkr.toml"),
         ]
         for label, name in runs:
