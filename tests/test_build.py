@@ -6,6 +6,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fibrillar.engine.compiled import build, indirect, thunks
@@ -124,6 +125,29 @@ def test_a_law_of_another_package_runs_through_thunks_of_its_own():
 
 
 _JKR_MARGIN = JKR.hold_margin  # the scalar function (on the class: fibrillar.physics.scalar.ScalarMethod)
+
+
+def test_a_parts_buffer_keeps_the_params_it_points_into_alive():
+    """A buffer holds the addresses of its part's arrays (a sampled profile's samples): it keeps them alive, so
+    that the rules' params outlive the Simulator and the kernel that made them."""
+    import gc
+    import weakref
+
+    from fibrillar.physics.surface import Sphere, SphereParams
+
+    kernel = Sphere(SphereParams()).sampled(-2e-5, 2e-5, 5e-8).kernel()
+    xs = np.linspace(-1.9e-5, 1.9e-5, 7)
+    expected = [kernel.height(kernel.params, x) for x in xs]
+    samples = weakref.ref(kernel.params.data)  # the array the buffer points into
+    packed = thunks.buffer(kernel, "surface")
+    buffer = packed.buffer
+    del kernel, packed
+    gc.collect()
+    assert samples() is not None
+    assert [thunks.call(indirect.Packed(buffer, None), "surface", "height", x)[0] for x in xs] == expected
+    del buffer
+    gc.collect()
+    assert samples() is None  # and nothing else holds it
 
 
 def _halved_hold_margin(c, normal, tangential, peel):

@@ -17,7 +17,8 @@ computed by the very code the bound copy ran, bit for bit; the call costs about 
 
 The params are written into the buffer by a function compiled without reference counting: an array inside
 them is held as numba's struct with no meminfo, pointing at the numpy array's data, so the buffer is valid
-while the part's params live (the driver keeps them: :class:`Packed`).
+while the part's params live; the buffer's own memory holds a reference to them (:func:`pack`), so they live
+as long as it does.
 """
 
 from __future__ import annotations
@@ -175,9 +176,16 @@ def _store(value, out):
 
 
 class Packed(NamedTuple):
-    """A part's buffer as the rules take it, and the params it points into (kept alive with it)."""
+    """A part's buffer as the rules take it, and the params it points into."""
 
     buffer: np.ndarray
+    params: Any
+
+
+class _Held(bytearray):
+    """A buffer's memory, holding the params the buffer points into: an array made on it (np.frombuffer) keeps
+    it, and so them, alive, however the buffer is passed on (a test that keeps only the rules' params)."""
+
     params: Any
 
 
@@ -186,7 +194,9 @@ def pack(addresses: tuple[int, ...], params: Any) -> Packed:
     if len(addresses) > HEADER:
         raise ValueError(f"a part has at most {HEADER} functions called through pointers")
     words = -(-_value_size(numba.typeof(params)) // 8)
-    buffer = np.zeros(HEADER + words, dtype=np.int64)
+    held = _Held(8 * (HEADER + words))
+    held.params = params
+    buffer = np.frombuffer(held, dtype=np.int64)
     buffer[: len(addresses)] = addresses
     _store(params, buffer)
     return Packed(buffer, params)
