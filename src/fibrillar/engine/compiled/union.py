@@ -1,13 +1,14 @@
-"""One compiled engine for the bundled tip laws: their kernels chosen at run time by a kind code.
+"""The bundled tip laws inlined into one engine per bundled analytic surface, chosen at run time by a kind code.
 
-A bound engine (:mod:`fibrillar.engine.compiled.build`) compiles the rules once per combination of kernels,
-and that compilation is most of a first run's time. The tip laws that ship with fibrillar (the bundled JKR and
-Kendall plugins) are few and known, so on a given surface they share one engine: the law's roles (hold margin,
-slide floor, shear limits) are bound to generated *union* kernels that call member ``k`` of the union for the
-kind code ``k`` the law's params carry (``build.union_code``); a scene's law is a member if its kernel has the
-same functions and params of the same numba type. A law from any other package gets its own engine as before
-(:func:`fibrillar.engine.compiled.build.engine_steps`). The surfaces can be bound the same way (``ROLES``); that
-is off, because it slowed runs (see ``ROLES``).
+Every part can reach the compiled rules through function pointers (:mod:`fibrillar.engine.compiled.indirect`:
+one compilation of the rules for every law and surface), but a call through a pointer cannot be inlined, and
+on the cheapest surfaces that costs a run 11-13 % (docs/performance.md, "One compilation of the rules for every
+law and surface"). So the common case keeps its inlined engine: a bundled law (JKR, Kendall) on a bundled
+analytic surface (sphere, sinusoid, flat) runs on a copy of the rules bound to that surface, the law's roles
+(hold margin, slide floor, shear limits) bound to generated *union* kernels that call member ``k`` of the union
+for the kind code ``k`` the law's params carry (``build.union_code``); a scene's law is a member if its kernel
+has the same functions and params of the same numba type. Every other scene (a sampled profile, a plugin's law
+or surface) runs on the one engine of function pointers (:func:`fibrillar.engine.compiled.thunks.bind` decides).
 
 The union is built from the members' kernel objects (``kernel()``), whatever their params type: a record
 held in an array of one, or a float64 array. What the members are is this module's choice
@@ -133,40 +134,3 @@ def unions() -> tuple[KernelUnion, KernelUnion] | None:
         KernelUnion("law", laws, tuple(_packed(k.params, law=True) for k in laws)),
         KernelUnion("surface", surfaces, tuple(_packed(k.params) for k in surfaces)),
     )
-
-
-#: the roles bound through their union. The analytic surfaces' union compiles as cheaply as the laws' (one
-#: engine for all six combinations: 35.6 s of CPU, against 37.4 s for one combination before), but it made
-#: sinusoid-kendall's warm run 8-11 % slower (the three surfaces' code at every call of the surface in the
-#: rules), over the 3 % a change may cost a run; the laws' union costs none that can be measured (docs/
-#: performance.md, "One engine for the bundled laws"). So each surface has its engine, shared by the laws
-ROLES = ("law",)
-
-
-class Bound(NamedTuple):
-    """A scene's law and surface as the engine is bound to them: each its own kernel, or the union it is a
-    member of (``build.engine_steps`` takes either), and its params as the bound rules take them."""
-
-    law: Any
-    surface: Any
-    law_params: Any
-    surface_params: Any
-
-
-def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
-    """The scene's law and surface kernels bound through the bundled unions where they are members (not where
-    the rules run as Python: those call each part's own functions)."""
-    from fibrillar.engine.compiled.driver import _packed
-
-    law, surface = law_kernel, surface_kernel
-    lp, sp = _packed(law_kernel.params, law=True), _packed(surface_kernel.params)
-    found = None if python else unions()
-    if found is not None:
-        law_union, surface_union = found
-        kind = law_union.kind_of(law_kernel, lp) if "law" in ROLES else None
-        if kind is not None:
-            law, lp = law_union, law_union.params(kind, lp)
-        kind = surface_union.kind_of(surface_kernel, sp) if "surface" in ROLES else None
-        if kind is not None:
-            surface, sp = surface_union, surface_union.params(kind, sp)
-    return Bound(law, surface, lp, sp)
