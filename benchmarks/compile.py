@@ -29,11 +29,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 _RUN = """
-import sys, tomllib
+import os, sys, tomllib
 from fibrillar import scene_from_dict, simulate
 data = tomllib.loads(open(sys.argv[1]).read())
 data.setdefault("array", {})["count"] = 3
-simulate(scene_from_dict(data))
+simulate(scene_from_dict(data, base_dir=os.path.dirname(sys.argv[1])))  # a measured profile's file: beside it
 """
 
 _FUNCTIONS = """
