@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fibrillar.physics.control import ArrayForce, ControlError
+from fibrillar.physics.equilibrium import illinois
 
 if TYPE_CHECKING:
     from fibrillar.physics.protocol import ProtocolStep, Target, _Run
@@ -47,10 +48,6 @@ FOLD_RTOL = 10.0
 #: how finely the engines locate each tip's force, N (their FORCE_TOL, docs/model.md 9.2; physics imports no engine,
 #: tests/test_dead_load.py checks that the two agree)
 TIP_FORCE_TOL = 1e-13
-#: the release's goal on the pull's line is lowered by this factor where no increment towards it is held
-GOAL_FACTOR = 0.5
-#: a goal below this fraction of the release's first goal is zero force
-GOAL_FLOOR = 1e-2
 #: the backing's travel, beyond max_travel, a dead load may take, in the longest fibre's rest length (the fibres
 #: swing about their roots as the load turns them; the tips' slide is what max_travel bounds)
 SWING_LENGTHS = 4.0
@@ -61,6 +58,41 @@ def _components(force: ArrayForce, u, n, d: float) -> np.ndarray:
     from fibrillar.physics.protocol import _load
 
     return np.array([_load(force, u, d), _load(force, n, d)])
+
+
+class _Unbalanced(Exception):
+    """No move across the pull within reach balances the cross force (at some move along it)."""
+
+
+def _root(g, x0: float, r0: float, slope: float, tol: float, x_tol: float, reach: float, slopes: list, k: int):
+    """(x, r, jump): a zero of ``g`` (|r| <= tol) with |x| <= reach, from x0 (residual r0): a secant step with
+    ``slope``, bracketing by doubling (that way, then the other), then Illinois (Dowell & Jarratt 1971); jump:
+    the bracket closed to ``x_tol`` with the residual still off (g jumps across zero there). ``slopes[k]`` is set
+    to the secant slope of the first bracket found. None: no zero within reach (or g undefined on the way)."""
+    if abs(r0) <= tol:
+        return x0, r0, False
+    first = abs(r0 / slope) if slope and math.isfinite(slope) else 1e-3 * reach
+    ahead = -math.copysign(1.0, r0 * slope) if slope else 1.0
+    for way in (ahead, -ahead):
+        d = way * min(max(1.2 * first, 10 * x_tol), reach)
+        prev, r_prev = x0, r0
+        while True:
+            x = max(-reach, min(reach, x0 + d))
+            if x == prev:
+                break
+            r = g(x)
+            if not math.isfinite(r):
+                break
+            if abs(r) <= tol:
+                return x, r, False
+            if (r >= 0) != (r_prev >= 0):  # a bracket
+                if x != prev:
+                    slopes[k] = (r - r_prev) / (x - prev)
+                (t_lo, r_lo), (t_hi, r_hi) = sorted(((prev, r_prev), (x, r)), key=lambda p: p[1])
+                root = illinois(g, t_lo, r_lo, t_hi, r_hi, tol, x_tol)
+                return root.t, root.r, root.jump
+            prev, r_prev, d = x, r, 2 * d
+    return None
 
 
 def end_load(step: ProtocolStep, until: Target, u, d: float) -> float:
@@ -91,6 +123,8 @@ class _Solve:
         self.h = run.step
         self.window = MAX_CHORD_STEPS * run.step
         self.jacobian: np.ndarray | None = None  #: d(L, C) / d(a, b), p = committed + a u + b n, N/m
+        #: the nested search's last slopes: dC/db, N/m; db/da along C = C_k; dL/da along it, N/m
+        self.slopes: list[float] | None = None
         self.touched = run.touching_committed > 0
         self.tips0 = self.tips()  #: each tip's place on the surface at the pull's start (NaN: not touching)
 
@@ -140,59 +174,69 @@ class _Solve:
 
     def newton(self, present: np.ndarray, target: np.ndarray, tol: float):
         """(a, b, force, jump): the position from the committed one at which (L, C) = target within tol, pending;
-        or, if the iteration closes on a position to the position tolerance with the force still off the
-        target (it jumps past it there, at an event), that position with jump True; or None.
+        or, if the force jumps past the target there (at an event), the nearest position past the jump with jump
+        True; or None (no position within MAX_CHORD_STEPS numerics.step holds it).
 
-        The force is piecewise smooth about the committed state (a tip that slides sticks if the surface moves
-        back, and slides on if it moves ahead), so one stiffness may not reach a target another does: the
-        iteration starts from the last stiffness found, and if it fails, from each of the four one-sided ones
-        (one quadrant of directions each, one of which lies wholly within any half-plane of directions)."""
-        starts = [] if self.jacobian is None else [self.jacobian]
-        for k, signs in enumerate([None, (1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)]):
-            if k == 0:
-                if not starts:
-                    continue
-                jac = starts[0]
-            else:
-                jac = self.probe(present, signs)
-            found = self.iterate(present, target, tol, jac)
-            if found is not None:
-                return found
-        return None
-
-    def iterate(self, present: np.ndarray, target: np.ndarray, tol: float, jac: np.ndarray):
-        """Newton from the committed state with the stiffness ``jac``, updated by Broyden's formula."""
+        Two nested 1-D bracketed roots (docs/model.md 9.16, "How it is solved"), as the guided load's and the
+        free backing's searches: for a move a along u, the move b(a) across it at which C = C_k (the cross force
+        is stiff in b: the fibres resist a move across the pull through their shafts); then the a at which L
+        along that balanced curve is T_k. Along the balanced curve L changes slowly where the stiffness is
+        nearly singular (its Schur complement, not its smallest singular value, is what the outer search
+        sees), and a jump of either force at an event is located by the bracket, not stepped over."""
         run = self.run
-        jac = jac.copy()
-        ab = np.zeros(2)
-        r = present - target
-        for _ in range(MAX_NEWTON):
-            try:
-                move = -np.linalg.solve(jac, r)
-            except np.linalg.LinAlgError:
-                return None
-            if not np.all(np.isfinite(move)):
-                return None
-            if math.hypot(*ab) > 0 and math.hypot(*move) <= run.t_tol:  # no position nearer holds it: a jump
-                force = run.trial(*self.point(ab))
-                return ab, force, True
-            nxt = ab + move
-            size = math.hypot(*nxt)
-            if size > self.window:  # a Newton step out of reach: towards it, at the edge
-                nxt *= self.window / size
-            force = run.trial(*self.point(nxt))
-            if self.touched and run.touching() == 0:
-                return None
-            r_new = self.lc(force) - target
-            step_ab = nxt - ab
-            if abs(r_new[0]) <= tol and abs(r_new[1]) <= tol:
-                self.jacobian = jac
-                return nxt, force, False
-            denominator = float(step_ab @ step_ab)
-            if denominator > 0:  # Broyden's update
-                jac += np.outer(r_new - r - jac @ step_ab, step_ab) / denominator
-            ab, r = nxt, r_new
-        return None
+        if self.jacobian is None:
+            self.jacobian = self.probe(present)
+        if self.slopes is None:
+            self.predicted(target - present)  # the slopes, from the probed stiffness
+        seen: dict[float, tuple[float, ArrayForce, bool]] = {}  # a -> (b(a), its force, C jumps there)
+        last = [None]  # the last balanced (a, b)
+
+        def balance(a: float) -> float:
+            """L - T_k at (a, b(a)), b(a) the move across the pull at which C = C_k (or past its jump)."""
+            if a in seen:
+                b, force, _ = seen[a]
+                run.trial(*self.point((a, b)))
+                return float(self.lc(force)[0] - target[0])
+            kcc, dbda, _ = self.slopes
+            if last[0] is None:  # along the balanced curve of the present C, then across to C_k
+                b0 = dbda * a + (float(target[1] - present[1]) / kcc if kcc else 0.0)
+            else:
+                b0 = last[0][1] + dbda * (a - last[0][0])
+            b0 = max(-self.window, min(self.window, b0))
+
+            def cross(b: float) -> float:
+                return float(self.lc(run.trial(*self.point((a, b))))[1] - target[1])
+
+            found = _root(cross, b0, cross(b0), kcc, tol, run.t_tol, self.window, self.slopes, 0)
+            if found is None:
+                raise _Unbalanced
+            b, _, jump = found
+            force = run.trial(*self.point((a, b)))
+            if last[0] is not None and a != last[0][0]:
+                dbda = (b - last[0][1]) / (a - last[0][0])
+                if math.isfinite(dbda):
+                    self.slopes[1] = dbda
+            last[0] = (a, b)
+            seen[a] = (b, force, jump)
+            return float(self.lc(force)[0] - target[0])
+
+        _, dbda, s = self.slopes
+        a0 = float((target[0] - present[0]) / s) if s else 0.0
+        a0 = max(-self.window, min(self.window, a0))
+        try:
+            found = _root(balance, a0, balance(a0), s, tol, run.t_tol, self.window, self.slopes, 2)
+        except _Unbalanced:  # at some a on the way no move across the pull within reach balances C
+            return None
+        if found is None:
+            return None
+        a, _, jump = found
+        b, force, c_jump = seen[a]
+        force = run.trial(*self.point((a, b)))
+        if self.touched and run.touching() == 0:
+            return None
+        if c_jump and abs(self.lc(force)[1] - target[1]) > tol and not jump:
+            jump = True  # the cross force jumps past its target there
+        return np.array([a, b]), force, bool(jump)
 
     def run_step(self, end: float) -> None:
         """The release, the ramp, the fold and the cascade (see the module docstring)."""
@@ -213,64 +257,32 @@ class _Solve:
         self.max_slide = run.travel_limit(self.step)
         longest = float(np.max(run.array.fibres.rest_length))  # type: ignore[attr-defined]
         run.step_end = run.s + self.max_slide + SWING_LENGTHS * longest
-        goal = max(float(present[0]), 0.0)  # the load along the pull the release goes to
-        first_goal = goal
-        releasing = abs(present[1]) > rtol * max(float(np.abs(present).max()), 1e-15)
-        report["release_goals"] = [goal] if releasing else []
+        failure = self.release(phase)
+        if failure is not None:
+            report["failure"], report["ended"] = failure, "failed"
+            return
         while True:
             present = self.lc(run.force)
             df = max(df, 1e-9 * float(np.abs(present).max()), 1e-15)
             # an increment finer than this is the fold: it is located to FOLD_RTOL force_rtol of the force
             floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 1e-15)
-            # the increment: first straight towards the goal on the pull's line (at first the present load, or
-            # none if it is a push: the preload released), then the load up by df (to the end); each shortened so
-            # that the predicted move is at most one numerics.step
-            if releasing:
-                gap = np.array([goal, 0.0]) - present
-                rise = gap * min(1.0, df / max(math.hypot(*gap), 1e-300))
-            else:
-                rise = np.array([min(df, end - present[0]), -present[1]])
+            # the increment: the load up by df (to the end), the force across back to none; shortened so that the
+            # predicted move is at most one numerics.step
+            rise = np.array([min(df, end - present[0]), -present[1]])
             if self.jacobian is None:
                 self.jacobian = self.probe(present)
-            try:
-                predicted = math.hypot(*np.linalg.solve(self.jacobian, rise))
-            except np.linalg.LinAlgError:
-                predicted = math.inf
+            predicted = self.predicted(rise)
             if predicted > self.h:
                 rise *= self.h / predicted if math.isfinite(predicted) else 0.5
             found = None
             while found is None and float(np.abs(rise).max()) >= floor:
                 target = present + rise
                 tol = max(rtol * max(abs(target[0]), float(np.abs(rise).max())), self.resolution())
-                if releasing and math.hypot(target[0] - goal, target[1]) <= tol:
-                    target = np.array([goal, 0.0])
                 if abs(target[1]) <= tol:
                     target[1] = 0.0
                 found = self.newton(present, target, tol)
                 if found is None:
                     rise *= 0.5
-            if found is None and releasing and goal > 0.0:
-                # no increment towards the goal is held (the force path leaves what the array holds: its tips
-                # would slide or peel): head for the pull's line at a smaller load, down to zero force, which every
-                # tip holds (each tip's hold region is star-shaped about the origin, docs/model.md 4)
-                goal = goal * GOAL_FACTOR if goal * GOAL_FACTOR >= GOAL_FLOOR * first_goal else 0.0
-                report["release_goals"].append(goal)
-                self.jacobian = None
-                continue
-            if found is None and releasing:  # not even towards zero force, at a kink: one guided step
-                guided = max(self.guided_increment(present), floor)
-                status, _ = run.advance(tuple(self.u), "load", float(present[0]) + guided, 1.0, self.h,
-                                        rtol * max(abs(present[0]) + guided, guided), report)  # fmt: skip
-                report["guided_steps"] += 1
-                self.jacobian = None
-                if status == "failed":  # the guided step's own cascade, reported by it
-                    failure = report["failure"]
-                    last = ArrayForce(failure["normal_force"], failure["shear_force"], 0)  # the last equilibrium's
-                    failure["cross_force"] = float(self.lc(last)[1])
-                    failure["largest"] = best[1] if best is not None else None  # never held along the pull
-                    report["ended"] = "failed"
-                    return
-                continue
             if found is None:  # the fold: no target in reach, at force_rtol's resolution
                 failure = self.cascade(present[0] + floor, phase)
                 if failure is None:  # held again past a partial cascade: the ramp goes on from there
@@ -289,10 +301,7 @@ class _Solve:
             if not jump:
                 report["largest_relative_cross_force_error"] = max(report["largest_relative_cross_force_error"],
                                                                    abs(held[1] - target[1]) / scale)  # fmt: skip
-            along = target[1] == 0.0 and (not releasing or target[0] == goal)
-            if releasing and along:
-                report["released_at"] = {"load": float(held[0]), "path_position": run.s}
-            releasing = releasing and not along
+            along = target[1] == 0.0
             if along and not jump and (best is None or held[0] > best[0]):  # (a jump is off its target)
                 best = (float(held[0]), self.fields(float(target[0])))
             if along and target[0] >= end:
@@ -311,10 +320,69 @@ class _Solve:
                 size = math.hypot(*rise)
                 df = min(max(df * min(2.0, max(0.5, self.h / max(moved, 1e-3 * self.h))), size), 4 * size)
 
-    def guided_increment(self, present: np.ndarray) -> float:
-        """The load along u that one numerics.step of travel along u adds (shortened while a tip lets go)."""
-        k = self.probe(present)
-        return abs(k[0, 0]) * self.h
+    def release(self, phase) -> dict | None:
+        """The release (docs/model.md 9.16): the preload's force has a component across the pull; the backing
+        moves across it, under displacement control in steps of numerics.step (each committed, its events
+        located, as a drag's), the way that brings that component towards none, until it crosses zero (placed
+        within the last step by the root finder); the dead load then grows along the pull from the load there.
+        None, or a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        run, report, n = self.run, self.report, self.n
+        present = self.lc(run.force)
+        report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
+        scale = max(float(np.abs(present).max()), 1e-15)
+        if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
+            report["release"]["load"] = float(present[0])
+            return None
+        self.jacobian = self.probe(present)
+        c_b = float(self.jacobian[1, 1])
+        way = -math.copysign(1.0, present[1]) * (math.copysign(1.0, c_b) if c_b != 0 else 1.0)
+        flipped = False
+        while True:
+            if run.s >= run.step_end or self.slide() >= self.max_slide:
+                return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            w = (way * n[0], way * n[1])
+            force = run.trial(run.x + self.h * w[0], run.y + self.h * w[1])
+            c = float(self.lc(force)[1])
+            if (
+                not flipped
+                and report["release"]["steps"] == 0
+                and (c > 0) == (present[1] > 0)
+                and abs(c) > abs(present[1])
+            ):  # (a kink: the probe's one-sided stiffness had the wrong sign)
+                run.back()
+                way, flipped = -way, True
+                continue
+            if (c > 0) != (present[1] > 0) or c == 0.0:  # it crosses zero in this step
+                sign = -math.copysign(1.0, way * present[1])
+                x, y, force = run.reach(w, "load", 0.0, sign, self.h, sign * way * c, report)
+            else:
+                x, y = run.x + self.h * w[0], run.y + self.h * w[1]
+            run.commit(x, y, force, phase)
+            report["release"]["steps"] += 1
+            report["release"]["travel"] += self.h
+            now = self.lc(run.force)
+            if self.touched and run.touching_committed == 0:
+                return {**self.fields(float(now[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            if (now[1] > 0) != (present[1] > 0) or abs(now[1]) <= self.resolution() or now[1] == 0.0:
+                report["release"].update({"load": float(now[0]), "cross_force_left": float(now[1]),
+                                          "path_position": run.s})  # fmt: skip
+                self.jacobian = self.slopes = None
+                return None
+
+    def predicted(self, rise: np.ndarray) -> float:
+        """The move a force increment ``rise`` = (dL, dC) takes, m, by the nested search's last slopes (or the
+        probed stiffness's, before any): dC/db across, then dL/da along the balanced curve."""
+        if self.slopes is None:
+            (l_a, l_b), (c_a, c_b) = self.jacobian
+            c_b = c_b if c_b != 0 else 1.0
+            self.slopes = [c_b, -c_a / c_b, l_a - l_b * c_a / c_b]  # dC/db; db/da along C = C_k; dL/da along it
+        kcc, dbda, s = self.slopes
+        if not (kcc and s):
+            return math.inf
+        a = rise[0] / s
+        return math.hypot(a, dbda * a + rise[1] / kcc)
 
     def fields(self, target: float) -> dict:
         run = self.run
@@ -344,7 +412,7 @@ class _Solve:
                 break
             now = self.lc(force)
             if now[0] >= load - tol:  # it carries the load along u again: held, if it balances across too
-                self.jacobian = None
+                self.jacobian = self.slopes = None
                 again = self.newton(now, np.array([load, 0.0]), tol)
                 if again is not None:
                     ab, held, _ = again
@@ -362,6 +430,6 @@ def dead_load(run: _Run, step: ProtocolStep, u, until: Target, report: dict) -> 
     ``largest_relative_cross_force_error`` (the force across the pull less its target, over the committed
     equilibria, as a fraction of the scale its tolerance is force_rtol of) and ``unbalanced_steps`` (the
     cascades' steps, out of equilibrium)."""
-    report.update({"largest_relative_cross_force_error": 0.0, "unbalanced_steps": 0, "guided_steps": 0})
+    report.update({"largest_relative_cross_force_error": 0.0, "unbalanced_steps": 0})
     solve = _Solve(run, step, u, report)
     solve.run_step(end_load(step, until, u, run.d))
