@@ -64,6 +64,18 @@ class _Unbalanced(Exception):
     """No move across the pull within reach balances the cross force (at some move along it)."""
 
 
+def _defined(g):
+    """``g``, raising _Unbalanced where it is undefined (NaN: the array let go there) inside a bracket."""
+
+    def checked(x: float) -> float:
+        r = g(x)
+        if not math.isfinite(r):
+            raise _Unbalanced
+        return r
+
+    return checked
+
+
 def _root(g, x0: float, r0: float, slope: float, tol: float, x_tol: float, reach: float, slopes: list, k: int):
     """(x, r, jump): a zero of ``g`` (|r| <= tol) with |x| <= reach, from x0 (residual r0): a secant step with
     ``slope``, bracketing by doubling (that way, then the other), then Illinois (Dowell & Jarratt 1971); jump:
@@ -89,7 +101,7 @@ def _root(g, x0: float, r0: float, slope: float, tol: float, x_tol: float, reach
                 if x != prev:
                     slopes[k] = (r - r_prev) / (x - prev)
                 (t_lo, r_lo), (t_hi, r_hi) = sorted(((prev, r_prev), (x, r)), key=lambda p: p[1])
-                root = illinois(g, t_lo, r_lo, t_hi, r_hi, tol, x_tol)
+                root = illinois(_defined(g), t_lo, r_lo, t_hi, r_hi, tol, x_tol)
                 return root.t, root.r, root.jump
             prev, r_prev, d = x, r, 2 * d
     return None
@@ -153,6 +165,8 @@ class _Solve:
         return _components(force, self.u, self.n, self.run.d)
 
     def point(self, ab) -> tuple[float, float]:
+        if ab[0] == 0.0 and ab[1] == 0.0:  # (a trial moves: the nearest position to the committed one)
+            ab = (0.0, self.run.t_tol)
         p = np.array([self.run.x, self.run.y]) + ab[0] * self.u + ab[1] * self.n
         return float(p[0]), float(p[1])
 
@@ -205,9 +219,17 @@ class _Solve:
             b0 = max(-self.window, min(self.window, b0))
 
             def cross(b: float) -> float:
-                return float(self.lc(run.trial(*self.point((a, b))))[1] - target[1])
+                force = run.trial(*self.point((a, b)))
+                if self.touched and run.touching() == 0:  # the array let go there: no balance (C = 0 trivially)
+                    return math.nan
+                return float(self.lc(force)[1] - target[1])
 
-            found = _root(cross, b0, cross(b0), kcc, tol, run.t_tol, self.window, self.slopes, 0)
+            r0 = cross(b0)
+            found = (
+                None
+                if not math.isfinite(r0)
+                else _root(cross, b0, r0, kcc, tol, run.t_tol, self.window, self.slopes, 0)
+            )
             if found is None:
                 raise _Unbalanced
             b, _, jump = found
@@ -261,6 +283,9 @@ class _Solve:
         if failure is not None:
             report["failure"], report["ended"] = failure, "failed"
             return
+        # the released state holds a dead load along the pull (its force has none across it): the first held
+        released = float(self.lc(run.force)[0])
+        best = (released, self.fields(released))
         while True:
             present = self.lc(run.force)
             df = max(df, 1e-9 * float(np.abs(present).max()), 1e-15)
