@@ -62,7 +62,8 @@ def test_identical_kendall_fibres_under_a_dead_load_let_go_at_kendalls_force_for
     limit = result.summary["protocol"]["cycles"][0]["limit"]
     largest = limit["largest"]
     f_x, f_y = -d * largest["shear_force"] / count, -largest["normal_force"] / count  # one tip's force
-    assert math.atan2(f_y, f_x) == pytest.approx(alpha, abs=1e-5)  # along the pull
+    # along the pull, to the solve's tolerance across it (N FORCE_TOL, the engines' resolution, where that is more)
+    assert math.atan2(f_y, f_x) == pytest.approx(alpha, abs=max(1e-5, count * FORCE_TOL / largest["magnitude"]))
     envelope = float(law.peel_force(alpha))
     # on the envelope, or at a fold of the array's path just short of it (as under a guided load)
     assert envelope * (1 - 1e-3) <= largest["magnitude"] / count <= envelope * (1 + 1e-9)
@@ -107,7 +108,8 @@ def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tip
     largest = report["failure"]["largest"]
     assert largest is not None, report["failure"]  # it held a force along the pull
     f_x, f_y = -d * largest["shear_force"] / count, -largest["normal_force"] / count  # one tip's force
-    assert math.atan2(f_y, f_x) == pytest.approx(math.atan2(math.sin(beta), -d * math.cos(beta)), abs=1e-5)
+    along = math.atan2(math.sin(beta), -d * math.cos(beta))
+    assert math.atan2(f_y, f_x) == pytest.approx(along, abs=max(1e-5, count * FORCE_TOL / largest["magnitude"]))
     # on the region's edge, or within the hysteresis band past a friction limit (measured: 0.01 nN of shear more
     # at 0, 120 and 150 deg), or at a fold of the array's path just short of it (as under a guided load)
     expected = hold_limit(law, beta, d)
@@ -162,3 +164,49 @@ def test_a_free_backing_that_finds_no_balancing_turn_stops_the_run_and_says_wher
     assert found, message
     moment, normal, _, position = (float(v) for v in found.groups())
     assert moment > 0 and normal > 0 and 0 < position <= 1e-6  # the tip pushes (compressive), to the pivot's -x
+
+
+#: the paper's preload, as docs/studies/limit's scenes: its approach at 45 deg to Delta = 2 um past the nominal rest
+#: tip (rising 7 um from 5 um below it), then its 10 um drag with the grain
+PAPER_PRELOAD = {
+    "gap_reference": "nominal",
+    "gap": 5e-6,
+    "steps": [{"move": "approach", "angle_deg": 45.0, "distance": 7e-6 * math.sqrt(2.0)},
+              {"move": "drag", "distance": 10e-6}],
+}  # fmt: skip
+
+
+def paper_array(count: int, pull_step: dict) -> dict:
+    """``count`` Kendall fibres at 51 deg with the paper's spreads of angle and length (seed 1), on a flat."""
+    path = {"kind": "protocol", **PAPER_PRELOAD, "steps": [*PAPER_PRELOAD["steps"], pull_step]}
+    return {"seed": 1, "array": {"count": count, "angle_deg": 51.0}, "tip": {"law": "kendall"},
+            "surface": {"kind": "flat"}, "path": path}  # fmt: skip
+
+
+@pytest.mark.parametrize("pull_deg", [30.0, 90.0])
+def test_fibres_that_differ_hold_a_dead_load_after_the_papers_drag(pull_deg):
+    """20 Kendall fibres with the paper's spreads, after its preload and 10 um drag, pulled by a dead load (as
+    fibrillar limit pulls each direction). On the base of this change (a 2-D Newton solve, the release a straight
+    line in force space) the pull at 90 deg never held its force along the pull: the array's force is piecewise
+    (tips at their limits peel or slide within a trial chord, a jump of 10-50 nN for 2e-11 m) and its stiffness
+    nearly singular, and Newton converged on neither (docs/model.md 9.16). Now the release moves the backing across
+    the pull to no cross force, and each dead load is two nested bracketed roots: the pull has a limit, along the
+    pull, inside N times one tip's hold region (docs/model.md 9.15: no more tension than N F_max, and on the tensile
+    side no more force), and no larger than the guided load's limit in that direction; every held step holds its
+    target."""
+    count = 20
+    pull_step = {**pull(pull_deg), "max_travel": SLIDE}
+    scene, path, result = run(paper_array(count, pull_step))
+    report = across_is_balanced(result, scene.path.force_rtol)
+    largest = report["failure"]["largest"]
+    assert largest is not None, report["failure"]  # a dead-load limit
+    assert abs(largest["cross_force"]) <= max(scene.path.force_rtol * largest["magnitude"], count * FORCE_TOL)
+    law = get_registry().law("kendall")(scene.tip, scene.fibre)
+    f_max = float(law.peel_force(0.0))  # Kendall 1975 at alpha = 0: sqrt(2 W b^2 d E), docs/model.md 9.15
+    assert -largest["normal_force"] <= count * f_max
+    if largest["normal_force"] < 0:  # tensile: each tip's force at most F(alpha) <= F_max
+        assert largest["magnitude"] <= count * f_max
+    held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
+    _, _, guided = run(paper_array(count, {**pull(pull_deg, "guided"), "max_travel": SLIDE}))
+    guided_largest = guided.summary["protocol"]["cycles"][0]["limit"]["largest"]
+    assert largest["magnitude"] <= guided_largest["magnitude"]

@@ -7,20 +7,21 @@ p at which the array's force has the target load T along the pull u and none acr
     L(p) = -f(p) . u = T,     C(p) = -f(p) . n = 0,     n = u turned by +90 deg,
 
 (f the fibres' total force on the surface, the trace's signs as in :func:`fibrillar.physics.protocol._load`).
-From the preload's force, which has a component across the pull, the release takes the force in a straight line
-to the pull's line at the present load (zero force if that is a push); where no increment towards it is held,
-to the line at half that load, and so on down to zero force (every tip's hold region is star-shaped about the
-origin); then C stays zero and L grows until the array lets go. A dead load's max_travel bounds the tips' slide
-along the surface, not the backing's travel (the fibres swing by microns as the load turns them).
+The preload's force has a component across the pull: the release moves the backing across the pull, under
+displacement control in steps of numerics.step, until that component is nought (the load along the pull is
+then whatever the array carries there, a push or a pull: the first dead load held); then C stays zero and L
+grows until the array lets go. A dead load's max_travel bounds the tips' slide along the surface, not the
+backing's travel (the fibres swing by microns as the load turns them).
 
-How it is solved: a 2-D Newton iteration on trial steps (each a chord from the committed state, so (L, C) is a
-function of p alone), with the stiffness d(L, C)/dp probed by two trials (one along u, one along n) and
-updated by Broyden's rank-one formula (Broyden 1965) at every trial; each move at most MAX_CHORD_STEPS
-numerics.step from the committed position. A target it cannot reach in MAX_NEWTON trials is halved (the
-force path's increment, both components), down to force_rtol of the force: a target no position in reach
-holds at that resolution is the fold (the array's largest force along this branch); from it the array
-jumps, and the surface moves on along u by numerics.step (committed, with its events, as under a guided load)
-until the dead load is held again (a partial cascade) or no tip touches: the failure, reported with the last
+How it is solved: two nested 1-D bracketed roots on trial steps (each a chord from the committed state, so
+(L, C) is a function of p alone), as the guided load's search (Illinois, Dowell & Jarratt 1971): for a move a
+along u, the move b(a) across it at which C = C_k (stiff in b); then the a at which L along that balanced curve
+is T_k. Each move is at most MAX_CHORD_STEPS numerics.step from the committed position; a force that jumps
+across its target at an event (a tip that peels, slides or sticks within the chord) is located by the bracket,
+to 1e-7 numerics.step. A target no position in reach holds is halved (its increment), down to FOLD_RTOL
+force_rtol of the force: the fold (the array's largest force along this branch); from it the array jumps, and
+the surface moves on along u by numerics.step (committed, with its events, as under a guided load) until the
+dead load is held again (a partial cascade) or no tip touches: the failure, reported with the last
 equilibrium's force.
 """
 
@@ -39,8 +40,6 @@ if TYPE_CHECKING:
 
 __all__ = ["dead_load"]
 
-#: Newton trials per target before its increment is halved
-MAX_NEWTON = 12
 #: the longest move a trial makes from the committed position, in numerics.step
 MAX_CHORD_STEPS = 4
 #: the fold is the load past which no increment of this many force_rtol of the force is held
@@ -186,7 +185,7 @@ class _Solve:
             h *= 0.25
         return np.column_stack(cols)
 
-    def newton(self, present: np.ndarray, target: np.ndarray, tol: float):
+    def solve(self, present: np.ndarray, target: np.ndarray, tol: float):
         """(a, b, force, jump): the position from the committed one at which (L, C) = target within tol, pending;
         or, if the force jumps past the target there (at an event), the nearest position past the jump with jump
         True; or None (no position within MAX_CHORD_STEPS numerics.step holds it).
@@ -305,7 +304,7 @@ class _Solve:
                 tol = max(rtol * max(abs(target[0]), float(np.abs(rise).max())), self.resolution())
                 if abs(target[1]) <= tol:
                     target[1] = 0.0
-                found = self.newton(present, target, tol)
+                found = self.solve(present, target, tol)
                 if found is None:
                     rise *= 0.5
             if found is None:  # the fold: no target in reach, at force_rtol's resolution
@@ -346,52 +345,54 @@ class _Solve:
                 df = min(max(df * min(2.0, max(0.5, self.h / max(moved, 1e-3 * self.h))), size), 4 * size)
 
     def release(self, phase) -> dict | None:
-        """The release (docs/model.md 9.16): the preload's force has a component across the pull; the backing
-        moves across it, under displacement control in steps of numerics.step (each committed, its events
-        located, as a drag's), the way that brings that component towards none, until it crosses zero (placed
-        within the last step by the root finder); the dead load then grows along the pull from the load there.
-        None, or a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
-        run, report, n = self.run, self.report, self.n
+        """The release (docs/model.md 9.16): the preload's force has a component across the pull. The backing
+        moves under displacement control, in steps of numerics.step (each committed, its events located, as a
+        drag's), each in the direction in which the array's stiffness (probed, then updated by Broyden's formula
+        (Broyden 1965) from each committed step) takes its force straight towards the pull's line at the present
+        load (or zero force, if that load is a push), until the force across the pull crosses zero (placed within
+        the last step by Illinois); the dead load then grows along the pull from the load there. None, or a
+        failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        run, report = self.run, self.report
         present = self.lc(run.force)
         report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
         scale = max(float(np.abs(present).max()), 1e-15)
         if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
             report["release"]["load"] = float(present[0])
             return None
-        self.jacobian = self.probe(present)
-        c_b = float(self.jacobian[1, 1])
-        way = -math.copysign(1.0, present[1]) * (math.copysign(1.0, c_b) if c_b != 0 else 1.0)
-        flipped = False
+        goal = np.array([max(float(present[0]), 0.0), 0.0])
+        side = math.copysign(1.0, present[1])  # the sign of the force across the pull until it crosses zero
+        jac = self.probe(present)
         while True:
             if run.s >= run.step_end or self.slide() >= self.max_slide:
                 return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
                         "largest": None}  # fmt: skip
-            w = (way * n[0], way * n[1])
-            force = run.trial(run.x + self.h * w[0], run.y + self.h * w[1])
-            c = float(self.lc(force)[1])
-            if (
-                not flipped
-                and report["release"]["steps"] == 0
-                and (c > 0) == (present[1] > 0)
-                and abs(c) > abs(present[1])
-            ):  # (a kink: the probe's one-sided stiffness had the wrong sign)
-                run.back()
-                way, flipped = -way, True
-                continue
-            if (c > 0) != (present[1] > 0) or c == 0.0:  # it crosses zero in this step
-                sign = -math.copysign(1.0, way * present[1])
-                x, y, force = run.reach(w, "load", 0.0, sign, self.h, sign * way * c, report)
-            else:
-                x, y = run.x + self.h * w[0], run.y + self.h * w[1]
-            run.commit(x, y, force, phase)
-            report["release"]["steps"] += 1
-            report["release"]["travel"] += self.h
             now = self.lc(run.force)
+            way = np.linalg.lstsq(jac, goal - now, rcond=None)[0]
+            size = math.hypot(*way)
+            if not (size > 0 and math.isfinite(size)):
+                way, size = np.array([0.0, -side]), 1.0
+            e = way / size
+
+            def cross(t: float, e=e) -> float:
+                return side * float(self.lc(run.trial(*self.point(t * e)))[1])
+
+            force = run.trial(*self.point(self.h * e))
+            t = self.h
+            if side * float(self.lc(force)[1]) <= 0.0:  # it crosses zero in this step: where, by Illinois
+                root = illinois(_defined(cross), self.h, cross(self.h), 0.0, side * float(now[1]),
+                                run.path.params.force_rtol * scale, run.t_tol)  # fmt: skip
+                t = root.t
+                force = run.trial(*self.point(t * e))
+            run.commit(*self.point(t * e), force, phase)
+            after = self.lc(force)
+            jac = jac + np.outer(after - now - jac @ (t * e), t * e) / (t * t)  # Broyden's update
+            report["release"]["steps"] += 1
+            report["release"]["travel"] += t
             if self.touched and run.touching_committed == 0:
-                return {**self.fields(float(now[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
+                return {**self.fields(float(after[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
                         "largest": None}  # fmt: skip
-            if (now[1] > 0) != (present[1] > 0) or abs(now[1]) <= self.resolution() or now[1] == 0.0:
-                report["release"].update({"load": float(now[0]), "cross_force_left": float(now[1]),
+            if side * after[1] <= self.resolution():
+                report["release"].update({"load": float(after[0]), "cross_force_left": float(after[1]),
                                           "path_position": run.s})  # fmt: skip
                 self.jacobian = self.slopes = None
                 return None
@@ -438,7 +439,7 @@ class _Solve:
             now = self.lc(force)
             if now[0] >= load - tol:  # it carries the load along u again: held, if it balances across too
                 self.jacobian = self.slopes = None
-                again = self.newton(now, np.array([load, 0.0]), tol)
+                again = self.solve(now, np.array([load, 0.0]), tol)
                 if again is not None:
                     ab, held, _ = again
                     run.commit(*self.point(ab), held, phase)
