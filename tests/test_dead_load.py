@@ -206,7 +206,8 @@ def test_fibres_that_differ_hold_a_dead_load_after_the_papers_drag(pull_deg):
     assert -largest["normal_force"] <= count * f_max
     if largest["normal_force"] < 0:  # tensile: each tip's force at most F(alpha) <= F_max
         assert largest["magnitude"] <= count * f_max
-    held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
+    if path.held_steps or pull_deg == 90.0:  # (at 30 deg the released state is the limit: no load is added to it)
+        held_steps_match_their_targets(path, result, scene.path.force_rtol, count * FORCE_TOL)
     _, _, guided = run(paper_array(count, {**pull(pull_deg, "guided"), "max_travel": SLIDE}))
     guided_largest = guided.summary["protocol"]["cycles"][0]["limit"]["largest"]
     assert largest["magnitude"] <= guided_largest["magnitude"]

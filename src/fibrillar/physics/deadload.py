@@ -27,6 +27,7 @@ equilibrium's force.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import TYPE_CHECKING
 
@@ -345,13 +346,86 @@ class _Solve:
                 df = min(max(df * min(2.0, max(0.5, self.h / max(moved, 1e-3 * self.h))), size), 4 * size)
 
     def release(self, phase) -> dict | None:
-        """The release (docs/model.md 9.16): the preload's force has a component across the pull. The backing
-        moves under displacement control, in steps of numerics.step (each committed, its events located, as a
-        drag's), each in the direction in which the array's stiffness (probed, then updated by Broyden's formula
-        (Broyden 1965) from each committed step) takes its force straight towards the pull's line at the present
-        load (or zero force, if that load is a push), until the force across the pull crosses zero (placed within
-        the last step by Illinois); the dead load then grows along the pull from the load there. None, or a
-        failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        """The release (docs/model.md 9.16): the preload's force has a component across the pull, which the
+        backing's moves bring to none before the dead load grows along the pull: first across the pull
+        (:meth:`release_across`); if the array lets go or its tips slide max_travel that way, that is undone (the
+        engine's committed state restored) and the release follows the array's stiffness instead
+        (:meth:`release_along_stiffness`). None, or the second way's failure."""
+        from fibrillar.physics.protocol import _NOT_STATE
+
+        run, report = self.run, self.report
+        saved = run.array.save() if hasattr(run.array, "save") and run.last is None else None
+        if saved is not None:
+            state = copy.deepcopy({k: v for k, v in vars(run).items() if k not in _NOT_STATE})
+            before = copy.deepcopy(report)
+        failure = self.release_across(phase)
+        if failure is None or saved is None:
+            return failure
+        run.array.restore(saved)
+        run.__dict__.update(state)
+        report.clear()
+        report.update(before)
+        report["release_across_failed"] = failure["how"]
+        self.jacobian = self.slopes = None
+        return self.release_along_stiffness(phase)
+
+    def release_across(self, phase) -> dict | None:
+        """The release's first way (docs/model.md 9.16): the backing moves across the pull, under displacement
+        control in steps of numerics.step (each committed, its events located, as a drag's), the way that brings
+        the force across towards none, until it crosses zero (placed within the last step by the root finder).
+        None, or a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        run, report, n = self.run, self.report, self.n
+        present = self.lc(run.force)
+        report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
+        scale = max(float(np.abs(present).max()), 1e-15)
+        if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
+            report["release"]["load"] = float(present[0])
+            return None
+        self.jacobian = self.probe(present)
+        c_b = float(self.jacobian[1, 1])
+        way = -math.copysign(1.0, present[1]) * (math.copysign(1.0, c_b) if c_b != 0 else 1.0)
+        flipped = False
+        while True:
+            if run.s >= run.step_end or self.slide() >= self.max_slide:
+                return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            w = (way * n[0], way * n[1])
+            force = run.trial(run.x + self.h * w[0], run.y + self.h * w[1])
+            c = float(self.lc(force)[1])
+            if (
+                not flipped
+                and report["release"]["steps"] == 0
+                and (c > 0) == (present[1] > 0)
+                and abs(c) > abs(present[1])
+            ):  # (a kink: the probe's one-sided stiffness had the wrong sign)
+                run.back()
+                way, flipped = -way, True
+                continue
+            if (c > 0) != (present[1] > 0) or c == 0.0:  # it crosses zero in this step
+                sign = -math.copysign(1.0, way * present[1])
+                x, y, force = run.reach(w, "load", 0.0, sign, self.h, sign * way * c, report)
+            else:
+                x, y = run.x + self.h * w[0], run.y + self.h * w[1]
+            run.commit(x, y, force, phase)
+            report["release"]["steps"] += 1
+            report["release"]["travel"] += self.h
+            now = self.lc(run.force)
+            if self.touched and run.touching_committed == 0:
+                return {**self.fields(float(now[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            if (now[1] > 0) != (present[1] > 0) or abs(now[1]) <= self.resolution() or now[1] == 0.0:
+                report["release"].update({"load": float(now[0]), "cross_force_left": float(now[1]),
+                                          "path_position": run.s})  # fmt: skip
+                self.jacobian = self.slopes = None
+                return None
+
+    def release_along_stiffness(self, phase) -> dict | None:
+        """The release's second way (docs/model.md 9.16): the backing moves under displacement control, in steps
+        of numerics.step (each committed, its events located, as a drag's), each in the direction in which the
+        array's stiffness (probed, then updated by Broyden's formula (Broyden 1965) from each committed step)
+        takes its force straight towards the pull's line at the present load (or zero force, if that load is a
+        push), until the force across the pull crosses zero (placed within the last step by Illinois). None, or
+        a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
         run, report = self.run, self.report
         present = self.lc(run.force)
         report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
@@ -374,14 +448,20 @@ class _Solve:
             e = way / size
 
             def cross(t: float, e=e) -> float:
-                return side * float(self.lc(run.trial(*self.point(t * e)))[1])
+                force = run.trial(*self.point(t * e))
+                return math.nan if self.touched and run.touching() == 0 else side * float(self.lc(force)[1])
 
-            force = run.trial(*self.point(self.h * e))
             t = self.h
-            if side * float(self.lc(force)[1]) <= 0.0:  # it crosses zero in this step: where, by Illinois
-                root = illinois(_defined(cross), self.h, cross(self.h), 0.0, side * float(now[1]),
-                                run.path.params.force_rtol * scale, run.t_tol)  # fmt: skip
-                t = root.t
+            force = run.trial(*self.point(t * e))
+            while self.touched and run.touching() == 0 and t > 1e3 * run.t_tol:  # not past the array letting go
+                t *= 0.25
+                force = run.trial(*self.point(t * e))
+            if side * float(self.lc(force)[1]) < 0.0:  # it crosses zero in this step: where, by Illinois
+                try:
+                    t = illinois(_defined(cross), t, cross(t), 0.0, side * float(now[1]),
+                                 run.path.params.force_rtol * scale, run.t_tol).t  # fmt: skip
+                except _Unbalanced:  # the array lets go within the step: the step's end, past zero (the ramp's
+                    pass  # first increment brings the force across back to none)
                 force = run.trial(*self.point(t * e))
             run.commit(*self.point(t * e), force, phase)
             after = self.lc(force)
