@@ -359,8 +359,15 @@ class _Solve:
             state = copy.deepcopy({k: v for k, v in vars(run).items() if k not in _NOT_STATE})
             before = copy.deepcopy(report)
         failure = self.release_across(phase)
-        if failure is None or saved is None:
-            return failure
+        if failure is None:
+            return None
+        if saved is None:  # (the same scene gives the same result whatever it records, or says why it cannot)
+            number, move = run.current
+            raise ControlError(
+                f"protocol step {number} ({move}): the dead load's release across the pull failed "
+                f"({failure['how']}) and cannot be undone to follow the array's stiffness instead while the run "
+                'keeps its events or watches the array (set [output] events = "none")'
+            )
         run.array.restore(saved)
         run.__dict__.update(state)
         report.clear()
