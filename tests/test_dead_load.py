@@ -88,8 +88,8 @@ def hold_limit(law, beta: float, d: float, band: float = 0.0) -> float:
 
 
 @pytest.mark.parametrize(
-    ("law_name", "pull_deg"), [("jkr", 90.0), ("jkr", 120.0), ("jkr", 150.0), ("kendall", 30.0),
-                               ("kendall", 150.0)]
+    ("law_name", "pull_deg"), [("jkr", 30.0), ("jkr", 90.0), ("jkr", 120.0), ("jkr", 150.0), ("kendall", 30.0),
+                               ("kendall", 90.0), ("kendall", 150.0)]
 )  # fmt: skip
 def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tips_hold_region(law_name, pull_deg):
     """After a press and a 1 um drag (the tips slid, the force across most pulls), identical fibres under a dead
@@ -98,7 +98,9 @@ def test_identical_fibres_after_a_press_and_a_drag_hold_a_dead_load_to_their_tip
     (:func:`hold_limit`). They swing by microns as the load turns them (the Kendall pull at 30 deg moves the
     backing 9 um): a dead load's max_travel bounds the tips' slide, not that swing (docs/model.md 9.16). Before
     it did, and before the first increment came from the stiffest direction, the JKR pulls at 120 and 150 deg
-    stopped "slid" at 0.84 and 0.89 of their limit and the one at 0 deg held nothing along the pull."""
+    stopped "slid" at 0.84 and 0.89 of their limit and the one at 0 deg held nothing along the pull; before the
+    release moved the backing (a straight line in force space instead), the JKR pull at 30 deg and the Kendall
+    one at 90 deg crawled (stopped after 100 s of CPU)."""
     count = 5
     steps = [*DRAGGED, {**pull(pull_deg), "max_travel": SLIDE}]
     scene, path, result = run(identical(law_name, count, 60.0, steps, gap=0.3e-6))
