@@ -289,8 +289,11 @@ class _Solve:
         while True:
             present = self.lc(run.force)
             df = max(df, 1e-9 * float(np.abs(present).max()), 1e-15)
-            # an increment finer than this is the fold: it is located to FOLD_RTOL force_rtol of the force
-            floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 1e-15)
+            # an increment finer than this is the fold: it is located to FOLD_RTOL force_rtol of the force, or to
+            # twice the engine's resolution (a finer increment is held within its tolerance by a smaller load, so
+            # a ramp of such steps can fall as it "holds": measured, 20 dragged Kendall fibres at 150 deg, 3.09 nN
+            # falling by 1e-4 nN a step for thousands of steps, the backing still)
+            floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 2 * self.resolution(), 1e-15)
             # the increment: the load up by df (to the end), the force across back to none; shortened so that the
             # predicted move is at most one numerics.step
             rise = np.array([min(df, end - present[0]), -present[1]])
