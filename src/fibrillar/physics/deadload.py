@@ -9,9 +9,10 @@ p at which the array's force has the target load T along the pull u and none acr
 (f the fibres' total force on the surface, the trace's signs as in :func:`fibrillar.physics.protocol._load`).
 The preload's force has a component across the pull: the release moves the backing across the pull, under
 displacement control in steps of numerics.step, until that component is nought (the load along the pull is
-then whatever the array carries there, a push or a pull: the first dead load held); then C stays zero and L
-grows until the array lets go. A dead load's max_travel bounds the tips' slide along the surface, not the
-backing's travel (the fibres swing by microns as the load turns them).
+then whatever the array carries there, a push or a pull: the first dead load held); where the array lets go or
+slides that way, the release is undone and follows the array's stiffness towards the pull's line instead. Then
+C stays zero and L grows until the array lets go. A dead load's max_travel bounds the tips' slide along the
+surface, not the backing's travel (the fibres swing by microns as the load turns them).
 
 How it is solved: two nested 1-D bracketed roots on trial steps (each a chord from the committed state, so
 (L, C) is a function of p alone), as the guided load's search (Illinois, Dowell & Jarratt 1971): for a move a
