@@ -203,8 +203,10 @@ class _Solve:
             self.jacobian = self.probe(present)
         if self.slopes is None:
             self.predicted(target - present)  # the slopes, from the probed stiffness
+        slopes = self.slopes
+        assert slopes is not None  # (set by predicted)
         seen: dict[float, tuple[float, ArrayForce, bool]] = {}  # a -> (b(a), its force, C jumps there)
-        last = [None]  # the last balanced (a, b)
+        last: list[tuple[float, float] | None] = [None]  # the last balanced (a, b)
 
         def balance(a: float) -> float:
             """L - T_k at (a, b(a)), b(a) the move across the pull at which C = C_k (or past its jump)."""
@@ -212,7 +214,7 @@ class _Solve:
                 b, force, _ = seen[a]
                 run.trial(*self.point((a, b)))
                 return float(self.lc(force)[0] - target[0])
-            kcc, dbda, _ = self.slopes
+            kcc, dbda, _ = slopes
             if last[0] is None:  # along the balanced curve of the present C, then across to C_k
                 b0 = dbda * a + (float(target[1] - present[1]) / kcc if kcc else 0.0)
             else:
@@ -226,11 +228,7 @@ class _Solve:
                 return float(self.lc(force)[1] - target[1])
 
             r0 = cross(b0)
-            found = (
-                None
-                if not math.isfinite(r0)
-                else _root(cross, b0, r0, kcc, tol, run.t_tol, self.window, self.slopes, 0)
-            )
+            found = None if not math.isfinite(r0) else _root(cross, b0, r0, kcc, tol, run.t_tol, self.window, slopes, 0)
             if found is None:
                 raise _Unbalanced
             b, _, jump = found
@@ -238,16 +236,16 @@ class _Solve:
             if last[0] is not None and a != last[0][0]:
                 dbda = (b - last[0][1]) / (a - last[0][0])
                 if math.isfinite(dbda):
-                    self.slopes[1] = dbda
+                    slopes[1] = dbda
             last[0] = (a, b)
             seen[a] = (b, force, jump)
             return float(self.lc(force)[0] - target[0])
 
-        _, dbda, s = self.slopes
+        _, dbda, s = slopes
         a0 = float((target[0] - present[0]) / s) if s else 0.0
         a0 = max(-self.window, min(self.window, a0))
         try:
-            found = _root(balance, a0, balance(a0), s, tol, run.t_tol, self.window, self.slopes, 2)
+            found = _root(balance, a0, balance(a0), s, tol, run.t_tol, self.window, slopes, 2)
         except _Unbalanced:  # at some a on the way no move across the pull within reach balances C
             return None
         if found is None:
@@ -372,7 +370,7 @@ class _Solve:
                 f"({failure['how']}) and cannot be undone to follow the array's stiffness instead while the run "
                 'keeps its events or watches the array (set [output] events = "none")'
             )
-        run.array.restore(saved)
+        run.array.restore(saved)  # type: ignore[attr-defined]  # the compiled engine's (an optional member)
         run.__dict__.update(state)
         report.clear()
         report.update(before)
@@ -492,6 +490,7 @@ class _Solve:
         """The move a force increment ``rise`` = (dL, dC) takes, m, by the nested search's last slopes (or the
         probed stiffness's, before any): dC/db across, then dL/da along the balanced curve."""
         if self.slopes is None:
+            assert self.jacobian is not None  # (probed before any increment)
             (l_a, l_b), (c_a, c_b) = self.jacobian
             c_b = c_b if c_b != 0 else 1.0
             self.slopes = [c_b, -c_a / c_b, l_a - l_b * c_a / c_b]  # dC/db; db/da along C = C_k; dL/da along it
