@@ -7,39 +7,41 @@ p at which the array's force has the target load T along the pull u and none acr
     L(p) = -f(p) . u = T,     C(p) = -f(p) . n = 0,     n = u turned by +90 deg,
 
 (f the fibres' total force on the surface, the trace's signs as in :func:`fibrillar.physics.protocol._load`).
-From the preload's force, which has a component across the pull, the release takes the force in a straight line
-to the pull's line at the present load (zero force if that is a push); where no increment towards it is held,
-to the line at half that load, and so on down to zero force (every tip's hold region is star-shaped about the
-origin); then C stays zero and L grows until the array lets go. A dead load's max_travel bounds the tips' slide
-along the surface, not the backing's travel (the fibres swing by microns as the load turns them).
+The preload's force has a component across the pull: the release moves the backing across the pull, under
+displacement control in steps of numerics.step, until that component is nought (the load along the pull is
+then whatever the array carries there, a push or a pull: the first dead load held); where the array lets go or
+slides that way, the release is undone and follows the array's stiffness towards the pull's line instead. Then
+C stays zero and L grows until the array lets go. A dead load's max_travel bounds the tips' slide along the
+surface, not the backing's travel (the fibres swing by microns as the load turns them).
 
-How it is solved: a 2-D Newton iteration on trial steps (each a chord from the committed state, so (L, C) is a
-function of p alone), with the stiffness d(L, C)/dp probed by two trials (one along u, one along n) and
-updated by Broyden's rank-one formula (Broyden 1965) at every trial; each move at most MAX_CHORD_STEPS
-numerics.step from the committed position. A target it cannot reach in MAX_NEWTON trials is halved (the
-force path's increment, both components), down to force_rtol of the force: a target no position in reach
-holds at that resolution is the fold (the array's largest force along this branch); from it the array
-jumps, and the surface moves on along u by numerics.step (committed, with its events, as under a guided load)
-until the dead load is held again (a partial cascade) or no tip touches: the failure, reported with the last
+How it is solved: two nested 1-D bracketed roots on trial steps (each a chord from the committed state, so
+(L, C) is a function of p alone), as the guided load's search (Illinois, Dowell & Jarratt 1971): for a move a
+along u, the move b(a) across it at which C = C_k (stiff in b); then the a at which L along that balanced curve
+is T_k. Each move is at most MAX_CHORD_STEPS numerics.step from the committed position; a force that jumps
+across its target at an event (a tip that peels, slides or sticks within the chord) is located by the bracket,
+to 1e-7 numerics.step. A target no position in reach holds is halved (its increment), down to FOLD_RTOL
+force_rtol of the force: the fold (the array's largest force along this branch); from it the array jumps, and
+the surface moves on along u by numerics.step (committed, with its events, as under a guided load) until the
+dead load is held again (a partial cascade) or no tip touches: the failure, reported with the last
 equilibrium's force.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fibrillar.physics.control import ArrayForce, ControlError
+from fibrillar.physics.equilibrium import illinois
 
 if TYPE_CHECKING:
     from fibrillar.physics.protocol import ProtocolStep, Target, _Run
 
 __all__ = ["dead_load"]
 
-#: Newton trials per target before its increment is halved
-MAX_NEWTON = 12
 #: the longest move a trial makes from the committed position, in numerics.step
 MAX_CHORD_STEPS = 4
 #: the fold is the load past which no increment of this many force_rtol of the force is held
@@ -47,10 +49,6 @@ FOLD_RTOL = 10.0
 #: how finely the engines locate each tip's force, N (their FORCE_TOL, docs/model.md 9.2; physics imports no engine,
 #: tests/test_dead_load.py checks that the two agree)
 TIP_FORCE_TOL = 1e-13
-#: the release's goal on the pull's line is lowered by this factor where no increment towards it is held
-GOAL_FACTOR = 0.5
-#: a goal below this fraction of the release's first goal is zero force
-GOAL_FLOOR = 1e-2
 #: the backing's travel, beyond max_travel, a dead load may take, in the longest fibre's rest length (the fibres
 #: swing about their roots as the load turns them; the tips' slide is what max_travel bounds)
 SWING_LENGTHS = 4.0
@@ -61,6 +59,53 @@ def _components(force: ArrayForce, u, n, d: float) -> np.ndarray:
     from fibrillar.physics.protocol import _load
 
     return np.array([_load(force, u, d), _load(force, n, d)])
+
+
+class _Unbalanced(Exception):
+    """No move across the pull within reach balances the cross force (at some move along it)."""
+
+
+def _defined(g):
+    """``g``, raising _Unbalanced where it is undefined (NaN: the array let go there) inside a bracket."""
+
+    def checked(x: float) -> float:
+        r = g(x)
+        if not math.isfinite(r):
+            raise _Unbalanced
+        return r
+
+    return checked
+
+
+def _root(g, x0: float, r0: float, slope: float, tol: float, x_tol: float, reach: float, slopes: list, k: int):
+    """(x, r, jump): a zero of ``g`` (|r| <= tol) with |x| <= reach, from x0 (residual r0): a secant step with
+    ``slope``, bracketing by doubling (that way, then the other), then Illinois (Dowell & Jarratt 1971); jump:
+    the bracket closed to ``x_tol`` with the residual still off (g jumps across zero there). ``slopes[k]`` is set
+    to the secant slope of the first bracket found. None: no zero within reach (or g undefined on the way)."""
+    if abs(r0) <= tol:
+        return x0, r0, False
+    first = abs(r0 / slope) if slope and math.isfinite(slope) else 1e-3 * reach
+    ahead = -math.copysign(1.0, r0 * slope) if slope else 1.0
+    for way in (ahead, -ahead):
+        d = way * min(max(1.2 * first, 10 * x_tol), reach)
+        prev, r_prev = x0, r0
+        while True:
+            x = max(-reach, min(reach, x0 + d))
+            if x == prev:
+                break
+            r = g(x)
+            if not math.isfinite(r):
+                break
+            if abs(r) <= tol:
+                return x, r, False
+            if (r >= 0) != (r_prev >= 0):  # a bracket
+                if x != prev:
+                    slopes[k] = (r - r_prev) / (x - prev)
+                (t_lo, r_lo), (t_hi, r_hi) = sorted(((prev, r_prev), (x, r)), key=lambda p: p[1])
+                root = illinois(_defined(g), t_lo, r_lo, t_hi, r_hi, tol, x_tol)
+                return root.t, root.r, root.jump
+            prev, r_prev, d = x, r, 2 * d
+    return None
 
 
 def end_load(step: ProtocolStep, until: Target, u, d: float) -> float:
@@ -91,6 +136,8 @@ class _Solve:
         self.h = run.step
         self.window = MAX_CHORD_STEPS * run.step
         self.jacobian: np.ndarray | None = None  #: d(L, C) / d(a, b), p = committed + a u + b n, N/m
+        #: the nested search's last slopes: dC/db, N/m; db/da along C = C_k; dL/da along it, N/m
+        self.slopes: list[float] | None = None
         self.touched = run.touching_committed > 0
         self.tips0 = self.tips()  #: each tip's place on the surface at the pull's start (NaN: not touching)
 
@@ -119,6 +166,8 @@ class _Solve:
         return _components(force, self.u, self.n, self.run.d)
 
     def point(self, ab) -> tuple[float, float]:
+        if ab[0] == 0.0 and ab[1] == 0.0:  # (a trial moves: the nearest position to the committed one)
+            ab = (0.0, self.run.t_tol)
         p = np.array([self.run.x, self.run.y]) + ab[0] * self.u + ab[1] * self.n
         return float(p[0]), float(p[1])
 
@@ -138,61 +187,77 @@ class _Solve:
             h *= 0.25
         return np.column_stack(cols)
 
-    def newton(self, present: np.ndarray, target: np.ndarray, tol: float):
+    def solve(self, present: np.ndarray, target: np.ndarray, tol: float):
         """(a, b, force, jump): the position from the committed one at which (L, C) = target within tol, pending;
-        or, if the iteration closes on a position to the position tolerance with the force still off the
-        target (it jumps past it there, at an event), that position with jump True; or None.
+        or, if the force jumps past the target there (at an event), the nearest position past the jump with jump
+        True; or None (no position within MAX_CHORD_STEPS numerics.step holds it).
 
-        The force is piecewise smooth about the committed state (a tip that slides sticks if the surface moves
-        back, and slides on if it moves ahead), so one stiffness may not reach a target another does: the
-        iteration starts from the last stiffness found, and if it fails, from each of the four one-sided ones
-        (one quadrant of directions each, one of which lies wholly within any half-plane of directions)."""
-        starts = [] if self.jacobian is None else [self.jacobian]
-        for k, signs in enumerate([None, (1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)]):
-            if k == 0:
-                if not starts:
-                    continue
-                jac = starts[0]
-            else:
-                jac = self.probe(present, signs)
-            found = self.iterate(present, target, tol, jac)
-            if found is not None:
-                return found
-        return None
-
-    def iterate(self, present: np.ndarray, target: np.ndarray, tol: float, jac: np.ndarray):
-        """Newton from the committed state with the stiffness ``jac``, updated by Broyden's formula."""
+        Two nested 1-D bracketed roots (docs/model.md 9.16, "How it is solved"), as the guided load's and the
+        free backing's searches: for a move a along u, the move b(a) across it at which C = C_k (the cross force
+        is stiff in b: the fibres resist a move across the pull through their shafts); then the a at which L
+        along that balanced curve is T_k. Along the balanced curve L changes slowly where the stiffness is
+        nearly singular (its Schur complement, not its smallest singular value, is what the outer search
+        sees), and a jump of either force at an event is located by the bracket, not stepped over."""
         run = self.run
-        jac = jac.copy()
-        ab = np.zeros(2)
-        r = present - target
-        for _ in range(MAX_NEWTON):
-            try:
-                move = -np.linalg.solve(jac, r)
-            except np.linalg.LinAlgError:
-                return None
-            if not np.all(np.isfinite(move)):
-                return None
-            if math.hypot(*ab) > 0 and math.hypot(*move) <= run.t_tol:  # no position nearer holds it: a jump
-                force = run.trial(*self.point(ab))
-                return ab, force, True
-            nxt = ab + move
-            size = math.hypot(*nxt)
-            if size > self.window:  # a Newton step out of reach: towards it, at the edge
-                nxt *= self.window / size
-            force = run.trial(*self.point(nxt))
-            if self.touched and run.touching() == 0:
-                return None
-            r_new = self.lc(force) - target
-            step_ab = nxt - ab
-            if abs(r_new[0]) <= tol and abs(r_new[1]) <= tol:
-                self.jacobian = jac
-                return nxt, force, False
-            denominator = float(step_ab @ step_ab)
-            if denominator > 0:  # Broyden's update
-                jac += np.outer(r_new - r - jac @ step_ab, step_ab) / denominator
-            ab, r = nxt, r_new
-        return None
+        if self.jacobian is None:
+            self.jacobian = self.probe(present)
+        if self.slopes is None:
+            self.predicted(target - present)  # the slopes, from the probed stiffness
+        slopes = self.slopes
+        assert slopes is not None  # (set by predicted)
+        seen: dict[float, tuple[float, ArrayForce, bool]] = {}  # a -> (b(a), its force, C jumps there)
+        last: list[tuple[float, float] | None] = [None]  # the last balanced (a, b)
+
+        def balance(a: float) -> float:
+            """L - T_k at (a, b(a)), b(a) the move across the pull at which C = C_k (or past its jump)."""
+            if a in seen:
+                b, force, _ = seen[a]
+                run.trial(*self.point((a, b)))
+                return float(self.lc(force)[0] - target[0])
+            kcc, dbda, _ = slopes
+            if last[0] is None:  # along the balanced curve of the present C, then across to C_k
+                b0 = dbda * a + (float(target[1] - present[1]) / kcc if kcc else 0.0)
+            else:
+                b0 = last[0][1] + dbda * (a - last[0][0])
+            b0 = max(-self.window, min(self.window, b0))
+
+            def cross(b: float) -> float:
+                force = run.trial(*self.point((a, b)))
+                if self.touched and run.touching() == 0:  # the array let go there: no balance (C = 0 trivially)
+                    return math.nan
+                return float(self.lc(force)[1] - target[1])
+
+            r0 = cross(b0)
+            found = None if not math.isfinite(r0) else _root(cross, b0, r0, kcc, tol, run.t_tol, self.window, slopes, 0)
+            if found is None:
+                raise _Unbalanced
+            b, _, jump = found
+            force = run.trial(*self.point((a, b)))
+            if last[0] is not None and a != last[0][0]:
+                dbda = (b - last[0][1]) / (a - last[0][0])
+                if math.isfinite(dbda):
+                    slopes[1] = dbda
+            last[0] = (a, b)
+            seen[a] = (b, force, jump)
+            return float(self.lc(force)[0] - target[0])
+
+        _, dbda, s = slopes
+        a0 = float((target[0] - present[0]) / s) if s else 0.0
+        a0 = max(-self.window, min(self.window, a0))
+        try:
+            found = _root(balance, a0, balance(a0), s, tol, run.t_tol, self.window, slopes, 2)
+        except _Unbalanced:  # at some a on the way no move across the pull within reach balances C
+            return None
+        if found is None:
+            return None
+        a, _, jump = found
+        b, force, c_jump = seen[a]
+        force = run.trial(*self.point((a, b)))
+        if self.touched and run.touching() == 0:
+            return None
+        if c_jump and abs(self.lc(force)[1] - target[1]) > tol and not jump:
+            jump = True  # the cross force jumps past its target there
+        return np.array([a, b]), force, bool(jump)
 
     def run_step(self, end: float) -> None:
         """The release, the ramp, the fold and the cascade (see the module docstring)."""
@@ -213,64 +278,38 @@ class _Solve:
         self.max_slide = run.travel_limit(self.step)
         longest = float(np.max(run.array.fibres.rest_length))  # type: ignore[attr-defined]
         run.step_end = run.s + self.max_slide + SWING_LENGTHS * longest
-        goal = max(float(present[0]), 0.0)  # the load along the pull the release goes to
-        first_goal = goal
-        releasing = abs(present[1]) > rtol * max(float(np.abs(present).max()), 1e-15)
-        report["release_goals"] = [goal] if releasing else []
+        failure = self.release(phase)
+        if failure is not None:
+            report["failure"], report["ended"] = failure, "failed"
+            return
+        # the released state holds a dead load along the pull (its force has none across it): the first held
+        released = float(self.lc(run.force)[0])
+        best = (released, self.fields(released))
         while True:
             present = self.lc(run.force)
             df = max(df, 1e-9 * float(np.abs(present).max()), 1e-15)
-            # an increment finer than this is the fold: it is located to FOLD_RTOL force_rtol of the force
-            floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 1e-15)
-            # the increment: first straight towards the goal on the pull's line (at first the present load, or
-            # none if it is a push: the preload released), then the load up by df (to the end); each shortened so
-            # that the predicted move is at most one numerics.step
-            if releasing:
-                gap = np.array([goal, 0.0]) - present
-                rise = gap * min(1.0, df / max(math.hypot(*gap), 1e-300))
-            else:
-                rise = np.array([min(df, end - present[0]), -present[1]])
+            # an increment finer than this is the fold: it is located to FOLD_RTOL force_rtol of the force, or to
+            # twice the engine's resolution (a finer increment is held within its tolerance by a smaller load, so
+            # a ramp of such steps can fall as it "holds": measured, 20 dragged Kendall fibres at 150 deg, 3.09 nN
+            # falling by 1e-4 nN a step for thousands of steps, the backing still)
+            floor = max(FOLD_RTOL * rtol * float(np.abs(present).max()), 2 * self.resolution(), 1e-15)
+            # the increment: the load up by df (to the end), the force across back to none; shortened so that the
+            # predicted move is at most one numerics.step
+            rise = np.array([min(df, end - present[0]), -present[1]])
             if self.jacobian is None:
                 self.jacobian = self.probe(present)
-            try:
-                predicted = math.hypot(*np.linalg.solve(self.jacobian, rise))
-            except np.linalg.LinAlgError:
-                predicted = math.inf
+            predicted = self.predicted(rise)
             if predicted > self.h:
                 rise *= self.h / predicted if math.isfinite(predicted) else 0.5
             found = None
             while found is None and float(np.abs(rise).max()) >= floor:
                 target = present + rise
                 tol = max(rtol * max(abs(target[0]), float(np.abs(rise).max())), self.resolution())
-                if releasing and math.hypot(target[0] - goal, target[1]) <= tol:
-                    target = np.array([goal, 0.0])
                 if abs(target[1]) <= tol:
                     target[1] = 0.0
-                found = self.newton(present, target, tol)
+                found = self.solve(present, target, tol)
                 if found is None:
                     rise *= 0.5
-            if found is None and releasing and goal > 0.0:
-                # no increment towards the goal is held (the force path leaves what the array holds: its tips
-                # would slide or peel): head for the pull's line at a smaller load, down to zero force, which every
-                # tip holds (each tip's hold region is star-shaped about the origin, docs/model.md 4)
-                goal = goal * GOAL_FACTOR if goal * GOAL_FACTOR >= GOAL_FLOOR * first_goal else 0.0
-                report["release_goals"].append(goal)
-                self.jacobian = None
-                continue
-            if found is None and releasing:  # not even towards zero force, at a kink: one guided step
-                guided = max(self.guided_increment(present), floor)
-                status, _ = run.advance(tuple(self.u), "load", float(present[0]) + guided, 1.0, self.h,
-                                        rtol * max(abs(present[0]) + guided, guided), report)  # fmt: skip
-                report["guided_steps"] += 1
-                self.jacobian = None
-                if status == "failed":  # the guided step's own cascade, reported by it
-                    failure = report["failure"]
-                    last = ArrayForce(failure["normal_force"], failure["shear_force"], 0)  # the last equilibrium's
-                    failure["cross_force"] = float(self.lc(last)[1])
-                    failure["largest"] = best[1] if best is not None else None  # never held along the pull
-                    report["ended"] = "failed"
-                    return
-                continue
             if found is None:  # the fold: no target in reach, at force_rtol's resolution
                 failure = self.cascade(present[0] + floor, phase)
                 if failure is None:  # held again past a partial cascade: the ramp goes on from there
@@ -289,10 +328,7 @@ class _Solve:
             if not jump:
                 report["largest_relative_cross_force_error"] = max(report["largest_relative_cross_force_error"],
                                                                    abs(held[1] - target[1]) / scale)  # fmt: skip
-            along = target[1] == 0.0 and (not releasing or target[0] == goal)
-            if releasing and along:
-                report["released_at"] = {"load": float(held[0]), "path_position": run.s}
-            releasing = releasing and not along
+            along = target[1] == 0.0
             if along and not jump and (best is None or held[0] > best[0]):  # (a jump is off its target)
                 best = (float(held[0]), self.fields(float(target[0])))
             if along and target[0] >= end:
@@ -311,10 +347,158 @@ class _Solve:
                 size = math.hypot(*rise)
                 df = min(max(df * min(2.0, max(0.5, self.h / max(moved, 1e-3 * self.h))), size), 4 * size)
 
-    def guided_increment(self, present: np.ndarray) -> float:
-        """The load along u that one numerics.step of travel along u adds (shortened while a tip lets go)."""
-        k = self.probe(present)
-        return abs(k[0, 0]) * self.h
+    def release(self, phase) -> dict | None:
+        """The release (docs/model.md 9.16): the preload's force has a component across the pull, which the
+        backing's moves bring to none before the dead load grows along the pull: first across the pull
+        (:meth:`release_across`); if the array lets go or its tips slide max_travel that way, that is undone (the
+        engine's committed state restored) and the release follows the array's stiffness instead
+        (:meth:`release_along_stiffness`). None, or the second way's failure."""
+        from fibrillar.physics.protocol import _NOT_STATE
+
+        run, report = self.run, self.report
+        saved = run.array.save() if hasattr(run.array, "save") and run.last is None else None
+        if saved is not None:
+            state = copy.deepcopy({k: v for k, v in vars(run).items() if k not in _NOT_STATE})
+            before = copy.deepcopy(report)
+        failure = self.release_across(phase)
+        if failure is None:
+            return None
+        if saved is None:  # (the same scene gives the same result whatever it records, or says why it cannot)
+            number, move = run.current
+            raise ControlError(
+                f"protocol step {number} ({move}): the dead load's release across the pull failed "
+                f"({failure['how']}) and cannot be undone to follow the array's stiffness instead while the run "
+                'keeps its events or watches the array (set [output] events = "none")'
+            )
+        run.array.restore(saved)  # type: ignore[attr-defined]  # the compiled engine's (an optional member)
+        run.__dict__.update(state)
+        report.clear()
+        report.update(before)
+        report["release_across_failed"] = failure["how"]
+        self.jacobian = self.slopes = None
+        return self.release_along_stiffness(phase)
+
+    def release_across(self, phase) -> dict | None:
+        """The release's first way (docs/model.md 9.16): the backing moves across the pull, under displacement
+        control in steps of numerics.step (each committed, its events located, as a drag's), the way that brings
+        the force across towards none, until it crosses zero (placed within the last step by the root finder).
+        None, or a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        run, report, n = self.run, self.report, self.n
+        present = self.lc(run.force)
+        report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
+        scale = max(float(np.abs(present).max()), 1e-15)
+        if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
+            report["release"]["load"] = float(present[0])
+            return None
+        self.jacobian = self.probe(present)
+        c_b = float(self.jacobian[1, 1])
+        way = -math.copysign(1.0, present[1]) * (math.copysign(1.0, c_b) if c_b != 0 else 1.0)
+        flipped = False
+        while True:
+            if run.s >= run.step_end or self.slide() >= self.max_slide:
+                return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            w = (way * n[0], way * n[1])
+            force = run.trial(run.x + self.h * w[0], run.y + self.h * w[1])
+            c = float(self.lc(force)[1])
+            if (
+                not flipped
+                and report["release"]["steps"] == 0
+                and (c > 0) == (present[1] > 0)
+                and abs(c) > abs(present[1])
+            ):  # (a kink: the probe's one-sided stiffness had the wrong sign)
+                run.back()
+                way, flipped = -way, True
+                continue
+            if (c > 0) != (present[1] > 0) or c == 0.0:  # it crosses zero in this step
+                sign = -math.copysign(1.0, way * present[1])
+                x, y, force = run.reach(w, "load", 0.0, sign, self.h, sign * way * c, report)
+            else:
+                x, y = run.x + self.h * w[0], run.y + self.h * w[1]
+            run.commit(x, y, force, phase)
+            report["release"]["steps"] += 1
+            report["release"]["travel"] += self.h
+            now = self.lc(run.force)
+            if self.touched and run.touching_committed == 0:
+                return {**self.fields(float(now[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            if (now[1] > 0) != (present[1] > 0) or abs(now[1]) <= self.resolution() or now[1] == 0.0:
+                report["release"].update({"load": float(now[0]), "cross_force_left": float(now[1]),
+                                          "path_position": run.s})  # fmt: skip
+                self.jacobian = self.slopes = None
+                return None
+
+    def release_along_stiffness(self, phase) -> dict | None:
+        """The release's second way (docs/model.md 9.16): the backing moves under displacement control, in steps
+        of numerics.step (each committed, its events located, as a drag's), each in the direction in which the
+        array's stiffness (probed, then updated by Broyden's formula (Broyden 1965) from each committed step)
+        takes its force straight towards the pull's line at the present load (or zero force, if that load is a
+        push), until the force across the pull crosses zero (placed within the last step by Illinois). None, or
+        a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        run, report = self.run, self.report
+        present = self.lc(run.force)
+        report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
+        scale = max(float(np.abs(present).max()), 1e-15)
+        if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
+            report["release"]["load"] = float(present[0])
+            return None
+        goal = np.array([max(float(present[0]), 0.0), 0.0])
+        side = math.copysign(1.0, present[1])  # the sign of the force across the pull until it crosses zero
+        jac = self.probe(present)
+        while True:
+            if run.s >= run.step_end or self.slide() >= self.max_slide:
+                return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            now = self.lc(run.force)
+            way = np.linalg.lstsq(jac, goal - now, rcond=None)[0]
+            size = math.hypot(*way)
+            if not (size > 0 and math.isfinite(size)):
+                way, size = np.array([0.0, -side]), 1.0
+            e = way / size
+
+            def cross(t: float, e=e) -> float:
+                force = run.trial(*self.point(t * e))
+                return math.nan if self.touched and run.touching() == 0 else side * float(self.lc(force)[1])
+
+            t = self.h
+            force = run.trial(*self.point(t * e))
+            while self.touched and run.touching() == 0 and t > 1e3 * run.t_tol:  # not past the array letting go
+                t *= 0.25
+                force = run.trial(*self.point(t * e))
+            if side * float(self.lc(force)[1]) < 0.0:  # it crosses zero in this step: where, by Illinois
+                try:
+                    t = illinois(_defined(cross), t, cross(t), 0.0, side * float(now[1]),
+                                 run.path.params.force_rtol * scale, run.t_tol).t  # fmt: skip
+                except _Unbalanced:  # the array lets go within the step: the step's end, past zero (the ramp's
+                    pass  # first increment brings the force across back to none)
+                force = run.trial(*self.point(t * e))
+            run.commit(*self.point(t * e), force, phase)
+            after = self.lc(force)
+            jac = jac + np.outer(after - now - jac @ (t * e), t * e) / (t * t)  # Broyden's update
+            report["release"]["steps"] += 1
+            report["release"]["travel"] += t
+            if self.touched and run.touching_committed == 0:
+                return {**self.fields(float(after[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
+                        "largest": None}  # fmt: skip
+            if side * after[1] <= self.resolution():
+                report["release"].update({"load": float(after[0]), "cross_force_left": float(after[1]),
+                                          "path_position": run.s})  # fmt: skip
+                self.jacobian = self.slopes = None
+                return None
+
+    def predicted(self, rise: np.ndarray) -> float:
+        """The move a force increment ``rise`` = (dL, dC) takes, m, by the nested search's last slopes (or the
+        probed stiffness's, before any): dC/db across, then dL/da along the balanced curve."""
+        if self.slopes is None:
+            assert self.jacobian is not None  # (probed before any increment)
+            (l_a, l_b), (c_a, c_b) = self.jacobian
+            c_b = c_b if c_b != 0 else 1.0
+            self.slopes = [c_b, -c_a / c_b, l_a - l_b * c_a / c_b]  # dC/db; db/da along C = C_k; dL/da along it
+        kcc, dbda, s = self.slopes
+        if not (kcc and s):
+            return math.inf
+        a = rise[0] / s
+        return math.hypot(a, dbda * a + rise[1] / kcc)
 
     def fields(self, target: float) -> dict:
         run = self.run
@@ -344,8 +528,8 @@ class _Solve:
                 break
             now = self.lc(force)
             if now[0] >= load - tol:  # it carries the load along u again: held, if it balances across too
-                self.jacobian = None
-                again = self.newton(now, np.array([load, 0.0]), tol)
+                self.jacobian = self.slopes = None
+                again = self.solve(now, np.array([load, 0.0]), tol)
                 if again is not None:
                     ab, held, _ = again
                     run.commit(*self.point(ab), held, phase)
@@ -362,6 +546,6 @@ def dead_load(run: _Run, step: ProtocolStep, u, until: Target, report: dict) -> 
     ``largest_relative_cross_force_error`` (the force across the pull less its target, over the committed
     equilibria, as a fraction of the scale its tolerance is force_rtol of) and ``unbalanced_steps`` (the
     cascades' steps, out of equilibrium)."""
-    report.update({"largest_relative_cross_force_error": 0.0, "unbalanced_steps": 0, "guided_steps": 0})
+    report.update({"largest_relative_cross_force_error": 0.0, "unbalanced_steps": 0})
     solve = _Solve(run, step, u, report)
     solve.run_step(end_load(step, until, u, run.d))
