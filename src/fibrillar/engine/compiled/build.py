@@ -9,11 +9,12 @@ files per combination of kernels, with their ``# BIND`` lines importing the
 real ones. numba then compiles calls it can inline, and caches each copy beside
 it; a new process finds the copy and its cache and starts at once.
 
-A compiled run binds its law and surface as :class:`fibrillar.engine.compiled.indirect.Through`: the copy
-calls every law's and every surface's functions through the part's buffer (``through_code``), so one copy
-per fibre model, scheme and set of effects serves every law and surface, and a new part costs only its
-thunks (:mod:`fibrillar.engine.compiled.thunks`). Kernels bound by name (the copy imports them) remain for
-the rules run as Python, which call each part's own functions.
+A compiled run of anything but a bundled law on a bundled analytic surface binds its law and surface as
+:class:`fibrillar.engine.compiled.indirect.Through`: the copy calls every law's and every surface's functions
+through the part's buffer (``through_code``), so one copy per fibre model, scheme and set of effects serves
+all of them, and a new part costs only its thunks (:mod:`fibrillar.engine.compiled.thunks`, whose ``bind``
+decides). A bundled law on a bundled analytic surface is bound by name, the laws through their union
+(:mod:`fibrillar.engine.compiled.union`), inlined; so are the parts where the rules run as Python.
 
 The copies live in ``$FIBRILLAR_CACHE_DIR`` (default ``~/.cache/fibrillar``,
 or ``$XDG_CACHE_HOME/fibrillar``), one pair per combination, named by a hash of
@@ -149,10 +150,10 @@ def through_code(role: str) -> str:
     from fibrillar.engine.compiled import indirect
 
     lines = []
-    for (field, name, args), (slot_name, nargs, nout) in zip(ROLE_CALLS[role], indirect.ROLES[role], strict=True):
+    pairs = zip(ROLE_CALLS[role], indirect.ROLES[role], strict=True)
+    for slot, ((field, name, args), (slot_name, nargs, nout)) in enumerate(pairs):
         if field != slot_name:
             raise RuntimeError(f"the {role}'s functions are called in one order: {field} is not {slot_name}")
-        slot = [f for f, _, _ in indirect.ROLES[role]].index(field)
         lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
         lines.append(f"def {name}(u, {args}):")
         lines.append(f"    return _indirect.{indirect.call_name(nargs, nout)}(u, {slot}, {args})")

@@ -7,7 +7,8 @@ beside the bound copies), and the rules call it through its address, which they 
 part's *buffer*: an int64 array holding the thunks' addresses (:data:`HEADER` words) and then the part's params
 as numba holds them in memory (a record's pointer, a NamedTuple's struct, a float64 array's struct). Every
 law's and every surface's buffer has the same numba type, so one compilation of the rules serves them all, and
-a new part costs only its thunks' compilation (a second or two).
+a new part costs only its thunks' compilation (a second or two). Which scenes run so is
+:func:`fibrillar.engine.compiled.thunks.bind`'s choice: all but a bundled law on a bundled analytic surface.
 
 The thunks' calling convention is ``void f(i8* params, double a_1 .. a_n, double* out)``: the params' address
 (inside the buffer), the function's float arguments, and where to write its outputs. The thunk reads the params
