@@ -337,9 +337,7 @@ class _Solve:
             slid = self.slide()
             report["tip_slide"] = slid
             if slid >= self.max_slide or run.s >= run.step_end:  # it holds each target only by sliding on
-                failure = {**self.fields(float(target[0])), "how": "slid", "cascade_events": 0,
-                           "cascade_travel": 0.0}  # fmt: skip
-                failure["largest"] = best[1] if best is not None else None
+                failure = self.failed("slid", float(target[0]), best[1] if best is not None else None)
                 report["failure"], report["ended"] = failure, "failed"
                 return
             if self.step.force_step is None:  # about one numerics.step per committed step
@@ -378,26 +376,46 @@ class _Solve:
         self.jacobian = self.slopes = None
         return self.release_along_stiffness(phase)
 
-    def release_across(self, phase) -> dict | None:
-        """The release's first way (docs/model.md 9.16): the backing moves across the pull, under displacement
-        control in steps of numerics.step (each committed, its events located, as a drag's), the way that brings
-        the force across towards none, until it crosses zero (placed within the last step by the root finder).
-        None, or a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
-        run, report, n = self.run, self.report, self.n
+    def release_begins(self) -> tuple[np.ndarray, float] | None:
+        """Where either way of the release starts: (the force in the pull's frame, its scale), its report begun;
+        None where the force across the pull is balanced already (the present load is then the release's)."""
+        run, report = self.run, self.report
         present = self.lc(run.force)
         report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
         scale = max(float(np.abs(present).max()), 1e-15)
         if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
             report["release"]["load"] = float(present[0])
             return None
+        return present, scale
+
+    def released(self, force: np.ndarray) -> None:
+        """The release ends balanced at ``force`` (the pull's frame): its load and what is left across."""
+        self.report["release"].update(
+            {"load": float(force[0]), "cross_force_left": float(force[1]), "path_position": self.run.s}
+        )
+        self.jacobian = self.slopes = None
+
+    def failed(self, how: str, load: float, largest: dict | None = None) -> dict:
+        """A failure's fields: where (``how``: "slid" or "detached") and at what load the pull let go."""
+        return {**self.fields(load), "how": how, "cascade_events": 0, "cascade_travel": 0.0, "largest": largest}
+
+    def release_across(self, phase) -> dict | None:
+        """The release's first way (docs/model.md 9.16): the backing moves across the pull, under displacement
+        control in steps of numerics.step (each committed, its events located, as a drag's), the way that brings
+        the force across towards none, until it crosses zero (placed within the last step by the root finder).
+        None, or a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
+        run, report, n = self.run, self.report, self.n
+        begun = self.release_begins()
+        if begun is None:
+            return None
+        present, scale = begun
         self.jacobian = self.probe(present)
         c_b = float(self.jacobian[1, 1])
         way = -math.copysign(1.0, present[1]) * (math.copysign(1.0, c_b) if c_b != 0 else 1.0)
         flipped = False
         while True:
             if run.s >= run.step_end or self.slide() >= self.max_slide:
-                return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
-                        "largest": None}  # fmt: skip
+                return self.failed("slid", float(present[0]))
             w = (way * n[0], way * n[1])
             force = run.trial(run.x + self.h * w[0], run.y + self.h * w[1])
             c = float(self.lc(force)[1])
@@ -420,12 +438,9 @@ class _Solve:
             report["release"]["travel"] += self.h
             now = self.lc(run.force)
             if self.touched and run.touching_committed == 0:
-                return {**self.fields(float(now[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
-                        "largest": None}  # fmt: skip
+                return self.failed("detached", float(now[0]))
             if (now[1] > 0) != (present[1] > 0) or abs(now[1]) <= self.resolution() or now[1] == 0.0:
-                report["release"].update({"load": float(now[0]), "cross_force_left": float(now[1]),
-                                          "path_position": run.s})  # fmt: skip
-                self.jacobian = self.slopes = None
+                self.released(now)
                 return None
 
     def release_along_stiffness(self, phase) -> dict | None:
@@ -436,19 +451,16 @@ class _Solve:
         push), until the force across the pull crosses zero (placed within the last step by Illinois). None, or
         a failure's fields (the array let go, or its tips slid max_travel, on the way)."""
         run, report = self.run, self.report
-        present = self.lc(run.force)
-        report["release"] = {"cross_force": float(present[1]), "travel": 0.0, "steps": 0}
-        scale = max(float(np.abs(present).max()), 1e-15)
-        if abs(present[1]) <= max(run.path.params.force_rtol * scale, self.resolution()):
-            report["release"]["load"] = float(present[0])
+        begun = self.release_begins()
+        if begun is None:
             return None
+        present, scale = begun
         goal = np.array([max(float(present[0]), 0.0), 0.0])
         side = math.copysign(1.0, present[1])  # the sign of the force across the pull until it crosses zero
         jac = self.probe(present)
         while True:
             if run.s >= run.step_end or self.slide() >= self.max_slide:
-                return {**self.fields(float(present[0])), "how": "slid", "cascade_events": 0, "cascade_travel": 0.0,
-                        "largest": None}  # fmt: skip
+                return self.failed("slid", float(present[0]))
             now = self.lc(run.force)
             way = np.linalg.lstsq(jac, goal - now, rcond=None)[0]
             size = math.hypot(*way)
@@ -478,12 +490,9 @@ class _Solve:
             report["release"]["steps"] += 1
             report["release"]["travel"] += t
             if self.touched and run.touching_committed == 0:
-                return {**self.fields(float(after[0])), "how": "detached", "cascade_events": 0, "cascade_travel": 0.0,
-                        "largest": None}  # fmt: skip
+                return self.failed("detached", float(after[0]))
             if side * after[1] <= self.resolution():
-                report["release"].update({"load": float(after[0]), "cross_force_left": float(after[1]),
-                                          "path_position": run.s})  # fmt: skip
-                self.jacobian = self.slopes = None
+                self.released(after)
                 return None
 
     def predicted(self, rise: np.ndarray) -> float:
