@@ -112,7 +112,7 @@ def test_a_law_of_another_package_runs_through_thunks_of_its_own():
     other = LawKernel(numba.njit(_halved_hold_margin), law.slide_floor, law.shear_limits, law.params)
     bound = thunks.bind(other, surface, python=False)
     assert bound.law == indirect.Through("law") and bound.surface == indirect.Through("surface")
-    own = thunks.buffer(law, "law").buffer
+    own = thunks.buffer(law, "law")
     assert tuple(bound.law_params[:3]) != tuple(own[:3])  # a module of thunks per kernel
     # the thunk, called as the rules call it (a C function of the params' address, its floats and an out array)
     hold = ctypes.CFUNCTYPE(None, ctypes.c_void_p, *[ctypes.c_double] * 3, ctypes.POINTER(ctypes.c_double))
@@ -139,12 +139,11 @@ def test_a_parts_buffer_keeps_the_params_it_points_into_alive():
     xs = np.linspace(-1.9e-5, 1.9e-5, 7)
     expected = [kernel.height(kernel.params, x) for x in xs]
     samples = weakref.ref(kernel.params.data)  # the array the buffer points into
-    packed = thunks.buffer(kernel, "surface")
-    buffer = packed.buffer
-    del kernel, packed
+    buffer = thunks.buffer(kernel, "surface")
+    del kernel
     gc.collect()
     assert samples() is not None
-    assert [thunks.call(indirect.Packed(buffer, None), "surface", "height", x)[0] for x in xs] == expected
+    assert [thunks.call(buffer, "surface", "height", x)[0] for x in xs] == expected
     del buffer
     gc.collect()
     assert samples() is None  # and nothing else holds it

@@ -152,8 +152,8 @@ def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
     data = line.data.copy()
     for k, value in enumerate((C[rules.HEIGHT_MIN], C[rules.HEIGHT_MAX], C[rules.SLOPE_MAX])):
         data[2 * line.n + k * line.blocks : 2 * line.n + (k + 1) * line.blocks] = value
-    packed = thunks.buffer(kernel._replace(params=kernel.params._replace(line=line._replace(data=data))), "surface")
-    flat = packed.buffer  # the surface's buffer, as the rules take it (SP is the scene's)
+    # the surface's buffer, as the rules take it (SP is the scene's)
+    flat = thunks.buffer(kernel._replace(params=kernel.params._replace(line=line._replace(data=data))), "surface")
     sure = sure_globally = 0
     for shaft in shafts:
         if rules.surely_clear(FP, SP, C, *shaft):

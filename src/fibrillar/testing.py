@@ -309,11 +309,11 @@ def _compiled_agrees(law: TipContactLaw, scale: float, data: st.DataObject) -> N
     # the same machine code, so the same bits
     from fibrillar.engine.compiled import thunks
 
-    packed = thunks.buffer(kernel, "law")
+    buf = thunks.buffer(kernel, "law")
     through = [
-        *thunks.call(packed, "law", "hold_margin", n, t, peel),
-        *thunks.call(packed, "law", "slide_floor", peel),
-        *thunks.call(packed, "law", "shear_limits", n, peel),
+        *thunks.call(buf, "law", "hold_margin", n, t, peel),
+        *thunks.call(buf, "law", "slide_floor", peel),
+        *thunks.call(buf, "law", "shear_limits", n, peel),
     ]
     for (what, compiled, _), called in zip(pairs, through, strict=True):
         assert called == compiled or (math.isnan(called) and math.isnan(compiled)), (
@@ -656,7 +656,7 @@ class _SurfaceForms:
             from fibrillar.engine.compiled import thunks
 
             self.p = kernel.params
-            self.packed = thunks.buffer(kernel, "surface")  # as the engine calls it
+            self.buffer = thunks.buffer(kernel, "surface")  # as the engine calls it
             self.height: Callable[[float], float] = lambda x: kernel.height(self.p, x)
             self.slope: Callable[[float], float] = lambda x: kernel.slope(self.p, x)
             bounds = (kernel.height_min, kernel.height_max, kernel.slope_max)
@@ -699,7 +699,7 @@ class _SurfaceForms:
                 f"{name} compiled gives {compiled!r}, as Python {python!r}, at x = {x!r} m"
             )
             # the engine calls it through the surface's thunk (fibrillar.engine.compiled.indirect): the same bits
-            (called,) = thunks.call(self.packed, "surface", name, x)
+            (called,) = thunks.call(self.buffer, "surface", name, x)
             assert called == compiled or (math.isnan(called) and math.isnan(compiled)), (
                 f"{name} through the engine's thunk gives {called!r}, compiled {compiled!r}, at x = {x!r} m"
             )

@@ -176,13 +176,6 @@ def _store(value, out):
     _write(value, out)
 
 
-class Packed(NamedTuple):
-    """A part's buffer as the rules take it, and the params it points into."""
-
-    buffer: np.ndarray
-    params: Any
-
-
 class _Held(bytearray):
     """A buffer's memory, holding the params the buffer points into: an array made on it (np.frombuffer) keeps
     it, and so them, alive, however the buffer is passed on (a test that keeps only the rules' params)."""
@@ -190,8 +183,9 @@ class _Held(bytearray):
     params: Any
 
 
-def pack(addresses: tuple[int, ...], params: Any) -> Packed:
-    """The buffer of a part whose thunks are at ``addresses`` (slot order) and whose params are ``params``."""
+def pack(addresses: tuple[int, ...], params: Any) -> np.ndarray:
+    """The buffer of a part whose thunks are at ``addresses`` (slot order) and whose params are ``params`` (which
+    it keeps alive)."""
     if len(addresses) > HEADER:
         raise ValueError(f"a part has at most {HEADER} functions called through pointers")
     words = -(-_value_size(numba.typeof(params)) // 8)
@@ -200,7 +194,7 @@ def pack(addresses: tuple[int, ...], params: Any) -> Packed:
     buffer = np.frombuffer(held, dtype=np.int64)
     buffer[: len(addresses)] = addresses
     _store(params, buffer)
-    return Packed(buffer, params)
+    return buffer
 
 
 class Through(NamedTuple):

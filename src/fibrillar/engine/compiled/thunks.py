@@ -99,21 +99,20 @@ def _attr(name: str, key: str) -> str:
     return f"thunk_{name}_{key}"
 
 
-def buffer(kernel: Any, role: str) -> indirect.Packed:
+def buffer(kernel: Any, role: str) -> np.ndarray:
     """``kernel``'s buffer for ``role``: its thunks' addresses and its params, as the rules take them."""
     return indirect.pack(thunks(kernel, role), held(kernel.params))
 
 
 class Bound(NamedTuple):
     """A scene's law and surface as the engine is bound to them (``build.engine_steps`` takes a kernel, a
-    KernelUnion or :class:`indirect.Through`), their params as the bound rules take them, and what those point
-    into."""
+    KernelUnion or :class:`indirect.Through`), and their params as the bound rules take them (a part's buffer
+    keeps the params it points into alive: indirect.pack)."""
 
     law: Any
     surface: Any
     law_params: Any
     surface_params: Any
-    keep: tuple[Any, ...] = ()
 
 
 def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
@@ -135,11 +134,11 @@ def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
         kind = law_union.kind_of(law_kernel, lp)
         if kind is not None and surface_union.kind_of(surface_kernel, sp) is not None:
             return Bound(law_union, surface_kernel, law_union.params(kind, lp), sp)
-    law, surface = buffer(law_kernel, "law"), buffer(surface_kernel, "surface")
-    return Bound(indirect.Through("law"), indirect.Through("surface"), law.buffer, surface.buffer, (law, surface))
+    return Bound(indirect.Through("law"), indirect.Through("surface"), buffer(law_kernel, "law"),
+                 buffer(surface_kernel, "surface"))  # fmt: skip
 
 
-def call(packed: indirect.Packed, role: str, name: str, *args: float) -> tuple[float, ...]:
+def call(buf: np.ndarray, role: str, name: str, *args: float) -> tuple[float, ...]:
     """The thunk ``name`` of a part's buffer called from Python (ctypes) as the rules call it: its outputs. What
     ``fibrillar.testing.check_law`` and ``check_surface`` hold equal to the part's compiled functions."""
     import ctypes
@@ -150,6 +149,6 @@ def call(packed: indirect.Packed, role: str, name: str, *args: float) -> tuple[f
         raise TypeError(f"{role} {name} takes {nargs} floats, got {len(args)}")
     c_type = ctypes.CFUNCTYPE(None, ctypes.c_void_p, *[ctypes.c_double] * nargs, ctypes.POINTER(ctypes.c_double))
     out = (ctypes.c_double * nout)()
-    params = packed.buffer.ctypes.data + 8 * indirect.HEADER
-    c_type(int(packed.buffer[slot]))(params, *(float(a) for a in args), out)
+    params = buf.ctypes.data + 8 * indirect.HEADER
+    c_type(int(buf[slot]))(params, *(float(a) for a in args), out)
     return tuple(out)
