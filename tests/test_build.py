@@ -64,6 +64,30 @@ def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
     assert "0 engine(s), 0 part(s)" in subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
 
 
+def test_the_cache_listing_finds_the_machine_code_where_numba_cache_dir_puts_it(tmp_path, monkeypatch):
+    """With $NUMBA_CACHE_DIR set, numba keeps a copy's machine code there, not beside it: `fibrillar cache` said
+    "not compiled yet" and --clear left it. A copy and its index and code laid out as numba lays them."""
+    from numba.core import config
+
+    from fibrillar.engine.compiled import cache
+
+    key = "0123456789abcdef0123"
+    engines = tmp_path / "fibrillar" / "engines"
+    engines.mkdir(parents=True)
+    (engines / f"fibrillar_rules_{key}.py").write_text(f"{build.KERNELS_LINE} law=any\n")
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path / "numba"))
+    [code] = [f for f in cache.machine_code_folders(engines) if f.name != "__pycache__"]
+    code.mkdir(parents=True)
+    for suffix in ("nbi", "1.nbc"):
+        (code / f"fibrillar_rules_{key}.run-10.py311.{suffix}").write_bytes(b"x" * 100)
+    (code / "someone_elses.run-1.py311.nbi").write_bytes(b"y")
+    [engine] = cache.cached_engines(tmp_path / "fibrillar")
+    size = 200 + len(f"{build.KERNELS_LINE} law=any\n")
+    assert engine.compiled and engine.size == size
+    assert cache.clear(tmp_path / "fibrillar") == (1, size)
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == ["someone_elses.run-1.py311.nbi"]
+
+
 def test_one_bound_engine_per_combination_of_kernels():
     """Kernels bound by name (as the rules run as Python bind them) give one copy per combination."""
     a = build.engine_steps(*kernels("jkr", "flat"), python=True)

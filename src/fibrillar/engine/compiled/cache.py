@@ -5,8 +5,10 @@ The compiled engine leaves a pair of bound copies of the rules (:mod:`fibrillar.
 shared by every other part (:func:`fibrillar.engine.compiled.thunks.bind`), and
 numba's machine code of them beside them (``__pycache__``, about 5 MB a copy); and each law's and surface's
 thunks (:mod:`fibrillar.engine.compiled.thunks`), a small module and its machine code per part, in
-``cache_dir()/thunks``. Only those files are listed or removed: never anything else in the folder, which a
-user may have pointed anywhere (``$FIBRILLAR_CACHE_DIR``).
+``cache_dir()/thunks``. Where ``$NUMBA_CACHE_DIR`` is set, numba keeps that machine code there instead, in a
+folder named after the copies' folder (:func:`machine_code_folders`), and it is listed and removed from there.
+Only those files are listed or removed: never anything else in the folder, which a user may have pointed
+anywhere (``$FIBRILLAR_CACHE_DIR``).
 """
 
 from __future__ import annotations
@@ -47,13 +49,26 @@ def _key_of(path: Path, pattern: re.Pattern[str] = _COPY) -> str | None:
     return match.group(2) if match else None
 
 
+def machine_code_folders(folder: Path) -> tuple[Path, ...]:
+    """Where numba keeps the machine code of the modules in ``folder``: beside them (``__pycache__``), or, where
+    ``$NUMBA_CACHE_DIR`` is set, in the folder numba's own locator names after ``folder`` in it (numba
+    ``caching.UserProvidedCacheLocator``: the folder's name, then a SHA-1 of its absolute path)."""
+    from numba.core import caching, config
+
+    folders = [folder / "__pycache__"]
+    if config.CACHE_DIR:
+        subpath = caching.UserProvidedCacheLocator.get_suitable_cache_subpath(str(folder / "module.py"))
+        folders.append(Path(config.CACHE_DIR) / subpath)
+    return tuple(folders)
+
+
 def _cached(folder: Path, pattern: re.Pattern[str], described: str, line: str) -> list[CachedEngine]:
-    """Every module of ``pattern`` with files under ``folder``, by key; ``described``: the module that holds the
-    description, whose line starting with ``line`` says what it binds."""
+    """Every module of ``pattern`` with files under ``folder`` (or its machine code where numba keeps it), by key;
+    ``described``: the module that holds the description, whose line starting with ``line`` says what it binds."""
     if not folder.is_dir():
         return []
     files: dict[str, list[Path]] = {}
-    for path in [*folder.iterdir(), *(folder / "__pycache__").glob("*")]:
+    for path in [*folder.iterdir(), *(p for code in machine_code_folders(folder) for p in code.glob("*"))]:
         key = _key_of(path, pattern)
         if key is not None and path.is_file():
             files.setdefault(key, []).append(path)
