@@ -116,7 +116,9 @@ def test_the_registry_refuses_an_effect_that_breaks_the_contract():
 
 
 def test_an_effect_that_leaves_the_law_alone_binds_the_law_as_it_is():
-    """Only an effect that writes law_scale makes the law calls read the fibre's scale (build.SCALED)."""
+    """Where the effects are bound into the copy (the rules as Python), only an effect that writes law_scale makes
+    the law calls read the fibre's scale (build.SCALED). (Compiled, every set of effects runs through its thunk on
+    a copy whose law calls read the scale, exactly 1 where nothing scales it.)"""
     assert not _Counts.scales_law() and wear.Wear.scales_law()
     slots = build.effect_slots([_Counts, wear.Wear], len(r.STATE_COLUMNS), len(r.CONSTANTS))
     assert [(s.state, s.width, s.constants, s.count) for s in slots] == [
@@ -196,6 +198,43 @@ def test_a_counting_effect_sees_every_transition(registry, probe):
     changes = sum(v for k, v in result.summary["transitions"].items() if "->" in k)
     assert engine.effect_state()["probe"]["transitions"].tolist() == [changes] and changes > 0
     assert engine.effect_state()["probe"]["scale"].tolist() == [1.0]  # the law as it is: a scale of 1, exact
+
+
+def test_every_set_of_effects_runs_on_one_compiled_engine_through_a_thunk_of_its_own(registry, probe):
+    """Compiled, a scene's effects are called through their thunk (thunks.effects_thunk; its address held in
+    C[rules.EFFECTS]) on the engine of pointers, so a new effect compiles its thunk, not the rules: the wear
+    example, the probe and a rough profile with no effect share one copy of the rules, each effect with its own
+    thunk; a scene without effects holds 0 there. The thunk gives the same run as the effects inlined into rules run as Python, bit for bit."""
+    from fibrillar.engine.compiled import rules as r
+
+    worn, probed = _simulator(registry, example_tests.scene()), _probed(registry, {})
+    assert worn.steps is probed.steps
+    assert "effects=any (through its thunk)" in Path(worn.steps.r.__file__).read_text().splitlines()[0]
+    addresses = [int(np.array([s.constants[r.EFFECTS]]).view(np.int64)[0]) for s in (worn, probed)]
+    assert addresses[0] != addresses[1] and min(addresses) > 0
+    plain = example_tests.scene()
+    del plain["effects"]
+    assert _simulator(registry, plain).constants[r.EFFECTS] == 0.0  # the flat's inlined copy: no effects there
+    rough = {"array": {"count": 2}, "surface": {"kind": "self_affine", "rms_height": 1e-6}}
+    rough_sim = _simulator(registry, rough)  # a sampled profile, no effects: the same engine of pointers
+    assert rough_sim.steps is worn.steps and rough_sim.constants[r.EFFECTS] == 0.0
+    as_python = example_tests.scene()
+    as_python["numerics"] = {**as_python.get("numerics", {}), "engine": "python"}
+    python = _simulator(registry, as_python)
+    assert python.name == "python" and python.steps is not worn.steps
+    a, b = worn.run(), python.run()
+    for name in ("path_position", "normal_force", "shear_force", "peak_tension_in_step", "modes"):
+        assert np.array_equal(getattr(a.trace, name), getattr(b.trace, name)), name
+    for column in ("detachments", "adhesion"):
+        assert worn.effect_state()["wear"][column].tolist() == python.effect_state()["wear"][column].tolist()
+    assert worn.effect_state()["wear"]["detachments"].tolist() == [5.0]
+
+
+def _simulator(registry, data):
+    from fibrillar.engine.select import Simulator
+    from fibrillar.scene.assembly import assemble
+
+    return Simulator(assemble(scene_from_dict(data, registry=registry), registry))
 
 
 def test_an_effect_params_default_to_the_base():

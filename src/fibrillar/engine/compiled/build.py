@@ -11,10 +11,11 @@ it; a new process finds the copy and its cache and starts at once.
 
 A compiled run of anything but a bundled law on a bundled analytic surface binds its law and surface as
 :class:`fibrillar.engine.compiled.indirect.Through`: the copy calls every law's and every surface's functions
-through the part's buffer (``through_code``), so one copy per fibre model, scheme and set of effects serves
-all of them, and a new part costs only its thunks (:mod:`fibrillar.engine.compiled.thunks`, whose ``bind``
-decides). A bundled law on a bundled analytic surface is bound by name, the laws through their union
-(:mod:`fibrillar.engine.compiled.union`), inlined; so are the parts where the rules run as Python.
+through the part's buffer (``through_code``), and a scene's effects through a thunk of their own
+(``EFFECTS_THROUGH``), so one copy per fibre model and scheme serves every law, surface and set of effects, and a
+new part costs only its thunks (:mod:`fibrillar.engine.compiled.thunks`, whose ``bind`` decides). A bundled law on a
+bundled analytic surface is bound by name, the laws through their union (:mod:`fibrillar.engine.compiled.union`),
+inlined; so are the parts where the rules run as Python.
 
 The copies live in ``$FIBRILLAR_CACHE_DIR`` (default ``~/.cache/fibrillar``,
 or ``$XDG_CACHE_HOME/fibrillar``), one pair per combination, named by a hash of
@@ -201,28 +202,53 @@ def effect_slots(classes, state_start: int, constants_start: int) -> tuple[Effec
     return tuple(slots)
 
 
-def _effects_code(slots: tuple[EffectSlot, ...]) -> str:
-    """The copy's k_effects_transition (rules.transition calls it after every change of mode): each effect's
-    on_transition on its own constants (rebuilt from C as its NamedTuple) and state (a row of S), then the law
-    scale, the product of the effects' own (each effect's parts imported as _effect_<j>_<part>)."""
-    head = '\n\n@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)\n'
-    lines = [head + "def k_effects_transition(C, S, i, before, after, cause):"]
-    if not slots:
-        lines.append("    return None")
-    scales = []
+def effect_calls(slots: tuple[EffectSlot, ...], row: str) -> tuple[list[str], bool]:
+    """The lines that call each effect's on_transition on its own constants (rebuilt from ``C`` as its NamedTuple) and
+    state (``row``: how the fibre's row of S is sliced from column a to b), then set ``a``, the law scale, the
+    product of the effects' own (each effect's parts imported as _effect_<j>_<part>); and whether any effect scales
+    the law. The same lines in the copy (_effects_code) and in the effects' thunk (thunks.effects_thunk), so the
+    same arithmetic."""
+    lines, scales = [], []
     for j, slot in enumerate(slots):
         args = ", ".join(f"C[{slot.constants + m}]" for m in range(slot.count))
         lines += [
             f"    c{j} = _effect_{j}_Constants({args})",
-            f"    s{j} = S[i, {slot.state}:{slot.state + slot.width}]",
+            f"    s{j} = " + row.format(a=slot.state, b=slot.state + slot.width),
             f"    _effect_{j}_on_transition(c{j}, s{j}, before, after, cause)",
         ]
         if slot.cls.scales_law():
             scales.append(f" * _effect_{j}_law_scale(c{j}, s{j})")
+    lines.append("    a = 1.0" + "".join(scales))
+    return lines, bool(scales)
+
+
+def _effects_code(slots: tuple[EffectSlot, ...]) -> str:
+    """The copy's k_effects_transition (rules.transition calls it after every change of mode): effect_calls, and
+    the law scale written where an effect scales the law."""
+    head = '\n\n@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)\n'
+    lines = [head + "def k_effects_transition(C, S, i, before, after, cause):"]
+    if not slots:
+        lines.append("    return None")
+        return "\n".join(lines) + "\n"
+    calls, scales = effect_calls(slots, "S[i, {a}:{b}]")
+    lines += calls if scales else calls[:-1]
     if scales:  # a scale worn below LAW_SCALE_MIN is held there (rules.LAW_SCALE_MIN; docs/model.md 9.19)
-        lines.append("    a = 1.0" + "".join(scales))
         lines.append("    S[i, LAW_SCALE] = LAW_SCALE_MIN if 0.0 < a < LAW_SCALE_MIN else a")
     return "\n".join(lines) + "\n"
+
+
+#: the copy's k_effects_transition where the scene's effects are called through their thunk (whatever they are:
+#: thunks.effects_thunk; the engine of pointers, with or without effects): the law scale it returns is the fibre's
+#: from then on, held at LAW_SCALE_MIN as _effects_code holds it (a set that scales nothing returns 1, the scale it
+#: starts with). A scene without effects holds 0 in C[EFFECTS] (no address: nothing to call)
+EFFECTS_THROUGH = """
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_effects_transition(C, S, i, before, after, cause):
+    if C[EFFECTS] != 0.0:
+        a = _indirect.call_effects(C, EFFECTS, S, i, before, after, cause)
+        S[i, LAW_SCALE] = LAW_SCALE_MIN if 0.0 < a < LAW_SCALE_MIN else a
+"""
 
 
 #: an effect's parts the copy imports (its hooks and its constants' NamedTuple), by their attribute of the class
@@ -349,15 +375,17 @@ def engine_steps(
     fibre_kernel,
     law_kernel,
     surface_kernel,
-    effects: tuple[EffectSlot, ...] = (),
+    effects: tuple[EffectSlot, ...] | Any = (),
     python: bool = False,
     paper: bool = False,
 ) -> ModuleType:
-    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on
-    disk); a law or surface kernel may be :class:`~fibrillar.engine.compiled.indirect.Through` (any part of the
-    role, called through its buffer). ``python``: the rules of the copy run as Python, not compiled, calling
-    the kernels as they are given (a part or an effect numba cannot compile, ``[numerics] engine = "python"``).
-    ``paper``: the step loop runs the paper's scheme (``steps.advance_fibres`` calling ``rules.paper_advance``)."""
+    """The :mod:`fibrillar.engine.compiled.steps` module bound to these kernels and effects (built, or found on disk); a
+    law or surface kernel may be :class:`~fibrillar.engine.compiled.indirect.Through` (any part of the role, called
+    through its buffer), and so may ``effects`` (any set of effects, called through their thunk, whose address the
+    run's constants hold: thunks.effects_thunk). ``python``: the rules of the copy run as Python, not compiled,
+    calling the kernels as they are given (a part or an effect numba cannot compile, ``[numerics] engine =
+    "python"``). ``paper``: the step loop runs the paper's scheme (``steps.advance_fibres`` calling
+    ``rules.paper_advance``)."""
     from fibrillar.engine.compiled.indirect import Through
     from fibrillar.engine.compiled.union import KernelUnion
 
@@ -380,10 +408,15 @@ def engine_steps(
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
     law_access = "p[0]" if isinstance(law_kernel, KernelUnion | Through) else law_params(law_kernel.params)
+    effects_through = isinstance(effects, Through)
+    if effects_through:  # any effects, through their thunk: the law read at the fibre's scale, 1 where none scales
+        through.append("effects")
+        law_calls, effects_code, effects = SCALED.replace("{law}", law_access), EFFECTS_THROUGH, ()
+    else:
+        scaled = any(slot.cls.scales_law() for slot in effects)
+        law_calls, effects_code = (SCALED if scaled else AS_IS).replace("{law}", law_access), _effects_code(effects)
     if through:
         calls = "from fibrillar.engine.compiled import indirect as _indirect\n" + calls
-    law_calls = (SCALED if any(slot.cls.scales_law() for slot in effects) else AS_IS).replace("{law}", law_access)
-    effects_code = _effects_code(effects)
     digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + calls.encode())
     digest.update(law_calls.encode() + effects_code.encode() + (AS_PYTHON.encode() if python else b""))
     digest.update(b"paper" * paper)
@@ -421,7 +454,7 @@ def engine_steps(
     for _, f, role in imported:
         by_role.setdefault(role, []).append(_qualname(f))
     for role in through:
-        by_role[role] = ["any (through its buffer)"]
+        by_role[role] = ["any (through its thunk)" if role == "effects" else "any (through its buffer)"]
     described = ", ".join(f"{role}={'|'.join(fs)}" for role, fs in by_role.items())
     if effects:
         described += ", effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in effects)

@@ -25,10 +25,11 @@ import numba
 import numpy as np
 
 from fibrillar.engine import numerics
+from fibrillar.engine.compiled import indirect
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
-from fibrillar.engine.compiled.thunks import bind
+from fibrillar.engine.compiled.thunks import bind, effects_address, effects_thunk
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
 from fibrillar.engine.numerics import SimulationError, pressed_at_start
@@ -238,10 +239,13 @@ class Simulator:
             self.grid = np.ascontiguousarray(sampled.x, dtype=float)
             kernel = sampled.kernel()
             self.surface_kernel = uncompiled(kernel) if self.python else kernel
-        # compiled, every law and surface share one engine: their functions called through their buffers (thunks.py)
-        self._bound = bind(self.law_kernel, self.surface_kernel, self.python)
+        # compiled, every law and surface share one engine: their functions called through their buffers (thunks.py);
+        # so do a scene's effects, through their thunk (its address in C[r.EFFECTS]; 0 where there are none)
+        self._bound = bind(self.law_kernel, self.surface_kernel, self.python, effects=bool(self.effects))
+        through = isinstance(self._bound.law, indirect.Through)
+        effects = indirect.Through("effects") if through else self.slots
         self.steps = engine_steps(
-            self.fibre_kernel, self._bound.law, self._bound.surface, self.slots, python=self.python, paper=self.paper
+            self.fibre_kernel, self._bound.law, self._bound.surface, effects, python=self.python, paper=self.paper
         )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
@@ -278,8 +282,13 @@ class Simulator:
             "slope_max": float(self.surface_kernel.slope_max),
             "slide_scan": float(numerics.SLIDE_SCAN),
             "paper": float(self.paper),
+            "effects": 0.0,  # set below where the effects are called through their thunk
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS] + self._effect_constants(), dtype=np.float64)
+        if through and self.effects:
+            columns = len(r.STATE_COLUMNS) + sum(slot.width for slot in self.slots)
+            address = effects_thunk(self.slots, columns, len(self.constants))
+            self.constants[r.EFFECTS] = effects_address(address)
 
     @property
     def rule_params(self) -> tuple[Any, Any, Any]:

@@ -20,6 +20,11 @@ The params are written into the buffer by a function compiled without reference 
 them is held as numba's struct with no meminfo, pointing at the numpy array's data, so the buffer is valid
 while the part's params live; the buffer's own memory holds a reference to them (:func:`pack`), so they live
 as long as it does.
+
+A scene's effects (fibrillar.physics.effect) are called the same way at each change of mode, by
+:func:`call_effects`, but need no buffer: their constants are in the run's constants C and their state in the
+fibre's row of S, so their thunk takes those two addresses, and its own address is held in C (its bits, at
+``rules.EFFECTS``).
 """
 
 from __future__ import annotations
@@ -106,6 +111,43 @@ def call_3_1(typingctx, buf, slot, a, b, c):
     """The buffer's thunk ``slot`` on three floats: one float."""
     _check(buf)
     return _returns(1)(buf, slot, a, b, c), _call_codegen(1)
+
+
+def _effects_type() -> ir.FunctionType:
+    dbl = ir.DoubleType()
+    return ir.FunctionType(ir.VoidType(), [dbl.as_pointer(), dbl.as_pointer(), dbl, dbl, dbl, dbl.as_pointer()])
+
+
+@intrinsic
+def call_effects(typingctx, C, at, S, i, before, after, cause):
+    """A scene's effects at a change of fibre ``i``'s mode (rules.transition): the thunk whose address is held in
+    the bits of ``C[at]`` (thunks.effects_thunk; C is the run's constants, float64), called on C's data, the
+    address of row i of the state S, and the three codes; returns the fibre's law scale after the change. An
+    effect's constants are in C and its state in that row (build.effect_slots), so no buffer is needed, and one
+    compilation of the rules serves every set of effects."""
+    for array in (C, S):
+        if not (isinstance(array, types.Array) and array.dtype == types.float64):
+            raise numba.core.errors.TypingError(f"the effects' call takes float64 arrays, not {array}")
+
+    def codegen(context, builder, signature, args):
+        c_arr = context.make_array(signature.args[0])(context, builder, args[0])
+        s_arr = context.make_array(signature.args[2])(context, builder, args[2])
+        word = builder.bitcast(builder.gep(c_arr.data, [args[1]]), ir.IntType(64).as_pointer())
+        fn = builder.inttoptr(builder.load(word), _effects_type().as_pointer())
+        offset = builder.mul(args[3], builder.extract_value(s_arr.strides, 0))  # row i, in bytes
+        row = builder.gep(builder.bitcast(s_arr.data, ir.IntType(8).as_pointer()), [offset])
+        out = cgutils.alloca_once(builder, ir.DoubleType())
+        builder.call(fn, [c_arr.data, builder.bitcast(row, ir.DoubleType().as_pointer()), *args[4:], out])
+        return builder.load(out)
+
+    return types.float64(C, at, S, i, before, after, cause), codegen
+
+
+#: the effects' thunk's numba signature: (C's data, the fibre's row of S, before, after, cause, the law scale out)
+EFFECTS_SIGNATURE = types.void(
+    types.CPointer(types.float64), types.CPointer(types.float64), types.float64, types.float64, types.float64,
+    types.CPointer(types.float64),
+)  # fmt: skip
 
 
 def call_name(nargs: int, nout: int) -> str:

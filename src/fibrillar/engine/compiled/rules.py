@@ -153,6 +153,9 @@ CONSTANTS = (
     "slope_max",
     "slide_scan",
     "paper",  # 1: the paper's discrete scheme (paper_advance), 0: the continuous one (advance)
+    # the address of the effects' thunk, its bits held as a float (thunks.effects_address; 0: none): read only
+    # where the effects are called through it (build.EFFECTS_THROUGH), never as a number
+    "effects",
 )
 (
     LEAN,
@@ -175,6 +178,7 @@ CONSTANTS = (
     SLOPE_MAX,
     SLIDE_SCAN,
     PAPER,
+    EFFECTS,
 ) = range(len(CONSTANTS))
 
 # -- the counters cnt -------------------------------------------------------------

@@ -104,6 +104,64 @@ def buffer(kernel: Any, role: str) -> np.ndarray:
     return indirect.pack(thunks(kernel, role), held(kernel.params))
 
 
+#: the effects' thunk: a scene's effects at a change of mode (indirect.call_effects), C and the fibre's row of S as
+#: arrays over the pointers it is given (numba.carray: NRT on, which the hooks, compiled without it, never use)
+EFFECTS = """{line} {described}
+import numba
+
+from fibrillar.engine.compiled import indirect
+from fibrillar.engine.compiled.bound import {imports}
+
+
+@numba.cfunc(indirect.EFFECTS_SIGNATURE, cache=True, error_model="numpy")
+def transition(c, row, before, after, cause, out):
+    C = numba.carray(c, {constants})
+    S = numba.carray(row, {columns})
+{calls}
+    indirect.put(out, 0, a)
+"""
+
+
+def effects_thunk(slots: tuple[Any, ...], columns: int, constants: int) -> int:
+    """The address of the thunk that calls the effects of ``slots`` (build.EffectSlot) at a change of mode, on a
+    state of ``columns`` columns and constants of ``constants`` values: what ``C[rules.EFFECTS]`` holds (its
+    bits) for the copy of the rules that calls every set of effects through it (build.EFFECTS_THROUGH). The
+    effects' calls are the inlined copy's (build.effect_calls), so the same arithmetic."""
+    lines, _ = build.effect_calls(slots, "S[{a}:{b}]")
+    parts = [(j, part, getattr(slot.cls, part)) for j, slot in enumerate(slots) for part in build.EFFECT_PARTS]
+    body = EFFECTS.format(line="{line}", described="{described}", imports="{imports}", constants=constants,
+                          columns=columns, calls="\n".join(lines))  # fmt: skip
+    digest = hashlib.sha256(body.encode())
+    for path in build.imported_sources(body):
+        digest.update(path.read_bytes())
+    for j, slot in enumerate(slots):
+        digest.update(build._fingerprint(slot.cls.on_transition) + build._fingerprint(slot.cls.law_scale))
+        constants_type = slot.cls.Constants
+        digest.update(f"{j}{constants_type.__module__}.{constants_type.__qualname__}{constants_type._fields}".encode())
+    key = digest.hexdigest()[:20]
+    module = _LOADED.get(key)
+    if module is None:
+        names = []
+        for j, part, obj in parts:
+            setattr(bound, _attr(f"effect_{j}_{part}", key), obj)
+            names.append(f"{_attr(f'effect_{j}_{part}', key)} as _effect_{j}_{part}")
+        described = "effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in slots)
+        text = body.replace("{line}", THUNKS_LINE, 1).replace("{described}", described, 1)
+        text = text.replace("{imports}", ", ".join(names), 1)
+        directory = build.cache_dir() / "thunks"
+        directory.mkdir(parents=True, exist_ok=True)
+        path = directory / f"fibrillar_thunks_{key}.py"
+        build._write(path, text)
+        module = _LOADED[key] = build._load(f"fibrillar_thunks_{key}", path)
+    return int(module.transition.address)
+
+
+def effects_address(address: int) -> float:
+    """A thunk's address as ``C[rules.EFFECTS]`` holds it: its 64 bits read as a float (a tiny positive number
+    never used as one; the float array copies them unchanged)."""
+    return float(np.array([address], dtype=np.int64).view(np.float64)[0])
+
+
 class Bound(NamedTuple):
     """A scene's law and surface as the engine is bound to them (``build.engine_steps`` takes a kernel, a
     KernelUnion or :class:`indirect.Through`), and their params as the bound rules take them (a part's buffer
@@ -115,12 +173,14 @@ class Bound(NamedTuple):
     surface_params: Any
 
 
-def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
+def bind(law_kernel: Any, surface_kernel: Any, python: bool, effects: bool = False) -> Bound:
     """The scene's law and surface as the rules take them. Compiled: a bundled law on a bundled analytic surface
     inlined into that surface's copy of the rules, the law chosen by its kind code (fibrillar.engine.compiled.union:
     the fastest runs); every other scene through the parts' buffers, on the one copy of the rules that serves every
     law and surface (a new part costs its thunks' compilation, not the rules'). Where the rules run as Python
-    (``python``, or everything under NUMBA_DISABLE_JIT), each part's own functions."""
+    (``python``, or everything under NUMBA_DISABLE_JIT), each part's own functions. A scene with ``effects`` runs
+    on the engine of pointers whatever its law and surface, which calls its effects through their thunk too
+    (effects_thunk): one compilation serves every set of effects (a new effect costs its thunk's)."""
     from fibrillar.engine.compiled.driver import _packed
     from fibrillar.engine.compiled.union import unions
     from fibrillar.physics.scalar import jit_disabled
@@ -128,7 +188,7 @@ def bind(law_kernel: Any, surface_kernel: Any, python: bool) -> Bound:
     lp, sp = _packed(law_kernel.params, law=True), _packed(surface_kernel.params)
     if python or jit_disabled():
         return Bound(law_kernel, surface_kernel, lp, sp)
-    found = unions()
+    found = None if effects else unions()
     if found is not None:
         law_union, surface_union = found
         kind = law_union.kind_of(law_kernel, lp)
