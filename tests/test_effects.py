@@ -148,8 +148,8 @@ class _ProbeConstants(NamedTuple):
 class _Probe(Effect):
     """Counts every transition of its fibre (state[0]) and scales the law by ``start_scale`` (state[1] = 1); with
     ``wear_out``, the scale turns -1 at the first detachment (an effect's bug). One effect for the two tests that
-    run an effect of their own, so that they share one compiled engine (an engine per effect set costs a
-    compilation of the rules, about 40 s of CPU)."""
+    run an effect of their own (each set of effects compiles a thunk, about a second; the rules are compiled
+    once for every set)."""
 
     name = "probe"
     Params = _ProbeParams

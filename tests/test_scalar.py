@@ -192,3 +192,50 @@ def test_math_functions_and_bools_compile():
     kernel = law.kernel()
     assert kernel is not None
     assert kernel.hold_margin(kernel.params, 3e-9, 4e-9, 0.0) == pytest.approx(2e-8 - 5e-9, rel=1e-15)
+
+
+_EFFECT_MODULE = """
+from typing import NamedTuple
+from fibrillar import Effect, KindParams, scalar
+
+
+class K(NamedTuple):
+    rate: float
+
+
+class Counting(Effect):  # its law_scale is the base class's (fibrillar.physics.effect._unit_scale)
+    name = "counting"
+    Constants = K
+    state = {"count": 0.0}
+
+    @scalar
+    def on_transition(c, state, before, after, cause):
+        state[0] += c.rate
+"""
+
+_CHECK = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from importlib import import_module
+from fibrillar.physics.effect import compile_problem
+print("problem:", repr(compile_problem(import_module(sys.argv[2]).Counting)))
+"""
+
+
+def test_a_function_a_part_inherits_is_not_cached_for_another_modules_constants(tmp_path):
+    """An effect's default law_scale compiled for one module's constants (a NamedTuple) was cached on disk with a
+    reference to that module: once it could not be imported (renamed, or a script's), every later effect that used
+    the default failed to compile (`No module named ...`) and ran as Python, 100-1000 times slower, in every later
+    process. Two effects in two modules, each in a process of its own, on a fresh numba cache: both compile."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    for name in ("first_effect", "second_effect"):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / f"{name}.py").write_text(_EFFECT_MODULE)
+        run = subprocess.run([sys.executable, "-c", _CHECK, str(folder), name], env=env, capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
+        assert "problem: ''" in run.stdout, (name, run.stdout, run.stderr)

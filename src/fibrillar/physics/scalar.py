@@ -134,11 +134,23 @@ def _holding_arrays(constants: Any) -> Any:
 _COMPILED: dict[tuple[type, tuple[str, ...], Any], tuple[dict[str, Any] | None, str]] = {}
 
 
+def foreign_constants(fn: Any, params: Any) -> bool:
+    """True if ``params`` is a NamedTuple of another module than ``fn``'s (a part's constants, with a function it
+    inherits from a base class: an effect's default law_scale, say). numba keeps every signature a function was
+    compiled for in one index beside the function's source, and a NamedTuple in a signature is kept as a reference
+    to its class: once that class's module cannot be imported (renamed, removed, a script's ``__main__``), the
+    index cannot be read, and every later part that uses the function fails to compile (tests/test_scalar.py).
+    Such a function is compiled afresh in each process (its part's own functions, and records, are cached)."""
+    kind = type(params)
+    return isinstance(params, tuple) and hasattr(kind, "_fields") and kind.__module__ != getattr(fn, "__module__", None)
+
+
 def compiled_functions(cls: type, functions: dict[str, Any], contract: dict[str, Contract], params: Any) -> Any:
     """The scalar ``functions`` of the part class ``cls`` compiled by numba (``cache=True``: kept on disk for the
-    next process), each for ``params`` (:func:`compiled_params`) and its :class:`Contract`'s arguments; None, with
-    a one-line warning naming the reason, if numba cannot compile one of them (the rules then run as Python
-    with it). Compiled once per process for each class and type of constants."""
+    next process, but where the constants are another module's: :func:`foreign_constants`), each for ``params``
+    (:func:`compiled_params`) and its :class:`Contract`'s arguments; None, with a one-line warning naming the
+    reason, if numba cannot compile one of them (the rules then run as Python with it). Compiled once per process
+    for each class and type of constants."""
     import numba
 
     key = (cls, tuple(functions), numba.typeof(params))
@@ -153,7 +165,8 @@ def compiled_functions(cls: type, functions: dict[str, Any], contract: dict[str,
             try:
                 # without numba's reference counting, as the rules that call it run: code that allocates
                 # (an array, a dict, a string) fails here, rather than slowing every call in the engine
-                dispatcher = numba.njit(cache=True, error_model="numpy", _nrt=False)(fn)  # type: ignore[call-overload]
+                cached = not foreign_constants(fn, params)
+                dispatcher = numba.njit(cache=cached, error_model="numpy", _nrt=False)(fn)  # type: ignore[call-overload]
                 dispatcher.compile((key[2], *[kinds[k] for k in contract[name].args]))
             except Exception as exc:  # numba's typing and lowering errors: the part still runs, uncompiled
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
