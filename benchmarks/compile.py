@@ -1,7 +1,7 @@
 """What the compiled engine's compilation costs a user: fresh processes, empty caches.
 
     python benchmarks/compile.py               # fig5-jkr, fig5-kendall, sinusoid-kendall, self-affine-jkr,
-                                               # measured-profile, fig5-jkr
+                                               # measured-profile, the paper's scheme, two new effects, fig5-jkr
     python benchmarks/compile.py --functions   # and where the first compilation's time goes, per function
     python benchmarks/compile.py --llvm        # and LLVM's part of it, per compiled function
 
@@ -29,11 +29,51 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 _RUN = """
-import os, sys, tomllib
+import json, os, sys, tomllib
 from fibrillar import scene_from_dict, simulate
 data = tomllib.loads(open(sys.argv[1]).read())
 data.setdefault("array", {})["count"] = 3
+for table, values in json.loads(sys.argv[2] if len(sys.argv) > 2 else "{}").items():  # the row's changes
+    data.setdefault(table, {}).update(values)
 simulate(scene_from_dict(data, base_dir=os.path.dirname(sys.argv[1])))  # a measured profile's file: beside it
+"""
+
+#: a scene with an effect no process has compiled before: a module written afresh (named by argv[2]) holding an
+#: effect that counts its fibre's transitions, registered as a plugin's would be
+_EFFECT = """
+import importlib, sys, tempfile, tomllib
+from pathlib import Path
+from fibrillar.engine.select import Simulator
+from fibrillar.plugins.registry import Entry, build_registry
+from fibrillar.scene.assembly import assemble
+from fibrillar.scene.files import scene_from_dict
+
+MODULE = '''
+from typing import NamedTuple
+from fibrillar import Effect, scalar
+class Constants(NamedTuple):
+    step: float
+class Counting(Effect):
+    name = "counting"
+    Constants = Constants
+    state = {"count": 0.0}
+    def constants(self):
+        return Constants(1.0)
+    @scalar
+    def on_transition(c, state, before, after, cause):
+        state[0] += c.step
+'''
+folder = Path(tempfile.mkdtemp())
+(folder / f"{sys.argv[2]}.py").write_text(MODULE)
+sys.path.insert(0, str(folder))
+registry = build_registry()
+registry.effects["counting"] = Entry("counting", importlib.import_module(sys.argv[2]).Counting, "x", "x 1")
+data = tomllib.loads(open(sys.argv[1]).read())
+data.setdefault("array", {})["count"] = 3
+data["effects"] = {"counting": {}}
+engine = Simulator(assemble(scene_from_dict(data, registry=registry), registry))
+assert engine.name == "compiled", engine.name
+engine.run()
 """
 
 _FUNCTIONS = """
@@ -101,11 +141,12 @@ for name, (a, b) in sorted(spent.items(), key=lambda kv: -sum(kv[1]))[:10]:
 """
 
 
-def child(script: str, scene: str, env: dict) -> tuple[float, float, str]:
-    """(wall, CPU, stdout) of a new process running ``script`` on ``scene``."""
+def child(script: str, scene: str, env: dict, *more: str) -> tuple[float, float, str]:
+    """(wall, CPU, stdout) of a new process running ``script`` on ``scene`` (and the arguments ``more``)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", script, scene], env=env, capture_output=True, text=True, check=True)
+    command = [sys.executable, "-c", script, scene, *more]
+    done = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
     wall = time.perf_counter() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -121,16 +162,20 @@ def main() -> None:
         env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
         print("| run | wall (s) | CPU (s) |")
         print("| --- | ---: | ---: |")
+        paper = '{"numerics": {"scheme": "paper"}}'
         runs = [
-            ("fig5-jkr, nothing cached", "fig5-jkr.toml"),
-            ("fig5-kendall, a second law", "fig5-kendall.toml"),
-            ("sinusoid-kendall, a second surface", "sinusoid-kendall.toml"),
-            ("self-affine-jkr, a sampled profile", "self-affine-jkr.toml"),
-            ("measured-profile, a second sampled profile", "measured-profile.toml"),
-            ("fig5-jkr again, all cached", "fig5-jkr.toml"),
+            ("fig5-jkr, nothing cached", _RUN, "fig5-jkr.toml"),
+            ("fig5-kendall, a second law", _RUN, "fig5-kendall.toml"),
+            ("sinusoid-kendall, a second surface", _RUN, "sinusoid-kendall.toml"),
+            ("self-affine-jkr, a sampled profile", _RUN, "self-affine-jkr.toml"),
+            ("measured-profile, a second sampled profile", _RUN, "measured-profile.toml"),
+            ("self-affine-jkr, the paper's scheme (its step loop)", _RUN, "self-affine-jkr.toml", paper),
+            ("fig5-jkr with an effect (the engine of pointers, its thunk)", _EFFECT, "fig5-jkr.toml", "count_a"),
+            ("fig5-jkr with another new effect (its thunk only)", _EFFECT, "fig5-jkr.toml", "count_b"),
+            ("fig5-jkr again, all cached", _RUN, "fig5-jkr.toml"),
         ]
-        for label, name in runs:
-            wall, cpu, _ = child(_RUN, str(ROOT / "examples" / name), env)
+        for label, script, name, *more in runs:
+            wall, cpu, _ = child(script, str(ROOT / "examples" / name), env, *more)
             print(f"| {label} | {wall:.1f} | {cpu:.1f} |", flush=True)
     if args.functions:
         with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:

@@ -419,7 +419,6 @@ def engine_steps(
         calls = "from fibrillar.engine.compiled import indirect as _indirect\n" + calls
     digest = hashlib.sha256(rules_text.encode() + steps_text.encode() + CHECKED.encode() + calls.encode())
     digest.update(law_calls.encode() + effects_code.encode() + (AS_PYTHON.encode() if python else b""))
-    digest.update(b"paper" * paper)
     # what the copies import is compiled into their cache too (functions, and constants such as the mode
     # codes), and numba does not notice when it changes: so every module they reach is part of the key
     for path in imported_sources(rules_text + steps_text + calls):
@@ -430,21 +429,24 @@ def engine_steps(
         digest.update(_fingerprint(slot.cls.on_transition) + _fingerprint(slot.cls.law_scale))
         constants = slot.cls.Constants
         digest.update(f"{constants.__module__}.{constants.__qualname__}{constants._fields}".encode())
-    key = digest.hexdigest()[:20]
+    # the two schemes share the copy of the rules (the paper's scheme differs in the step loop's copy alone:
+    # _scheme), so numba compiles the rules once for both, and the paper's step loop then costs its own levels
+    rules_key = digest.hexdigest()[:20]
+    key = hashlib.sha256(f"{rules_key}:paper".encode()).hexdigest()[:20] if paper else rules_key
     if key in _BOUND:
         return _BOUND[key]
     # the kernels reach the copies through fibrillar.engine.compiled.bound, under names unique to this key
     names = []
     for name, f, _ in imported:
-        attr = f"{name.lstrip('_')}_{key}"
+        attr = f"{name.lstrip('_')}_{rules_key}"
         setattr(bound, attr, f)
         names.append(f"{attr} as {name}")
     directory = cache_dir() / "engines"
     directory.mkdir(parents=True, exist_ok=True)
-    rules_name, steps_name = f"fibrillar_rules_{key}", f"fibrillar_steps_{key}"
+    rules_name, steps_name = f"fibrillar_rules_{rules_key}", f"fibrillar_steps_{key}"
     for j, slot in enumerate(effects):
         for part in EFFECT_PARTS:
-            attr = f"effect_{j}_{part}_{key}"
+            attr = f"effect_{j}_{part}_{rules_key}"
             setattr(bound, attr, getattr(slot.cls, part))
             names.append(f"{attr} as _effect_{j}_{part}")
     binding = (
@@ -461,8 +463,8 @@ def engine_steps(
     rules_copy = _bind(rules_text, "from fibrillar.engine.compiled.unbound import", binding)
     rules_copy = f"{KERNELS_LINE} {described}\n{rules_copy}"
     steps_copy = _bind(steps_text, "from fibrillar.engine.compiled import rules as r", f"import {rules_name} as r")
-    if paper:
-        steps_copy = _scheme(steps_copy)
+    if paper:  # the step loop's copy says what it binds too (fibrillar cache), since its rules' copy has another key
+        steps_copy = f"{KERNELS_LINE} {described}, scheme=paper\n" + _scheme(steps_copy)
     if python:
         rules_copy, steps_copy = (_uncompiled(text) for text in (rules_copy, steps_copy))
     _write(directory / f"{rules_name}.py", rules_copy)
@@ -470,7 +472,8 @@ def engine_steps(
     jit_was = getattr(numba.config, "DISABLE_JIT")  # noqa: B009  (numba.config's attributes are set at import)
     setattr(numba.config, "DISABLE_JIT", jit_was or python)  # noqa: B010  read by numba's decorators as the copies run
     try:
-        _load(rules_name, directory / f"{rules_name}.py")
+        if rules_name not in sys.modules:  # the other scheme's step loop loaded it: its compiled rules are shared
+            _load(rules_name, directory / f"{rules_name}.py")
         steps = _load(steps_name, directory / f"{steps_name}.py")
     finally:
         setattr(numba.config, "DISABLE_JIT", jit_was)  # noqa: B010

@@ -75,6 +75,8 @@ def _cached(folder: Path, pattern: re.Pattern[str], described: str, line: str) -
     found = []
     for key, paths in sorted(files.items()):
         source = folder / described.format(key=key)
+        if not source.exists():  # the paper's scheme's step loop, whose rules' copy is the continuous scheme's
+            source = folder / described.replace("rules", "steps").format(key=key)
         kernels = ""
         if source.exists():
             kernels = next((text[len(line) :].strip() for text in source.read_text().splitlines()

@@ -1019,6 +1019,23 @@ def swung_back(S, C, ev, cnt, i, s):
 
 
 @_inline
+def passive_swing(S, C, ev, cnt, i, s):
+    """With re-attachment off, a swinging fibre goes back to rest passive (both schemes' swing-back): True if so."""
+    if C[REATTACH_ON] == 0.0:
+        S[i, PASSIVE] = 1.0
+        swung_back(S, C, ev, cnt, i, s)
+        return True
+    return False
+
+
+@_inline
+def swing_travel(FP, i, theta_c):
+    """theta0, L0 and the tip's travel along its arc from theta_c back to theta0 at L0 (eq. 5.2)."""
+    theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
+    return theta0, length, abs(theta0 - theta_c) * length
+
+
+@_inline
 def _swing_tip_gap(FP, SP, seg, i, angle, s):
     length = FP[i, REST_LENGTH]
     return (FP[i, ROOT_Y] - length * math.sin(angle)) - height(SP, seg, FP[i, ROOT_X] - length * math.cos(angle), s)
@@ -1028,12 +1045,9 @@ def _swing_tip_gap(FP, SP, seg, i, angle, s):
 def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through):
     """Swing-back from theta_c towards theta0 at L0 (eq. 5.2), sampled every SWEEP of tip travel;
     the tip re-engages where it first meets the surface, unless the shaft touches first (``through``: detach's)."""
-    if C[REATTACH_ON] == 0.0:
-        S[i, PASSIVE] = 1.0
-        swung_back(S, C, ev, cnt, i, s)
+    if passive_swing(S, C, ev, cnt, i, s):
         return
-    theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    sweep = abs(theta0 - theta_c) * length
+    theta0, length, sweep = swing_travel(FP, i, theta_c)
     m = int(min(max(math.ceil(sweep / C[SWEEP]), 2), 4096))
     step = 1.0 / m
     k_tip = m
@@ -1350,12 +1364,9 @@ def paper_swing(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, s, theta_c):
     """Swing-back from theta_c towards theta0 at L0 (eq. 5.2) sampled so that the tip moves about e between
     samples; the tip re-engages at the first sample inside the surface, put on the nearest grid point,
     unless the shaft touches first. Each fibre's sweep is sampled at its own count."""
-    if C[REATTACH_ON] == 0.0:
-        S[i, PASSIVE] = 1.0
-        swung_back(S, C, ev, cnt, i, s)
+    if passive_swing(S, C, ev, cnt, i, s):
         return
-    theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    travel = abs(theta0 - theta_c) * length
+    theta0, length, travel = swing_travel(FP, i, theta_c)
     m = int(min(max(math.ceil(travel / (G[1] - G[0])), 1), 20_000))
     step = 1.0 / m  # the sweep's fractions as numpy's linspace(0, 1, m + 1) computes them
     k_tip = m + 1  # the first sample inside the surface (m + 1: none)
