@@ -182,3 +182,17 @@ def test_faults_are_listed_in_file_order(tmp_path):
     assert result.returncode == 2
     keys = [line.split(": ")[1] for line in result.stderr.strip().splitlines()]
     assert keys == ["seed", "path.indentation", "tip.tip_radius", "array.count", "array.pitch", "fibre.radius"]
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly():
+    """`fibrillar laws | head -1` closed the pipe under the command's output: a BrokenPipeError traceback."""
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-c", "from fibrillar.cli import entry; entry()", "laws"]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE) as process:
+        assert process.stdout is not None and process.stderr is not None
+        process.stdout.close()  # the reader gone before the command writes: every write fails (EPIPE)
+        stderr = process.stderr.read().decode()
+        process.wait()
+    assert "Traceback" not in stderr and "BrokenPipeError" not in stderr, stderr

@@ -880,7 +880,11 @@ def entry() -> None:
 
     global FIGURE_PROCESS
     FIGURE_PROCESS = True
-    status = main()
+    try:
+        status = main()
+    except BrokenPipeError:  # the reader went away (`fibrillar cache | head`): stop quietly, as Python's docs say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so that the flush below cannot fail
+        status = 1
     try:
         sys.stdout.flush()
         sys.stderr.flush()
