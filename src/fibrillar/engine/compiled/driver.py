@@ -428,7 +428,7 @@ class Simulator:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
                 self._non_finite(k_end, positions[k_end], S, fibre, status)
-            if not keep:
+            if not keep and self._logs_only() is None:  # an event log keeps nothing of a step with none
                 for step in range(k, k_end):
                     self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
             if view:  # chunks of one step: the state is that of step k_end - 1's end
@@ -733,9 +733,23 @@ class Simulator:
         as_events(rows, events)
         return events
 
+    def _logs_only(self) -> list[EventLog] | None:
+        """The event logs, if they are all the observers of the events (a run's usual case), else None. A log
+        keeps rows, in the order it is handed them, whatever their step: so it can take a chunk of steps' events
+        in one call, which spares a hook call per step (6,000 in a Fig. 5 run, about a tenth of fig5-jkr's time:
+        docs/performance.md)."""
+        plugins = [impl.plugin for impl in self.hooks.hook.fibrillar_events.get_hookimpls()]
+        return plugins if all(type(plugin) is EventLog for plugin in plugins) else None
+
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
-        """Each step's events, as the structured array the observers know, once per step."""
+        """Each step's events, as the structured array the observers know, once per step (to the event logs
+        alone: once per chunk of steps, _logs_only)."""
         events = self._events(rows)
+        logs = self._logs_only()
+        if logs is not None:
+            for log in logs:
+                log.fibrillar_events(step=k0, events=events)
+            return
         bounds = np.searchsorted(events["step"], np.arange(k0, k1 + 1))
         for step in range(k0, k1):
             self.hooks.hook.fibrillar_events(step=step, events=events[bounds[step - k0] : bounds[step - k0 + 1]])
