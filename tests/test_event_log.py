@@ -80,3 +80,30 @@ def test_an_event_log_that_keeps_nothing_has_no_rows():
     log = _log(SCENE + '[output]\nevents = "none"\n')
     log.fibrillar_events(step=0, events=_rows(0, 5))
     assert log.rows().size == 0 and log.rows().dtype == EVENT_DTYPE
+
+
+def test_a_log_alone_takes_the_chunks_events_and_keeps_what_step_by_step_delivery_keeps():
+    """Where the event logs are the only observers of the events, the engine hands them a chunk of steps' events
+    in one call (driver._logs_only); another observer is still called once per step, empty steps included. The
+    log keeps the same rows either way, for every event and for a filtered log."""
+    from fibrillar import scene_from_dict, simulate
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    class Steps:
+        def __init__(self):
+            self.seen = []
+
+        @hookimpl
+        def fibrillar_events(self, step, events):
+            self.seen.append((step, len(events)))
+
+    for output in ({}, {"kinds": ["adhesion_limit", "1->2"], "fibres": [0, 2]}):
+        data = {"array": {"count": 3}, "surface": {"kind": "flat"}, "output": output}
+        alone = simulate(scene_from_dict(data))
+        steps = Steps()
+        watched = simulate(scene_from_dict(data), observers=[steps])
+        assert (
+            np.array_equal(np.asarray(alone.events), np.asarray(watched.events)) and len(np.asarray(alone.events)) > 0
+        )
+        assert [k for k, _ in steps.seen] == list(range(len(watched.trace)))
+        assert sum(n for _, n in steps.seen) >= len(np.asarray(watched.events))
