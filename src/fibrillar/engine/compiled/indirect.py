@@ -125,9 +125,9 @@ def call_effects(typingctx, C, at, S, i, before, after, cause):
     address of row i of the state S, and the three codes; returns the fibre's law scale after the change. An
     effect's constants are in C and its state in that row (build.effect_slots), so no buffer is needed, and one
     compilation of the rules serves every set of effects."""
-    for array in (C, S):
-        if not (isinstance(array, types.Array) and array.dtype == types.float64):
-            raise numba.core.errors.TypingError(f"the effects' call takes float64 arrays, not {array}")
+    for array in (C, S):  # C-contiguous: the thunk reads C and the row of S as contiguous floats
+        if not (isinstance(array, types.Array) and array.dtype == types.float64 and array.layout == "C"):
+            raise numba.core.errors.TypingError(f"the effects' call takes C-contiguous float64 arrays, not {array}")
 
     def codegen(context, builder, signature, args):
         c_arr = context.make_array(signature.args[0])(context, builder, args[0])
