@@ -56,9 +56,10 @@ def machine_code_folders(folder: Path) -> tuple[Path, ...]:
     from numba.core import caching, config
 
     folders = [folder / "__pycache__"]
-    if config.CACHE_DIR:
+    chosen = getattr(config, "CACHE_DIR", "")  # numba.config's attributes are set from the environment at import
+    if chosen:
         subpath = caching.UserProvidedCacheLocator.get_suitable_cache_subpath(str(folder / "module.py"))
-        folders.append(Path(config.CACHE_DIR) / subpath)
+        folders.append(Path(chosen) / subpath)
     return tuple(folders)
 
 

@@ -243,9 +243,9 @@ class Simulator:
         # so do a scene's effects, through their thunk (its address in C[r.EFFECTS]; 0 where there are none)
         self._bound = bind(self.law_kernel, self.surface_kernel, self.python, effects=bool(self.effects))
         through = isinstance(self._bound.law, indirect.Through)
-        effects = indirect.Through("effects") if through else self.slots
+        bound_effects = indirect.Through("effects") if through else self.slots
         self.steps = engine_steps(
-            self.fibre_kernel, self._bound.law, self._bound.surface, effects, python=self.python, paper=self.paper
+            self.fibre_kernel, self._bound.law, self._bound.surface, bound_effects, python=self.python, paper=self.paper
         )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
@@ -739,7 +739,8 @@ class Simulator:
         in one call, which spares a hook call per step (6,000 in a Fig. 5 run, about a tenth of fig5-jkr's time:
         docs/performance.md)."""
         plugins = [impl.plugin for impl in self.hooks.hook.fibrillar_events.get_hookimpls()]
-        return plugins if all(type(plugin) is EventLog for plugin in plugins) else None
+        logs = [plugin for plugin in plugins if type(plugin) is EventLog]
+        return logs if len(logs) == len(plugins) else None
 
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
         """Each step's events, as the structured array the observers know, once per step (to the event logs
