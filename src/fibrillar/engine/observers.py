@@ -67,13 +67,31 @@ class EventLog:
         if events.dtype != EVENT_DTYPE:
             raise TypeError(f"events must have fibrillar.events.EVENT_DTYPE, not {events.dtype}")
         end = self._count + events.size
+        _bytes(self.reserve(events.size))[:] = _bytes(np.ascontiguousarray(events))
+        self._count = end
+
+    @property
+    def keeps_all(self) -> bool:
+        """True if the log keeps every event it is handed (``[output] events = "all"``, no filter)."""
+        return self.keep and self.fibres is None and self.causes is None
+
+    def reserve(self, n: int) -> np.ndarray:
+        """The room for the next ``n`` rows after those kept (the buffer grown as :meth:`_append` grows it), for
+        the engine to write a log that keeps everything in place (:meth:`keeps_all`), then :meth:`kept`: a
+        spatula run's 112 MB of events then pass through no array of their own (docs/performance.md)."""
+        end = self._count + n
         if end > self._rows.size:
             size = self._rows.size
             room = np.empty(max(end, self.FIRST_ROOM, size * (8 if size < self.LARGE else 2)), dtype=EVENT_DTYPE)
             _bytes(room)[: self._count * EVENT_DTYPE.itemsize] = _bytes(self._rows[: self._count])
             self._rows = room
-        _bytes(self._rows[self._count : end])[:] = _bytes(np.ascontiguousarray(events))
-        self._count = end
+        return self._rows[self._count : end]
+
+    def kept(self, n: int) -> None:
+        """The ``n`` rows written in the room :meth:`reserve` gave are kept."""
+        if self._count + n > self._rows.size:
+            raise ValueError(f"{n} rows written past the room the log reserved")
+        self._count += n
 
     def rows(self) -> np.ndarray:
         """The events kept, in the order they were handed over (a view of the log's buffer)."""

@@ -745,8 +745,12 @@ class Simulator:
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
         """Each step's events, as the structured array the observers know, once per step (to the event logs
         alone: once per chunk of steps, _logs_only)."""
-        events = self._events(rows)
         logs = self._logs_only()
+        if logs is not None and len(logs) == 1 and logs[0].keeps_all:  # written into the log itself
+            as_events(rows, logs[0].reserve(len(rows)))
+            logs[0].kept(len(rows))
+            return
+        events = self._events(rows)
         if logs is not None:
             for log in logs:
                 log.fibrillar_events(step=k0, events=events)
