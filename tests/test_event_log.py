@@ -107,3 +107,18 @@ def test_a_log_alone_takes_the_chunks_events_and_keeps_what_step_by_step_deliver
         )
         assert [k for k, _ in steps.seen] == list(range(len(watched.trace)))
         assert sum(n for _, n in steps.seen) >= len(np.asarray(watched.events))
+
+
+@given(st.lists(st.integers(0, 300_000), max_size=4))
+def test_rows_written_in_the_room_the_log_reserves_are_kept_in_order_across_its_growths(sizes):
+    """The engine writes a log that keeps every event in place (EventLog.reserve, then kept): the same rows as
+    handing them over, across the buffer's growths (its first room is 2^18 rows)."""
+    log, start = _log(), 0
+    assert log.keeps_all
+    for n in sizes:
+        log.reserve(n)[:] = _rows(start, n)
+        log.kept(n)
+        start += n
+    assert np.array_equal(log.rows(), _rows(0, start))
+    with pytest.raises(ValueError, match="past the room"):
+        log.kept(log._rows.size - start + 1)
