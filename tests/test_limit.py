@@ -52,19 +52,19 @@ def preload(law: str, count: int, angle_deg: float, seed: int = 1, spreads: bool
     }
 
 
-@pytest.mark.parametrize("loading", ["guided", "dead"])
+@pytest.mark.parametrize(("loading", "dragged"), [("guided", True), ("dead", False), ("dead", True)])
 @pytest.mark.parametrize("law", ["jkr", "kendall"])
-def test_the_limit_surface_of_identical_fibres_is_n_times_one_fibres(tmp_path, law, loading):
+def test_the_limit_surface_of_identical_fibres_is_n_times_one_fibres(tmp_path, law, loading, dragged):
     """N times one fibre's: after the press and drag, to the root finder's tolerance, under a guided load.
-    Under a dead load after the press alone (after a drag its release may not reach the pull's line:
-    docs/model.md 9.16) to 1e-3: its fold is located to FOLD_RTOL force_rtol of the force, but a pull whose tips
-    peel and touch again reaches it by increments that rounding makes differ between the two arrays (measured:
-    Kendall tips at 20 deg, 4.6e-4; the other directions to 3e-6); the shear of a pull at 90 deg is nought to
-    the solve's tolerance across the pull."""
+    Under a dead load after the press and drag (the release across the pull, then the ramp along it,
+    docs/model.md 9.16) to 1e-6 (measured: 1.9e-8 at most); after the press alone to 1e-3: its fold is located to
+    FOLD_RTOL force_rtol of the force, but a pull whose tips peel and touch again reaches it by increments that
+    rounding makes differ between the two arrays (measured: Kendall tips at 20 deg, 4.6e-4; the other directions
+    to 3e-6). Under a dead load the shear of a pull at 90 deg is nought to the solve's tolerance across the pull."""
     angles = [20.0, 60.0, 90.0, 130.0]
-    rel = 1e-6 if loading == "guided" else 1e-3
+    rel = 1e-6 if dragged else 1e-3
     data = {n: preload(law, n, 60.0) for n in (1, 7)}
-    if loading == "dead":
+    if not dragged:
         for d in data.values():
             d["path"]["steps"] = d["path"]["steps"][:1]
     one = run_limit(write(tmp_path, data[1], "one.toml"), tmp_path / "one", angles, executor="serial",

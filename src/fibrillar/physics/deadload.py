@@ -20,10 +20,11 @@ along u, the move b(a) across it at which C = C_k (stiff in b); then the a at wh
 is T_k. Each move is at most MAX_CHORD_STEPS numerics.step from the committed position; a force that jumps
 across its target at an event (a tip that peels, slides or sticks within the chord) is located by the bracket,
 to 1e-7 numerics.step. A target no position in reach holds is halved (its increment), down to FOLD_RTOL
-force_rtol of the force: the fold (the array's largest force along this branch); from it the array jumps, and
-the surface moves on along u by numerics.step (committed, with its events, as under a guided load) until the
-dead load is held again (a partial cascade) or no tip touches: the failure, reported with the last
-equilibrium's force.
+force_rtol of the force: the fold (the array's largest force along this branch; so is a ramp that has committed
+STALL_STEPS steps without holding a larger load); from it the array jumps, and the surface moves on along u by
+numerics.step (committed, with its events, as under a guided load) until the dead load is held again (a partial
+cascade; searched for at most once per MAX_CHORD_STEPS numerics.step of it) or no tip touches: the failure,
+reported with the last equilibrium's force.
 """
 
 from __future__ import annotations
@@ -49,6 +50,10 @@ FOLD_RTOL = 10.0
 #: how finely the engines locate each tip's force, N (their FORCE_TOL, docs/model.md 9.2; physics imports no engine,
 #: tests/test_dead_load.py checks that the two agree)
 TIP_FORCE_TOL = 1e-13
+#: a ramp that has committed this many steps without holding a larger load along the pull is at its fold: a
+#: sawtooth of located jumps, each holding less than its target and climbing back (measured: 250 dragged Kendall
+#: fibres pulled at 150 deg, 1674 jumps in 2159 steps, 186 s of CPU, the largest load held not rising)
+STALL_STEPS = 100
 #: the backing's travel, beyond max_travel, a dead load may take, in the longest fibre's rest length (the fibres
 #: swing about their roots as the load turns them; the tips' slide is what max_travel bounds)
 SWING_LENGTHS = 4.0
@@ -285,6 +290,7 @@ class _Solve:
         # the released state holds a dead load along the pull (its force has none across it): the first held
         released = float(self.lc(run.force)[0])
         best = (released, self.fields(released))
+        stalled = 0  # committed steps of the ramp since the largest load held along the pull last rose
         while True:
             present = self.lc(run.force)
             df = max(df, 1e-9 * float(np.abs(present).max()), 1e-15)
@@ -302,7 +308,7 @@ class _Solve:
             if predicted > self.h:
                 rise *= self.h / predicted if math.isfinite(predicted) else 0.5
             found = None
-            while found is None and float(np.abs(rise).max()) >= floor:
+            while found is None and float(np.abs(rise).max()) >= floor and stalled < STALL_STEPS:
                 target = present + rise
                 tol = max(rtol * max(abs(target[0]), float(np.abs(rise).max())), self.resolution())
                 if abs(target[1]) <= tol:
@@ -313,6 +319,7 @@ class _Solve:
             if found is None:  # the fold: no target in reach, at force_rtol's resolution
                 failure = self.cascade(present[0] + floor, phase)
                 if failure is None:  # held again past a partial cascade: the ramp goes on from there
+                    stalled = 0
                     continue
                 failure["largest"] = best[1] if best is not None else None  # never held along the pull
                 report["failure"], report["ended"] = failure, "failed"
@@ -329,8 +336,10 @@ class _Solve:
                 report["largest_relative_cross_force_error"] = max(report["largest_relative_cross_force_error"],
                                                                    abs(held[1] - target[1]) / scale)  # fmt: skip
             along = target[1] == 0.0
+            stalled += 1
             if along and not jump and (best is None or held[0] > best[0]):  # (a jump is off its target)
                 best = (float(held[0]), self.fields(float(target[0])))
+                stalled = 0
             if along and target[0] >= end:
                 report["ended"] = "reached"
                 return
@@ -523,6 +532,7 @@ class _Solve:
         failure = {**self.fields(load), "how": "detached"}
         travelled, events = 0.0, 0
         tol = run.path.params.force_rtol * max(abs(load), 1e-15)
+        searched = -math.inf  # the path position of the last search for a balanced position that found none
         while True:
             if run.s >= run.step_end or self.slide() >= self.max_slide:  # still touching: it slides on
                 failure["how"] = "slid"
@@ -536,7 +546,12 @@ class _Solve:
             if self.touched and run.touching_committed == 0:
                 break
             now = self.lc(force)
-            if now[0] >= load - tol:  # it carries the load along u again: held, if it balances across too
+            # it carries the load along u again: held, if it balances across too. A search that found no balanced
+            # position reached MAX_CHORD_STEPS numerics.step ahead along u (and across): the next one is made
+            # once the surface has moved past that reach (measured: on a slide, where the load along u stays at
+            # the fold's, a search at every step was half a direction's CPU, docs/performance.md)
+            if now[0] >= load - tol and run.s - searched >= self.window * (1 - 1e-9):
+                searched = run.s
                 self.jacobian = self.slopes = None
                 again = self.solve(now, np.array([load, 0.0]), tol)
                 if again is not None:
