@@ -214,3 +214,27 @@ def test_fibres_that_differ_hold_a_dead_load_after_the_papers_drag(pull_deg):
     _, _, guided = run(paper_array(count, {**pull(pull_deg, "guided"), "max_travel": SLIDE}))
     guided_largest = guided.summary["protocol"]["cycles"][0]["limit"]["largest"]
     assert largest["magnitude"] <= guided_largest["magnitude"]
+
+
+def test_jkr_fibres_that_differ_slide_at_n_tips_friction_edge_under_a_dead_load_after_the_papers_drag():
+    """20 JKR fibres with the paper's spreads, after its preload and 10 um drag, pulled at 30 deg by a dead load:
+    the limit is the array's, not its release's. Every tip slides at its friction edge F_t = mu (F_o + F_n) (a line
+    in the (F_n, F_t) plane), so their sum lies on N times it, and the ray along the pull leaves N times one tip's
+    hold region there: T = N mu F_o / (cos beta + mu sin beta) (docs/model.md 4, 9.16), which no path can pass.
+    The release across the pull reaches that edge, and the ramp adds nothing past it (measured: 2e-6 below it at
+    20-35 deg; the hysteresis band, 9.5, above it)."""
+    count, beta = 20, 30.0
+    data = paper_array(count, {**pull(beta), "max_travel": SLIDE})
+    data["tip"]["law"] = "jkr"
+    scene, path, result = run(data)
+    report = across_is_balanced(result, scene.path.force_rtol)
+    law = get_registry().law("jkr")(scene.tip, scene.fibre)
+    d = path.drag_direction
+    largest = report["failure"]["largest"]
+    assert report["failure"]["how"] == "slid" and largest["fibres_attached_at_failure"] == count
+    expected = count * hold_limit(law, math.radians(beta), d)
+    assert (
+        expected * (1 - 1e-5)
+        <= largest["load"]
+        <= count * hold_limit(law, math.radians(beta), d, STICK_TOL) * (1 + 1e-6)
+    )
