@@ -23,8 +23,7 @@ to 1e-7 numerics.step. A target no position in reach holds is halved (its increm
 force_rtol of the force: the fold (the array's largest force along this branch; so is a ramp that has committed
 STALL_STEPS steps without holding a larger load); from it the array jumps, and the surface moves on along u by
 numerics.step (committed, with its events, as under a guided load) until the dead load is held again (a partial
-cascade; searched for at most once per MAX_CHORD_STEPS numerics.step of it) or no tip touches: the failure,
-reported with the last equilibrium's force.
+cascade) or no tip touches: the failure, reported with the last equilibrium's force.
 """
 
 from __future__ import annotations
@@ -532,7 +531,6 @@ class _Solve:
         failure = {**self.fields(load), "how": "detached"}
         travelled, events = 0.0, 0
         tol = run.path.params.force_rtol * max(abs(load), 1e-15)
-        searched = -math.inf  # the path position of the last search for a balanced position that found none
         while True:
             if run.s >= run.step_end or self.slide() >= self.max_slide:  # still touching: it slides on
                 failure["how"] = "slid"
@@ -546,12 +544,7 @@ class _Solve:
             if self.touched and run.touching_committed == 0:
                 break
             now = self.lc(force)
-            # it carries the load along u again: held, if it balances across too. A search that found no balanced
-            # position reached MAX_CHORD_STEPS numerics.step ahead along u (and across): the next one is made
-            # once the surface has moved past that reach (measured: on a slide, where the load along u stays at
-            # the fold's, a search at every step was half a direction's CPU, docs/performance.md)
-            if now[0] >= load - tol and run.s - searched >= self.window * (1 - 1e-9):
-                searched = run.s
+            if now[0] >= load - tol:  # it carries the load along u again: held, if it balances across too
                 self.jacobian = self.slopes = None
                 again = self.solve(now, np.array([load, 0.0]), tol)
                 if again is not None:
