@@ -50,8 +50,9 @@ FOLD_RTOL = 10.0
 #: tests/test_dead_load.py checks that the two agree)
 TIP_FORCE_TOL = 1e-13
 #: a ramp that has committed this many steps without holding a larger load along the pull is at its fold: a
-#: sawtooth of located jumps, each holding less than its target and climbing back (measured: 250 dragged Kendall
-#: fibres pulled at 150 deg, 1674 jumps in 2159 steps, 186 s of CPU, the largest load held not rising)
+#: sawtooth of located jumps, each holding less than its target and climbing back (measured on benchmarks/limit.py's
+#: 250 Kendall fibres pulled at 160 deg: 328 jumps, 151 553 trials, 14.4 s of CPU, cut to 8.3 s; and, with a
+#: cascade that searched for a re-hold less often (tried, not kept), at 150 deg 1674 jumps in 2159 steps, 186 s)
 STALL_STEPS = 100
 #: the backing's travel, beyond max_travel, a dead load may take, in the longest fibre's rest length (the fibres
 #: swing about their roots as the load turns them; the tips' slide is what max_travel bounds)
