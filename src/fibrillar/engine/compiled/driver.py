@@ -557,9 +557,15 @@ class Simulator:
         self._params = (FP, *self._params[1:])
         self._state, self._scratch = self._scratch, self._state  # type: ignore[assignment]  # the same arrays
         self.counts += self._trial_counts
-        events = self._events(self._kept[:n_kept])
-        events["step"] = step
-        self.hooks.hook.fibrillar_events(step=step, events=events)
+        logs = self._logs_only()
+        if logs is None or (n_kept and any(log.keep for log in logs)):  # a log that keeps none takes nothing
+            events = self._events(self._kept[:n_kept])
+            events["step"] = step
+            if logs is None:
+                self.hooks.hook.fibrillar_events(step=step, events=events)
+            else:
+                for log in logs:
+                    log.fibrillar_events(step=step, events=events)
         if phase is None:
             phase = int(np.asarray(self.path.phase(s)))
         self._rows.append((s, x, y, int(phase), self._out[k].copy(), self._modes[k].copy()))
