@@ -240,12 +240,12 @@ def _effects_code(slots: tuple[EffectSlot, ...]) -> str:
 #: the copy's k_effects_transition where the scene's effects are called through their thunk (whatever they are:
 #: thunks.effects_thunk; the engine of pointers, with or without effects): the law scale it returns is the fibre's
 #: from then on, held at LAW_SCALE_MIN as _effects_code holds it (a set that scales nothing returns 1, the scale it
-#: starts with). A scene without effects holds 0 in C[EFFECTS] (no address: nothing to call)
+#: starts with). A scene without effects holds 0 in C[EFFECTS] (no address: nothing to call; its bits are tested)
 EFFECTS_THROUGH = """
 
 @numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
 def k_effects_transition(C, S, i, before, after, cause):
-    if C[EFFECTS] != 0.0:
+    if _indirect.has_thunk(C, EFFECTS):
         a = _indirect.call_effects(C, EFFECTS, S, i, before, after, cause)
         S[i, LAW_SCALE] = LAW_SCALE_MIN if 0.0 < a < LAW_SCALE_MIN else a
 """

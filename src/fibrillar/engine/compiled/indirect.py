@@ -143,6 +143,22 @@ def call_effects(typingctx, C, at, S, i, before, after, cause):
     return types.float64(C, at, S, i, before, after, cause), codegen
 
 
+@intrinsic
+def has_thunk(typingctx, C, at):
+    """True if ``C[at]`` holds a thunk's address (its bits are not all zero): compared as an integer, never as a
+    float, since the address read as a float is a denormal, which a process with denormals-are-zero set (a
+    library built with fast-math can set it) would compare equal to 0."""
+    if not (isinstance(C, types.Array) and C.dtype == types.float64):
+        raise numba.core.errors.TypingError(f"has_thunk takes a float64 array, not {C}")
+
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        word = builder.load(builder.bitcast(builder.gep(data, [args[1]]), ir.IntType(64).as_pointer()))
+        return builder.icmp_unsigned("!=", word, ir.Constant(ir.IntType(64), 0))
+
+    return types.boolean(C, at), codegen
+
+
 #: the effects' thunk's numba signature: (C's data, the fibre's row of S, before, after, cause, the law scale out)
 EFFECTS_SIGNATURE = types.void(
     types.CPointer(types.float64), types.CPointer(types.float64), types.float64, types.float64, types.float64,
