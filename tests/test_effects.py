@@ -298,3 +298,22 @@ def test_a_worn_out_scale_is_held_at_the_least_and_a_negative_one_stops_the_run(
     assert engine._initial_state()[0, r.LAW_SCALE] == r.LAW_SCALE_MIN  # 1e-300 would underflow a division
     with pytest.raises(SimulationError, match=r"fibre 0's law scale is -1.0: the effect 'probe' must return"):
         engine.run()
+
+
+def test_whether_the_run_holds_an_effects_thunk_is_read_from_its_bits():
+    """C[EFFECTS] holds the thunk's address as a float's bits, a denormal, which a process with denormals-are-zero
+    would compare equal to 0.0: indirect.has_thunk tests the bits. -0.0 (the sign bit alone) is no address, but
+    only a test of the bits tells it from 0.0."""
+    import numba
+
+    from fibrillar.engine.compiled import indirect
+
+    @numba.njit
+    def holds(C):
+        return indirect.has_thunk(C, 0)
+
+    C = np.zeros(1)
+    assert not holds(C)
+    for bits in (1, 0x00007F0012345678, -(1 << 63)):  # the least denormal, an address, -0.0
+        C.view(np.int64)[0] = bits
+        assert holds(C), hex(bits)
