@@ -357,3 +357,38 @@ def test_the_gimbal_example_turns_back_to_level_and_lets_go_all_at_once():
     assert rotation["final_turn_deg"] == pytest.approx(-0.5, abs=1e-6)
     assert rotation["largest_relative_moment"] <= 1e-6
     assert result.summary["transitions"]["1->3"] == 20  # each fibre lets go once: no peeling and re-attaching
+
+
+@pytest.mark.xfail(strict=True, reason="open: a fold's search can miss the rising branch just ahead (docstring)")
+def test_a_folds_tip_is_the_largest_force_the_array_holds_in_its_window():
+    """docs/model.md 9.16: where no position in the window holds the target, the fold's tip is the largest force
+    the window holds. Found open (2026-12-21): 250 Kendall fibres pressed to 2 uN and pulled at 90 deg under force
+    control (benchmarks/protocol.py's scene) fold at the committed position by golden section, 1.726 uN, but the
+    force rises from there to 1.977 uN 0.73 nm ahead: the window's first sample (1.25 times the predicted move)
+    stepped over that rise, and golden section, given the bracket [0, 6.25 nm], turned towards its larger second
+    point and away from it. The limit is then 13 % low. Each fold's bracket is scanned here at 200 points."""
+    import fibrillar.physics.protocol as protocol
+
+    golden_max = protocol.golden_max
+    excess = []
+
+    def scanned(f, a, b, t_tol, best):
+        peak = golden_max(f, a, b, t_tol, best)
+        scan = max(f(a + (b - a) * k / 200) for k in range(1, 201))
+        excess.append((scan - peak.value) / abs(peak.value))
+        return peak
+
+    protocol.golden_max = scanned
+    try:
+        data = {
+            "seed": 1, "array": {"count": 250}, "tip": {"law": "kendall"}, "surface": {"kind": "flat"},
+            "output": {"events": "none"},
+            "path": {"kind": "protocol", "steps": [
+                {"move": "approach", "until": {"normal_force": 2e-6}},
+                {"move": "pull", "angle_deg": 90.0, "control": "force", "until": "detached"},
+            ]},
+        }  # fmt: skip
+        CompiledEngine(assemble(scene_from_dict(data))).run()
+    finally:
+        protocol.golden_max = golden_max
+    assert excess and max(excess) <= 1e-6, max(excess)
