@@ -249,6 +249,7 @@ class Simulator:
         )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
+        self._logs = self._logs_only()  # the observers are fixed from here on
         self.count = self.fibres.count
         self.step = scene.numerics.step
         effects = scene.effects
@@ -428,7 +429,7 @@ class Simulator:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
                 self._non_finite(k_end, positions[k_end], S, fibre, status)
-            if not keep and self._logs_only() is None:  # an event log keeps nothing of a step with none
+            if not keep and self._logs is None:  # an event log keeps nothing of a step with none
                 for step in range(k, k_end):
                     self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
             if view:  # chunks of one step: the state is that of step k_end - 1's end
@@ -557,7 +558,7 @@ class Simulator:
         self._params = (FP, *self._params[1:])
         self._state, self._scratch = self._scratch, self._state  # type: ignore[assignment]  # the same arrays
         self.counts += self._trial_counts
-        logs = self._logs_only()
+        logs = self._logs
         if logs is None or (n_kept and any(log.keep for log in logs)):  # a log that keeps none takes nothing
             events = self._events(self._kept[:n_kept])
             events["step"] = step
@@ -751,7 +752,7 @@ class Simulator:
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
         """Each step's events, as the structured array the observers know, once per step (to the event logs
         alone: once per chunk of steps, _logs_only)."""
-        logs = self._logs_only()
+        logs = self._logs
         if logs is not None and len(logs) == 1 and logs[0].keeps_all:  # written into the log itself
             as_events(rows, logs[0].reserve(len(rows)))
             logs[0].kept(len(rows))

@@ -59,6 +59,32 @@ def _functions(kernel: Any, role: str) -> list[tuple[str, Any, int, int]]:
     return found
 
 
+def _generated(template: str, described: str, imports: dict[str, Any], identity: bytes) -> Any:
+    """The generated thunks module of ``template`` (its ``{line}``, ``{described}`` and ``{imports}`` filled in),
+    loaded in this process or from the cache folder, numba's machine code with it. Its name hashes the template,
+    every fibrillar module it imports and ``identity`` (what the imported parts are: their functions'
+    fingerprints, their params' type), so a changed part gets a fresh module. ``imports``: what it imports from
+    fibrillar.engine.compiled.bound, each object as ``_<name>``."""
+    digest = hashlib.sha256(template.encode() + identity)
+    for path in build.imported_sources(template):
+        digest.update(path.read_bytes())
+    key = digest.hexdigest()[:20]
+    module = _LOADED.get(key)
+    if module is None:
+        names = []
+        for name, obj in imports.items():
+            setattr(bound, _attr(name, key), obj)
+            names.append(f"{_attr(name, key)} as _{name}")
+        text = template.replace("{line}", THUNKS_LINE, 1).replace("{described}", described, 1)
+        text = text.replace("{imports}", ", ".join(names), 1)
+        directory = build.cache_dir() / "thunks"
+        directory.mkdir(parents=True, exist_ok=True)
+        path = directory / f"fibrillar_thunks_{key}.py"
+        build._write(path, text)
+        module = _LOADED[key] = build._load(f"fibrillar_thunks_{key}", path)
+    return module
+
+
 def thunks(kernel: Any, role: str) -> tuple[int, ...]:
     """The addresses of ``kernel``'s thunks for ``role`` ("law" or "surface"), in slot order: compiled, or loaded
     from the disk cache."""
@@ -72,26 +98,10 @@ def thunks(kernel: Any, role: str) -> tuple[int, ...]:
         outs = ", ".join(f"r{k}" for k in range(nout))
         puts = "\n".join(f"    indirect.put(out, {k}, r{k})" for k in range(nout))
         body += THUNK.format(name=name, nargs=nargs, args=args, outs=outs, puts=puts, access=access)
-    digest = hashlib.sha256((HEAD + body + str(ptype)).encode())
-    for path in build.imported_sources(HEAD + body):
-        digest.update(path.read_bytes())
-    for name, fn, _, _ in functions:
-        digest.update(name.encode() + build._fingerprint(fn))
-    key = digest.hexdigest()[:20]
-    module = _LOADED.get(key)
-    if module is None:
-        names = [f"{_attr('params_type', key)} as _params_type"]
-        setattr(bound, _attr("params_type", key), ptype)
-        for name, fn, _, _ in functions:
-            setattr(bound, _attr(name, key), fn)
-            names.append(f"{_attr(name, key)} as _{name}")
-        described = ", ".join(f"{name}={build._qualname(fn)}" for name, fn, _, _ in functions)
-        text = HEAD.format(line=THUNKS_LINE, described=described, imports=", ".join(names)) + body
-        directory = build.cache_dir() / "thunks"
-        directory.mkdir(parents=True, exist_ok=True)
-        path = directory / f"fibrillar_thunks_{key}.py"
-        build._write(path, text)
-        module = _LOADED[key] = build._load(f"fibrillar_thunks_{key}", path)
+    identity = str(ptype).encode() + b"".join(name.encode() + build._fingerprint(fn) for name, fn, _, _ in functions)
+    described = ", ".join(f"{name}={build._qualname(fn)}" for name, fn, _, _ in functions)
+    imports = {"params_type": ptype, **{name: fn for name, fn, _, _ in functions}}
+    module = _generated(HEAD + body, described, imports, identity)
     return tuple(int(getattr(module, name).address) for name, _, _, _ in functions)
 
 
@@ -128,32 +138,18 @@ def effects_thunk(slots: tuple[Any, ...], columns: int, constants: int) -> int:
     bits) for the copy of the rules that calls every set of effects through it (build.EFFECTS_THROUGH). The
     effects' calls are the inlined copy's (build.effect_calls), so the same arithmetic."""
     lines, _ = build.effect_calls(slots, "S[{a}:{b}]")
-    parts = [(j, part, getattr(slot.cls, part)) for j, slot in enumerate(slots) for part in build.EFFECT_PARTS]
-    body = EFFECTS.format(line="{line}", described="{described}", imports="{imports}", constants=constants,
-                          columns=columns, calls="\n".join(lines))  # fmt: skip
-    digest = hashlib.sha256(body.encode())
-    for path in build.imported_sources(body):
-        digest.update(path.read_bytes())
+    template = EFFECTS.replace("{constants}", str(constants)).replace("{columns}", str(columns))
+    template = template.replace("{calls}", "\n".join(lines))
+    identity = b""
     for j, slot in enumerate(slots):
-        digest.update(build._fingerprint(slot.cls.on_transition) + build._fingerprint(slot.cls.law_scale))
-        constants_type = slot.cls.Constants
-        digest.update(f"{j}{constants_type.__module__}.{constants_type.__qualname__}{constants_type._fields}".encode())
-    key = digest.hexdigest()[:20]
-    module = _LOADED.get(key)
-    if module is None:
-        names = []
-        for j, part, obj in parts:
-            setattr(bound, _attr(f"effect_{j}_{part}", key), obj)
-            names.append(f"{_attr(f'effect_{j}_{part}', key)} as _effect_{j}_{part}")
-        described = "effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in slots)
-        text = body.replace("{line}", THUNKS_LINE, 1).replace("{described}", described, 1)
-        text = text.replace("{imports}", ", ".join(names), 1)
-        directory = build.cache_dir() / "thunks"
-        directory.mkdir(parents=True, exist_ok=True)
-        path = directory / f"fibrillar_thunks_{key}.py"
-        build._write(path, text)
-        module = _LOADED[key] = build._load(f"fibrillar_thunks_{key}", path)
-    return int(module.transition.address)
+        identity += build._fingerprint(slot.cls.on_transition) + build._fingerprint(slot.cls.law_scale)
+        kind = slot.cls.Constants
+        identity += f"{j}{kind.__module__}.{kind.__qualname__}{kind._fields}".encode()
+    imports = {
+        f"effect_{j}_{part}": getattr(slot.cls, part) for j, slot in enumerate(slots) for part in build.EFFECT_PARTS
+    }
+    described = "effects=" + "+".join(f"{s.cls.__module__}.{s.cls.__qualname__}" for s in slots)
+    return int(_generated(template, described, imports, identity).transition.address)
 
 
 def effects_address(address: int) -> float:
