@@ -17,6 +17,7 @@ pad's rows' lines) go with the runs (:func:`run_shipped`), so a remote cluster n
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import csv
 import io
@@ -306,26 +307,17 @@ def _dask_session(workers, scheduler):
             client = stack.enter_context(Client(cluster))
 
         def run(tasks):
-            if not scheduler:  # a private cluster shares this machine's disk
-                futures = {
-                    client.submit(run_one, *payload, key=f"fibrillar-run-{point.key}", pure=False): point
-                    for point, payload in tasks
-                }
-                for future in as_completed(futures):
-                    yield futures[future], future.result()
-                return
-            # a cluster's workers need not see this disk: the files the scenes read go with the runs, each
-            # scattered to the cluster once and dropped once no run left needs it (a pad's rows: each its line)
+            # a cluster at --scheduler need not see this disk: the files the scenes read go with the runs, each
+            # scattered to the cluster once and dropped once no run left needs it (a pad's rows: each its line);
+            # a private cluster shares this machine's disk, and nothing is shipped
             tasks = list(tasks)
-            users: dict[str, int] = {}
-            for point, _ in tasks:
-                for path in scene_files(point.scene):
-                    users[path] = users.get(path, 0) + 1
+            needs = {point.key: scene_files(point.scene) if scheduler else [] for point, _ in tasks}
+            users = collections.Counter(path for paths in needs.values() for path in paths)
             shipped: dict[str, Any] = {}
             futures = {}
             for point, payload in tasks:
                 files = {}
-                for path in scene_files(point.scene):
+                for path in needs[point.key]:
                     if path not in shipped:
                         shipped[path] = client.scatter(Path(path).read_bytes())
                     files[path] = shipped[path]
@@ -334,7 +326,7 @@ def _dask_session(workers, scheduler):
             for future in as_completed(futures):
                 point = futures[future]
                 outcome = future.result()
-                for path in scene_files(point.scene):
+                for path in needs[point.key]:
                     users[path] -= 1
                     if not users[path]:
                         shipped.pop(path).release()
