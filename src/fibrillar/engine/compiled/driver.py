@@ -249,7 +249,6 @@ class Simulator:
         )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
-        self._logs = self._logs_only()  # the observers are fixed from here on
         self.count = self.fibres.count
         self.step = scene.numerics.step
         effects = scene.effects
@@ -429,7 +428,7 @@ class Simulator:
                 self._deliver(kept[:n_kept], k, k_end)
             if status:
                 self._non_finite(k_end, positions[k_end], S, fibre, status)
-            if not keep and self._logs is None:  # an event log keeps nothing of a step with none
+            if not keep and self._logs_only() is None:  # an event log keeps nothing of a step with none
                 for step in range(k, k_end):
                     self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
             if view:  # chunks of one step: the state is that of step k_end - 1's end
@@ -558,7 +557,7 @@ class Simulator:
         self._params = (FP, *self._params[1:])
         self._state, self._scratch = self._scratch, self._state  # type: ignore[assignment]  # the same arrays
         self.counts += self._trial_counts
-        logs = self._logs
+        logs = self._logs_only()
         if logs is None or (n_kept and any(log.keep for log in logs)):  # a log that keeps none takes nothing
             events = self._events(self._kept[:n_kept])
             events["step"] = step
@@ -744,7 +743,8 @@ class Simulator:
         """The event logs, if they are all the observers of the events (a run's usual case), else None. A log
         keeps rows, in the order it is handed them, whatever their step: so it can take a chunk of steps' events
         in one call, which spares a hook call per step (6,000 in a Fig. 5 run, about a tenth of fig5-jkr's time:
-        docs/performance.md)."""
+        docs/performance.md). Asked per chunk and per committed step, not once: an observer may be registered on
+        ``hooks`` after the Simulator is made (tests/test_simulator.py's probe is)."""
         plugins = [impl.plugin for impl in self.hooks.hook.fibrillar_events.get_hookimpls()]
         logs = [plugin for plugin in plugins if type(plugin) is EventLog]
         return logs if len(logs) == len(plugins) else None
@@ -752,7 +752,7 @@ class Simulator:
     def _deliver(self, rows: np.ndarray, k0: int, k1: int) -> None:
         """Each step's events, as the structured array the observers know, once per step (to the event logs
         alone: once per chunk of steps, _logs_only)."""
-        logs = self._logs
+        logs = self._logs_only()
         if logs is not None and len(logs) == 1 and logs[0].keeps_all:  # written into the log itself
             as_events(rows, logs[0].reserve(len(rows)))
             logs[0].kept(len(rows))
