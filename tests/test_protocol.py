@@ -129,7 +129,7 @@ def test_force_control_along_a_displacement_runs_forces_recovers_its_positions_a
     for row in rows:
         target = float(trace.normal_force[row])
         status = "tip"
-        while status == "tip":  # the tip of a fold short of the target: from there the array jumps on
+        while status in ("tip", "rehold"):  # short of the target (a fold's tip, or past a cascade): on from there
             status, _ = control.advance(up, "normal_force", target, 1.0, engine.step, 1e-9 * target, report)
         assert status == "held"
         assert control.force.normal_force == pytest.approx(target, rel=1e-8)
@@ -359,36 +359,32 @@ def test_the_gimbal_example_turns_back_to_level_and_lets_go_all_at_once():
     assert result.summary["transitions"]["1->3"] == 20  # each fibre lets go once: no peeling and re-attaching
 
 
-@pytest.mark.xfail(strict=True, reason="open: a fold's search can miss the rising branch just ahead (docstring)")
-def test_a_folds_tip_is_the_largest_force_the_array_holds_in_its_window():
-    """docs/model.md 9.16: where no position in the window holds the target, the fold's tip is the largest force
-    the window holds. Found open (2026-12-21): 250 Kendall fibres pressed to 2 uN and pulled at 90 deg under force
-    control (benchmarks/protocol.py's scene) fold at the committed position by golden section, 1.726 uN, but the
-    force rises from there to 1.977 uN 0.73 nm ahead: the window's first sample (1.25 times the predicted move)
-    stepped over that rise, and golden section, given the bracket [0, 6.25 nm], turned towards its larger second
-    point and away from it. The limit is then 13 % low. Each fold's bracket is scanned here at 200 points."""
-    import fibrillar.physics.protocol as protocol
+@pytest.mark.parametrize("law", ["jkr", "kendall"])
+def test_a_force_controlled_pull_holds_the_largest_force_of_the_displacement_controlled_one(law):
+    """docs/model.md 9.16: a guided force-controlled pull visits the positions of the displacement-controlled
+    pull along the same line, so the largest load it holds is the largest force of that pull, teeth included:
+    its max adhesion at 90 deg (9.9: the peak inside each step, from the located events). Found open
+    (2026-12-21): 250 Kendall fibres pulled at 90 deg held 1.726 uN where the pull reaches 1.986 uN 0.73 nm
+    ahead of the fold (the window's first sample stepped over the rise, and golden section turned away), and
+    250 JKR fibres 1.139 where 1.194 uN (the ramp's increment, set by the stiff press, overshot the limit and
+    the cascade sought the target, not a force above the fold's)."""
 
-    golden_max = protocol.golden_max
-    excess = []
-
-    def scanned(f, a, b, t_tol, best):
-        peak = golden_max(f, a, b, t_tol, best)
-        scan = max(f(a + (b - a) * k / 200) for k in range(1, 201))
-        excess.append((scan - peak.value) / abs(peak.value))
-        return peak
-
-    protocol.golden_max = scanned
-    try:
-        data = {
-            "seed": 1, "array": {"count": 250}, "tip": {"law": "kendall"}, "surface": {"kind": "flat"},
+    def pull(control: str) -> dict:
+        return {
+            "seed": 1, "array": {"count": 250}, "tip": {"law": law}, "surface": {"kind": "flat"},
             "output": {"events": "none"},
             "path": {"kind": "protocol", "steps": [
                 {"move": "approach", "until": {"normal_force": 2e-6}},
-                {"move": "pull", "angle_deg": 90.0, "control": "force", "until": "detached"},
+                {"move": "pull", "angle_deg": 90.0, "control": control, "until": "detached"},
             ]},
         }  # fmt: skip
-        CompiledEngine(assemble(scene_from_dict(data))).run()
-    finally:
-        protocol.golden_max = golden_max
-    assert excess and max(excess) <= 1e-6, max(excess)
+
+    _, _, shown = run(pull("displacement"))
+    _, _, held = run(pull("force"))
+    limit = held.summary["protocol"]["cycles"][0]["limit"]["largest"]["load"]
+    pulling = shown.trace.phase == Phase.UNLOAD
+    # every sample of the displacement run is a state the force-controlled run passes (to its tolerances)
+    assert limit >= -shown.trace.normal_force[pulling].max() * (1 - 1e-9)
+    # and the peak between samples: the profile is exact to second order in the step, the limit's search to
+    # REHOLD (1e-3) past a cascade; measured 3e-5 (Kendall) and 1e-9 (JKR)
+    assert limit == pytest.approx(shown.summary["max_adhesion"], rel=2e-4)

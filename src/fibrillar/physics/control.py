@@ -72,6 +72,9 @@ class Stepper(Protocol):
     # fibres: the fibres as the scene mounts them (a backing that turns starts from them)
     # def save(self) -> object | None: a copy of the committed state, or None if the engine cannot now
     # def restore(self, saved) -> None: the array as saved, as if it had committed those steps itself
+    # def trial_knots(self) -> (s, before, after): the path positions of the pending trial's events that move a
+    #     force, ascending, and the array's (normal_force, shear_force) just before (one more row: the trial's
+    #     end) and just after each (the force is continuous between them: a sawtooth's tops are just before)
     # def tip_forces(self) -> NDArray: each fibre's tip (x, y) and force on the surface (f_x, f_y), world, at
     #     the end of the pending trial, or of the last committed step
 

@@ -41,7 +41,7 @@ from pydantic import BaseModel, Field, field_validator, model_serializer, model_
 from pydantic_core import PydanticCustomError
 
 from fibrillar.physics.control import ArrayForce, ControlError, ControlledPath, Stepper
-from fibrillar.physics.equilibrium import golden_max, illinois
+from fibrillar.physics.equilibrium import Peak, golden_max, illinois
 from fibrillar.physics.modes import Mode
 from fibrillar.physics.params import FrozenModel, KindParams, SceneConflict
 from fibrillar.physics.path import MAX_STEPS, Phase, nominal_tip
@@ -56,6 +56,19 @@ PHASES = {"approach": Phase.LOAD, "drag": Phase.DRAG, "pull": Phase.UNLOAD}
 T_TOL_STEPS = 1e-7
 #: the longest chord a force search tries from the committed state, in numerics.step (it doubles up to this)
 MAX_CHORD_STEPS = 4
+#: a tooth's top is sampled this far (in numerics.step) before the event that ends it: four times the path
+#: tolerance to which the engine locates an event (fibrillar.engine.numerics.S_TOL_STEPS, 1e-6), so that the
+#: trial ends before the event (tests/test_protocol.py checks the relation)
+TOOTH_GAP_STEPS = 4e-6
+#: a tooth whose top the chord's profile puts within this fraction of the level sought is sampled (the profile
+#: is exact to second order in the chord: its tops were within 1e-3 of a trial's in 99 % of a Kendall pull's)
+TOP_MARGIN = 1e-2
+#: past a fold, a position that holds more than the fold by this fraction of the force is not a failure: the
+#: limit is resolved to it where a tooth beyond a cascade holds barely more than the fold (smaller rises are
+#: left: on a plateau of sliding tips the force rises by rounding, and each rise would be a step)
+REHOLD = 1e-3
+#: the most tops of a window the fold search samples (the profile's largest first)
+MAX_TOPS = 8
 #: a free backing: the first bracket of its turn's search is at most this, rad (about 5.7 deg); it doubles to twice it
 MAX_TURN = 0.1
 #: a free backing: the rotation search stops when its bracket is this wide, rad
@@ -639,13 +652,16 @@ class _Run:
             if last:
                 target = end
             tol = rtol * max(abs(target), df)
+            before, jumps = present, report["jumps"]
             status, t = self.advance(u, which, target, sign, h, tol, report)
             if status == "failed":
                 report["ended"] = "failed"
                 report["failure"]["largest"] = best[1] if best is not None else dict(report["failure"])
                 return
             held = self.value(self.force, which, u)
-            self.held_steps.append((self.committed, which, target if status == "held" else held, held))
+            # a step that holds its target within tol; one that jumps across it is past it, the nearest position
+            held_to = target if status == "held" and report["jumps"] == jumps else held
+            self.held_steps.append((self.committed, which, held_to, held))
             if best is None or sign * held > sign * best[0]:
                 best = (held, self.fields(u, which, target))
             present = held
@@ -663,6 +679,10 @@ class _Run:
                 h = t * grow
             elif status == "held":
                 h = t
+            elif status == "tip" and step.force_step is None:  # the target was out of reach: half the rise made
+                df, h = 0.5 * max(sign * (held - before), 0.0), 0.5 * t
+            elif status == "rehold" and step.force_step is None:  # past a cascade: a finer ramp
+                df *= 0.5
 
     def fields(self, u, which: str, target: float) -> dict:
         """The committed equilibrium, as the summary reports a failure."""
@@ -695,84 +715,144 @@ class _Run:
             h *= 0.25
         return max(df, 1e-15), h
 
+    def tops_ahead(self, u, which: str, sign: float) -> tuple[np.ndarray, np.ndarray]:
+        """The tops of the pending trial's teeth: (t, estimate), the travel from the committed position just
+        before each event that moves a force (the engine's knots, ascending) and the controlled component
+        there (signed: more is larger) from the trial's piecewise-linear profile (docs/model.md 9.9, exact to
+        second order in the chord). None where the engine does not say (``trial_knots`` is an optional member
+        of a Stepper)."""
+        knots = getattr(self.array, "trial_knots", None)
+        if knots is None:
+            return np.empty(0), np.empty(0)
+        where, before, _ = knots()
+        normal, shear = before[:-1, 0], before[:-1, 1]
+        value = (
+            self.d * shear * u[0] + normal * u[1] if which == "load" else (normal if which == "normal_force" else shear)
+        )
+        return where - self.s, sign * value
+
+    def teeth(
+        self, f, lo: float, hi: float, level: float, tol: float, samples: list, tops
+    ) -> tuple[float, float] | None:
+        """The force at ``hi`` is below ``level`` (both signed so that more is larger), but it may have reached it
+        on the way from ``lo``: the force is continuous between located events and drops where a tip lets go,
+        a sawtooth whose teeth end at the events, so a chord can step over a tooth's top. ``tops`` is the
+        chord's (:meth:`tops_ahead`, read before any other trial): each top in (lo, hi) whose estimate comes
+        within TOP_MARGIN of the level is sampled (:meth:`top`), nearest first, into ``samples``; returns the
+        first (t, f(t)) within ``tol`` of the level or above it, or None."""
+        gap = TOOTH_GAP_STEPS * self.step
+        where, estimate = tops
+        seen = lo
+        for t, e in zip(where - gap, estimate, strict=True):
+            if not max(seen, self.t_tol) < t < hi or e < level - tol - TOP_MARGIN * abs(level):
+                continue
+            v = f(t)
+            samples.append((t, v, True))
+            if v >= level - tol:
+                return t, v
+            seen = t + 2 * gap
+        return None
+
     def advance(self, u, which: str, target: float, sign: float, h: float, tol: float, report: dict):
-        """One force-controlled step to ``target`` along u; returns (status, t): ``held`` (the nearest position
-        within a window of MAX_CHORD_STEPS steps ahead that holds it, committed), ``tip`` (no position in the
-        window holds it, but the force rises before it falls: the fold's tip, the largest force in the window,
-        committed), or ``failed`` (the force only falls ahead: the array jumps, traversed in steps of
-        numerics.step like a displacement run and committed, until it holds the target again (``held``, a jump)
-        or no tip touches: the failure, reported with the last equilibrium's force).
+        """One force-controlled step to ``target`` along u; returns (status, t), t the travel committed:
 
-        Each window position is a trial from the committed state (chords of at most MAX_CHORD_STEPS steps)."""
+        - ``held``: the nearest position ahead that holds the target (within a window of MAX_CHORD_STEPS
+          steps, or past a cascade), committed;
+        - ``tip``: no position in the window holds it, but the force rises before it falls: the largest force
+          in the window (the fold's tip, or the window's end if the force is still rising), committed;
+        - ``rehold``: from the committed position (the fold) the force only falls ahead, the array jumps
+          (traversed in chords of numerics.step like a displacement run, committed), and past the cascade a
+          position holds more than the fold's force, by REHOLD of the force or half way to the target, but
+          not the target: its crossing of that level, committed (the ramp goes on from there);
+        - ``failed``: it jumps and no position holds that level before no tip touches: the failure, reported
+          with the fold's force (docs/model.md 9.16).
+
+        Each position is a trial from the committed state, and each chord that ends below what it seeks has
+        the tops of its teeth sampled (:meth:`teeth`): where tips let go the force is a sawtooth whose largest
+        values are just before the events, and a chord's end can miss them."""
         window = MAX_CHORD_STEPS * self.step
+        goal = sign * target  # signed, as every force here, so that more is larger
         v0 = sign * self.value(self.force, which, u)
-        samples = [(0.0, v0)]
-        t_prev, r_prev = 0.0, v0 - sign * target
-        t = min(max(1.25 * h, 1e3 * self.t_tol), window)
-
-        def g(t):
-            return sign * self.value(self.trial(self.x + t * u[0], self.y + t * u[1]), which, u) - sign * target
-
-        def commit_root(lo, r_lo, hi, r_hi, phase):
-            found = illinois(g, lo, r_lo, hi, r_hi, tol, self.t_tol)
-            report["jumps"] += int(found.jump)
-            x, y = self.x + found.t * u[0], self.y + found.t * u[1]
-            self.commit(x, y, self.trial(x, y), phase)
-            return found.t
-
+        samples = [(0.0, v0, False)]  # (t, force, whether it is a tooth's top): every one before the answer is below it
         phase = PHASES[report["move"]]
         touched = self.touching_committed > 0  # a free array that reaches the surface is not letting go
-        while True:
-            v = sign * self.value(self.trial(self.x + t * u[0], self.y + t * u[1]), which, u)
-            samples.append((t, v))
-            if touched and self.touching() == 0:
-                break
-            r = v - sign * target
-            if abs(r) <= tol:
-                x, y = self.x + t * u[0], self.y + t * u[1]
-                self.commit(x, y, self.trial(x, y), phase)
-                return "held", t
-            if r > 0:
-                return "held", commit_root(t_prev, r_prev, t, r, phase)
-            if t >= window:
-                break
-            t_prev, r_prev, t = t, r, min(2 * t, window)
-        j = max(range(len(samples)), key=lambda k: samples[k][1])
-        a, b = samples[max(j - 1, 0)][0], samples[min(j + 1, len(samples) - 1)][0]
 
         def f(t):
             return sign * self.value(self.trial(self.x + t * u[0], self.y + t * u[1]), which, u)
 
-        peak = golden_max(f, a, b, self.t_tol, samples[j])
+        def commit_at(t, v, level, jumped):
+            """The force reaches ``level`` at t (v = f(t)) and is below it at each sample before: commit the crossing
+            from the last of those (Illinois; t itself within tol). Passing a lower tooth's top, or a jump of the
+            force across the level, is a jump (the array snaps forward at its load)."""
+            before = [p for p in samples if p[0] < t]
+            jumped = jumped or any(p[2] for p in before)
+            if abs(v - level) > tol:
+                lo, v_lo, _ = max(before)
+                found = illinois(lambda q: f(q) - level, lo, v_lo - level, t, v - level, tol, self.t_tol)
+                t, jumped = found.t, jumped or found.jump
+            report["jumps"] += int(jumped)
+            x, y = self.x + t * u[0], self.y + t * u[1]
+            self.commit(x, y, self.trial(x, y), phase)
+            return t
+
+        t_prev, t = 0.0, min(max(1.25 * h, 1e3 * self.t_tol), window)
+        while True:
+            v = f(t)
+            samples.append((t, v, False))
+            let_go = touched and self.touching() == 0  # no tip touches at t
+            if not let_go and v >= goal - tol:
+                return "held", commit_at(t, v, goal, False)
+            tops = self.tops_ahead(u, which, sign)
+            top = self.teeth(f, t_prev, t, goal, tol, samples, tops)
+            if top is not None:
+                return "held", commit_at(*top, goal, False)
+            if let_go or t >= window:
+                break
+            t_prev, t = t, min(2 * t, window)
+        # the largest force in the window: the tops the last chord's profile puts near the best sample's force
+        # (exact at each, largest first), then golden section on the piece about the best sample, from the sample
+        # before it to it if it is a tooth's top (the force drops just after), else to the sample after it
+        best = max(p[1] for p in samples)
+        gap = TOOTH_GAP_STEPS * self.step
+        for k in np.argsort(-tops[1])[:MAX_TOPS]:
+            t_top = float(tops[0][k]) - gap
+            if tops[1][k] < best - TOP_MARGIN * max(abs(best), abs(goal)) or not self.t_tol < t_top < window:
+                break
+            samples.append((t_top, f(t_top), True))
+        samples.sort()
+        j = max(range(len(samples)), key=lambda k: samples[k][1])
+        a = samples[max(j - 1, 0)][0]
+        b = samples[j][0] if samples[j][2] else samples[min(j + 1, len(samples) - 1)][0]
+        peak = golden_max(f, a, b, self.t_tol, samples[j][:2]) if b > a else Peak(samples[j][0], samples[j][1], 0)
         if peak.t > 0 and peak.value > v0 + tol:  # the fold's tip lies ahead: hold the largest force there
-            if peak.value - sign * target >= -tol:  # it holds the target after all (between two samples)
-                lo = max((s for s in samples if s[0] < peak.t and s[1] < sign * target), default=(0.0, v0))
-                return "held", commit_root(
-                    lo[0], lo[1] - sign * target, peak.t, max(peak.value - sign * target, 0.0), phase
-                )
+            if peak.value >= goal - tol:  # it holds the target after all (between two samples)
+                return "held", commit_at(peak.t, peak.value, goal, False)
             x, y = self.x + peak.t * u[0], self.y + peak.t * u[1]
             self.commit(x, y, self.trial(x, y), phase)
             return "tip", peak.t
-        # the committed equilibrium is the fold's tip: the array jumps (a cascade), in steps of numerics.step
-        failure = {**self.fields(u, which, target), "how": "detached"}
+        # the committed equilibrium is the fold's tip: the array jumps (a cascade), in chords of numerics.step,
+        # until a position holds the target, or more than the fold by REHOLD of the force (or half way to the
+        # target: the fold was not the largest force, and the ramp goes on from there), or no tip touches
+        level = v0 + max(tol, min(0.5 * (goal - v0), REHOLD * max(abs(v0), self.force_scale)))
+        failure = {**self.fields(u, which, target), "how": "detached", "cascade_events": 0}
         travelled = 0.0
         while True:
             if self.s >= self.step_end:
                 failure["how"] = "slid"  # still touching after the step's max_travel: it slides on
                 break
+            samples = [(0.0, sign * self.value(self.force, which, u), False)]
+            v = f(self.step)
+            samples.append((self.step, v, False))
+            top = (self.step, v) if v >= level and (self.touching() > 0 or not touched) else None
+            top = top or self.teeth(f, 0.0, self.step, level, 0.0, samples, self.tops_ahead(u, which, sign))
+            if top is not None:  # it holds more than the fold again, past the cascade: a jump
+                if top[1] >= goal - tol:
+                    return "held", commit_at(*top, goal, True)
+                return "rehold", commit_at(*top, level, True)
             x, y = self.x + self.step * u[0], self.y + self.step * u[1]
-            force = self.trial(x, y)
-            r = sign * self.value(force, which, u) - sign * target
-            if r >= 0 and (self.touching() > 0 or not touched):  # it holds again past the cascade
-                report["jumps"] += 1
-                r0 = sign * self.value(self.force, which, u) - sign * target
-                if r0 < 0:
-                    return "held", commit_root(0.0, r0, self.step, r, phase)
-                self.commit(x, y, force, phase)
-                return "held", self.step
-            self.commit(x, y, force, phase)
+            self.commit(x, y, self.trial(x, y), phase)
             travelled += self.step
-            failure["cascade_events"] = failure.get("cascade_events", 0) + force.events
+            failure["cascade_events"] += self.force.events
             if touched and self.touching_committed == 0:
                 break
         failure["cascade_travel"] = travelled

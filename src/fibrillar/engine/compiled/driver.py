@@ -647,6 +647,29 @@ class Simulator:
         extra = path.summary_tables()
         return self._result(trace, self.counts, self._state[0], self._state[1], pressed, started, extra)
 
+    def trial_knots(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pending trial's total force at its knots: (s, before, after), ``s`` the path position of each
+        event that moves a force (ascending), ``before`` and ``after`` the array's force just before and just
+        after it, rows (normal_force, shear_force) with the trace's signs; ``before`` has one more row, the
+        trial's end. Each fibre's force is a straight line between its events (docs/model.md 9.9), so these
+        are exact to second order in the chord; a controller finds the tops of a sawtooth from them (9.16).
+        Empty, the end's force alone, where nothing is pending or the events are not located (the paper's
+        scheme)."""
+        if self._pending is None:
+            return np.empty(0), np.empty((0, 2)), np.empty((0, 2))
+        _, s, _, _, n_kept, _, _ = self._pending
+        _, sa, _, _ = self._committed
+        kept = self._kept[:n_kept] if self.constants[r.PAPER] == 0.0 else self._kept[:0]
+        where, left, right = rec.chord_knots(kept, kept.shape[0], sa, s, self._state[2], self._scratch[2])
+        d = float(self.path.drag_direction)
+
+        def signed(
+            total: np.ndarray,
+        ) -> np.ndarray:  # as stepping.array_force: world sums of the fibres' forces to the trace's signs
+            return np.column_stack((0.0 - total.imag, 0.0 - d * total.real))
+
+        return where, signed(left), signed(right)
+
     def mode_counts(self) -> np.ndarray:
         """How many fibres are in each mode (index: :class:`fibrillar.physics.modes.Mode`) at the end of the
         pending trial, or of the last committed step if none is pending."""

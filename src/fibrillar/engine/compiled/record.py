@@ -154,24 +154,18 @@ def _slope(v1, v0, s1, s0, tiny):
 
 
 @_jit
-def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
-    """(peak, integral, largest resisting shear among the knots) of the total force over [sa, sb].
+def profile_knots(sa, sb, start, end, s, fibre, pre, post, order, left, right):
+    """The total force over [sa, sb] at its knots: ``left[j]`` just before transition j and ``right[j]`` just
+    after it (j < n), ``left[n]`` at sb (complex, f_x + 1j f_y).
 
-    ``start`` and ``end`` are every fibre's force (complex, f_x + 1j f_y) at the step's ends;
-    ``s``, ``fibre``, ``pre`` and ``post`` the transitions inside it in event order: where, which
-    fibre, its force just before and just after; ``order`` the transitions by fibre, each fibre's in
-    event order (``np.argsort(fibre, kind="mergesort")``). Between its events a fibre's force is a
-    straight line, so the total is piecewise linear with a jump at each event (docs/model.md, "Peaks
-    and means").
-    """
+    ``start`` and ``end`` are every fibre's force at the step's ends; ``s``, ``fibre``, ``pre`` and ``post``
+    the transitions inside it in event order: where, which fibre, its force just before and just after;
+    ``order`` the transitions by fibre, each fibre's in event order (``np.argsort(fibre, kind="mergesort")``).
+    Between its events a fibre's force is a straight line, so the total is piecewise linear with a jump at
+    each event (docs/model.md, "Peaks and means")."""
     total_a = start.sum()
-    total_b = end.sum()
     width = sb - sa
     n_ev = s.size
-    if n_ev == 0:
-        peak = total_a if total_a.imag >= total_b.imag else total_b
-        shear = max(-drag_sign * total_a.real, -drag_sign * total_b.real)
-        return peak, 0.5 * (total_a + total_b) * width, shear
     change = np.empty(n_ev, dtype=np.complex128)
     into = np.empty(n_ev, dtype=np.complex128)  # a tiny segment's change of force, joining the jump it ends at
     tiny = TINY_SEGMENT * width
@@ -199,36 +193,85 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
             quiet_sum += end[f] - start[f]
     slope = quiet_sum / width + slope0
     # walk the intervals: from the right side of one knot to the left side of the next
+    rise_sum = 0.0 + 0.0j
+    jump_sum = 0.0 + 0.0j
+    prev = sa
+    for j in range(n_ev):
+        rise_sum += slope * (s[j] - prev)
+        left[j] = total_a + rise_sum + jump_sum
+        jump = post[j] - pre[j] + into[j]
+        jump_sum += jump
+        right[j] = left[j] + jump
+        slope += change[j]
+        prev = s[j]
+    left[n_ev] = end.sum()
+
+
+@_jit
+def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
+    """(peak, integral, largest resisting shear among the knots) of the total force over [sa, sb], from its
+    knots (:func:`profile_knots`, whose arguments these are): the peak is where it is most tensile."""
+    total_a = start.sum()
+    total_b = end.sum()
+    width = sb - sa
+    n_ev = s.size
+    if n_ev == 0:
+        peak = total_a if total_a.imag >= total_b.imag else total_b
+        shear = max(-drag_sign * total_a.real, -drag_sign * total_b.real)
+        return peak, 0.5 * (total_a + total_b) * width, shear
+    left = np.empty(n_ev + 1, dtype=np.complex128)
+    right = np.empty(n_ev, dtype=np.complex128)
+    profile_knots(sa, sb, start, end, s, fibre, pre, post, order, left, right)
     peak = total_a
     shear = -drag_sign * total_a.real
     integral = 0.0 + 0.0j
-    rise_sum = 0.0 + 0.0j
-    jump_sum = 0.0 + 0.0j
-    right = total_a
+    after = total_a
     prev = sa
     for j in range(n_ev + 1):
         nxt = s[j] if j < n_ev else sb
-        gap = nxt - prev
-        rise = slope * gap
+        integral += 0.5 * (after + left[j]) * (nxt - prev)
+        if left[j].imag > peak.imag:
+            peak = left[j]
+        shear = max(shear, -drag_sign * left[j].real)
         if j < n_ev:
-            rise_sum += rise
-            left = total_a + rise_sum + jump_sum  # just before event j
-        else:
-            left = total_b
-        integral += 0.5 * (right + left) * gap
-        if left.imag > peak.imag:
-            peak = left
-        shear = max(shear, -drag_sign * left.real)
-        if j < n_ev:
-            jump = post[j] - pre[j] + into[j]
-            jump_sum += jump
-            right = left + jump
-            if right.imag > peak.imag:
-                peak = right
-            shear = max(shear, -drag_sign * right.real)
-            slope += change[j]
+            after = right[j]
+            if after.imag > peak.imag:
+                peak = after
+            shear = max(shear, -drag_sign * after.real)
         prev = nxt
     return peak, integral, shear
+
+
+@_jit
+def chord_knots(kept, n_kept, sa, sb, start, end):
+    """A step's total force at its knots (:func:`profile_knots`) from its kept events (in position order, as
+    :func:`finish_step` keeps them) and every fibre's force at its ends: (s, left, right), left[n] at sb. For
+    a controller that looks for the force's largest values inside a trial (docs/model.md 9.16)."""
+    m = 0
+    for j in range(n_kept):
+        if kept[j, r.E_CAUSE] < r.BUCKLING_ONSET:
+            m += 1
+    s = np.empty(m)
+    fib = np.empty(m, dtype=np.int64)
+    keys = np.empty(m)
+    pre = np.empty(m, dtype=np.complex128)
+    post = np.empty(m, dtype=np.complex128)
+    m = 0
+    for j in range(n_kept):
+        if kept[j, r.E_CAUSE] < r.BUCKLING_ONSET:
+            s[m] = kept[j, r.E_S]
+            fib[m] = int(kept[j, r.E_FIBRE])
+            keys[m] = kept[j, r.E_FIBRE]
+            pre[m] = kept[j, r.E_FX] + 1j * kept[j, r.E_FY]
+            post[m] = kept[j, r.E_PX] + 1j * kept[j, r.E_PY]
+            m += 1
+    left = np.empty(m + 1, dtype=np.complex128)
+    right = np.empty(m, dtype=np.complex128)
+    if m == 0:
+        left[0] = end.sum()
+    else:
+        profile_knots(sa, sb, start, end, s, fib, pre, post, stable_order(keys), left, right)
+    return s, left, right
 
 
 @_jit
