@@ -46,15 +46,16 @@ def illinois(g: Callable[[float], float], t_lo: float, r_lo: float, t_hi: float,
         raise ValueError(f"illinois needs r_lo < 0 <= r_hi, got {r_lo!r}, {r_hi!r}")
     if r_hi <= r_tol:
         return Root(t_hi, r_hi, False, 0)
-    side, trials = 0, 0
+    side, kept, trials = 0, 0, 0
     f_lo, f_hi = r_lo, r_hi  # the residuals regula falsi uses (halved on a stale end)
     while abs(t_hi - t_lo) > t_tol and trials < max_trials:
         t = (t_lo * f_hi - t_hi * f_lo) / (f_hi - f_lo)
-        width = t_hi - t_lo
-        # never closer to an end than a hundredth of the bracket: a jump would otherwise crawl
+        # bisect where regula falsi leaves the bracket, or has kept one end three times running (a jump, which
+        # Illinois's halving alone approaches only geometrically); a point near an end is what convergence
+        # looks like on a smooth residual, so it is not refused for that (a margin of 1 % of the bracket made
+        # each step after the first a bisection: 9-10 trials per step of a JKR pull, where 3-4 do)
         lo, hi = min(t_lo, t_hi), max(t_lo, t_hi)
-        margin = 0.01 * abs(width)
-        if not (lo + margin <= t <= hi - margin):
+        if not (lo < t < hi) or kept >= 3:
             t = 0.5 * (t_lo + t_hi)
         r = g(t)
         trials += 1
@@ -64,11 +65,13 @@ def illinois(g: Callable[[float], float], t_lo: float, r_lo: float, t_hi: float,
             t_hi, r_hi, f_hi = t, r, r
             if side == 1:
                 f_lo *= 0.5
+            kept = kept + 1 if side == 1 else 1
             side = 1
         else:
             t_lo, r_lo, f_lo = t, r, r
             if side == -1:
                 f_hi *= 0.5
+            kept = kept + 1 if side == -1 else 1
             side = -1
     return Root(t_hi, r_hi, r_hi > r_tol, trials)
 

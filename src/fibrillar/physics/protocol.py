@@ -67,6 +67,9 @@ TOP_MARGIN = 1e-2
 #: limit is resolved to it where a tooth beyond a cascade holds barely more than the fold (smaller rises are
 #: left: on a plateau of sliding tips the force rises by rounding, and each rise would be a step)
 REHOLD = 1e-3
+#: the fold search: a best sample at its piece's end is the largest of the piece if the force just before it (this
+#: fraction of the piece) is lower, the force then rising into it; else golden section finds the interior maximum
+END_PROBE = 1e-3
 #: the most tops of a window the fold search samples (the profile's largest first)
 MAX_TOPS = 8
 #: a free backing: the first bracket of its turn's search is at most this, rad (about 5.7 deg); it doubles to twice it
@@ -725,11 +728,40 @@ class _Run:
         if knots is None:
             return np.empty(0), np.empty(0)
         where, before, _ = knots()
-        normal, shear = before[:-1, 0], before[:-1, 1]
-        value = (
-            self.d * shear * u[0] + normal * u[1] if which == "load" else (normal if which == "normal_force" else shear)
-        )
-        return where - self.s, sign * value
+        return where - self.s, self.signed(before[:-1], u, which, sign)
+
+    def pending_at(self, u, t: float) -> bool:
+        """Whether the pending trial is the one at travel t along u."""
+        return self.last is not None and self.last[0] == (self.x + t * u[0], self.y + t * u[1])
+
+    def profile_root(self, u, which: str, sign: float, v0: float, lo: float, hi: float, level: float) -> float | None:
+        """Where the pending trial's profile (its chord from the committed position, force v0 there, to hi; the
+        engine's knots, straight between them) first reaches ``level`` after lo, or None (the engine does not
+        say, or the profile does not reach it there). A jump across the level at an event gives the event."""
+        knots = getattr(self.array, "trial_knots", None)
+        if knots is None:
+            return None
+        where, before, after = knots()
+        ts = np.concatenate((where - self.s, [hi]))
+        starts = np.concatenate(([0.0], ts[:-1]))
+        end_v = self.signed(before, u, which, sign)
+        start_v = np.concatenate(([v0], self.signed(after, u, which, sign)))
+        for a, b, va, vb in zip(starts, ts, start_v, end_v, strict=True):
+            if b <= lo or b <= a:
+                continue
+            if va >= level:  # it jumps across at the event that starts this piece
+                return float(a) if a > lo else None
+            if vb >= level:
+                t = a + (b - a) * (level - va) / (vb - va)
+                return float(t) if lo < t < hi else None
+        return None
+
+    def signed(self, rows, u, which: str, sign: float):
+        """The controlled component of force rows (normal_force, shear_force), signed so that more is larger."""
+        normal, shear = rows[:, 0], rows[:, 1]
+        if which == "load":
+            return sign * (self.d * shear * u[0] + normal * u[1])
+        return sign * (normal if which == "normal_force" else shear)
 
     def teeth(
         self, f, lo: float, hi: float, level: float, tol: float, samples: list, tops
@@ -742,10 +774,15 @@ class _Run:
         first (t, f(t)) within ``tol`` of the level or above it, or None."""
         gap = TOOTH_GAP_STEPS * self.step
         where, estimate = tops
+        where = where - gap
+        near = np.flatnonzero(
+            (where > max(lo, self.t_tol)) & (where < hi) & (estimate >= level - tol - TOP_MARGIN * abs(level))
+        )
         seen = lo
-        for t, e in zip(where - gap, estimate, strict=True):
-            if not max(seen, self.t_tol) < t < hi or e < level - tol - TOP_MARGIN * abs(level):
+        for t in where[near]:  # a chord of a Kendall pull has hundreds of events: only the near ones are looked at
+            if not t > seen:
                 continue
+            t = float(t)
             v = f(t)
             samples.append((t, v, True))
             if v >= level - tol:
@@ -788,6 +825,18 @@ class _Run:
             jumped = jumped or any(p[2] for p in before)
             if abs(v - level) > tol:
                 lo, v_lo, _ = max(before)
+                # the chord's profile puts the crossing to second order (its kinks and jumps at the events, where
+                # regula falsi is slow): try there first, and keep it as an end of the bracket
+                guess = self.profile_root(u, which, sign, v0, lo, t, level) if self.pending_at(u, t) else None
+                if guess is not None:
+                    v_g = f(guess)
+                    if abs(v_g - level) <= tol:
+                        t, v = guess, level
+                    elif v_g > level:
+                        t, v = guess, v_g
+                    else:
+                        lo, v_lo = guess, v_g
+            if abs(v - level) > tol:
                 found = illinois(lambda q: f(q) - level, lo, v_lo - level, t, v - level, tol, self.t_tol)
                 t, jumped = found.t, jumped or found.jump
             report["jumps"] += int(jumped)
@@ -823,7 +872,13 @@ class _Run:
         j = max(range(len(samples)), key=lambda k: samples[k][1])
         a = samples[max(j - 1, 0)][0]
         b = samples[j][0] if samples[j][2] else samples[min(j + 1, len(samples) - 1)][0]
-        peak = golden_max(f, a, b, self.t_tol, samples[j][:2]) if b > a else Peak(samples[j][0], samples[j][1], 0)
+        t_j, v_j = samples[j][:2]
+        if b > a and t_j == b and f(b - END_PROBE * (b - a)) < v_j:
+            peak = Peak(t_j, v_j, 1)  # rising into its piece's end (a tooth's top, the window's end): the largest
+        elif b > a:
+            peak = golden_max(f, a, b, self.t_tol, (t_j, v_j))  # an interior maximum
+        else:
+            peak = Peak(t_j, v_j, 0)
         if peak.t > 0 and peak.value > v0 + tol:  # the fold's tip lies ahead: hold the largest force there
             if peak.value >= goal - tol:  # it holds the target after all (between two samples)
                 return "held", commit_at(peak.t, peak.value, goal, False)
@@ -833,7 +888,7 @@ class _Run:
         # the committed equilibrium is the fold's tip: the array jumps (a cascade), in chords of numerics.step,
         # until a position holds the target, or more than the fold by REHOLD of the force (or half way to the
         # target: the fold was not the largest force, and the ramp goes on from there), or no tip touches
-        level = v0 + max(tol, min(0.5 * (goal - v0), REHOLD * max(abs(v0), self.force_scale)))
+        level = min(goal, v0 + max(tol, min(0.5 * (goal - v0), REHOLD * max(abs(v0), self.force_scale))))
         failure = {**self.fields(u, which, target), "how": "detached", "cascade_events": 0}
         travelled = 0.0
         while True:
