@@ -167,3 +167,56 @@ def test_a_near_vertical_segment_leaves_no_rounding_behind():
     assert profile.integral == approx(0.5e-4 * 0.01 + 0j, rel=1e-12, abs=1e-20)
     assert profile.peak == approx(1e-4 + 0j, rel=1e-12)
     assert profile.shear == approx(1e-4, rel=1e-12)  # the largest resisting shear, -drag_sign f_x
+
+
+def _left_limit(x, sa, sb, start, end, s, fibre, pre, post):
+    """The total force just before x (no event at x but the one being looked at): each fibre's force straight
+    from one of its knots' right side to the next's left side."""
+    total = 0j
+    for j in range(len(start)):
+        mine = [k for k in np.flatnonzero(fibre == j)]
+        knots = [(sa, start[j])] + [p for k in mine for p in ((s[k], pre[k]), (s[k], post[k]))] + [(sb, end[j])]
+        for (x0, v0), (x1, v1) in zip(knots[0::2], knots[1::2], strict=True):
+            if x0 < x <= x1:
+                total += v0 + (x - x0) / (x1 - x0) * (v1 - v0)
+                break
+    return total
+
+
+@given(
+    st.integers(1, 4).flatmap(
+        lambda n: st.tuples(
+            st.lists(forces, min_size=n, max_size=n),
+            st.lists(forces, min_size=n, max_size=n),
+            st.lists(st.tuples(st.integers(0, n - 1), forces, forces), max_size=6),
+            st.lists(st.integers(1, 99), min_size=6, max_size=6, unique=True),
+        )
+    )
+)
+def test_the_knots_are_the_profile_just_before_and_after_each_event(data):
+    """record.profile_knots (what step_profile walks, and what a force-controlled step reads through
+    Simulator.trial_knots to find a sawtooth's tops, docs/model.md 9.16): the total just before each event is
+    each fibre's force straight between its knots, summed; just after, that plus the event's jump; and
+    chord_knots, given the same events as the engine keeps them (rows in position order), gives the same."""
+    start, end, events, where = data
+    start, end = np.array(start, dtype=complex), np.array(end, dtype=complex)
+    s = np.array(sorted(where)[: len(events)]) / 100.0  # distinct positions inside the step
+    fibre = np.array([e[0] for e in events], dtype=np.int64)
+    pre = np.array([e[1] for e in events], dtype=complex)
+    post = np.array([e[2] for e in events], dtype=complex)
+    n = len(events)
+    left, right = np.empty(n + 1, dtype=complex), np.empty(n, dtype=complex)
+    record.profile_knots(0.0, 1.0, start, end, s, fibre, pre, post, np.argsort(fibre, kind="mergesort"), left, right)
+    for j in range(n):
+        expected = _left_limit(s[j], 0.0, 1.0, start, end, s, fibre, pre, post)
+        assert left[j] == approx(expected, abs=1e-9)
+        assert right[j] == approx(left[j] + post[j] - pre[j], abs=1e-9)
+    assert left[n] == approx(end.sum(), abs=1e-12)  # numba sums in order, numpy pairwise
+    from fibrillar.engine.compiled import rules as r
+
+    kept = np.zeros((n, len(r.EVENT_COLUMNS)))
+    kept[:, r.E_S], kept[:, r.E_FIBRE] = s, fibre
+    kept[:, r.E_FX], kept[:, r.E_FY], kept[:, r.E_PX], kept[:, r.E_PY] = pre.real, pre.imag, post.real, post.imag
+    kept[:, r.E_CAUSE] = r.BUCKLING_ONSET - 1  # a transition (buckling's causes move no force)
+    at, chord_left, chord_right = record.chord_knots(kept, n, 0.0, 1.0, start, end)
+    assert np.array_equal(at, s) and np.array_equal(chord_left, left) and np.array_equal(chord_right, right)

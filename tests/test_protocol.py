@@ -11,7 +11,7 @@ from fibrillar import Phase, scene_from_dict
 from fibrillar.engine.compiled.driver import CompiledEngine
 from fibrillar.engine.select import simulate
 from fibrillar.physics.modes import Mode
-from fibrillar.physics.protocol import _Run
+from fibrillar.physics.protocol import REHOLD, TOOTH_GAP_STEPS, _Run
 from fibrillar.plugins.registry import get_registry
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import dump_scene, load_scene, parse_scene
@@ -359,6 +359,13 @@ def test_the_gimbal_example_turns_back_to_level_and_lets_go_all_at_once():
     assert result.summary["transitions"]["1->3"] == 20  # each fibre lets go once: no peeling and re-attaching
 
 
+def test_a_tooths_top_is_tried_before_its_event_as_the_engine_locates_it():
+    """TOOTH_GAP_STEPS is four times the path tolerance of a located event (docs/model.md 9.16)."""
+    from fibrillar.engine import numerics
+
+    assert TOOTH_GAP_STEPS >= 4 * numerics.S_TOL_STEPS
+
+
 @pytest.mark.parametrize("law", ["jkr", "kendall"])
 def test_a_force_controlled_pull_holds_the_largest_force_of_the_displacement_controlled_one(law):
     """docs/model.md 9.16: a guided force-controlled pull visits the positions of the displacement-controlled
@@ -383,8 +390,10 @@ def test_a_force_controlled_pull_holds_the_largest_force_of_the_displacement_con
     _, _, held = run(pull("force"))
     limit = held.summary["protocol"]["cycles"][0]["limit"]["largest"]["load"]
     pulling = shown.trace.phase == Phase.UNLOAD
-    # every sample of the displacement run is a state the force-controlled run passes (to its tolerances)
-    assert limit >= -shown.trace.normal_force[pulling].max() * (1 - 1e-9)
+    # every sample of the displacement run is a state the force-controlled run passes (its chords differ: a
+    # sliding tip is where its own chord puts it, so to REHOLD)
+    tension = -shown.trace.normal_force[pulling]
+    assert tension.max() > 0.5 * limit and limit >= tension.max() * (1 - REHOLD)
     # and the peak between samples: the profile is exact to second order in the step, the limit's search to
     # REHOLD (1e-3) past a cascade; measured 3e-5 (Kendall) and 1e-9 (JKR)
     assert limit == pytest.approx(shown.summary["max_adhesion"], rel=2e-4)

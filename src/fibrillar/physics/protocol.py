@@ -722,13 +722,15 @@ class _Run:
         """The tops of the pending trial's teeth: (t, estimate), the travel from the committed position just
         before each event that moves a force (the engine's knots, ascending) and the controlled component
         there (signed: more is larger) from the trial's piecewise-linear profile (docs/model.md 9.9, exact to
-        second order in the chord). None where the engine does not say (``trial_knots`` is an optional member
-        of a Stepper)."""
+        second order in the chord), for the events at which it drops. None where the engine does not say
+        (``trial_knots`` is an optional member of a Stepper)."""
         knots = getattr(self.array, "trial_knots", None)
         if knots is None:
             return np.empty(0), np.empty(0)
-        where, before, _ = knots()
-        return where - self.s, self.signed(before[:-1], u, which, sign)
+        where, before, after = knots()
+        top, below = self.signed(before[:-1], u, which, sign), self.signed(after, u, which, sign)
+        drops = below < top  # an event that raises the force (a tip that touches) ends no tooth
+        return where[drops] - self.s, top[drops]
 
     def pending_at(self, u, t: float) -> bool:
         """Whether the pending trial is the one at travel t along u."""
@@ -750,10 +752,12 @@ class _Run:
             if b <= lo or b <= a:
                 continue
             if va >= level:  # it jumps across at the event that starts this piece
-                return float(a) if a > lo else None
-            if vb >= level:
-                t = a + (b - a) * (level - va) / (vb - va)
-                return float(t) if lo < t < hi else None
+                t = float(a)
+            elif vb >= level:
+                t = float(a + (b - a) * (level - va) / (vb - va))
+            else:
+                continue
+            return t if lo + self.t_tol < t < hi else None  # a guess at the bracket's end is no guess
         return None
 
     def signed(self, rows, u, which: str, sign: float):
@@ -824,10 +828,11 @@ class _Run:
             before = [p for p in samples if p[0] < t]
             jumped = jumped or any(p[2] for p in before)
             if abs(v - level) > tol:
-                lo, v_lo, _ = max(before)
+                lo, v_lo, _ = max(p for p in before if p[1] < level)
                 # the chord's profile puts the crossing to second order (its kinks and jumps at the events, where
                 # regula falsi is slow): try there first, and keep it as an end of the bracket
-                guess = self.profile_root(u, which, sign, v0, lo, t, level) if self.pending_at(u, t) else None
+                start = samples[0][1]  # the committed position's force (the cascade's committed on from the fold)
+                guess = self.profile_root(u, which, sign, start, lo, t, level) if self.pending_at(u, t) else None
                 if guess is not None:
                     v_g = f(guess)
                     if abs(v_g - level) <= tol:
@@ -865,10 +870,14 @@ class _Run:
         gap = TOOTH_GAP_STEPS * self.step
         for k in np.argsort(-tops[1])[:MAX_TOPS]:
             t_top = float(tops[0][k]) - gap
-            if tops[1][k] < best - TOP_MARGIN * max(abs(best), abs(goal)) or not self.t_tol < t_top < window:
+            if tops[1][k] < best - TOP_MARGIN * max(abs(best), abs(goal)):
                 break
-            samples.append((t_top, f(t_top), True))
+            if self.t_tol < t_top < window:
+                samples.append((t_top, f(t_top), True))
         samples.sort()
+        holds = [p for p in samples if p[0] > self.t_tol and p[1] >= goal - tol]
+        if holds:  # a top sampled here holds the target after all: the nearest that does
+            return "held", commit_at(*min(holds)[:2], goal, False)
         j = max(range(len(samples)), key=lambda k: samples[k][1])
         a = samples[max(j - 1, 0)][0]
         b = samples[j][0] if samples[j][2] else samples[min(j + 1, len(samples) - 1)][0]
