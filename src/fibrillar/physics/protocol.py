@@ -774,7 +774,8 @@ class _Run:
         on the way from ``lo``: the force is continuous between located events and drops where a tip lets go,
         a sawtooth whose teeth end at the events, so a chord can step over a tooth's top. ``tops`` is the
         chord's (:meth:`tops_ahead`, read before any other trial): each top in (lo, hi) whose estimate comes
-        within TOP_MARGIN of the level is sampled (:meth:`top`), nearest first, into ``samples``; returns the
+        within TOP_MARGIN of the level is tried, TOOTH_GAP_STEPS before its event, nearest first (a top within
+        two gaps of the last tried is the same tooth), into ``samples``; returns the
         first (t, f(t)) within ``tol`` of the level or above it, or None."""
         gap = TOOTH_GAP_STEPS * self.step
         where, estimate = tops

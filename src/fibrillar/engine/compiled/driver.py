@@ -663,9 +663,8 @@ class Simulator:
         where, left, right = rec.chord_knots(kept, kept.shape[0], sa, s, self._state[2], self._scratch[2])
         d = float(self.path.drag_direction)
 
-        def signed(
-            total: np.ndarray,
-        ) -> np.ndarray:  # as stepping.array_force: world sums of the fibres' forces to the trace's signs
+        def signed(total: np.ndarray) -> np.ndarray:
+            # as stepping.array_force: world sums of the fibres' forces to the trace's signs
             return np.column_stack((0.0 - total.imag, 0.0 - d * total.real))
 
         return where, signed(left), signed(right)
