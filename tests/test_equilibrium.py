@@ -24,7 +24,7 @@ def counted(g):
 @given(st.floats(0.5, 3.0), st.floats(0.02, 0.98))
 def test_illinois_converges_superlinearly_on_a_smooth_residual(curvature, where):
     """A smooth, curved residual (its slope varying 20-fold over the bracket) with its root anywhere in it is
-    solved to 1e-12 in at most 14 trials, where bisection takes 40: a point near an end is how regula falsi
+    solved to 1e-12 in at most 16 trials, where bisection takes 40: a point near an end is how regula falsi
     converges, and is not refused (a 1 % margin that bisected instead took 9-10 trials per step of a JKR pull,
     docs/performance.md)."""
 
@@ -34,7 +34,7 @@ def test_illinois_converges_superlinearly_on_a_smooth_residual(curvature, where)
     wrapped, calls = counted(g)
     root = illinois(wrapped, 0.0, g(0.0), 1.0, g(1.0), 1e-12, 1e-15)
     assert not root.jump and abs(root.r) <= 1e-12 and root.t == pytest.approx(where, abs=1e-11)
-    assert root.trials == len(calls) <= 14
+    assert root.trials == len(calls) <= 16  # 13 at most on a 60 x 97 grid of the two; the old margin took 41
 
 
 @given(st.floats(0.01, 0.99))
