@@ -218,5 +218,5 @@ def test_the_knots_are_the_profile_just_before_and_after_each_event(data):
     kept[:, r.E_S], kept[:, r.E_FIBRE] = s, fibre
     kept[:, r.E_FX], kept[:, r.E_FY], kept[:, r.E_PX], kept[:, r.E_PY] = pre.real, pre.imag, post.real, post.imag
     kept[:, r.E_CAUSE] = r.BUCKLING_ONSET - 1  # a transition (buckling's causes move no force)
-    at, chord_left, chord_right = record.chord_knots(kept, n, 0.0, 1.0, start, end)
+    at, chord_left, chord_right = record.chord_knots(kept, 0.0, 1.0, start, end)
     assert np.array_equal(at, s) and np.array_equal(chord_left, left) and np.array_equal(chord_right, right)

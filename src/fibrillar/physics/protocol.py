@@ -359,10 +359,19 @@ class ProtocolParams(KindParams):
             )
 
 
+def component(normal, shear, which: str, u: tuple[float, float], d: float):
+    """The force component ``which`` names (``normal_force``, ``shear_force`` or ``load``) of forces with the
+    trace's signs, floats or arrays. The load is the array's resistance along the surface's move u (world,
+    unit), N: -f . u with f the fibres' total force on the surface; with the trace's signs (f_x = -d shear,
+    f_y = -normal) it is d shear u_x + normal u_y."""
+    if which == "load":
+        return d * shear * u[0] + normal * u[1]
+    return normal if which == "normal_force" else shear
+
+
 def _load(force: ArrayForce, u: tuple[float, float], d: float) -> float:
-    """The array's resistance along the surface's move u (world, unit), N: -f . u with f the fibres' total
-    force on the surface; with the trace's signs (f_x = -d shear, f_y = -normal) it is d shear u_x + normal u_y."""
-    return d * force.shear_force * u[0] + force.normal_force * u[1]
+    """The load along u of an :class:`ArrayForce` (:func:`component`)."""
+    return component(force.normal_force, force.shear_force, "load", u, d)
 
 
 class _Run:
@@ -524,7 +533,7 @@ class _Run:
             self.progress(min(1.0, self.s / self.total))
 
     def value(self, force: ArrayForce, which: str, u) -> float:
-        return _load(force, u, self.d) if which == "load" else float(getattr(force, which))
+        return float(component(force.normal_force, force.shear_force, which, u, self.d))
 
     def direction(self, step: ProtocolStep) -> tuple[float, float]:
         """The surface's move, world unit vector."""
@@ -718,36 +727,47 @@ class _Run:
             h *= 0.25
         return max(df, 1e-15), h
 
-    def tops_ahead(self, u, which: str, sign: float) -> tuple[np.ndarray, np.ndarray]:
-        """The tops of the pending trial's teeth: (t, estimate), the travel from the committed position just
-        before each event that moves a force (the engine's knots, ascending) and the controlled component
-        there (signed: more is larger) from the trial's piecewise-linear profile (docs/model.md 9.9, exact to
-        second order in the chord), for the events at which it drops. None where the engine does not say
-        (``trial_knots`` is an optional member of a Stepper)."""
+    def knots_ahead(self, u, which: str, sign: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The pending trial's knots (the engine's ``trial_knots``, an optional member of a Stepper: None where it
+        does not say) as (t, before, after): the travel from the committed position of each event that moves a
+        force, ascending, and the controlled component (signed: more is larger) just before each (one more: the
+        trial's end) and just after. Straight between them, they are the trial's profile (docs/model.md 9.9,
+        exact to second order in the chord)."""
         knots = getattr(self.array, "trial_knots", None)
         if knots is None:
-            return np.empty(0), np.empty(0)
+            return None
         where, before, after = knots()
-        top, below = self.signed(before[:-1], u, which, sign), self.signed(after, u, which, sign)
-        drops = below < top  # an event that raises the force (a tip that touches) ends no tooth
-        return where[drops] - self.s, top[drops]
+
+        def signed(rows):
+            return sign * component(rows[:, 0], rows[:, 1], which, u, self.d)
+
+        return where - self.s, signed(before), signed(after)
+
+    def tops_ahead(self, u, which: str, sign: float) -> tuple[np.ndarray, np.ndarray]:
+        """The tops of the pending trial's teeth (:meth:`knots_ahead`): (t, estimate) for each event at which the
+        force drops (a tip that touches ends no tooth); none where the engine does not say."""
+        knots = self.knots_ahead(u, which, sign)
+        if knots is None:
+            return np.empty(0), np.empty(0)
+        t, before, after = knots
+        drops = after < before[:-1]
+        return t[drops], before[:-1][drops]
 
     def pending_at(self, u, t: float) -> bool:
         """Whether the pending trial is the one at travel t along u."""
         return self.last is not None and self.last[0] == (self.x + t * u[0], self.y + t * u[1])
 
     def profile_root(self, u, which: str, sign: float, v0: float, lo: float, hi: float, level: float) -> float | None:
-        """Where the pending trial's profile (its chord from the committed position, force v0 there, to hi; the
-        engine's knots, straight between them) first reaches ``level`` after lo, or None (the engine does not
-        say, or the profile does not reach it there). A jump across the level at an event gives the event."""
-        knots = getattr(self.array, "trial_knots", None)
+        """Where the pending trial's profile (:meth:`knots_ahead`: its chord from the committed position, force v0
+        there, to hi) first reaches ``level`` after lo, or None (the engine does not say, or the profile does not
+        reach it there). A jump across the level at an event gives the event."""
+        knots = self.knots_ahead(u, which, sign)
         if knots is None:
             return None
-        where, before, after = knots()
-        ts = np.concatenate((where - self.s, [hi]))
-        starts = np.concatenate(([0.0], ts[:-1]))
-        end_v = self.signed(before, u, which, sign)
-        start_v = np.concatenate(([v0], self.signed(after, u, which, sign)))
+        t_event, end_v, after = knots
+        ts = np.concatenate((t_event, [hi]))
+        starts = np.concatenate(([0.0], t_event))
+        start_v = np.concatenate(([v0], after))
         for a, b, va, vb in zip(starts, ts, start_v, end_v, strict=True):
             if b <= lo or b <= a:
                 continue
@@ -759,13 +779,6 @@ class _Run:
                 continue
             return t if lo + self.t_tol < t < hi else None  # a guess at the bracket's end is no guess
         return None
-
-    def signed(self, rows, u, which: str, sign: float):
-        """The controlled component of force rows (normal_force, shear_force), signed so that more is larger."""
-        normal, shear = rows[:, 0], rows[:, 1]
-        if which == "load":
-            return sign * (self.d * shear * u[0] + normal * u[1])
-        return sign * (normal if which == "normal_force" else shear)
 
     def teeth(
         self, f, lo: float, hi: float, level: float, tol: float, samples: list, tops

@@ -660,7 +660,7 @@ class Simulator:
         _, s, _, _, n_kept, _, _ = self._pending
         _, sa, _, _ = self._committed
         kept = self._kept[:n_kept] if self.constants[r.PAPER] == 0.0 else self._kept[:0]
-        where, left, right = rec.chord_knots(kept, kept.shape[0], sa, s, self._state[2], self._scratch[2])
+        where, left, right = rec.chord_knots(kept, sa, s, self._state[2], self._scratch[2])
         d = float(self.path.drag_direction)
 
         def signed(total: np.ndarray) -> np.ndarray:

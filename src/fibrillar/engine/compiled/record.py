@@ -243,12 +243,12 @@ def step_profile(sa, sb, start, end, s, fibre, pre, post, drag_sign, order):
 
 
 @_jit
-def chord_knots(kept, n_kept, sa, sb, start, end):
+def chord_knots(kept, sa, sb, start, end):
     """A step's total force at its knots (:func:`profile_knots`) from its kept events (in position order, as
     :func:`finish_step` keeps them) and every fibre's force at its ends: (s, left, right), left[n] at sb. For
     a controller that looks for the force's largest values inside a trial (docs/model.md 9.16)."""
     m = 0
-    for j in range(n_kept):
+    for j in range(kept.shape[0]):
         if kept[j, r.E_CAUSE] < r.BUCKLING_ONSET:
             m += 1
     s = np.empty(m)
@@ -257,7 +257,7 @@ def chord_knots(kept, n_kept, sa, sb, start, end):
     pre = np.empty(m, dtype=np.complex128)
     post = np.empty(m, dtype=np.complex128)
     m = 0
-    for j in range(n_kept):
+    for j in range(kept.shape[0]):
         if kept[j, r.E_CAUSE] < r.BUCKLING_ONSET:
             s[m] = kept[j, r.E_S]
             fib[m] = int(kept[j, r.E_FIBRE])
