@@ -4,6 +4,7 @@
                                                # measured-profile, the paper's scheme, two new effects, fig5-jkr
     python benchmarks/compile.py --functions   # and where the first compilation's time goes, per function
     python benchmarks/compile.py --llvm        # and LLVM's part of it, per compiled function
+    python benchmarks/compile.py --ir          # and the IR LLVM optimises and generates code for, per library
 
 Each run is a new Python process that imports fibrillar and simulates three fibres of an example,
 with ``FIBRILLAR_CACHE_DIR`` (the bound engines) and ``NUMBA_CACHE_DIR`` (numba's cache of every
@@ -141,6 +142,36 @@ for name, (a, b) in sorted(spent.items(), key=lambda kv: -sum(kv[1]))[:10]:
 """
 
 
+_IR = """
+import sys, tomllib
+from collections import defaultdict
+import numba.core.codegen as cg
+from fibrillar import scene_from_dict, simulate
+
+# the size of what LLVM optimises and generates machine code for in a first compilation: the instructions of
+# each code library's final module (its own functions and the linked copies of all it calls), counted after
+# optimisation; deterministic, unlike a time on a shared machine
+count = defaultdict(int)
+optimise = cg.CPUCodeLibrary._optimize_final_module
+
+
+def counted(self):
+    optimise(self)
+    count[self.name] += sum(
+        1 for f in self._final_module.functions if not f.is_declaration for b in f.blocks for _ in b.instructions
+    )
+
+
+cg.CPUCodeLibrary._optimize_final_module = counted
+data = tomllib.loads(open(sys.argv[1]).read())
+data.setdefault("array", {})["count"] = 3
+simulate(scene_from_dict(data))
+print(f"{sum(count.values())} IR instructions optimised and generated, {len(count)} code libraries; the largest:")
+for name, n in sorted(count.items(), key=lambda kv: -kv[1])[:10]:
+    print(f"    {n:8d}  {name}")
+"""
+
+
 def child(script: str, scene: str, env: dict, *more: str) -> tuple[float, float, str]:
     """(wall, CPU, stdout) of a new process running ``script`` on ``scene`` (and the arguments ``more``)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -157,11 +188,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--functions", action="store_true", help="time each compiled function of the first run")
     parser.add_argument("--llvm", action="store_true", help="LLVM's time in the first run, per compiled function")
+    parser.add_argument("--ir", action="store_true", help="the IR LLVM compiles in the first run, per code library")
+    parser.add_argument("--only-profiles", action="store_true", help="skip the table: only --functions, --llvm, --ir")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
         env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
-        print("| run | wall (s) | CPU (s) |")
-        print("| --- | ---: | ---: |")
+        if not args.only_profiles:
+            print("| run | wall (s) | CPU (s) |")
+            print("| --- | ---: | ---: |")
         paper = '{"numerics": {"scheme": "paper"}}'
         runs = [
             ("fig5-jkr, nothing cached", _RUN, "fig5-jkr.toml"),
@@ -174,19 +208,15 @@ def main() -> None:
             ("fig5-jkr with another new effect (its thunk only)", _EFFECT, "fig5-jkr.toml", "count_b"),
             ("fig5-jkr again, all cached", _RUN, "fig5-jkr.toml"),
         ]
-        for label, script, name, *more in runs:
+        for label, script, name, *more in [] if args.only_profiles else runs:
             wall, cpu, _ = child(script, str(ROOT / "examples" / name), env, *more)
             print(f"| {label} | {wall:.1f} | {cpu:.1f} |", flush=True)
-    if args.functions:
-        with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
-            env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
-            print()
-            print(child(_FUNCTIONS, str(ROOT / "examples" / "fig5-jkr.toml"), env)[2])
-    if args.llvm:
-        with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
-            env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
-            print()
-            print(child(_LLVM, str(ROOT / "examples" / "fig5-jkr.toml"), env)[2])
+    for wanted, script in ((args.functions, _FUNCTIONS), (args.llvm, _LLVM), (args.ir, _IR)):
+        if wanted:  # each a first compilation of its own, every cache empty
+            with tempfile.TemporaryDirectory(prefix="fibrillar-compile-") as tmp:
+                env = {**os.environ, "FIBRILLAR_CACHE_DIR": os.path.join(tmp, "fibrillar"), "NUMBA_CACHE_DIR": tmp}
+                print()
+                print(child(script, str(ROOT / "examples" / "fig5-jkr.toml"), env)[2])
 
 
 if __name__ == "__main__":
