@@ -24,11 +24,13 @@ axial load its release had removed within picometres, and it peeled again, thous
 budget stopped it. Such a tip now does not re-engage (docs/model.md 9.6, "A re-engagement that would peel at
 once"), and the property below draws those options too.
 
-**Open: the reverse corner.** With the default options a spatula dragged against its lean can slide along its
-reverse limit, -F(pi), down to the floor, where that limit meets the peel curve tangentially, and stick-peel
-there with an amplitude of 0.43 nN every 36 pm of path (docs/model.md 9.6, "Open: the reverse corner"): one
-such scene is a strict expected failure below, and the 1000 fresh scenes an expected failure, until it is
-fixed.
+**Fixed: a spatula that slides through the corner of its envelope.** With the default options a spatula pressed
+against its lean can slide along its reverse limit, -F(pi), down to the floor, where that limit meets the peel
+curve tangentially. It peeled there, its swing-back put it back on the surface 0.2 nm along, the path restored
+the axial load its release had removed within 36 pm and it peeled again: 1300 stick-peel cycles along 230 nm of
+path, their peels tracing the peel curve from 180 to 100 degrees, until the fibre was straight. Such a tip now
+slides on below the floor along its envelope while its fibre would press it back onto the surface (docs/model.md
+9.6, "A slide through the corner of a region continuous at its floor").
 """
 
 from __future__ import annotations
@@ -90,7 +92,6 @@ def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open: the reverse corner (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
 @given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
@@ -113,8 +114,8 @@ CHATTER = {
         "numerics": {"step": 5e-09, "engine": "compiled"},
     },
     "at the reverse edge, default options": {
-        # found by the fresh 1000: fibre 7 slides, peels at 8.0939 um at F = (-2.9, 0.8) nN, near F(pi), and
-        # re-engages and peels again every 36 pm of path, 499 times in step 102
+        # found by the fresh 1000: fibre 7 slides along F_t = -F(pi) to the floor, peels at 8.0939 um at
+        # F = (-2.9, 0.8) nN in world axes, and re-engages and peels again every 36 pm of path, 499 times in step 102
         "seed": 0,
         "array": {"count": 8, "length_spread": 0.0, "angle_deg": 78.82, "angle_spread_deg": 0.0},
         "tip": {"law": "kendall"},
@@ -127,23 +128,50 @@ CHATTER = {
 }  # fmt: skip
 
 
-OPEN = "at the reverse edge, default options"
-
-
-@pytest.mark.parametrize(
-    "case",
-    [
-        pytest.param(case, marks=[pytest.mark.xfail(strict=True, reason="open: the reverse corner (module docstring)")])
-        if case == OPEN
-        else case
-        for case in CHATTER
-    ],
-)
+@pytest.mark.parametrize("case", list(CHATTER))
 def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
-    """Each scene of CHATTER ran out of events in a step before docs/model.md 9.6's rule on re-engagements that
-    would peel at once ("at the jump of the envelope": two budget hits, fibres 1 and 3 at step 1999, 3050
-    re-engagements in all); the reverse corner is still open."""
+    """Each scene of CHATTER ran out of events in a step before docs/model.md 9.6's rules: "at the jump of the
+    envelope" before the rule on re-engagements that would peel at once (two budget hits, fibres 1 and 3 at step
+    1999, 3050 re-engagements in all), "at the reverse edge" before the rule on a slide through the corner of a
+    region continuous at its floor (fibre 7 at step 102, 1000 events in that step)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
+
+
+def test_a_spatula_slid_through_its_reverse_corner_slides_on_along_its_peel_curve():
+    """docs/model.md 9.6, "A slide through the corner of a region continuous at its floor": fibre 7 of the reverse
+    edge's scene slides along its reverse limit F_t = -F(pi) down to the floor F_n = 0 at 8.0939 um, where that
+    limit meets the peel curve |F| = F(alpha) tangentially. It slides on along the peel curve (at every step's
+    end its force is on it, the law's margin within 1e-12 N of zero, and deep in tension, F_n < -1 nN at the
+    last), its fibre unbending, until the fibre at its rest length no longer presses it onto the surface. There
+    it peels and swings back to rest, at 8.32506 um: where the 1300 stick-peel cycles it went through before
+    the rule ended too (8.3250607 um, within 1 nm), with 2 events of its own where it had 2600."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER["at the reverse edge, default options"])
+    parts = assemble(scene)
+    fibre = 7
+    seen = []
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[fibre]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))  # 78.82 deg: not mirrored (9.4)
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen.append((path_position, n, t, float(parts.law.hold_margin(n, t, 0.0))))
+
+    result = simulate(scene, observers=[Watch()])
+    below = [(s, n, t, m) for s, n, t, m in seen if n < 0 and s > 8.09e-6]
+    assert len(below) >= 3, seen
+    assert all(abs(m) <= 1e-12 for _, _, _, m in below), below
+    assert below[-1][1] < -1e-9, below
+    events = result.events[result.events["fibre"] == fibre]
+    late = events[events["path_position"] > 8.09e-6]
+    assert len(late) <= 6, late
+    peel = late[late.cause_names == "adhesion_limit"]
+    assert len(peel) == 1 and abs(peel["path_position"][0] - 8.3250607e-6) < 1e-9, peel
 
 
 @pytest.mark.parametrize("law", ["jkr", "kendall"])

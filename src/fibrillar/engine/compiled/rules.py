@@ -120,12 +120,17 @@ STATE_COLUMNS = (
     "clear_ya",
     "clear_xb",
     "clear_yb",
+    # 1: a sliding tip that has slid through the corner of its region at the slide floor and slides on below it,
+    # along the region's boundary (docs/model.md 9.6, "A slide through the corner of a region continuous at its
+    # floor"); 0 otherwise
+    "walking",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
 MEMO_SA, MEMO_U, MEMO_S, MEMO_X = 12, 13, 14, 15
 SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 28
 LAW_SCALE = 29
 CLEAR_LOW, CLEAR_XA, CLEAR_YA, CLEAR_XB, CLEAR_YB = 30, 31, 32, 33, 34
+WALKING = 35
 #: the least law scale: a scale an effect wears below it is held there, so that no law call divides by a
 #: scale that has underflowed to 0 ((1 - f)^k after some thousands of detachments). A tip at it has no
 #: adhesion the engine can resolve: its forces are 1e-12 of the law's, below the force tolerance (docs/model.md 9.19)
@@ -832,6 +837,7 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if tt > 0.5 * (lower + upper) else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
+        S[i, WALKING] = 0.0
         transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
     else:
         # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
@@ -845,10 +851,55 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 @_inline
 def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
-    """(shear excess past the limit slid against, normal force above the slide floor) of a tip held at u."""
-    _, _, _, _, n, t, peel = held(FP, SP, S, C, seg, i, u, s)
+    """(shear excess past the limit slid against, normal force above the slide floor) of a tip held at u.
+
+    A tip that has slid through the corner of its region at the floor (S[WALKING], set by slide) slides on below the
+    floor along the region's boundary: there its excess is the law's margin, negated, and it leaves the surface only
+    where its fibre, at its rest length, would no longer press it back on: (-margin, max(F_n - floor, pressed_back))
+    (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
+    _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    floor = k_slide_floor(LP, peel)
+    if n < floor and S[i, WALKING] != 0.0:
+        return -k_hold_margin(LP, n, t, peel), max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
     lower, upper = k_shear_limits(LP, n, peel)
-    return (t - upper if law_dir > 0 else lower - t), n - k_slide_floor(LP, peel)
+    return (t - upper if law_dir > 0 else lower - t), n - floor
+
+
+@_inline
+def slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, law_dir):
+    """True for a sliding tip held at u at s, just past its slide floor on the limit it slides against, that slides on
+    below the floor rather than detaching: its limit meets its region's boundary at the floor (walks_on) and its
+    fibre, its axial load released, would press it back onto the surface (pressed_back above the floor)
+    (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
+    _, _, _, _, n, _, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    floor = k_slide_floor(LP, peel)
+    return walks_on(LP, C, peel, law_dir) and pressed_back(FP, S, C, i, theta) > floor
+
+
+@_inline
+def walks_on(LP, C, peel, law_dir):
+    """True where the shear limit a tip slides against (law_dir: +1 the upper, -1 the lower) lies, at the slide floor,
+    on the boundary of its region just below the floor (the law's margin there within twice the force tolerance of
+    zero), and the region goes on below the floor (its margin at zero shear above twice the force tolerance): the
+    region is continuous at that corner, as Kendall's default envelope is at F_t = -F(pi) and F_t = F_max
+    (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
+    floor = k_slide_floor(LP, peel)
+    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
+    if not k_hold_margin(LP, below, 0.0, peel) > tol:
+        return False
+    lower, upper = k_shear_limits(LP, floor, peel)
+    return abs(k_hold_margin(LP, below, upper if law_dir > 0 else lower, peel)) <= tol
+
+
+@_inline
+def pressed_back(FP, S, C, i, theta):
+    """The normal force on the surface of fibre i at its rest length along its angle theta, where its swing-back
+    starts (9.6), resolved at the surface under the last tip evaluated (tip_at): > 0 where the fibre, its axial load
+    released, pushes its tip into the surface, so that its swing-back meets the surface at once."""
+    length = FP[i, REST_LENGTH]
+    x, y = FP[i, ROOT_X] - length * math.cos(theta), FP[i, ROOT_Y] - length * math.sin(theta)
+    fx, fy, _, _ = k_tip_state(FP, i, x, y)
+    return fx * S[i, SURFACE_SIN] - fy * S[i, SURFACE_COS]  # law_frame's normal component
 
 
 @_inline
@@ -941,10 +992,9 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     law_dir = S[i, SDIR] * C[LEAN]
     past_mid = slide_excess(FP, LP, SP, S, C, seg, i, u0, mid, law_dir) > -C[STICK_TOL]
     if not past_mid:
-        x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u0, t0)
-        lower, upper = k_shear_limits(LP, n, peel)
+        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u0, t0)
         px, py = fx, fy
-        if (tt - upper if law_dir > 0 else lower - tt) > C[FORCE_TOL]:
+        if slide_excess(FP, LP, SP, S, C, seg, i, u0, t0, law_dir) > C[FORCE_TOL]:
             # a tip that has only just crossed its limit (outside it at the start: the edge of the
             # hysteresis band) is slid back onto it before it holds, so that it holds inside
             u_back, _, _ = slide_end(FP, LP, SP, S, C, seg, i, u0, t0)
@@ -952,6 +1002,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             S[i, U] = u_back
             x, y, px, py, _, _, _ = held(FP, SP, S, C, seg, i, u_back, t0)
         S[i, STUCK] = 1.0
+        S[i, WALKING] = 0.0
         transition(S, C, ev, cnt, i, t0, STABLE, LIMIT_HOLDS, x, y, fx, fy, px, py)
         return True, t
     past_end = slide_excess(FP, LP, SP, S, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
@@ -967,12 +1018,15 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     if not (v_end < 0):
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
+        if S[i, WALKING] != 0.0:
+            _, _, _, _, n_end, _, peel_end = held(FP, SP, S, C, seg, i, u_end, target)
+            if not n_end < k_slide_floor(LP, peel_end):
+                S[i, WALKING] = 0.0  # back above the floor: a slide on its shear limit again
         if not past_end:  # the rest of the step in another round
             return True, target
         return False, t
     # the slide ended at the floor, not at a hold: it detached on the way; locate where in s
-    _, _, _, _, n_0, _, peel_0 = held(FP, SP, S, C, seg, i, u0, t0)
-    g0 = max(n_0 - k_slide_floor(LP, peel_0), TINY)
+    g0 = max(slide_state(FP, LP, SP, S, C, seg, i, u0, t0, law_dir)[1], TINY)
     st = il.start(t0, target, g0, v_end)
     while not il.done(st, C[S_TOL], C[FORCE_TOL]):
         s = il.trial(st)
@@ -989,6 +1043,12 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             return True, hi
     else:
         u_hi = slide_end(FP, LP, SP, S, C, seg, i, u0, hi)[0]  # just past the floor, as for a held tip
+        if S[i, WALKING] == 0.0 and slides_through_the_corner(FP, LP, SP, S, C, seg, i, u_hi, hi, law_dir):
+            # on its limit at the floor, where the region goes on below it: it slides on, along its boundary
+            buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
+            S[i, U] = u_hi
+            S[i, WALKING] = 1.0
+            return True, hi
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
@@ -1003,6 +1063,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 def detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy, through):
     """The tip pulls off or peels at s: it retracts to L0 along its current angle and swings back. ``through``
     is 1.0 where it left through its slide floor (on the slide side just before), else 0.0 (reengage)."""
+    S[i, WALKING] = 0.0
     transition(S, C, ev, cnt, i, s, DETACHING, ADHESION_LIMIT, x, y, fx, fy, 0.0, 0.0)
     # the shaft's angle: that of the last tip evaluated (tip_at) where that is this one (it is a
     # function of the tip's position only)
@@ -1163,6 +1224,7 @@ def reengage(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x_hit, through):
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if t > upper else -1.0
         S[i, SDIR] = law_dir * C[LEAN]
+        S[i, WALKING] = 0.0
         transition(S, C, ev, cnt, i, s, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
 
 
@@ -1205,6 +1267,7 @@ def lets_go_at_once(FP, LP, SP, S, C, seg, i, u, s):
         return verdict == 2
     lower, upper = k_shear_limits(LP, n, peel)
     S[i, SDIR] = (1.0 if t > upper else -1.0) * C[LEAN]  # the way it would slide (reengage's rule)
+    S[i, WALKING] = 0.0
     _, v, found = slide_end(FP, LP, SP, S, C, seg, i, u, s)
     return not found or v < 0
 
