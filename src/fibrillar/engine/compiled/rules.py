@@ -869,11 +869,13 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
 def slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """True for a sliding tip held at u at s, just past its slide floor on the limit it slides against, that slides on
     below the floor rather than detaching: its limit meets its region's boundary at the floor (walks_on) and its
-    fibre, its axial load released, would press it back onto the surface (pressed_back above the floor)
-    (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
-    _, _, _, _, n, _, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
-    floor = k_slide_floor(LP, peel)
-    return walks_on(LP, C, peel, law_dir) and pressed_back(FP, S, C, i, theta) > floor
+    fibre, its axial load released, would press it back onto the surface (pressed_back above the floor), where it
+    would re-engage (re-attachment on) (docs/model.md 9.6, "A slide through the corner of a region continuous at
+    its floor")."""
+    if C[REATTACH_ON] == 0.0:
+        return False
+    _, _, _, _, _, _, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    return walks_on(LP, C, peel, law_dir) and pressed_back(FP, S, C, i, theta) > k_slide_floor(LP, peel)
 
 
 @_inline
