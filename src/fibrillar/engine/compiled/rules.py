@@ -854,12 +854,13 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     """(shear excess past the limit slid against, normal force above the slide floor) of a tip held at u.
 
     A tip that has slid through the corner of its region at the floor (S[WALKING], set by slide) slides on below the
-    floor along the region's boundary: there its excess is the law's margin, negated, and it leaves the surface only
-    where its fibre, at its rest length, would no longer press it back on: (-margin, max(F_n - floor, pressed_back))
-    (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
+    floor along the region's boundary: its excess is the law's margin, negated (on either side of the floor, so that a
+    search along u that crosses the floor sees no jump; at the limit slid against the two agree), and it leaves the
+    surface only where its fibre, at its rest length, would no longer press it back on: (-margin, max(F_n - floor,
+    pressed_back)) (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
-    if n < floor and S[i, WALKING] != 0.0:
+    if S[i, WALKING] != 0.0:  # the margin above the floor too, so that the excess is continuous across it
         return -k_hold_margin(LP, n, t, peel), max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
     lower, upper = k_shear_limits(LP, n, peel)
     return (t - upper if law_dir > 0 else lower - t), n - floor
@@ -867,12 +868,12 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
 
 @_inline
 def slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, law_dir):
-    """True for a sliding tip held at u at s, just past its slide floor on the limit it slides against, that slides on
-    below the floor rather than detaching: its limit meets its region's boundary at the floor (walks_on) and its
-    fibre, its axial load released, would press it back onto the surface (pressed_back above the floor), where it
-    would re-engage (re-attachment on) (docs/model.md 9.6, "A slide through the corner of a region continuous at
-    its floor")."""
-    if C[REATTACH_ON] == 0.0:
+    """True for a sliding tip held at u at s, just past its slide floor on its lower limit (against the lean: F_t =
+    -F(pi) for Kendall's default), that slides on below the floor rather than detaching: that limit meets its region's
+    boundary at the floor (walks_on), and its fibre, its axial load released, would press it back onto the surface
+    (pressed_back above the floor), where it would re-engage (re-attachment on) (docs/model.md 9.6, "A slide through
+    the corner of a region continuous at its floor")."""
+    if C[REATTACH_ON] == 0.0 or law_dir > 0:  # the lower limit only, against the lean (9.6: why)
         return False
     _, _, _, _, _, _, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     return walks_on(LP, C, peel, law_dir) and pressed_back(FP, S, C, i, theta) > k_slide_floor(LP, peel)
