@@ -204,3 +204,15 @@ def test_the_re_engagement_rule_leaves_a_region_continuous_at_its_floor_alone(la
         k = assemble(jump).law
         reverse = -0.5 * k.f_max  # held in compression against the lean, above F(pi) in tension
         assert k.hold_margin(1e-9, reverse, 1.0) > 0 > k.hold_margin(-FORCE_TOL, reverse, 1.0) + 2 * FORCE_TOL
+
+
+def test_without_re_attachment_a_spatula_slid_to_its_reverse_corner_detaches_there():
+    """The rule's condition 3 (docs/model.md 9.6): with re-attachment off a released tip never re-engages, so the
+    release is final, and fibre 7 of the reverse edge's scene detaches at the corner, where its slide reaches the
+    floor (8.0939468 um, as before the rule), and swings back to rest."""
+    case = CHATTER["at the reverse edge, default options"]
+    scene = scene_from_dict({**case, "effects": {**case["effects"], "reattachment": False}})
+    events = simulate(scene).events
+    events = events[(events["fibre"] == 7) & (events["path_position"] > 8.09e-6)]
+    assert list(events.cause_names) == ["friction_limit", "adhesion_limit", "swung_back"], events
+    assert abs(events["path_position"][1] - 8.0939468e-6) < 1e-12, events

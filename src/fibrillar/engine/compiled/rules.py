@@ -1011,6 +1011,24 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     past_end = slide_excess(FP, LP, SP, S, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
     u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
+    if not found and S[i, WALKING] != 0.0:
+        # a tip sliding below its floor along its region's boundary (slides_through_the_corner) whose boundary is no
+        # longer within reach along u at the round's end: that branch has ended (folded) within the round, and the
+        # tip peels where it ends, the last path position at which the slide from u0 still finds its boundary
+        # (bisection; docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")
+        lo, hi, u_lo = t0, target, u0
+        while hi - lo > C[S_TOL]:
+            s = 0.5 * (lo + hi)
+            u_s, v_s, found_s = slide_end(FP, LP, SP, S, C, seg, i, u0, s)
+            if found_s and not (v_s < 0):
+                lo, u_lo = s, u_s
+            else:
+                hi = s
+        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_lo, lo)
+        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u0, u_lo)
+        S[i, U] = u_lo
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, lo, x, y, fx, fy, 1.0)
+        return True, lo
     if not found:
         # neither a hold nor the floor within a fibre length (a steep flank): it slides off,
         # released where the slide began (counted in diagnostics.slid_off)
