@@ -27,7 +27,7 @@ once"), and the property below draws those options too.
 **Fixed: a spatula that slides through the corner of its envelope.** With the default options a spatula pressed
 against its lean can slide along its reverse limit, -F(pi), down to the floor, where that limit meets the peel
 curve tangentially. It peeled there, its swing-back put it back on the surface 0.2 nm along, the path restored
-the axial load its release had removed within 36 pm and it peeled again: 1300 stick-peel cycles along 230 nm of
+the axial load its release had removed within 36 pm and it peeled again: 1025 stick-peel cycles along 231 nm of
 path, their peels tracing the peel curve from 180 to 100 degrees, until the fibre was straight. Such a tip now
 slides on below the floor along its envelope while its fibre would press it back onto the surface (docs/model.md
 9.6, "A slide through the corner of a region continuous at its floor").
@@ -143,8 +143,8 @@ def test_a_spatula_slid_through_its_reverse_corner_slides_on_along_its_peel_curv
     limit meets the peel curve |F| = F(alpha) tangentially. It slides on along the peel curve (at every step's
     end its force is on it, the law's margin within 1e-12 N of zero, and deep in tension, F_n < -1 nN at the
     last), its fibre unbending, until the fibre at its rest length no longer presses it onto the surface. There
-    it peels and swings back to rest, at 8.32506 um: where the 1300 stick-peel cycles it went through before
-    the rule ended too (8.3250607 um, within 1 nm), with 2 events of its own where it had 2600."""
+    it peels and swings back to rest, at 8.32506 um: where the 1025 stick-peel cycles it went through before
+    the rule ended too (8.3250607 um, within 1 nm), with 3 events after 8.09 um where it had 2052."""
     from fibrillar.plugins.hookspecs import hookimpl
 
     scene = scene_from_dict(CHATTER["at the reverse edge, default options"])
