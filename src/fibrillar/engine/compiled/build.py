@@ -521,12 +521,17 @@ def _bind(text: str, starts: str, replacement: str) -> str:
 
 
 def is_cached(steps: ModuleType) -> bool:
-    """True if the bound engine is compiled in this process already or will load from numba's disk cache."""
-    run = steps.run_steps
+    """True if the bound engine is compiled in this process already or will load from numba's disk cache: its step
+    loop and the fibres' loop, which the step loop calls through its address (native.py), each cached on its own."""
+    return all(_function_cached(steps, name) for name in ("run_steps", "advance_fibres"))
+
+
+def _function_cached(steps: ModuleType, name: str) -> bool:
+    run = getattr(steps, name)
     if not hasattr(run, "signatures") or run.signatures:  # a plain function under NUMBA_DISABLE_JIT, or compiled
         return True
     cache = getattr(run, "_cache", None)
     index = getattr(cache, "_cache_path", None)
     if not index:
         return False
-    return any(Path(index).glob(f"{Path(steps.__file__ or '').stem}.run_steps-*.nbi"))
+    return any(Path(index).glob(f"{Path(steps.__file__ or '').stem}.{name}-*.nbi"))

@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from fibrillar.engine import numerics
-from fibrillar.engine.compiled import indirect
+from fibrillar.engine.compiled import indirect, native
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
@@ -296,6 +296,19 @@ class Simulator:
         law's and the surface's buffers, fibrillar.engine.compiled.indirect)."""
         return _packed(self.fibre_kernel.params), self._bound.law_params, self._bound.surface_params
 
+    def _advance_at(self, FP: Any, LP: Any, SP: Any, S: np.ndarray, band: np.ndarray) -> Any:
+        """steps.advance_fibres's address for the step loop (native.address: the loop calls it through it, so that
+        the loop's machine code holds none of the rules). Found once: every call of this simulator passes arguments
+        of the same numba types (its own arrays, made alike: C-contiguous float64 state, events and constants,
+        int64 counters, the same parts' params)."""
+        at = getattr(self, "_advance_address", None)
+        if at is None:
+            ev, cnt = np.zeros((1, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, dtype=np.int64)
+            seg, sa, sb, i0 = (0.0,) * 5, 0.0, 0.0, np.int64(0)  # a segment, a step's ends and a first fibre
+            args = (FP, LP, SP, S, self.constants, seg, self.frac, self.grid, band, ev, cnt, sa, sb, i0)
+            self._advance_address = at = native.address(self.steps.advance_fibres, args)
+        return at
+
     def _band(self, FP: np.ndarray) -> np.ndarray:
         """The free fibres' slope bands (steps.slope_band) of the fibre params ``FP``, made once per FP (a trial
         whose backing turns brings new ones)."""
@@ -419,7 +432,7 @@ class Simulator:
             try:
                 status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
                     FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1, f_prev,
-                    ev, cnt, counts, keep, kept, out, modes, sign,
+                    ev, cnt, counts, keep, kept, out, modes, sign, self._advance_at(FP, LP, SP, S, band),
                 )  # fmt: skip
             except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
                 raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
@@ -538,6 +551,7 @@ class Simulator:
             status, _, fibre, self._ev, self._kept, n_kept = self.steps.run_steps(
                 FP, LP, SP, S, self.constants, self.frac, self.grid, self._band(FP), positions, ox, oy, k, k + 1,
                 f_prev, self._ev, cnt, self._trial_counts, True, self._kept, self._out, self._modes, sign,
+                self._advance_at(FP, LP, SP, S, self._band(FP)),
             )  # fmt: skip
         except self._faults as exc:
             raise self._located(exc, k, k + 1, start, positions, ox, oy, (FP, LP, SP), sign, step + 1) from exc
@@ -704,6 +718,7 @@ class Simulator:
                     np.zeros((1024, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, dtype=np.int64),
                     np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
                     np.zeros((positions.size, rec.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
+                    self._advance_at(FP, LP, SP, S, self._band(FP)),
                 )  # fmt: skip
             except self._faults as again:
                 return again

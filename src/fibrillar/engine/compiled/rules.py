@@ -69,6 +69,10 @@ _jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
 #: small helpers, inlined into their callers by LLVM (forceinline), not by numba (inline="always"), which
 #: types and lowers a helper again at every call site: the same machine code, in a third of the compile time
 _inline = numba.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+#: a function with one caller, inlined into it by numba: no code library of its own, whose machine code numba
+#: would generate once for it and again in its caller's (docs/performance.md, "The rule set's machine code
+#: generated fewer times"); numba types its body once either way
+_once = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 
 
 # -- the state S: one row per fibre -------------------------------------------
@@ -300,7 +304,7 @@ def world_angle(SP, seg, x, s):
     return math.atan(k_slope(SP, x - ox))
 
 
-@_inline
+@_once
 def law_frame(lean, fx, fy, surface_angle, c, s, theta):
     """(normal, tangential, peel angle) as the law sees them (mirrored for fibres leaning the other way);
     c, s: the cosine and sine of the surface angle."""
@@ -541,7 +545,7 @@ def clear_bound(FP, SP, C, seg, frac, i, theta, length, s, tip):
     return max(lowest, pieces), margin
 
 
-@_inline
+@_once
 def surely_clear(FP, SP, C, seg, frac, i, theta, length, s, tip):
     """True if the surface's height and slope bounds prove that ``clearance`` (same arguments) is > 0, so that
     it need not be sampled (clear_bound). False where the bounds prove nothing."""
@@ -570,7 +574,7 @@ def keep_clear(FP, S, seg, frac, i, theta, length, s, lowest):
     S[i, CLEAR_LOW], S[i, CLEAR_XA], S[i, CLEAR_YA], S[i, CLEAR_XB], S[i, CLEAR_YB] = lowest, xa, ya, xb, yb
 
 
-@_inline
+@_once
 def kept_clear(FP, S, C, seg, frac, i, theta, length, s):
     """True if fibre i's kept proof shows this shaft's shaft-only samples clear (docs/model.md 9.3, "A proof
     carried over"): sample j of a shaft lies at the same fraction between its first and last samples on every
@@ -728,7 +732,7 @@ def buckling(FP, SP, S, C, seg, ev, cnt, i, s0, s1, u0, u1):
     S[i, BUCKLED] = 1.0 if now else 0.0
 
 
-@_jit
+@_once
 def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 0: a free fibre until its rest tip or its shaft meets the surface. Returns (again, t)."""
     if S[i, PASSIVE] != 0.0:
@@ -783,7 +787,7 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     return st[1]
 
 
-@_jit
+@_once
 def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 1: a held tip until its force leaves the hold region; the first boundary crossed decides."""
     t0, u = t, S[i, U]
@@ -931,7 +935,7 @@ def slide_end(FP, LP, SP, S, C, seg, i, u0, s):
     return u, m - max(e, 0.0), True
 
 
-@_jit
+@_once
 def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 2: the tip is kept on the envelope boundary until it detaches or its force is back inside
     (to the step's end if the held tip would pass its limit at the middle and at
@@ -1041,7 +1045,7 @@ def _swing_tip_gap(FP, SP, seg, i, angle, s):
     return (FP[i, ROOT_Y] - length * math.sin(angle)) - height(SP, seg, FP[i, ROOT_X] - length * math.cos(angle), s)
 
 
-@_jit
+@_once
 def swing(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_c, through):
     """Swing-back from theta_c towards theta0 at L0 (eq. 5.2), sampled every SWEEP of tip travel;
     the tip re-engages where it first meets the surface, unless the shaft touches first (``through``: detach's)."""
@@ -1124,7 +1128,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     return m + 1
 
 
-@_inline
+@_once
 def peels_again_at_the_floor(LP, C, n, t, peel):
     """True for a tip on the slide side of its floor (F_n >= floor) whose shear t the law does not hold just below
     the floor, where the region goes on below its floor (it holds no shear there by more than twice the force
@@ -1192,7 +1196,7 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx,
     transition(S, C, ev, cnt, i, s, SIDE, SHAFT_TOUCHED, x, y, fx, fy, px, py)
 
 
-@_inline
+@_once
 def lets_go_at_once(FP, LP, SP, S, C, seg, i, u, s):
     """True if a tip that comes to rest on the surface at u at s would leave it again at the same s: its law
     says detach there, or says slide and the slide from u at s reaches the slide floor (or finds no hold)
@@ -1229,7 +1233,7 @@ def side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
     return True
 
 
-@_jit
+@_once
 def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 4: the shaft rests on the surface until it comes free or its tip touches (at step ends)."""
     theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
@@ -1249,7 +1253,7 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     return False, t
 
 
-@_jit
+@_once
 def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     """A held or sliding tip whose shaft touches the surface by sb goes into side contact (at the step's end)."""
     if C[SIDE_ON] == 0.0:
@@ -1417,7 +1421,7 @@ def paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa, sb):
 # -- one fibre through one step -------------------------------------------------------------------
 
 
-@_jit
+@_once
 def advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb):
     """Fibre i from sa to sb, event to event: one rule per round, chosen by its mode, until no rule
     has an event left in the step or the event budget is spent (a STEP_LIMIT event)."""

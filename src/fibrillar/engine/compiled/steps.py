@@ -15,6 +15,7 @@ import math
 import numba
 import numpy as np
 
+from fibrillar.engine.compiled import native
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r  # BIND
 
@@ -163,12 +164,13 @@ def segment(positions, ox, oy, ka, kb):
 
 @_jit
 def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev,
-              ev, cnt, counts, keep, kept, out, modes, drag_sign):  # fmt: skip
+              ev, cnt, counts, keep, kept, out, modes, drag_sign, advance_at):  # fmt: skip
     """Steps k0 .. k1 - 1 (step 0 is the start: initial contact). Returns (status, k, fibre, ev, kept, n_kept):
     status 0 done, 1 a non-finite force of ``fibre`` at step k (nothing of step k is kept), 2 ``fibre``'s
     events overflowed the event buffer at step k (rules.EVENTS_PER_ROUND is wrong: a bug). G: the paper's
     scheme's grid (any array of two or more floats for the continuous scheme); ``band``: slope_band of FP's
-    rest angles."""
+    rest angles; ``advance_at``: advance_fibres's address for these arguments' types (native.address), called
+    through it so that this function's machine code holds none of the rules (native.py)."""
     n_fibres = S.shape[0]
     f_new = np.empty(n_fibres, dtype=np.complex128)
     n_kept = np.int64(0)  # not the literal 0: numba would compile finish_step for it as well
@@ -183,7 +185,7 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
             i = np.int64(0)
             while i < n_fibres:
                 ev = rec.grow(ev, cnt[r.N_EV] + room(C))
-                i = advance_fibres(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i)
+                i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i))
             if cnt[r.OVERFLOW]:
                 return 2, k, cnt[r.OVERFLOW] - 1, ev, kept, n_kept
         forces(FP, SP, S, C, seg, sb, f_new)
