@@ -65,5 +65,5 @@ def address(function: Any, args: tuple) -> Any:
         return function
     signature = tuple(numba.typeof(a) for a in args)
     function.compile(signature)
-    compiled = function.overloads[signature]
+    compiled: Any = function.overloads[signature]  # a CompileResult: its library and function descriptor
     return compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
