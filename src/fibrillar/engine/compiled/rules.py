@@ -860,8 +860,8 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     A tip that has slid through the corner of its region at the floor (S[WALKING], set by slide) slides on below the
     floor along the region's boundary: its excess is the law's margin, negated (on either side of the floor, so that a
     search along u that crosses the floor sees no jump; at the limit slid against the two agree), and it leaves the
-    surface only where its fibre, at its rest length, would no longer press it back on: (-margin, max(F_n - floor,
-    pressed_back)) (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
+    surface only where its fibre, at its rest length, would no longer press it back on: (-margin, max(F_n, pressed_back)
+    - floor) (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if S[i, WALKING] != 0.0:  # the margin above the floor too, so that the excess is continuous across it
