@@ -88,7 +88,7 @@ class CompileProfile:
             known = set(build._BOUND)
             steps = original(*args, **kwargs)
             key = steps.__name__.removeprefix("fibrillar_steps_")
-            rules = Path(steps.__file__).with_name(f"fibrillar_rules_{key}.py")
+            rules = Path(steps.r.__file__)  # the paper's step loop has a key of its own; its rules copy has not
             described = rules.read_text().partition("\n")[0].removeprefix(build.KERNELS_LINE).strip()
             self.engines.append(
                 {
