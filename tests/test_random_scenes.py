@@ -246,3 +246,53 @@ def test_without_re_attachment_a_spatula_slid_to_its_reverse_corner_detaches_the
     events = events[(events["fibre"] == 7) & (events["path_position"] > 8.09e-6)]
     assert list(events.cause_names) == ["friction_limit", "adhesion_limit", "swung_back"], events
     assert abs(events["path_position"][1] - 8.0939468e-6) < 1e-12, events
+
+
+def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
+    """docs/model.md 9.6, "A held tip at the reverse corner": fibre 0 of the scene held at the reverse corner (sliding
+    off) touches at 7.18859 um and is sheared against its lean with almost no normal force, until its force reaches
+    the peel curve next to the corner (F_n = -0.014 nN, F_t = -F(pi) = -1.0 nN) at 7.188666 um. Before the rule it
+    peeled there, its fibre put it back 60 pm along and it peeled again every 71 pm of path, 2205 times, the peels
+    tracing the curve down to F_n = -0.039 nN and back to the corner, the last at 7.3449235 um (with the event budget
+    raised; at 500 it ran out in step 91). Now it walks along the curve (one event, 1 -> 2, ``peeling``): at every step's
+    end its force is on the curve (the law's margin within 1e-12 N of zero) and in tension, at 7.28 um that of the
+    cycles' peel there (F_n = -0.0363256 nN) to 1e-13 N, and where its walk comes
+    back to the floor friction holds it again (2 -> 1, ``limit_holds``), at 7.34507 um, within 1 nm of path of where
+    the cycles' last peel on the curve was. What follows (the tip at the floor holding more shear than F(pi)) is the
+    open class of the module docstring."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER[OPEN])
+    parts = assemble(scene)
+    seen = []
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[0]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen.append((path_position, n, t, float(parts.law.hold_margin(n, t, 0.0))))
+
+    result = simulate(scene, observers=[Watch()])
+    assert len(seen) >= 2, seen
+    assert all(abs(m) <= 1e-12 and n < 0 for _, n, _, m in seen), seen
+    at = [n for s, n, _, _ in seen if abs(s - 7.28e-6) < 1e-12]
+    assert len(at) == 1 and abs(at[0] - -3.63256e-11) < 1e-13, seen  # the cycles' peel 0.8 pm of path before
+    events = result.events[(result.events["fibre"] == 0)][:3]
+    assert list(events.cause_names) == ["tip_touched", "peeling", "limit_holds"], events
+    assert abs(events["path_position"][1] - 7.188666e-6) < 1e-12, events
+    assert abs(events["path_position"][2] - 7.3449235e-6) < 1e-9, events
+
+
+def test_without_re_attachment_a_spatula_held_to_its_reverse_corner_detaches_there():
+    """The held tip's rule asks for re-attachment too (docs/model.md 9.6): without it fibre 0 of the scene held at the
+    reverse corner peels where its force first reaches the peel curve (7.188666 um, as before the rule) and swings
+    back to rest, never to adhere again."""
+    scene = scene_from_dict({**CHATTER[OPEN], "effects": {**CHATTER[OPEN]["effects"], "reattachment": False}})
+    events = simulate(scene).events
+    events = events[events["fibre"] == 0]
+    assert list(events.cause_names) == ["tip_touched", "adhesion_limit", "swung_back"], events
+    assert abs(events["path_position"][1] - 7.188666e-6) < 1e-12, events

@@ -10,7 +10,7 @@ class Mode(IntEnum):
 
     NONE = 0  #: no contact: the fibre rests at (L0, theta0)
     STABLE = 1  #: stable tip contact: the tip is held where it touched
-    SLIDING = 2  #: the tip slides along the surface at the friction limit
+    SLIDING = 2  #: the tip slides along the surface at the friction limit (or, sliding off, walks along its peel curve)
     DETACHING = 3  #: pulled off or peeled: retracting to L0, swinging back towards theta0
     SIDE = 4  #: the shaft rests on the surface (side contact)
 
@@ -29,6 +29,10 @@ class Cause(IntEnum):
     BUCKLING_ONSET = 8  #: the axial compression reached the Euler load
     BUCKLING_RELEASE = 9  #: the axial compression fell below the Euler load
     STEP_LIMIT = 10  #: the per-step event budget ran out (reported; see docs/model.md)
+    #: a held tip's force reached its peel limit against its lean, below the slide floor, with its fibre pressing it
+    #: back onto the surface: its contact walks on along the peel curve (docs/model.md 9.6, "A held tip at the
+    #: reverse corner")
+    PEELING = 11
 
     def __str__(self) -> str:
         return self.name.lower()
@@ -52,4 +56,5 @@ NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
     STEP_LIMIT,
+    PEELING,
 ) = (int(c) for c in Cause)

@@ -39,7 +39,7 @@ from fibrillar.engine.view import as_view, wants_view
 from fibrillar.physics.control import ControlError
 from fibrillar.physics.effect import compile_problem
 from fibrillar.physics.kernels import uncompiled
-from fibrillar.physics.modes import Mode
+from fibrillar.physics.modes import Cause, Mode
 from fibrillar.plugins.faults import KernelFault, describe_part
 from fibrillar.result import Result, Trace
 
@@ -52,6 +52,8 @@ if TYPE_CHECKING:
 
 #: the engine's name in summary.json ("python" where the rules ran uncompiled)
 NAME = "compiled"
+#: the transition counts, by (mode before, mode after, cause)
+COUNTS_SHAPE = (len(Mode), len(Mode), len(Cause))
 
 logger = logging.getLogger("fibrillar")
 
@@ -415,7 +417,7 @@ class Simulator:
         ev = np.zeros((1024, len(r.EVENT_COLUMNS)))
         kept = np.zeros((1024, len(r.EVENT_COLUMNS)))
         cnt = np.zeros(r.N_COUNTERS, dtype=np.int64)
-        counts = np.zeros((5, 5, 11), dtype=np.int64)
+        counts = np.zeros(COUNTS_SHAPE, dtype=np.int64)
         out = np.zeros((n_rows, rec.OUT_COLUMNS))
         modes = np.zeros((n_rows, 5), dtype=np.int64)
         f_prev = np.zeros(self.count, dtype=np.complex128)
@@ -501,7 +503,7 @@ class Simulator:
         if x0 is None or y0 is None:
             x0, y0 = (float(v) for v in self.path.offset(s0))
         self._params = self.rule_params
-        self.counts = np.zeros((5, 5, 11), dtype=np.int64)
+        self.counts = np.zeros(COUNTS_SHAPE, dtype=np.int64)
         S = self._initial_state()
         self._state = (S, np.zeros(r.N_COUNTERS, dtype=np.int64), np.zeros(self.count, complex))
         self._scratch = tuple(a.copy() for a in self._state)
@@ -716,7 +718,7 @@ class Simulator:
                     FP, LP, SP, S, self.constants, self.frac, self.grid, self._band(FP), positions, ox, oy, k, k + 1,
                     f_prev,
                     np.zeros((1024, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, dtype=np.int64),
-                    np.zeros((5, 5, 11), dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
+                    np.zeros(COUNTS_SHAPE, dtype=np.int64), False, np.zeros((1, len(r.EVENT_COLUMNS))),
                     np.zeros((positions.size, rec.OUT_COLUMNS)), np.zeros((positions.size, 5), dtype=np.int64), sign,
                     self._advance_at(FP, LP, SP, S, self._band(FP)),
                 )  # fmt: skip

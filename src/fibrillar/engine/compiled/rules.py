@@ -60,6 +60,7 @@ NONE, STABLE, SLIDING, DETACHING, SIDE = (float(m) for m in Mode)
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
     STEP_LIMIT,
+    PEELING,
 ) = (float(c) for c in Cause)
 
 #: the rules allocate nothing, so they are compiled without numba's reference counting (NRT), which
@@ -843,6 +844,12 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         S[i, SDIR] = law_dir * C[LEAN]
         S[i, WALKING] = 0.0
         transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
+    elif walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, hi):
+        # past its peel curve against its lean where its fibre would press it back: it walks along the curve, as a tip
+        # slid through that corner does (slide, S[WALKING])
+        S[i, SDIR] = -C[LEAN]
+        S[i, WALKING] = 1.0
+        transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
     else:
         # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
         through = 1.0 if not (tip_a[4] < k_slide_floor(LP, tip_a[6])) else 0.0
@@ -881,6 +888,23 @@ def slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, law_dir):
         return False
     _, _, _, _, _, _, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     return walks_on(LP, C, peel, law_dir) and pressed_back(FP, S, C, i, theta) > k_slide_floor(LP, peel)
+
+
+@_once
+def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
+    """True for a held tip at u at s, just past its region's boundary, that walks along that boundary rather than
+    detaching (docs/model.md 9.6, "A held tip at the reverse corner"): it left through its law's boundary below the
+    slide floor (there the effect's margin is the law's: not through the floor, 9.6's jump), against the lean
+    (F_t < 0), where the lower limit meets that boundary at the floor and the region goes on below it (walks_on), and
+    its fibre at its rest length would press it back onto the surface (pressed_back above the floor), where it would
+    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds."""
+    if C[REATTACH_ON] == 0.0:
+        return False
+    _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    floor = k_slide_floor(LP, peel)
+    if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
+        return False
+    return walks_on(LP, C, peel, -1.0) and pressed_back(FP, S, C, i, theta) > floor
 
 
 @_inline
@@ -1041,6 +1065,10 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0, 0.0)
         return True, t
     if not (v_end < 0):
+        if S[i, WALKING] != 0.0 and C[SLIDING_ON] == 0.0:
+            _, _, _, _, n_end, _, peel_end = held(FP, SP, S, C, seg, i, u_end, target)
+            if not n_end < k_slide_floor(LP, peel_end):  # back above the floor, where friction holds it
+                return held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
         if S[i, WALKING] != 0.0:
@@ -1078,6 +1106,31 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
     detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, 1.0)  # a slide that reached the floor
+    return True, hi
+
+
+@_once
+def held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end):
+    """A tip walking below its floor with sliding off (walks_from_the_corner) whose round from (u0, t0) ends above the
+    floor, at u_end at target: its walk came back to the floor within the round, and there friction holds it, so it is
+    held (mode 1) where it got there, the first path position at which its slide from u0 ends on or above the floor
+    (bisection to the path tolerance of 9.2), not slid on along its compressive limit (docs/model.md 9.6, "A held tip
+    at the reverse corner"). Returns advance's (again, t)."""
+    lo, hi, u_hi = t0, target, u_end
+    while hi - lo > C[S_TOL]:
+        s = 0.5 * (lo + hi)
+        u_s, _, found_s = slide_end(FP, LP, SP, S, C, seg, i, u0, s)
+        _, _, _, _, n_s, _, peel_s = held(FP, SP, S, C, seg, i, u_s, s)
+        if found_s and not n_s < k_slide_floor(LP, peel_s):
+            hi, u_hi = s, u_s
+        else:
+            lo = s
+    x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
+    buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
+    S[i, U] = u_hi
+    S[i, STUCK] = 1.0
+    S[i, WALKING] = 0.0
+    transition(S, C, ev, cnt, i, hi, STABLE, LIMIT_HOLDS, x, y, fx, fy, fx, fy)
     return True, hi
 
 
