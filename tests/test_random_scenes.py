@@ -32,11 +32,19 @@ path, their peels tracing the peel curve from 180 to 100 degrees, until the fibr
 slides on below the floor along its envelope while its fibre would press it back onto the surface (docs/model.md
 9.6, "A slide through the corner of a region continuous at its floor").
 
-**Open: a held spatula at its reverse corner, sliding off.** With ``sliding = false`` a spatula held in compression
-against its lean stick-peels at that corner every 65-80 pm of path (no slide for the rule above to continue), and
-with ``peel_angle = "shaft"`` and sliding off another stick-peel was seen; fresh 1000s under ``pytest -m slow``
-draw such scenes (hypothesis seeds 4, 5, 9, 11 and 12 of the session of 2026-12-21), so that test is a non-strict
-expected failure, and one such scene (seed 4's) a strict one below, until a rule for held tips is written.
+**Fixed: a held spatula at its reverse corner.** A spatula that friction holds (with ``sliding = false``, or on with
+its force going into tension inside its region) reached its peel curve next to that corner against its lean, peeled,
+was put back by its own fibre 60 pm along and peeled again 71 pm of path later, 2205 times (seed 4's scene below,
+with the event budget raised). Such a tip now walks along its peel curve as a slid one does (docs/model.md 9.6, "A
+held tip at the reverse corner").
+
+**Open: a held spatula at the floor with more shear than its law holds below it, sliding off.** The same fibre, held
+again where its walk comes back to the corner, is pressed into compression, where with sliding off it holds any shear,
+and brought back to the floor with more shear than F(pi): it peels through the floor, lands with its shear released
+and re-engages, and the path brings it back with its shear 73 pm to 3.6 nm later, 751 times (docs/model.md 9.6,
+"Open: a held tip at the floor"), so seed 4's scene is a strict expected failure below. Fresh 1000s under ``pytest -m
+slow`` still find bound hits (the shrunk scenes of hypothesis seeds 4 and 12 of the session of 2026-12-21:
+``peel_angle = "shaft"``, sliding off, with the grain), so that test is a non-strict expected failure.
 """
 
 from __future__ import annotations
@@ -98,7 +106,7 @@ def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open: a held spatula at its reverse corner, sliding off (module docstring)")
+@pytest.mark.xfail(strict=False, reason="open: bound hits of held spatulas, sliding off (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
 @given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
@@ -133,8 +141,9 @@ CHATTER = {
         "numerics": {"step": 8e-08, "engine": "compiled"},
     },
     "held at the reverse corner, sliding off": {
-        # found by a fresh 1000 (hypothesis seed 4): spatulas held in compression against their lean, sliding
-        # off, stick-peel at the reverse corner every 65-80 pm of path, past the event budget
+        # found by a fresh 1000 (hypothesis seed 4): fibre 0, held, sliding off, stick-peeled at the reverse corner
+        # every 71 pm of path (now it walks along its peel curve), then at the floor with more shear than F(pi), past
+        # the event budget (still open)
         "seed": 0,
         "array": {"count": 8, "angle_deg": 25.0},
         "tip": {"law": "kendall", "work_of_adhesion": 0.01},
@@ -163,7 +172,8 @@ def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
     envelope" before the rule on re-engagements that would peel at once (two budget hits, fibres 1 and 3 at step
     1999, 3050 re-engagements in all), "at the reverse edge" before the rule on a slide through the corner of a
     region continuous at its floor (fibre 7 at step 102, 1000 events in that step); "held at the reverse corner,
-    sliding off" is still open (the module docstring)."""
+    sliding off" is still open after the rule on a held tip at the reverse corner: its stick-peel at the floor with
+    more shear than F(pi) (the module docstring)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
 
 

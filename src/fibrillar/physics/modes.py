@@ -26,13 +26,14 @@ class Cause(IntEnum):
     SURFACE_LEFT = 5  #: a shaft in side contact came free
     LIMIT_HOLDS = 6  #: a sliding tip's force is back inside the envelope: it holds again
     SWUNG_BACK = 7  #: a detaching fibre swung back to theta0 without touching anything
-    BUCKLING_ONSET = 8  #: the axial compression reached the Euler load
-    BUCKLING_RELEASE = 9  #: the axial compression fell below the Euler load
-    STEP_LIMIT = 10  #: the per-step event budget ran out (reported; see docs/model.md)
     #: a held tip's force reached its peel limit against its lean, below the slide floor, with its fibre pressing it
     #: back onto the surface: its contact walks on along the peel curve (docs/model.md 9.6, "A held tip at the
     #: reverse corner")
-    PEELING = 11
+    PEELING = 8
+    # the markers (MARKERS) last: a code below BUCKLING_ONSET is a transition's (the compiled step profile's test)
+    BUCKLING_ONSET = 9  #: the axial compression reached the Euler load
+    BUCKLING_RELEASE = 10  #: the axial compression fell below the Euler load
+    STEP_LIMIT = 11  #: the per-step event budget ran out (reported; see docs/model.md)
 
     def __str__(self) -> str:
         return self.name.lower()
@@ -53,8 +54,8 @@ NONE, STABLE, SLIDING, DETACHING, SIDE = (int(m) for m in Mode)
     SURFACE_LEFT,
     LIMIT_HOLDS,
     SWUNG_BACK,
+    PEELING,
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
     STEP_LIMIT,
-    PEELING,
 ) = (int(c) for c in Cause)

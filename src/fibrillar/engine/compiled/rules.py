@@ -57,10 +57,10 @@ NONE, STABLE, SLIDING, DETACHING, SIDE = (float(m) for m in Mode)
     SURFACE_LEFT,
     LIMIT_HOLDS,
     SWUNG_BACK,
+    PEELING,
     BUCKLING_ONSET,
     BUCKLING_RELEASE,
     STEP_LIMIT,
-    PEELING,
 ) = (float(c) for c in Cause)
 
 #: the rules allocate nothing, so they are compiled without numba's reference counting (NRT), which
@@ -1039,6 +1039,15 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     past_end = slide_excess(FP, LP, SP, S, C, seg, i, u0, sb, law_dir) > -C[STICK_TOL]
     target = sb if past_end else mid
     u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
+    while S[i, WALKING] != 0.0 and found and v_end < 0 and target - t0 > C[S_TOL]:
+        if not slide_excess(FP, LP, SP, S, C, seg, i, u_end, target, law_dir) > C[FORCE_TOL]:
+            break
+        # a walk whose round's slide reaches the floor off its boundary has left its branch (its growing steps went
+        # past where the tip is back on it): the round is halved until its slide stays on the branch (docs/model.md
+        # 9.6, "A held tip at the reverse corner")
+        target = 0.5 * (t0 + target)
+        past_end = False
+        u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
     if not found and S[i, WALKING] != 0.0:
         # a tip sliding below its floor along its region's boundary (slides_through_the_corner) whose boundary is no
         # longer within reach along u at the round's end: that branch has ended (folded) within the round, and the
