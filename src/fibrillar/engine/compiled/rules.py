@@ -1040,11 +1040,12 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     target = sb if past_end else mid
     u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
     while S[i, WALKING] != 0.0 and found and v_end < 0 and target - t0 > C[S_TOL]:
-        if not slide_excess(FP, LP, SP, S, C, seg, i, u_end, target, law_dir) > C[FORCE_TOL]:
+        e_from = slide_excess(FP, LP, SP, S, C, seg, i, u0, target, law_dir)
+        if not slide_excess(FP, LP, SP, S, C, seg, i, u_end, target, law_dir) > e_from + C[FORCE_TOL]:
             break
-        # a walk whose round's slide reaches the floor off its boundary has left its branch (its growing steps went
-        # past where the tip is back on it): the round is halved until its slide stays on the branch (docs/model.md
-        # 9.6, "A held tip at the reverse corner")
+        # a walk whose round's slide reaches the floor further outside its region than where it set out has left its
+        # branch (its growing steps went past where the tip is back on it): the round is halved until its slide stays
+        # on the branch (docs/model.md 9.6, "A held tip at the reverse corner")
         target = 0.5 * (t0 + target)
         past_end = False
         u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
