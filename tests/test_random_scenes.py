@@ -43,8 +43,9 @@ again where its walk comes back to the corner, is pressed into compression, wher
 and brought back to the floor with more shear than F(pi): it peels through the floor, lands with its shear released
 and re-engages, and the path brings it back with its shear 73 pm to 3.6 nm later, 751 times (docs/model.md 9.6,
 "Open: a held tip at the floor"), so seed 4's scene is a strict expected failure below. Fresh 1000s under ``pytest -m
-slow`` still find bound hits (the shrunk scenes of hypothesis seeds 4 and 12 of the session of 2026-12-21:
-``peel_angle = "shaft"``, sliding off, with the grain), so that test is a non-strict expected failure.
+slow`` still find bound hits of held spatulas with sliding off (hypothesis seeds 4, 11 and 12 of the session of
+2026-12-21: seed 11's at the floor, as above; seeds 4's and 12's with ``peel_angle = "shaft"``, peeling with their
+lean on their half-circle, docs/model.md 9.6, "Open too"), so that test is a non-strict expected failure.
 """
 
 from __future__ import annotations
