@@ -154,6 +154,18 @@ CHATTER = {
         "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
         "numerics": {"step": 8e-08},
     },
+    "held at the reverse corner, sliding on": {
+        # found by a fresh 1000 (hypothesis seed 11): the same fibres with sliding on; fibre 0's force goes into
+        # tension inside its region, so no slide starts, and it stick-peeled at the reverse corner, 500 peels in step 91
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.034e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.152e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
 }  # fmt: skip
 
 OPEN = "held at the reverse corner, sliding off"
@@ -174,7 +186,8 @@ def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
     1999, 3050 re-engagements in all), "at the reverse edge" before the rule on a slide through the corner of a
     region continuous at its floor (fibre 7 at step 102, 1000 events in that step); "held at the reverse corner,
     sliding off" is still open after the rule on a held tip at the reverse corner: its stick-peel at the floor with
-    more shear than F(pi) (the module docstring)."""
+    more shear than F(pi) (the module docstring); "held at the reverse corner, sliding on" before that rule (fibre 0,
+    500 peels in step 91)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
 
 
