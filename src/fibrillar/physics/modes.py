@@ -10,7 +10,7 @@ class Mode(IntEnum):
 
     NONE = 0  #: no contact: the fibre rests at (L0, theta0)
     STABLE = 1  #: stable tip contact: the tip is held where it touched
-    SLIDING = 2  #: the tip slides along the surface at the friction limit (or, sliding off, walks along its peel curve)
+    SLIDING = 2  #: the tip slides along the surface at the friction limit (or walks along its peel curve, 9.6)
     DETACHING = 3  #: pulled off or peeled: retracting to L0, swinging back towards theta0
     SIDE = 4  #: the shaft rests on the surface (side contact)
 
