@@ -32,11 +32,20 @@ path, their peels tracing the peel curve from 180 to 100 degrees, until the fibr
 slides on below the floor along its envelope while its fibre would press it back onto the surface (docs/model.md
 9.6, "A slide through the corner of a region continuous at its floor").
 
-**Open: a held spatula at its reverse corner, sliding off.** With ``sliding = false`` a spatula held in compression
-against its lean stick-peels at that corner every 65-80 pm of path (no slide for the rule above to continue), and
-with ``peel_angle = "shaft"`` and sliding off another stick-peel was seen; fresh 1000s under ``pytest -m slow``
-draw such scenes (hypothesis seeds 4, 5, 9, 11 and 12 of the session of 2026-12-21), so that test is a non-strict
-expected failure, and one such scene (seed 4's) a strict one below, until a rule for held tips is written.
+**Fixed: a held spatula at its reverse corner.** A spatula that friction holds (with ``sliding = false``, or on with
+its force going into tension inside its region) reached its peel curve next to that corner against its lean, peeled,
+was put back by its own fibre 60 pm along and peeled again 71 pm of path later, 2205 times (seed 4's scene below,
+with the event budget raised). Such a tip now walks along its peel curve as a slid one does (docs/model.md 9.6, "A
+held tip at the reverse corner").
+
+**Open: a held spatula at the floor with more shear than its law holds below it, sliding off.** The same fibre, held
+again where its walk comes back to the corner, is pressed into compression, where with sliding off it holds any shear,
+and brought back to the floor with more shear than F(pi): it peels through the floor, lands with its shear released
+and re-engages, and the path brings it back with its shear 73 pm to 3.6 nm later, 751 times (docs/model.md 9.6,
+"Open: a held tip at the floor"), so seed 4's scene is a strict expected failure below. Fresh 1000s under ``pytest -m
+slow`` still find bound hits of held spatulas with sliding off (hypothesis seeds 4, 11 and 12 of the session of
+2026-12-21: seed 11's at the floor, as above; seeds 4's and 12's with ``peel_angle = "shaft"``, peeling with their
+lean on their half-circle, docs/model.md 9.6, "Open too"), so that test is a non-strict expected failure.
 """
 
 from __future__ import annotations
@@ -98,7 +107,7 @@ def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open: a held spatula at its reverse corner, sliding off (module docstring)")
+@pytest.mark.xfail(strict=False, reason="open: bound hits of held spatulas, sliding off (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
 @given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
@@ -133,8 +142,9 @@ CHATTER = {
         "numerics": {"step": 8e-08, "engine": "compiled"},
     },
     "held at the reverse corner, sliding off": {
-        # found by a fresh 1000 (hypothesis seed 4): spatulas held in compression against their lean, sliding
-        # off, stick-peel at the reverse corner every 65-80 pm of path, past the event budget
+        # found by a fresh 1000 (hypothesis seed 4): fibre 0, held, sliding off, stick-peeled at the reverse corner
+        # every 71 pm of path (now it walks along its peel curve), then at the floor with more shear than F(pi), past
+        # the event budget (still open)
         "seed": 0,
         "array": {"count": 8, "angle_deg": 25.0},
         "tip": {"law": "kendall", "work_of_adhesion": 0.01},
@@ -142,6 +152,18 @@ CHATTER = {
         "path": {"indentation": 2.114e-07, "load_distance": 8e-06, "drag_distance": 0.0, "unload_distance": 6e-06,
                  "direction": "against_grain"},
         "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+    "held at the reverse corner, sliding on": {
+        # found by a fresh 1000 (hypothesis seed 11): the same fibres with sliding on; fibre 0's force goes into
+        # tension inside its region, so no slide starts, and it stick-peeled at the reverse corner, 500 peels in step 91
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.034e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.152e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
         "numerics": {"step": 8e-08},
     },
 }  # fmt: skip
@@ -163,7 +185,9 @@ def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
     envelope" before the rule on re-engagements that would peel at once (two budget hits, fibres 1 and 3 at step
     1999, 3050 re-engagements in all), "at the reverse edge" before the rule on a slide through the corner of a
     region continuous at its floor (fibre 7 at step 102, 1000 events in that step); "held at the reverse corner,
-    sliding off" is still open (the module docstring)."""
+    sliding off" is still open after the rule on a held tip at the reverse corner: its stick-peel at the floor with
+    more shear than F(pi) (the module docstring); "held at the reverse corner, sliding on" before that rule (fibre 0,
+    500 peels in step 91)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
 
 
@@ -246,3 +270,53 @@ def test_without_re_attachment_a_spatula_slid_to_its_reverse_corner_detaches_the
     events = events[(events["fibre"] == 7) & (events["path_position"] > 8.09e-6)]
     assert list(events.cause_names) == ["friction_limit", "adhesion_limit", "swung_back"], events
     assert abs(events["path_position"][1] - 8.0939468e-6) < 1e-12, events
+
+
+def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
+    """docs/model.md 9.6, "A held tip at the reverse corner": fibre 0 of the scene held at the reverse corner (sliding
+    off) touches at 7.18859 um and is sheared against its lean with almost no normal force, until its force reaches
+    the peel curve next to the corner (F_n = -0.014 nN, F_t = -F(pi) = -1.0 nN) at 7.188666 um. Before the rule it
+    peeled there, its fibre put it back 60 pm along and it peeled again every 71 pm of path, 2205 times, the peels
+    tracing the curve down to F_n = -0.039 nN and back to the corner, the last at 7.3449235 um (with the event budget
+    raised; at 500 it ran out in step 91). Now it walks along the curve (one event, 1 -> 2, ``peeling``): at every step's
+    end its force is on the curve (the law's margin within 1e-12 N of zero) and in tension, at 7.28 um that of the
+    cycles' peel there (F_n = -0.0363256 nN) to 1e-13 N, and where its walk comes
+    back to the floor friction holds it again (2 -> 1, ``limit_holds``), at 7.34507 um, within 1 nm of path of where
+    the cycles' last peel on the curve was. What follows (the tip at the floor holding more shear than F(pi)) is the
+    open class of the module docstring."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER[OPEN])
+    parts = assemble(scene)
+    seen = []
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[0]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen.append((path_position, n, t, float(parts.law.hold_margin(n, t, 0.0))))
+
+    result = simulate(scene, observers=[Watch()])
+    assert len(seen) >= 2, seen
+    assert all(abs(m) <= 1e-12 and n < 0 for _, n, _, m in seen), seen
+    at = [n for s, n, _, _ in seen if abs(s - 7.28e-6) < 1e-12]
+    assert len(at) == 1 and abs(at[0] - -3.63256e-11) < 1e-13, seen  # the cycles' peel 0.8 pm of path before
+    events = result.events[(result.events["fibre"] == 0)][:3]
+    assert list(events.cause_names) == ["tip_touched", "peeling", "limit_holds"], events
+    assert abs(events["path_position"][1] - 7.188666e-6) < 1e-12, events
+    assert abs(events["path_position"][2] - 7.3449235e-6) < 1e-9, events
+
+
+def test_without_re_attachment_a_spatula_held_to_its_reverse_corner_detaches_there():
+    """The held tip's rule asks for re-attachment too (docs/model.md 9.6): without it fibre 0 of the scene held at the
+    reverse corner peels where its force first reaches the peel curve (7.188666 um, as before the rule) and swings
+    back to rest, never to adhere again."""
+    scene = scene_from_dict({**CHATTER[OPEN], "effects": {**CHATTER[OPEN]["effects"], "reattachment": False}})
+    events = simulate(scene).events
+    events = events[events["fibre"] == 0]
+    assert list(events.cause_names) == ["tip_touched", "adhesion_limit", "swung_back"], events
+    assert abs(events["path_position"][1] - 7.188666e-6) < 1e-12, events
