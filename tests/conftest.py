@@ -10,6 +10,10 @@ settings.register_profile("ci", max_examples=200, deadline=None)
 settings.register_profile("default", max_examples=100, deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "default")
 
+# the suite's workers share the cores already (-n auto): each run's steps on one thread (engine/compiled/driver.threads;
+# tests/test_threads.py runs them on several and checks the results are the same)
+os.environ.setdefault("FIBRILLAR_THREADS", "1")
+
 
 def pytest_configure(config):
     """FIBRILLAR_TEST_PROFILE=<folder>: log each test's compilations and bound engines (tests/compile_profile.py)."""

@@ -57,8 +57,12 @@ SUMMARY_TABLES = ("diagnostics", "events_by_cause", "final_modes", "transitions"
 #: at least 1/RESULTS_SHARE times its own rewrite's time (and after the last run)
 RESULTS_EVERY_S = 1.0
 RESULTS_SHARE = 0.05
-#: the environment that keeps each worker to one thread of BLAS (and of numba's parallel layer)
-ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+#: the environment that keeps each worker to one thread of BLAS, of numba's parallel layer and of a run's steps
+#: (engine/compiled/driver.threads)
+ONE_THREAD = {
+    k: "1"
+    for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS", "FIBRILLAR_THREADS")
+}
 #: a private Dask cluster's settings (docs/performance.md, "A pad"): its workers' statistical profiler
 #: (a stack sample every 10 ms, for the dashboard's profile page that no one opens on a private cluster) off,
 #: and its processes' system and memory monitors every 5 s and 1 s rather than 0.5 s and 0.1 s: a worker's

@@ -14,8 +14,12 @@ surface, one shared by every other scene, docs/model.md 10); numba keeps the mac
 
 from __future__ import annotations
 
+import concurrent.futures
+import functools
+import itertools
 import logging
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -23,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
+from numba.core.dispatcher import Dispatcher
 
 from fibrillar.engine import numerics
 from fibrillar.engine.compiled import indirect, native
@@ -56,6 +61,25 @@ NAME = "compiled"
 COUNTS_SHAPE = (len(Mode), len(Mode), len(Cause))
 
 logger = logging.getLogger("fibrillar")
+
+#: the fewest fibres a thread takes: below that a chunk of steps costs more to share out than it saves
+MIN_PER_THREAD = 16
+
+
+def threads() -> int:
+    """How many threads a run's steps use: ``$FIBRILLAR_THREADS`` if set (1: one), else the cores this process
+    may run on. The results do not depend on it (steps.py); a sweep's and the test suite's worker processes set
+    it to 1, since they share the cores among themselves already."""
+    value = os.environ.get("FIBRILLAR_THREADS", "").strip()
+    if value:
+        return max(1, int(value))
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+
+
+@functools.cache
+def _pool(n: int) -> concurrent.futures.ThreadPoolExecutor:
+    """The ``n`` threads the runs of this process share (steps.advance_steps releases the GIL)."""
+    return concurrent.futures.ThreadPoolExecutor(max_workers=n, thread_name_prefix="fibrillar-steps")
 
 
 #: the event rows' leading columns are EVENT_DTYPE's fields, in order (as_events)
@@ -306,10 +330,71 @@ class Simulator:
         at = getattr(self, "_advance_address", None)
         if at is None:
             ev, cnt = np.zeros((1, len(r.EVENT_COLUMNS))), np.zeros(r.N_COUNTERS, dtype=np.int64)
-            seg, sa, sb, i0 = (0.0,) * 5, 0.0, 0.0, np.int64(0)  # a segment, a step's ends and a first fibre
-            args = (FP, LP, SP, S, self.constants, seg, self.frac, self.grid, band, ev, cnt, sa, sb, i0)
+            seg, sa, sb, i0 = (0.0,) * 5, 0.0, 0.0, np.int64(0)  # a segment, a step's ends and a fibre range
+            args = (FP, LP, SP, S, self.constants, seg, self.frac, self.grid, band, ev, cnt, sa, sb, i0, i0)
             self._advance_address = at = native.address(self.steps.advance_fibres, args)
         return at
+
+    def _fibre_ranges(self) -> list[tuple[int, int]]:
+        """The fibres each thread takes through a chunk of steps (steps.advance_steps): contiguous ranges of at
+        least MIN_PER_THREAD fibres, one per thread of :func:`threads`; one range (one thread, the step loop alone)
+        where the rules run as Python."""
+        if not isinstance(self.steps.run_steps, Dispatcher):
+            return [(0, self.count)]
+        n = max(1, min(threads(), self.count // MIN_PER_THREAD))
+        edges = [round(j * self.count / n) for j in range(n + 1)]
+        return list(itertools.pairwise(edges))
+
+    def _on_threads(
+        self, ranges: list[tuple[int, int]], params: tuple[Any, Any, Any], S: np.ndarray, band: np.ndarray,
+        positions: np.ndarray, ox: np.ndarray, oy: np.ndarray, k0: int, k1: int, f_prev: np.ndarray, ev: np.ndarray,
+        cnt: np.ndarray, counts: np.ndarray, keep: bool, kept: np.ndarray, out: np.ndarray, modes: np.ndarray,
+        sign: float,
+    ) -> tuple[int, int, int, np.ndarray, np.ndarray, int]:  # fmt: skip
+        """Steps k0 .. k1 - 1 (k0 >= 1) with each range of fibres on a thread of its own, then recorded in one pass:
+        what run_steps returns, the same bit for bit (steps.py, "a chunk of steps on several threads"). A kernel's
+        error raised on a thread is raised here, once every thread has stopped."""
+        FP, LP, SP = params
+        steps, n_steps = self.steps, k1 - k0
+        at = self._advance_at(FP, LP, SP, S, band)
+        f_all = np.zeros((n_steps, self.count), dtype=np.complex128)
+        m_all = np.zeros((n_steps, self.count, r.MODE + 1))
+        buffers = getattr(self, "_thread_events", None) or [np.zeros((1024, len(r.EVENT_COLUMNS))) for _ in ranges]
+        counters = [np.zeros(r.N_COUNTERS, dtype=np.int64) for _ in ranges]
+        ends = np.zeros((len(ranges), n_steps), dtype=np.int64)
+
+        def part(t: int) -> tuple[int, int, int, np.ndarray]:
+            lo, hi = ranges[t]
+            return steps.advance_steps(
+                FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k0, k1, lo, hi,
+                buffers[t], counters[t], ends[t], f_all, m_all, at,
+            )  # fmt: skip
+
+        pool = _pool(threads())
+        futures = [pool.submit(part, t) for t in range(len(ranges))]
+        concurrent.futures.wait(futures)
+        results = [f.result() for f in futures]  # raises the first range's error, as the one loop would
+        self._thread_events = [ev_t for _, _, _, ev_t in results]
+        # the first step any range stopped at, and there the first fibre (run_steps' status and fibre)
+        status, k_end, fibre = 0, k1, -1
+        for st, k, i, _ in results:
+            if st and (k < k_end or (k == k_end and (fibre < 0 or i < fibre))):
+                status, k_end, fibre = st, k, i
+        for t in range(len(ranges)):
+            if status:  # the step that stopped is not recorded; the others' events of it are dropped
+                ends[t, k_end - k0 :] = ends[t, k_end - k0 - 1] if k_end > k0 else 0
+            c = counters[t]
+            cnt[r.BUDGET_HITS] += c[r.BUDGET_HITS]
+            cnt[r.SLID_OFF] += c[r.SLID_OFF]
+            cnt[r.PAPER_OSCILLATIONS] += c[r.PAPER_OSCILLATIONS]
+        lengths = [int(ends[t, -1]) for t in range(len(ranges))]
+        evs = np.concatenate([ev_t[:m] for ev_t, m in zip(self._thread_events, lengths, strict=True)])
+        base = np.cumsum([0, *lengths[:-1]]).astype(np.int64)
+        ev, kept, n_kept = steps.finish_steps(
+            k0, k_end - k0, positions, evs, base, ends, ev, cnt, f_prev, f_all, m_all, sign, counts, keep, kept, out,
+            modes, self.constants[r.PAPER] == 0.0,
+        )  # fmt: skip
+        return status, k_end, fibre, ev, kept, n_kept
 
     def _band(self, FP: np.ndarray) -> np.ndarray:
         """The free fibres' slope bands (steps.slope_band) of the fibre params ``FP``, made once per FP (a trial
@@ -426,16 +511,25 @@ class Simulator:
         self.hooks.hook.fibrillar_run_started(scene=self.scene, fibres=self.fibres)
         view = wants_view(self.hooks)
         columns = np.empty((self.count, 6))
-        chunk = 1 if view else max(1, (n_rows - 1) // 100)  # the view is taken at every step's end
+        ranges = self._fibre_ranges()
+        # the view is taken at every step's end; on threads, chunks of a twentieth of the path (a call from Python
+        # to each thread costs its arguments' typing, about 0.1 ms)
+        chunk = 1 if view else max(1, (n_rows - 1) // (100 if len(ranges) == 1 else 20))
         k = 0
         while k < n_rows:
             k1 = min(n_rows, k + (1 if k == 0 else chunk))
             start = (S.copy(), f_prev.copy())
             try:
-                status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
-                    FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1, f_prev,
-                    ev, cnt, counts, keep, kept, out, modes, sign, self._advance_at(FP, LP, SP, S, band),
-                )  # fmt: skip
+                if k > 0 and not view and len(ranges) > 1:
+                    status, k_end, fibre, ev, kept, n_kept = self._on_threads(
+                        ranges, (FP, LP, SP), S, band, positions, ox, oy, k, k1, f_prev, ev, cnt, counts, keep, kept,
+                        out, modes, sign,
+                    )  # fmt: skip
+                else:
+                    status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
+                        FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1, f_prev,
+                        ev, cnt, counts, keep, kept, out, modes, sign, self._advance_at(FP, LP, SP, S, band),
+                    )  # fmt: skip
             except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
                 raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
             self._check_law_scale(S, k_end)

@@ -96,19 +96,19 @@ PAPER_ADVANCE = "r.paper_advance(FP, LP, SP, S, C, seg, frac, G, ev, cnt, i, sa,
 
 
 @_plain
-def advance_fibres(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i0):
-    """Fibres i0, i0 + 1, ... through the step [sa, sb] while the event buffer has room for one more
+def advance_fibres(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i0, i1):
+    """Fibres i0, i0 + 1, ..., i1 - 1 through the step [sa, sb] while the event buffer has room for one more
     fibre's events, by the continuous scheme or (C[PAPER]; G: the grid) the paper's; returns the first
-    fibre not advanced (all: S.shape[0]). ``band``: the free fibres' slope bands (slope_band)."""
-    for i in range(i0, S.shape[0]):
+    fibre not advanced (all: i1). ``band``: the free fibres' slope bands (slope_band)."""
+    for i in range(i0, i1):
         if _quiet(FP, SP, S, C, seg, frac, i, sb, band):
             continue
         if ev.shape[0] - cnt[r.N_EV] < room(C):
             return i
         r.advance(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sa, sb)  # SCHEME
         if cnt[r.OVERFLOW]:
-            return S.shape[0]
-    return S.shape[0]
+            return i1
+    return i1
 
 
 @_plain
@@ -185,7 +185,8 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
             i = np.int64(0)
             while i < n_fibres:
                 ev = rec.grow(ev, cnt[r.N_EV] + room(C))
-                i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i))
+                i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i,
+                                                 np.int64(n_fibres)))  # fmt: skip
             if cnt[r.OVERFLOW]:
                 return 2, k, cnt[r.OVERFLOW] - 1, ev, kept, n_kept
         forces(FP, SP, S, C, seg, sb, f_new)
@@ -197,3 +198,72 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
         for i in range(n_fibres):  # a loop, not a slice assignment (see record.grow)
             f_prev[i] = f_new[i]
     return 0, k1, -1, ev, kept, n_kept
+
+
+# -- a chunk of steps on several threads (the driver's Simulator._threads) -----------------------------------
+# Under a path that moves every root (not force control) the fibres do not act on one another within a step:
+# each fibre's state row, memo and events are its own (docs/model.md 9.2). So each thread takes the fibres
+# lo .. hi - 1 through a chunk of steps (advance_steps, without the GIL), keeping each step's events, end
+# forces and modes, and one pass then merges each step's events in the fibres' order, numbered on as one
+# loop numbers them, and records the step (finish_steps): the rows finish_step sees are the one loop's, row
+# for row, so the results are those of one thread, bit for bit, on any number of threads.
+
+_nogil = numba.njit(cache=True, error_model="numpy", nogil=True)
+
+
+@_nogil
+def advance_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, lo, hi, ev, cnt, ends, f_all, m_all,
+                  advance_at):  # fmt: skip
+    """Fibres lo .. hi - 1 through steps k0 .. k1 - 1 (k0 >= 1), their events into ``ev`` (cnt: this thread's
+    counters, zero at the start), ends[j] the events after step k0 + j, f_all[j, i] fibre i's force at that step's
+    end and m_all[j, i, MODE] its mode. Returns (status, k, fibre, ev) as run_steps does: status 1 where a fibre's
+    force is not finite at step k (the first such fibre of the range), 2 where its events overflowed."""
+    for k in range(k0, k1):
+        j = k - k0
+        seg = step_segment(positions, ox, oy, k)
+        sa, sb = positions[k - 1], positions[k]
+        i = lo
+        while i < hi:
+            ev = rec.grow(ev, cnt[r.N_EV] + room(C))
+            i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i, hi))
+        if cnt[r.OVERFLOW]:
+            return 2, k, cnt[r.OVERFLOW] - 1, ev
+        ends[j] = cnt[r.N_EV]
+        for i in range(lo, hi):
+            fx, fy = r.force(FP, SP, S, C, seg, i, sb)
+            f_all[j, i] = fx + 1j * fy
+        for i in range(lo, hi):
+            if not (np.isfinite(f_all[j, i].real) and np.isfinite(f_all[j, i].imag)):
+                return 1, k, i, ev
+        for i in range(lo, hi):
+            m_all[j, i, r.MODE] = S[i, r.MODE]
+    return 0, k1, -1, ev
+
+
+@_jit
+def finish_steps(k0, n_steps, positions, evs, base, ends, ev, cnt, f_prev, f_all, m_all, drag_sign, counts, keep,
+                 kept, out, modes, located):  # fmt: skip
+    """Steps k0 .. k0 + n_steps - 1 recorded (record.finish_step) from the threads' events: thread t's rows of
+    step k0 + j are evs[base[t] + ends[t, j - 1] : base[t] + ends[t, j]] (ends[t, -1] read as 0), appended in
+    the threads' order (the fibres' order) and numbered on from cnt[ORDER]. Returns (ev, kept, n_kept)."""
+    n_kept = np.int64(0)
+    for j in range(n_steps):
+        k = k0 + j
+        total = cnt[r.N_EV]
+        for t in range(base.shape[0]):
+            total += ends[t, j] - (ends[t, j - 1] if j > 0 else 0)
+        ev = rec.grow(ev, total + 1)
+        for t in range(base.shape[0]):
+            for row in range(base[t] + (ends[t, j - 1] if j > 0 else 0), base[t] + ends[t, j]):
+                n = cnt[r.N_EV]
+                for c in range(ev.shape[1]):
+                    ev[n, c] = evs[row, c]
+                ev[n, r.E_ORDER] = cnt[r.ORDER]
+                cnt[r.N_EV] = n + 1
+                cnt[r.ORDER] += 1
+        f_new = f_all[j]
+        kept, n_kept = rec.finish_step(k, ev, cnt, positions[k - 1], positions[k], f_prev, f_new, drag_sign, counts,
+                                       keep, kept, n_kept, out, modes, m_all[j], located)  # fmt: skip
+        for i in range(f_prev.shape[0]):
+            f_prev[i] = f_new[i]
+    return ev, kept, n_kept

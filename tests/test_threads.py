@@ -1,0 +1,78 @@
+"""A run's steps on several threads (engine/compiled/driver.threads, steps.advance_steps): the same results as on
+one, bit for bit. The suite itself runs on one thread a run (conftest); these tests set the count."""
+
+import numpy as np
+import pytest
+from test_plugins import broken_site, fibrillar  # noqa: F401  (broken_site: a fixture)
+
+from fibrillar import scene_from_dict, simulate
+from fibrillar.engine.compiled import driver
+
+SCENES = {
+    "kendall on the sphere": {
+        "array": {"count": 40},
+        "tip": {"law": "kendall"},
+        "numerics": {"step": 2e-8},
+    },
+    "jkr on a steep sinusoid, side contact": {
+        "array": {"count": 40, "angle_deg": 80.0},
+        "surface": {"kind": "sinusoid", "amplitude": 4e-6, "wavelength": 5e-6},
+        "effects": {"side_contact": True},
+    },
+    "the paper's scheme": {"array": {"count": 40}, "numerics": {"scheme": "paper"}},
+}
+
+
+def _run(scene, monkeypatch, threads):
+    monkeypatch.setenv("FIBRILLAR_THREADS", str(threads))
+    return simulate(scene_from_dict(scene))
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_a_run_on_several_threads_is_the_run_on_one_bit_for_bit(name, monkeypatch):
+    chunks = []
+    on_threads = driver.Simulator._on_threads
+
+    def counted(self, ranges, *args):
+        chunks.append(len(ranges))
+        return on_threads(self, ranges, *args)
+
+    monkeypatch.setattr(driver.Simulator, "_on_threads", counted)
+    one = _run(SCENES[name], monkeypatch, 1)
+    assert chunks == []  # one thread: the step loop alone
+    for threads in (2, 3):
+        many = _run(SCENES[name], monkeypatch, threads)
+        assert chunks and set(chunks) == {2}  # 40 fibres: two ranges of 20 (MIN_PER_THREAD)
+        chunks.clear()
+        a, b = dict(one.summary), dict(many.summary)
+        a.pop("wall_time_s", None), b.pop("wall_time_s", None)
+        assert a == b
+        for column in one.trace.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(one.trace, column), getattr(many.trace, column), err_msg=column)
+        assert one.events.dtype == many.events.dtype
+        for field in one.events.dtype.names:
+            np.testing.assert_array_equal(one.events[field], many.events[field], err_msg=field)
+
+
+def test_the_fibres_are_shared_out_in_contiguous_ranges_of_at_least_min_per_thread(monkeypatch):
+    from fibrillar.scene.assembly import assemble
+
+    monkeypatch.setenv("FIBRILLAR_THREADS", "3")
+    sim = driver.Simulator(assemble(scene_from_dict({"array": {"count": 40}})))
+    assert sim._fibre_ranges() == [(0, 20), (20, 40)]  # 40 fibres: two ranges of at least 16
+    monkeypatch.setenv("FIBRILLAR_THREADS", "1")
+    assert sim._fibre_ranges() == [(0, 40)]
+
+
+def test_a_kernel_fault_on_a_thread_is_named_as_on_one(broken_site, tmp_path, monkeypatch):  # noqa: F811
+    """test_plugins' law whose compiled kernel returns NaN, on 40 fibres: the error names the same step, fibre
+    and mode on two threads as on one (the chunk is replayed from its start on one thread to find them)."""
+    scene = tmp_path / "nan.toml"
+    scene.write_text('[array]\ncount = 40\n[tip]\nlaw = "broken_nan_kernel"\n[numerics]\nengine = "compiled"\n')
+    lines = []
+    for threads in ("1", "2"):
+        monkeypatch.setenv("FIBRILLAR_THREADS", threads)
+        result = fibrillar(broken_site, "run", str(scene), "-o", str(tmp_path / f"out{threads}"), "-q")
+        assert result.returncode == 1, result.stderr
+        lines.append([line for line in result.stderr.splitlines() if line.startswith("error:")])
+    assert lines[0] == lines[1] and len(lines[0]) == 1
