@@ -3,23 +3,23 @@ one, bit for bit. The suite itself runs on one thread a run (conftest); these te
 
 import numpy as np
 import pytest
-from test_plugins import broken_site, fibrillar  # noqa: F401  (broken_site: a fixture)
 
 from fibrillar import scene_from_dict, simulate
 from fibrillar.engine.compiled import driver
+from test_plugins import broken_site, fibrillar  # noqa: F401  (broken_site: a fixture)
 
 SCENES = {
     "kendall on the sphere": {
-        "array": {"count": 40},
+        "array": {"count": 48},
         "tip": {"law": "kendall"},
         "numerics": {"step": 2e-8},
     },
     "jkr on a steep sinusoid, side contact": {
-        "array": {"count": 40, "angle_deg": 80.0},
+        "array": {"count": 48, "angle_deg": 80.0},
         "surface": {"kind": "sinusoid", "amplitude": 4e-6, "wavelength": 5e-6},
         "effects": {"side_contact": True},
     },
-    "the paper's scheme": {"array": {"count": 40}, "numerics": {"scheme": "paper"}},
+    "the paper's scheme": {"array": {"count": 48}, "numerics": {"scheme": "paper"}},
 }
 
 
@@ -42,7 +42,7 @@ def test_a_run_on_several_threads_is_the_run_on_one_bit_for_bit(name, monkeypatc
     assert chunks == []  # one thread: the step loop alone
     for threads in (2, 3):
         many = _run(SCENES[name], monkeypatch, threads)
-        assert chunks and set(chunks) == {2}  # 40 fibres: two ranges of 20 (MIN_PER_THREAD)
+        assert chunks and set(chunks) == {threads}  # 48 fibres: a range of at least MIN_PER_THREAD (16) a thread
         chunks.clear()
         a, b = dict(one.summary), dict(many.summary)
         a.pop("wall_time_s", None), b.pop("wall_time_s", None)
