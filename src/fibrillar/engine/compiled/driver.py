@@ -353,7 +353,7 @@ class Simulator:
     ) -> tuple[int, int, int, np.ndarray, np.ndarray, int]:  # fmt: skip
         """Steps k0 .. k1 - 1 (k0 >= 1) with each range of fibres on a thread of its own, then recorded in one pass:
         what run_steps returns, the same bit for bit (steps.py, "a chunk of steps on several threads"). A kernel's
-        error raised on a thread is raised here, once every thread has stopped."""
+        error raised on a thread is raised here, once every thread has stopped (run() locates it by a replay)."""
         FP, LP, SP = params
         steps, n_steps = self.steps, k1 - k0
         at = self._advance_at(FP, LP, SP, S, band)
@@ -373,7 +373,9 @@ class Simulator:
         pool = _pool(threads())
         futures = [pool.submit(part, t) for t in range(len(ranges))]
         concurrent.futures.wait(futures)
-        results = [f.result() for f in futures]  # raises the first range's error, as the one loop would
+        # a range's error is raised once every range has stopped; run() replays the chunk from its start on one
+        # thread to find the first fault, as for a run on one thread (_located)
+        results = [f.result() for f in futures]
         self._thread_events = [ev_t for _, _, _, ev_t in results]
         # the first step any range stopped at, and there the first fibre (run_steps' status and fibre)
         status, k_end, fibre = 0, k1, -1
