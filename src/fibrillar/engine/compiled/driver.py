@@ -358,7 +358,7 @@ class Simulator:
         steps, n_steps = self.steps, k1 - k0
         at = self._advance_at(FP, LP, SP, S, band)
         f_all = np.zeros((n_steps, self.count), dtype=np.complex128)
-        m_all = np.zeros((n_steps, self.count, r.MODE + 1))
+        m_all = np.zeros((n_steps, self.count))
         buffers = getattr(self, "_thread_events", None) or [np.zeros((1024, len(r.EVENT_COLUMNS))) for _ in ranges]
         counters = [np.zeros(r.N_COUNTERS, dtype=np.int64) for _ in ranges]
         ends = np.zeros((len(ranges), n_steps), dtype=np.int64)

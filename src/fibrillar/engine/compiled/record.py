@@ -275,8 +275,10 @@ def chord_knots(kept, sa, sb, start, end):
 
 
 @_jit
-def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kept, n_kept, out, modes, S, located):
-    """Order the step's events, profile the step, count and keep them; returns (kept, n_kept). ``located``:
+def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kept, n_kept, out, modes, mode_of,
+                located):  # fmt: skip
+    """Order the step's events, profile the step, count and keep them; returns (kept, n_kept). ``mode_of``: each
+    fibre's mode at the step's end (a vector, as the state's mode column holds them). ``located``:
     the events were located inside the step and enter its profile (the paper's scheme: they do not, its
     forces are summed at the step's end only, docs/model.md 9.13)."""
     n = cnt[r.N_EV]
@@ -319,8 +321,8 @@ def finish_step(k, ev, cnt, sa, sb, f_start, f_end, drag_sign, counts, keep, kep
     out[k, O_INT_X], out[k, O_INT_Y] = integral.real, integral.imag
     out[k, O_MAX_SHEAR] = shear
     out[k, O_EVENTS] = n
-    for i in range(S.shape[0]):
-        modes[k, int(S[i, r.MODE])] += 1
+    for i in range(mode_of.shape[0]):
+        modes[k, int(mode_of[i])] += 1
     if keep:
         kept = grow(kept, n_kept + n)
         for j in range(n):

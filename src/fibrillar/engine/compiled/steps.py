@@ -173,6 +173,7 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
     through it so that this function's machine code holds none of the rules (native.py)."""
     n_fibres = S.shape[0]
     f_new = np.empty(n_fibres, dtype=np.complex128)
+    mode_of = np.empty(n_fibres)  # the fibres' modes at a step's end (finish_step)
     n_kept = np.int64(0)  # not the literal 0: numba would compile finish_step for it as well
     for k in range(k0, k1):
         seg = step_segment(positions, ox, oy, k)
@@ -193,8 +194,10 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
         for i in range(n_fibres):
             if not (np.isfinite(f_new[i].real) and np.isfinite(f_new[i].imag)):
                 return 1, k, i, ev, kept, n_kept
+        for i in range(n_fibres):
+            mode_of[i] = S[i, r.MODE]
         kept, n_kept = rec.finish_step(k, ev, cnt, sa, sb, f_prev, f_new, drag_sign, counts, keep, kept, n_kept,
-                                    out, modes, S, C[r.PAPER] == 0.0)  # fmt: skip
+                                    out, modes, mode_of, C[r.PAPER] == 0.0)  # fmt: skip
         for i in range(n_fibres):  # a loop, not a slice assignment (see record.grow)
             f_prev[i] = f_new[i]
     return 0, k1, -1, ev, kept, n_kept
@@ -216,7 +219,7 @@ def advance_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, lo
                   advance_at):  # fmt: skip
     """Fibres lo .. hi - 1 through steps k0 .. k1 - 1 (k0 >= 1), their events into ``ev`` (cnt: this thread's
     counters, zero at the start), ends[j] the events after step k0 + j, f_all[j, i] fibre i's force at that step's
-    end and m_all[j, i, MODE] its mode. Returns (status, k, fibre, ev) as run_steps does: status 1 where a fibre's
+    end and m_all[j, i] its mode. Returns (status, k, fibre, ev) as run_steps does: status 1 where a fibre's
     force is not finite at step k (the first such fibre of the range), 2 where its events overflowed."""
     for k in range(k0, k1):
         j = k - k0
@@ -236,7 +239,7 @@ def advance_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, lo
             if not (np.isfinite(f_all[j, i].real) and np.isfinite(f_all[j, i].imag)):
                 return 1, k, i, ev
         for i in range(lo, hi):
-            m_all[j, i, r.MODE] = S[i, r.MODE]
+            m_all[j, i] = S[i, r.MODE]
     return 0, k1, -1, ev
 
 
