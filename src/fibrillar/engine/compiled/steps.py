@@ -203,9 +203,9 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
     return 0, k1, -1, ev, kept, n_kept
 
 
-# -- a chunk of steps on several threads (the driver's Simulator._threads) -----------------------------------
+# -- a chunk of steps on several threads (the driver's Simulator._on_threads) --------------------------------
 # Under a path that moves every root (not force control) the fibres do not act on one another within a step:
-# each fibre's state row, memo and events are its own (docs/model.md 9.2). So each thread takes the fibres
+# each fibre's state row, memo and events are its own (docs/model.md 9.12a). So each thread takes the fibres
 # lo .. hi - 1 through a chunk of steps (advance_steps, without the GIL), keeping each step's events, end
 # forces and modes, and one pass then merges each step's events in the fibres' order, numbered on as one
 # loop numbers them, and records the step (finish_steps): the rows finish_step sees are the one loop's, row
