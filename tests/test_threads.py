@@ -76,3 +76,30 @@ def test_a_kernel_fault_on_a_thread_is_named_as_on_one(broken_site, tmp_path, mo
         assert result.returncode == 1, result.stderr
         lines.append([line for line in result.stderr.splitlines() if line.startswith("error:")])
     assert lines[0] == lines[1] and len(lines[0]) == 1
+
+
+def test_one_simulator_run_again_on_another_number_of_threads_gives_the_same_run(monkeypatch):
+    """A Simulator keeps its ranges' event buffers between runs: a second run with more threads (more ranges) must
+    not take the first run's (it failed with an IndexError)."""
+    from fibrillar.scene.assembly import assemble
+
+    scene = scene_from_dict(SCENES["kendall on the sphere"])
+    sim = driver.Simulator(assemble(scene))
+    runs = []
+    for threads in ("2", "3", "1"):
+        monkeypatch.setenv("FIBRILLAR_THREADS", threads)
+        runs.append(sim.run())
+    for other in runs[:2]:  # (a Simulator's event log keeps every run's events: the traces and summaries compared)
+        a, b = dict(other.summary), dict(runs[2].summary)
+        a.pop("wall_time_s", None), b.pop("wall_time_s", None)
+        assert a == b
+        for column in other.trace.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(other.trace, column), getattr(runs[2].trace, column))
+
+
+def test_a_thread_count_that_is_not_a_whole_number_is_refused_with_its_name(monkeypatch):
+    from fibrillar import SimulationError
+
+    monkeypatch.setenv("FIBRILLAR_THREADS", "auto")
+    with pytest.raises(SimulationError, match=r"\$FIBRILLAR_THREADS must be a whole number of threads.*'auto'"):
+        driver.threads()

@@ -64,6 +64,9 @@ logger = logging.getLogger("fibrillar")
 
 #: the fewest fibres a thread takes: below that a chunk of steps costs more to share out than it saves
 MIN_PER_THREAD = 16
+#: the most fibre-steps in a chunk of steps: the threads keep each step's end force and mode of every fibre
+#: (24 bytes each, about 100 MB at this many)
+CHUNK_CELLS = 4_000_000
 
 
 def threads() -> int:
@@ -72,7 +75,9 @@ def threads() -> int:
     it to 1, since they share the cores among themselves already."""
     value = os.environ.get("FIBRILLAR_THREADS", "").strip()
     if value:
-        return max(1, int(value))
+        if not (value.isdigit() and int(value) >= 1):
+            raise SimulationError(f"$FIBRILLAR_THREADS must be a whole number of threads, at least 1 (got {value!r})")
+        return int(value)
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
 
 
@@ -350,16 +355,20 @@ class Simulator:
         positions: np.ndarray, ox: np.ndarray, oy: np.ndarray, k0: int, k1: int, f_prev: np.ndarray, ev: np.ndarray,
         cnt: np.ndarray, counts: np.ndarray, keep: bool, kept: np.ndarray, out: np.ndarray, modes: np.ndarray,
         sign: float,
-    ) -> tuple[int, int, int, np.ndarray, np.ndarray, int]:  # fmt: skip
+    ) -> tuple[int, int, int, np.ndarray, np.ndarray, int] | None:  # fmt: skip
         """Steps k0 .. k1 - 1 (k0 >= 1) with each range of fibres on a thread of its own, then recorded in one pass:
-        what run_steps returns, the same bit for bit (steps.py, "a chunk of steps on several threads"). A kernel's
-        error raised on a thread is raised here, once every thread has stopped (run() locates it by a replay)."""
+        what run_steps returns, the same bit for bit (steps.py, "a chunk of steps on several threads"). None, with
+        nothing recorded and only S changed, where any range stopped (a kernel's error, a non-finite force, an
+        overflow): run() then takes the chunk again from its start on one thread, which stops where one thread
+        stops and says what it says."""
         FP, LP, SP = params
         steps, n_steps = self.steps, k1 - k0
         at = self._advance_at(FP, LP, SP, S, band)
         f_all = np.zeros((n_steps, self.count), dtype=np.complex128)
         m_all = np.zeros((n_steps, self.count))
-        buffers = getattr(self, "_thread_events", None) or [np.zeros((1024, len(r.EVENT_COLUMNS))) for _ in ranges]
+        buffers = getattr(self, "_thread_events", None)
+        if buffers is None or len(buffers) != len(ranges):  # the first chunk, or a run with another thread count
+            buffers = [np.zeros((1024, len(r.EVENT_COLUMNS))) for _ in ranges]
         counters = [np.zeros(r.N_COUNTERS, dtype=np.int64) for _ in ranges]
         ends = np.zeros((len(ranges), n_steps), dtype=np.int64)
 
@@ -373,18 +382,13 @@ class Simulator:
         pool = _pool(threads())
         futures = [pool.submit(part, t) for t in range(len(ranges))]
         concurrent.futures.wait(futures)
-        # a range's error is raised once every range has stopped; run() replays the chunk from its start on one
-        # thread to find the first fault, as for a run on one thread (_located)
+        if any(f.exception() is not None for f in futures):
+            return None
         results = [f.result() for f in futures]
         self._thread_events = [ev_t for _, _, _, ev_t in results]
-        # the first step any range stopped at, and there the first fibre (run_steps' status and fibre)
-        status, k_end, fibre = 0, k1, -1
-        for st, k, i, _ in results:
-            if st and (k < k_end or (k == k_end and (fibre < 0 or i < fibre))):
-                status, k_end, fibre = st, k, i
+        if any(st for st, _, _, _ in results):
+            return None
         for t in range(len(ranges)):
-            if status:  # the step that stopped is not recorded; the others' events of it are dropped
-                ends[t, k_end - k0 :] = ends[t, k_end - k0 - 1] if k_end > k0 else 0
             c = counters[t]
             cnt[r.BUDGET_HITS] += c[r.BUDGET_HITS]
             cnt[r.SLID_OFF] += c[r.SLID_OFF]
@@ -393,10 +397,10 @@ class Simulator:
         evs = np.concatenate([ev_t[:m] for ev_t, m in zip(self._thread_events, lengths, strict=True)])
         base = np.cumsum([0, *lengths[:-1]]).astype(np.int64)
         ev, kept, n_kept = steps.finish_steps(
-            k0, k_end - k0, positions, evs, base, ends, ev, cnt, f_prev, f_all, m_all, sign, counts, keep, kept, out,
+            k0, n_steps, positions, evs, base, ends, ev, cnt, f_prev, f_all, m_all, sign, counts, keep, kept, out,
             modes, self.constants[r.PAPER] == 0.0,
         )  # fmt: skip
-        return status, k_end, fibre, ev, kept, n_kept
+        return 0, k1, -1, ev, kept, n_kept
 
     def _band(self, FP: np.ndarray) -> np.ndarray:
         """The free fibres' slope bands (steps.slope_band) of the fibre params ``FP``, made once per FP (a trial
@@ -514,24 +518,29 @@ class Simulator:
         view = wants_view(self.hooks)
         columns = np.empty((self.count, 6))
         ranges = self._fibre_ranges()
-        # the view is taken at every step's end; on threads, chunks of a twentieth of the path (a call from Python
-        # to each thread costs its arguments' typing, about 0.1 ms)
-        chunk = 1 if view else max(1, (n_rows - 1) // (100 if len(ranges) == 1 else 20))
+        # the view is taken at every step's end; else chunks of a twentieth of the path (a call from Python to each
+        # thread costs its arguments' typing, about 0.1 ms), whatever the thread count (the law-scale check and the
+        # progress are taken at a chunk's end, so the same chunks name the same step), at most CHUNK_CELLS fibre-steps
+        chunk = 1 if view else max(1, min((n_rows - 1) // 20, CHUNK_CELLS // self.count))
         k = 0
         while k < n_rows:
             k1 = min(n_rows, k + (1 if k == 0 else chunk))
             start = (S.copy(), f_prev.copy())
+            done = None
+            if k > 0 and not view and len(ranges) > 1:
+                done = self._on_threads(
+                    ranges, (FP, LP, SP), S, band, positions, ox, oy, k, k1, f_prev, ev, cnt, counts, keep, kept,
+                    out, modes, sign,
+                )  # fmt: skip
+                if done is None:  # a range stopped (an error, a non-finite force): the chunk again on one thread
+                    S[:] = start[0]
             try:
-                if k > 0 and not view and len(ranges) > 1:
-                    status, k_end, fibre, ev, kept, n_kept = self._on_threads(
-                        ranges, (FP, LP, SP), S, band, positions, ox, oy, k, k1, f_prev, ev, cnt, counts, keep, kept,
-                        out, modes, sign,
-                    )  # fmt: skip
-                else:
-                    status, k_end, fibre, ev, kept, n_kept = self.steps.run_steps(
+                if done is None:
+                    done = self.steps.run_steps(
                         FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1, f_prev,
                         ev, cnt, counts, keep, kept, out, modes, sign, self._advance_at(FP, LP, SP, S, band),
                     )  # fmt: skip
+                status, k_end, fibre, ev, kept, n_kept = done
             except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
                 raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
             self._check_law_scale(S, k_end)
