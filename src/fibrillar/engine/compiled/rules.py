@@ -898,13 +898,11 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     (F_t < 0), where the lower limit meets that boundary at the floor and the region goes on below it (walks_on), and
     its fibre at its rest length would press it back onto the surface (pressed_back above the floor), where it would
     re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds."""
-    if C[REATTACH_ON] == 0.0:
-        return False
-    _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    _, _, _, _, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
         return False
-    return walks_on(LP, C, peel, -1.0) and pressed_back(FP, S, C, i, theta) > floor
+    return slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, -1.0)  # the same tip again: tip_at's memo
 
 
 @_inline

@@ -122,11 +122,27 @@ def attach_touching(FP, LP, SP, S, C, seg, frac, ev, cnt, sa):
 
 
 @_plain
-def forces(FP, SP, S, C, seg, s, out):
-    """Every fibre's force at s into ``out`` (complex)."""
-    for i in range(S.shape[0]):
+def forces(FP, SP, S, C, seg, s, out, lo, hi):
+    """Fibres lo .. hi - 1's forces at s into ``out`` (complex); returns the first whose force is not finite (-1:
+    none)."""
+    for i in range(lo, hi):
         fx, fy = r.force(FP, SP, S, C, seg, i, s)
         out[i] = fx + 1j * fy
+    for i in range(lo, hi):
+        if not (np.isfinite(out[i].real) and np.isfinite(out[i].imag)):
+            return i
+    return -1
+
+
+@_jit
+def advance_range(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, lo, hi, advance_at):
+    """Fibres lo .. hi - 1 through the step [sa, sb] (advance_fibres, called by its address), the event buffer
+    grown before each call to room for one more fibre's events; returns the buffer."""
+    i = lo
+    while i < hi:
+        ev = rec.grow(ev, cnt[r.N_EV] + room(C))
+        i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i, hi))
+    return ev
 
 
 @_plain
@@ -183,17 +199,13 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
             attach_touching(FP, LP, SP, S, C, seg, frac, ev, cnt, sa)
         else:
             sa, sb = positions[k - 1], positions[k]
-            i = np.int64(0)
-            while i < n_fibres:
-                ev = rec.grow(ev, cnt[r.N_EV] + room(C))
-                i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i,
-                                                 np.int64(n_fibres)))  # fmt: skip
+            ev = advance_range(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, np.int64(0),
+                               np.int64(n_fibres), advance_at)  # fmt: skip
             if cnt[r.OVERFLOW]:
                 return 2, k, cnt[r.OVERFLOW] - 1, ev, kept, n_kept
-        forces(FP, SP, S, C, seg, sb, f_new)
-        for i in range(n_fibres):
-            if not (np.isfinite(f_new[i].real) and np.isfinite(f_new[i].imag)):
-                return 1, k, i, ev, kept, n_kept
+        bad = forces(FP, SP, S, C, seg, sb, f_new, np.int64(0), np.int64(n_fibres))
+        if bad >= 0:
+            return 1, k, bad, ev, kept, n_kept
         for i in range(n_fibres):
             mode_of[i] = S[i, r.MODE]
         kept, n_kept = rec.finish_step(k, ev, cnt, sa, sb, f_prev, f_new, drag_sign, counts, keep, kept, n_kept,
@@ -225,19 +237,13 @@ def advance_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, lo
         j = k - k0
         seg = step_segment(positions, ox, oy, k)
         sa, sb = positions[k - 1], positions[k]
-        i = lo
-        while i < hi:
-            ev = rec.grow(ev, cnt[r.N_EV] + room(C))
-            i = native.call_i64(advance_at, (FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, i, hi))
+        ev = advance_range(FP, LP, SP, S, C, seg, frac, G, band, ev, cnt, sa, sb, lo, hi, advance_at)
         if cnt[r.OVERFLOW]:
             return 2, k, cnt[r.OVERFLOW] - 1, ev
         ends[j] = cnt[r.N_EV]
-        for i in range(lo, hi):
-            fx, fy = r.force(FP, SP, S, C, seg, i, sb)
-            f_all[j, i] = fx + 1j * fy
-        for i in range(lo, hi):
-            if not (np.isfinite(f_all[j, i].real) and np.isfinite(f_all[j, i].imag)):
-                return 1, k, i, ev
+        bad = forces(FP, SP, S, C, seg, sb, f_all[j], lo, hi)
+        if bad >= 0:
+            return 1, k, bad, ev
         for i in range(lo, hi):
             m_all[j, i] = S[i, r.MODE]
     return 0, k1, -1, ev
