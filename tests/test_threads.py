@@ -31,13 +31,13 @@ def _run(scene, monkeypatch, threads):
 @pytest.mark.parametrize("name", SCENES)
 def test_a_run_on_several_threads_is_the_run_on_one_bit_for_bit(name, monkeypatch):
     chunks = []
-    on_threads = driver.Simulator._on_threads
+    launch = driver.Simulator._launch
 
     def counted(self, ranges, *args):
         chunks.append(len(ranges))
-        return on_threads(self, ranges, *args)
+        return launch(self, ranges, *args)
 
-    monkeypatch.setattr(driver.Simulator, "_on_threads", counted)
+    monkeypatch.setattr(driver.Simulator, "_launch", counted)
     one = _run(SCENES[name], monkeypatch, 1)
     assert chunks == []  # one thread: the step loop alone
     for threads in (2, 3):

@@ -15,6 +15,7 @@ surface, one shared by every other scene, docs/model.md 10); numba keeps the mac
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import functools
 import itertools
 import logging
@@ -67,6 +68,23 @@ MIN_PER_THREAD = 16
 #: the most fibre-steps in a chunk of steps: the threads keep each step's end force and mode of every fibre
 #: (24 bytes each, about 100 MB at this many)
 CHUNK_CELLS = 4_000_000
+
+
+@dataclasses.dataclass
+class _Chunk:
+    """A chunk of steps k0 .. k1 - 1 set going on the threads (Simulator._launch): the state it started from, the
+    threads' futures, which of the two sets of event buffers they write, and what each step leaves for its record
+    (each thread's counters and events per step, every fibre's end force and mode per step)."""
+
+    k0: int
+    k1: int
+    start: np.ndarray
+    futures: list[concurrent.futures.Future[tuple[int, int, int, np.ndarray]]]
+    which: int
+    counters: np.ndarray
+    ends: np.ndarray
+    f_all: np.ndarray
+    m_all: np.ndarray
 
 
 def threads() -> int:
@@ -350,57 +368,73 @@ class Simulator:
         edges = [round(j * self.count / n) for j in range(n + 1)]
         return list(itertools.pairwise(edges))
 
-    def _on_threads(
+    def _launch(
         self, ranges: list[tuple[int, int]], params: tuple[Any, Any, Any], S: np.ndarray, band: np.ndarray,
-        positions: np.ndarray, ox: np.ndarray, oy: np.ndarray, k0: int, k1: int, f_prev: np.ndarray, ev: np.ndarray,
-        cnt: np.ndarray, counts: np.ndarray, keep: bool, kept: np.ndarray, out: np.ndarray, modes: np.ndarray,
-        sign: float,
-    ) -> tuple[int, int, int, np.ndarray, np.ndarray, int] | None:  # fmt: skip
-        """Steps k0 .. k1 - 1 (k0 >= 1) with each range of fibres on a thread of its own, then recorded in one pass:
-        what run_steps returns, the same bit for bit (steps.py, "a chunk of steps on several threads"). None, with
-        nothing recorded and only S changed, where any range stopped (a kernel's error, a non-finite force, an
-        overflow): run() then takes the chunk again from its start on one thread, which stops where one thread
-        stops and says what it says."""
+        positions: np.ndarray, ox: np.ndarray, oy: np.ndarray, k0: int, k1: int,
+    ) -> _Chunk:  # fmt: skip
+        """Steps k0 .. k1 - 1 (k0 >= 1) set going with each range of fibres on a thread of its own
+        (steps.advance_steps, without the GIL); :meth:`_record` waits for them and records them. The threads take
+        the chunk while this thread records the one before (steps.py, "a chunk of steps on several threads")."""
         FP, LP, SP = params
         steps, n_steps = self.steps, k1 - k0
         at = self._advance_at(FP, LP, SP, S, band)
-        f_all = np.zeros((n_steps, self.count), dtype=np.complex128)
-        m_all = np.zeros((n_steps, self.count))
-        buffers = getattr(self, "_thread_events", None)
-        if buffers is None or len(buffers) != len(ranges):  # the first chunk, or a run with another thread count
-            buffers = [np.zeros((1024, len(r.EVENT_COLUMNS))) for _ in ranges]
-        counters = [np.zeros(r.N_COUNTERS, dtype=np.int64) for _ in ranges]
+        f_all = np.empty((n_steps, self.count), dtype=np.complex128)
+        m_all = np.empty((n_steps, self.count))
+        # two sets of the threads' event buffers, (thread, row, column), taken in turn: the chunk being recorded
+        # reads one while the threads write the other
+        sets = getattr(self, "_thread_events", None)
+        if sets is None or sets[0].shape[0] != len(ranges):  # the first chunk, or a run with another thread count
+            sets = self._thread_events = [np.zeros((len(ranges), 1024, len(r.EVENT_COLUMNS))) for _ in range(2)]
+        self._turn = which = 1 - getattr(self, "_turn", 1)
+        evs = sets[which]
+        counters = np.zeros((len(ranges), r.N_COUNTERS), dtype=np.int64)
         ends = np.zeros((len(ranges), n_steps), dtype=np.int64)
 
         def part(t: int) -> tuple[int, int, int, np.ndarray]:
             lo, hi = ranges[t]
             return steps.advance_steps(
                 FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k0, k1, lo, hi,
-                buffers[t], counters[t], ends[t], f_all, m_all, at,
+                evs[t], counters[t], ends[t], f_all, m_all, at,
             )  # fmt: skip
 
+        start = S.copy()  # before the threads move it
         pool = _pool(threads())
         futures = [pool.submit(part, t) for t in range(len(ranges))]
-        concurrent.futures.wait(futures)
-        if any(f.exception() is not None for f in futures):
-            return None
-        results = [f.result() for f in futures]
-        self._thread_events = [ev_t for _, _, _, ev_t in results]
+        return _Chunk(k0, k1, start, futures, which, counters, ends, f_all, m_all)
+
+    def _advanced(self, chunk: _Chunk) -> bool:
+        """Wait for a chunk's threads; False where any range stopped (a kernel's error, a non-finite force, an
+        overflow): nothing of it is recorded, and only S changed. Else the threads' events are in
+        ``self._thread_events[chunk.which]``, grown to the largest thread's buffer where any grew."""
+        concurrent.futures.wait(chunk.futures)
+        if any(f.exception() is not None for f in chunk.futures):
+            return False
+        results = [f.result() for f in chunk.futures]
         if any(st for st, _, _, _ in results):
-            return None
-        for t in range(len(ranges)):
-            c = counters[t]
-            cnt[r.BUDGET_HITS] += c[r.BUDGET_HITS]
-            cnt[r.SLID_OFF] += c[r.SLID_OFF]
-            cnt[r.PAPER_OSCILLATIONS] += c[r.PAPER_OSCILLATIONS]
-        lengths = [int(ends[t, -1]) for t in range(len(ranges))]
-        evs = np.concatenate([ev_t[:m] for ev_t, m in zip(self._thread_events, lengths, strict=True)])
-        base = np.cumsum([0, *lengths[:-1]]).astype(np.int64)
-        ev, kept, n_kept = steps.finish_steps(
-            k0, n_steps, positions, evs, base, ends, ev, cnt, f_prev, f_all, m_all, sign, counts, keep, kept, out,
-            modes, self.constants[r.PAPER] == 0.0,
+            return False
+        evs = self._thread_events[chunk.which]
+        rows = max(ev_t.shape[0] for _, _, _, ev_t in results)
+        if rows > evs.shape[1]:  # a thread grew its buffer (advance_range): the set made anew, the events kept
+            grown = np.zeros((evs.shape[0], rows, evs.shape[2]))
+            for t, (_, _, _, ev_t) in enumerate(results):
+                m = int(chunk.ends[t, -1])
+                grown[t, :m] = ev_t[:m]
+            self._thread_events[chunk.which] = grown
+        return True
+
+    def _record(
+        self, chunk: _Chunk, positions: np.ndarray, f_prev: np.ndarray, ev: np.ndarray, cnt: np.ndarray,
+        counts: np.ndarray, keep: bool, kept: np.ndarray, out: np.ndarray, modes: np.ndarray, sign: float,
+    ) -> tuple[int, int, int, np.ndarray, np.ndarray, int]:  # fmt: skip
+        """A chunk the threads advanced (:meth:`_advanced`), recorded in one pass: what run_steps returns, the same
+        bit for bit (steps.finish_steps: each step's events merged in the fibres' order, numbered on, recorded)."""
+        for c in (r.BUDGET_HITS, r.SLID_OFF, r.PAPER_OSCILLATIONS):
+            cnt[c] += chunk.counters[:, c].sum()
+        ev, kept, n_kept = self.steps.finish_steps(
+            chunk.k0, chunk.k1 - chunk.k0, positions, self._thread_events[chunk.which], chunk.ends, ev, cnt, f_prev,
+            chunk.f_all, chunk.m_all, sign, counts, keep, kept, out, modes, self.constants[r.PAPER] == 0.0,
         )  # fmt: skip
-        return 0, k1, -1, ev, kept, n_kept
+        return 0, chunk.k1, -1, ev, kept, n_kept
 
     def _band(self, FP: np.ndarray) -> np.ndarray:
         """The free fibres' slope bands (steps.slope_band) of the fibre params ``FP``, made once per FP (a trial
@@ -522,44 +556,57 @@ class Simulator:
         # thread costs its arguments' typing, about 0.1 ms), whatever the thread count (the law-scale check and the
         # progress are taken at a chunk's end, so the same chunks name the same step), at most CHUNK_CELLS fibre-steps
         chunk = 1 if view else max(1, min((n_rows - 1) // 20, CHUNK_CELLS // self.count))
+        threaded = not view and len(ranges) > 1
+        ahead: _Chunk | None = None  # the chunk the threads are taking while this thread records the one before
         k = 0
-        while k < n_rows:
-            k1 = min(n_rows, k + (1 if k == 0 else chunk))
-            start = (S.copy(), f_prev.copy())
-            done = None
-            if k > 0 and not view and len(ranges) > 1:
-                done = self._on_threads(
-                    ranges, (FP, LP, SP), S, band, positions, ox, oy, k, k1, f_prev, ev, cnt, counts, keep, kept,
-                    out, modes, sign,
-                )  # fmt: skip
-                if done is None:  # a range stopped (an error, a non-finite force): the chunk again on one thread
-                    S[:] = start[0]
-            try:
-                if done is None:
-                    done = self.steps.run_steps(
-                        FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1, f_prev,
-                        ev, cnt, counts, keep, kept, out, modes, sign, self._advance_at(FP, LP, SP, S, band),
-                    )  # fmt: skip
-                status, k_end, fibre, ev, kept, n_kept = done
-            except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
-                raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
-            self._check_law_scale(S, k_end)
-            if keep:
-                self._deliver(kept[:n_kept], k, k_end)
-            if status:
-                self._non_finite(k_end, positions[k_end], S, fibre, status)
-            if not keep and self._logs_only() is None:  # an event log keeps nothing of a step with none
-                for step in range(k, k_end):
-                    self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
-            if view:  # chunks of one step: the state is that of step k_end - 1's end
-                last = k_end - 1
-                steps = self.steps
-                steps.array_view(FP, SP, S, self.constants, steps.step_segment(positions, ox, oy, last),
-                                 positions[last], columns)  # fmt: skip
-                self.hooks.hook.fibrillar_array(step=last, path_position=float(positions[last]), array=as_view(columns))
-            k = k_end
-            if progress is not None:
-                progress(k / n_rows)
+        try:
+            while k < n_rows:
+                k1 = min(n_rows, k + (1 if k == 0 else chunk))
+                done = None
+                if k > 0 and threaded:
+                    job = ahead or self._launch(ranges, (FP, LP, SP), S, band, positions, ox, oy, k, k1)
+                    ahead = None
+                    if self._advanced(job):
+                        if k1 < n_rows:  # the next chunk set going, recorded at the next round
+                            k2 = min(n_rows, k1 + chunk)
+                            ahead = self._launch(ranges, (FP, LP, SP), S, band, positions, ox, oy, k1, k2)
+                        state = S if ahead is None else ahead.start  # the state at this chunk's end
+                        done = self._record(job, positions, f_prev, ev, cnt, counts, keep, kept, out, modes, sign)
+                    else:  # a range stopped (an error, a non-finite force): the chunk again on one thread
+                        S[:] = job.start
+                try:
+                    if done is None:
+                        state, start = S, (S.copy(), f_prev.copy())
+                        done = self.steps.run_steps(
+                            FP, LP, SP, S, self.constants, self.frac, self.grid, band, positions, ox, oy, k, k1,
+                            f_prev, ev, cnt, counts, keep, kept, out, modes, sign,
+                            self._advance_at(FP, LP, SP, S, band),
+                        )  # fmt: skip
+                    status, k_end, fibre, ev, kept, n_kept = done
+                except self._faults as exc:  # a plugin's kernel: NaN or inf, or an error it raised
+                    raise self._located(exc, k, k1, start, positions, ox, oy, (FP, LP, SP), sign) from exc
+                self._check_law_scale(state, k_end)
+                if keep:
+                    self._deliver(kept[:n_kept], k, k_end)
+                if status:
+                    self._non_finite(k_end, positions[k_end], S, fibre, status)
+                if not keep and self._logs_only() is None:  # an event log keeps nothing of a step with none
+                    for step in range(k, k_end):
+                        self.hooks.hook.fibrillar_events(step=step, events=np.empty(0, dtype=EVENT_DTYPE))
+                if view:  # chunks of one step: the state is that of step k_end - 1's end
+                    last = k_end - 1
+                    steps = self.steps
+                    steps.array_view(FP, SP, S, self.constants, steps.step_segment(positions, ox, oy, last),
+                                     positions[last], columns)  # fmt: skip
+                    self.hooks.hook.fibrillar_array(
+                        step=last, path_position=float(positions[last]), array=as_view(columns)
+                    )
+                k = k_end
+                if progress is not None:
+                    progress(k / n_rows)
+        finally:
+            if ahead is not None:  # stopped while the threads took the next chunk: they finish before S is read
+                concurrent.futures.wait(ahead.futures)
         phases = np.asarray(self.path.phase(positions), dtype=np.int8)
         trace = trace_from_arrays(positions, ox, oy, phases, self.path.drag_direction, out, modes)
         return self._result(trace, counts, S, cnt, pressed, started)

@@ -215,13 +215,15 @@ def run_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, f_prev
     return 0, k1, -1, ev, kept, n_kept
 
 
-# -- a chunk of steps on several threads (the driver's Simulator._on_threads) --------------------------------
+# -- a chunk of steps on several threads (the driver's Simulator._launch, _advanced, _record) ----------------
 # Under a path that moves every root (not force control) the fibres do not act on one another within a step:
 # each fibre's state row, memo and events are its own (docs/model.md 9.12a). So each thread takes the fibres
 # lo .. hi - 1 through a chunk of steps (advance_steps, without the GIL), keeping each step's events, end
 # forces and modes, and one pass then merges each step's events in the fibres' order, numbered on as one
 # loop numbers them, and records the step (finish_steps): the rows finish_step sees are the one loop's, row
-# for row, so the results are those of one thread, bit for bit, on any number of threads.
+# for row, so the results are those of one thread, bit for bit, on any number of threads. A step's record
+# needs nothing of the steps after it, and the threads' next chunk nothing of the record, so the driver's
+# thread records a chunk (finish_steps, without the GIL too) while the threads take the next one.
 
 _nogil = numba.njit(cache=True, error_model="numpy", nogil=True)
 
@@ -249,24 +251,25 @@ def advance_steps(FP, LP, SP, S, C, frac, G, band, positions, ox, oy, k0, k1, lo
     return 0, k1, -1, ev
 
 
-@_jit
-def finish_steps(k0, n_steps, positions, evs, base, ends, ev, cnt, f_prev, f_all, m_all, drag_sign, counts, keep,
-                 kept, out, modes, located):  # fmt: skip
+@_nogil
+def finish_steps(k0, n_steps, positions, evs, ends, ev, cnt, f_prev, f_all, m_all, drag_sign, counts, keep, kept,
+                 out, modes, located):  # fmt: skip
     """Steps k0 .. k0 + n_steps - 1 recorded (record.finish_step) from the threads' events: thread t's rows of
-    step k0 + j are evs[base[t] + ends[t, j - 1] : base[t] + ends[t, j]] (ends[t, -1] read as 0), appended in
-    the threads' order (the fibres' order) and numbered on from cnt[ORDER]. Returns (ev, kept, n_kept)."""
+    step k0 + j are evs[t, ends[t, j - 1] : ends[t, j]] (ends[t, -1] read as 0), appended in the threads' order
+    (the fibres' order) and numbered on from cnt[ORDER]. Returns (ev, kept, n_kept). Without the GIL, so that
+    the threads take the next chunk meanwhile (the driver's Simulator._record)."""
     n_kept = np.int64(0)
     for j in range(n_steps):
         k = k0 + j
         total = cnt[r.N_EV]
-        for t in range(base.shape[0]):
+        for t in range(evs.shape[0]):
             total += ends[t, j] - (ends[t, j - 1] if j > 0 else 0)
         ev = rec.grow(ev, total + 1)
-        for t in range(base.shape[0]):
-            for row in range(base[t] + (ends[t, j - 1] if j > 0 else 0), base[t] + ends[t, j]):
+        for t in range(evs.shape[0]):
+            for row in range(ends[t, j - 1] if j > 0 else 0, ends[t, j]):
                 n = cnt[r.N_EV]
                 for c in range(ev.shape[1]):
-                    ev[n, c] = evs[row, c]
+                    ev[n, c] = evs[t, row, c]
                 ev[n, r.E_ORDER] = cnt[r.ORDER]
                 cnt[r.N_EV] = n + 1
                 cnt[r.ORDER] += 1
