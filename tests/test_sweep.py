@@ -307,3 +307,64 @@ def test_every_committed_study_validates(path):
     """The studies docs/validation.md cites still load, and every point validates (nothing is run)."""
     sweep = load_sweep(path)
     assert len(sweep.points) >= 6
+
+
+def _builds_into_folder(scene_tomls):
+    """A builder for engines_built_meanwhile (spawned: a module-level function): marks each scene's engine built
+    by a file named after it in $FIBRILLAR_TEST_BUILT, a tenth of a second apart, then, told to by a file
+    "hang" there, waits to be stopped."""
+    import hashlib
+
+    folder = Path(os.environ["FIBRILLAR_TEST_BUILT"])
+    for scene_toml in scene_tomls:
+        time.sleep(0.1)
+        (folder / hashlib.sha256(scene_toml.encode()).hexdigest()).touch()
+    while (folder / "hang").exists():
+        time.sleep(0.05)
+
+
+def test_later_sweeps_engines_are_built_meanwhile_once_each_and_the_builder_stops(tmp_path, monkeypatch):
+    """engines_built_meanwhile (fibrillar paper): one builder process builds every engine the sweeps need that is
+    not built, each once; wait(name) returns once that sweep's are built; a sweep whose engines are all built starts no
+    builder; leaving the block stops a builder that is still going."""
+    import hashlib
+
+    from fibrillar.studies import runner
+
+    built = tmp_path / "built"
+    built.mkdir()
+    monkeypatch.setenv("FIBRILLAR_TEST_BUILT", str(built))
+    (tmp_path / "a").mkdir(), (tmp_path / "b").mkdir()
+    sinusoid = load_sweep(write_sweep(tmp_path / "a", "[grid]\narray.angle_deg = [40.0, 60.0]\n"))
+    on_flat = BASE.replace('kind = "sinusoid"\namplitude = 1e-6\nwavelength = 8e-6', 'kind = "flat"')
+    flat = load_sweep(write_sweep(tmp_path / "b", "[grid]\narray.angle_deg = [50.0]\n", on_flat))
+
+    def marker(scene_toml):  # the engine's "module": which surface, and the file its build writes
+        return "flat" if 'kind = "flat"' in scene_toml else "sinusoid"
+
+    first_scene, engines = {}, {}
+
+    def engine_to_build(scene_toml):  # one object per engine, as build.engine_steps gives one module
+        name = marker(scene_toml)
+        first_scene.setdefault(name, scene_toml)
+        path = engines.setdefault(name, built / hashlib.sha256(first_scene[name].encode()).hexdigest())
+        return None if path.exists() else path
+
+    monkeypatch.setattr(runner, "engine_to_build", engine_to_build)
+    monkeypatch.setattr(runner, "_engine_built", lambda path: path.exists())
+    with runner.engines_built_meanwhile({"sinusoid": sinusoid, "flat": flat}, _builds_into_folder, 0.01) as wait:
+        wait("flat")
+        assert sorted(p.name for p in built.iterdir()) == sorted(
+            hashlib.sha256(first_scene[n].encode()).hexdigest() for n in ("sinusoid", "flat")
+        )  # both engines, one file each: the sinusoid's two points share theirs
+        wait("sinusoid")  # built already: at once
+    with runner.engines_built_meanwhile({"sinusoid": sinusoid}, _builds_into_folder) as wait:
+        wait("sinusoid")  # no builder: nothing to build
+    (built / "hang").touch()
+    for path in built.iterdir():
+        if path.name != "hang":
+            path.unlink()
+    started = time.monotonic()
+    with runner.engines_built_meanwhile({"flat": flat}, _builds_into_folder, 0.01) as wait:
+        wait("flat")  # built, while the builder goes on
+    assert time.monotonic() - started < 30  # the builder, hanging, was stopped on leaving

@@ -274,6 +274,74 @@ def gated(tasks, submit, to_build=engine_to_build, built=_engine_built, poll: fl
             yield point, future.result()
 
 
+def build_engine(scene_toml: str) -> None:
+    """Compile the engine a scene runs on into the disk cache, by a run of three of its fibres (an engine
+    depends on the scene's parts, not on how many fibres it has)."""
+    import tomllib
+
+    import tomli_w
+
+    from fibrillar.engine.select import simulate
+    from fibrillar.scene.files import parse_scene
+
+    data = tomllib.loads(scene_toml)
+    data["array"]["count"] = min(3, data["array"]["count"])
+    simulate(parse_scene(tomli_w.dumps(data)))
+
+
+def _build_engines(scene_tomls: list[str]) -> None:
+    for scene_toml in scene_tomls:
+        try:
+            build_engine(scene_toml)
+        except Exception:  # noqa: S112  the run that needs this engine compiles it, and reports what stops it
+            continue
+
+
+@contextlib.contextmanager
+def engines_built_meanwhile(
+    sweeps: dict[str, Sweep], build: Callable[[list[str]], None] = _build_engines, poll: float = 0.5
+) -> Iterator[Callable[[str], None]]:
+    """Compile the engines that ``sweeps`` will need and that are not on the disk cache yet, one after the other
+    in a process of their own, while the caller runs something else (``fibrillar paper``: the sphere's sweep,
+    whose first run compiles its own engine while its other workers wait for it, gated). Yields ``wait(name)``,
+    which returns once every engine of that sweep is built (or the builder has stopped: the sweep's gate then
+    compiles what is missing, once). The builder is stopped on leaving, at an error or a Ctrl-C too. ``build``:
+    what the builder runs on the scenes (a module-level function: the process is spawned)."""
+    import multiprocessing
+
+    engines: dict[str, list[Any]] = {}
+    scenes: list[str] = []
+    seen: set[int] = set()
+    for name, sweep in sweeps.items():
+        engines[name] = []
+        for point in sweep.points:
+            scene_toml = dump_scene(point.scene)
+            engine = engine_to_build(scene_toml)
+            if engine is None:
+                continue
+            engines[name].append(engine)
+            if id(engine) not in seen:
+                seen.add(id(engine))
+                scenes.append(scene_toml)
+    if not scenes:
+        yield lambda name: None
+        return
+    with _environment(ONE_THREAD):  # a worker's settings (its results are the runs' own: none are kept)
+        builder = multiprocessing.get_context("spawn").Process(target=build, args=(scenes,), daemon=True)
+        builder.start()
+
+    def wait(name: str) -> None:
+        while builder.is_alive() and not all(_engine_built(e) for e in engines.get(name, [])):
+            builder.join(poll)
+
+    try:
+        yield wait
+    finally:
+        if builder.is_alive():
+            builder.terminate()
+        builder.join()
+
+
 @contextlib.contextmanager
 def _local_session(workers, scheduler):
     import multiprocessing
