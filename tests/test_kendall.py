@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
 from fibrillar.physics.laws import Contact
 from fibrillar.scene.models import FibreConfig
@@ -222,3 +223,28 @@ class TestCompressionRules:
         assert lower == approx(-(float(peel(math.pi)) + 30e-9), rel=1e-12)
         # tension is untouched by the Coulomb term
         assert law.shear_limits(-1e-9, 0.0)[1] == approx(F_MAX, rel=1e-12)
+
+
+@given(
+    st.floats(1e-3, 1.0),  # W, J/m^2
+    st.floats(1e7, 1e11),  # E, Pa
+    st.floats(1e-9, 1e-7),  # d, m
+)
+def test_the_peel_curve_near_its_reverse_corner_is_the_expansion_of_model_md_9_6(work, modulus, thickness):
+    """docs/model.md 9.6, "A slide through the corner": with beta = pi - alpha and eps^2 = 2W/(dE),
+    F(alpha) = F(pi)(1 + beta^2 / (2 sqrt(4 + eps^2))) + O(beta^4), so the curve (F_n, F_t) = F(alpha)(-sin alpha,
+    cos alpha) is F_t = -F(pi) + (1 - 1/sqrt(4 + eps^2)) F_n^2 / (2 F(pi)) + O(F_n^4): both remainders fall as the
+    fourth power (by 16 at half the angle), and the curve meets the reverse limit F_t = -F(pi) with no kink."""
+    eps2 = 2 * work / (thickness * modulus)
+    f_pi = float(kendall_peel_force(math.pi, work, B, thickness, modulus))
+
+    def remainders(beta):
+        f = float(kendall_peel_force(math.pi - beta, work, B, thickness, modulus))
+        normal, tangential = -f * math.sin(math.pi - beta), f * math.cos(math.pi - beta)
+        of_force = f - f_pi * (1 + beta**2 / (2 * math.sqrt(4 + eps2)))
+        of_curve = tangential - (-f_pi + (1 - 1 / math.sqrt(4 + eps2)) * normal**2 / (2 * f_pi))
+        return of_force / f_pi, of_curve / f_pi
+
+    (a, b), (c, d) = remainders(0.08), remainders(0.04)
+    assert 12 < a / c < 20 and 12 < b / d < 20  # fourth order: 16, to the next order's share at these angles
+    assert abs(a) < 0.08**2 * 1e-2  # far below the beta^2 term (2e-4 and more here)
