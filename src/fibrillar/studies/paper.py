@@ -19,7 +19,6 @@ of the simulation (``hit_bound``) is drawn as a red cross and never averaged in.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
@@ -35,7 +34,7 @@ from numpy.typing import NDArray
 from fibrillar.studies.claims import check_claims, claims_csv, claims_markdown
 from fibrillar.studies.files import atomic_write
 from fibrillar.studies.plot import read_results
-from fibrillar.studies.runner import engines_built_meanwhile, run_sweep
+from fibrillar.studies.runner import run_sweep
 from fibrillar.studies.sweep import load_sweep
 
 MICRO = 1e6
@@ -467,22 +466,14 @@ def run_paper(
     (directory / "sweeps").mkdir(parents=True, exist_ok=True)
     timing, written = {}, []
     started = time.perf_counter()
-    studies = {}
     for name, table in sweeps(grid).items():
         path = directory / "sweeps" / f"{name}.toml"
         atomic_write(path, tomli_w.dumps(table))
-        studies[name] = load_sweep(path)
-    later = list(studies)[1:]
-    # each surface has an engine of its own (docs/model.md 10): the later sweeps' are compiled on a core of their own
-    # while the first sweep runs, not each at its sweep's start with the other workers waiting for it
-    meanwhile = engines_built_meanwhile({n: studies[n] for n in later}) if executor == "local" else None
-    with meanwhile or contextlib.nullcontext(lambda name: None) as built:
-        for name, sweep in studies.items():
-            t0 = time.perf_counter()
-            built(name)
-            counts = run_sweep(sweep, directory / name, executor=executor, workers=workers,
-                               progress=progress(name) if progress else None)  # fmt: skip
-            timing[name] = {"runs": len(sweep.points), **counts, "wall_time_s": time.perf_counter() - t0}
+        sweep = load_sweep(path)
+        t0 = time.perf_counter()
+        counts = run_sweep(sweep, directory / name, executor=executor, workers=workers,
+                           progress=progress(name) if progress else None)  # fmt: skip
+        timing[name] = {"runs": len(sweep.points), **counts, "wall_time_s": time.perf_counter() - t0}
     t0 = time.perf_counter()
     written += figure3(directory)
     written += figure4(directory, grid)
