@@ -99,11 +99,11 @@ def test_one_bound_engine_per_combination_of_kernels():
 LAWS, ANALYTIC = ("jkr", "kendall"), ("sphere", "sinusoid", "flat")
 
 
-def test_the_bundled_parts_have_an_engine_per_surface_and_every_other_part_shares_one():
-    """Compiled, a bundled law on a bundled analytic surface runs on that surface's engine, the law chosen by the
-    kind code of its params (union.py: inlined, the fastest runs); every other scene (a sampled profile, a law of
-    another package) on the one engine that calls the parts through their buffers (indirect.py); the paper's
-    scheme (on its sampled grid) has its own."""
+def test_the_bundled_parts_share_one_engine_and_every_other_part_shares_another():
+    """Compiled, a bundled law on a bundled analytic surface runs on the one engine of the bundled parts, the law
+    and the surface chosen by the kind codes of their params (union.py: inlined, the fastest runs); every other
+    scene (a sampled profile, a law of another package) on the one engine that calls the parts through their
+    buffers (indirect.py); the paper's scheme (on its sampled grid) has its own."""
     from fibrillar import Simulator
 
     def engine(law, surface, **numerics):
@@ -111,8 +111,9 @@ def test_the_bundled_parts_have_an_engine_per_surface_and_every_other_part_share
         return Simulator(assemble(scene_from_dict(scene)))
 
     by_surface = {surface: {engine(law, surface).steps for law in LAWS} for surface in ANALYTIC}
-    assert all(len(engines) == 1 for engines in by_surface.values())
-    assert len(set().union(*by_surface.values())) == len(ANALYTIC)
+    assert len(set().union(*by_surface.values())) == 1
+    # the surfaces' kind codes: which surface each scene's params select
+    assert {engine("jkr", surface).rule_params[2][0] for surface in ANALYTIC} == set(range(len(ANALYTIC)))
     # the kind codes: which law each scene's params select
     assert {engine(law, "flat").rule_params[1][0] for law in LAWS} == set(range(len(LAWS)))
     sampled = [engine(law, "self_affine") for law in LAWS]

@@ -14,8 +14,9 @@ A compiled run of anything but a bundled law on a bundled analytic surface binds
 through the part's buffer (``through_code``), and a scene's effects through a thunk of their own
 (``EFFECTS_THROUGH``), so one copy per fibre model and scheme serves every law, surface and set of effects, and a
 new part costs only its thunks (:mod:`fibrillar.engine.compiled.thunks`, whose ``bind`` decides). A bundled law on a
-bundled analytic surface is bound by name, the laws through their union (:mod:`fibrillar.engine.compiled.union`),
-inlined; so are the parts where the rules run as Python.
+bundled analytic surface is bound by name, the laws and the surfaces through their unions
+(:mod:`fibrillar.engine.compiled.union`), inlined; so are the parts where the rules run as Python. Every binding
+defines ``k_surface_at`` (the height and the slope at one x), which a union chooses once for both.
 
 The copies live in ``$FIBRILLAR_CACHE_DIR`` (default ``~/.cache/fibrillar``,
 or ``$XDG_CACHE_HOME/fibrillar``), one pair per combination, named by a hash of
@@ -177,7 +178,23 @@ def union_code(union) -> str:
             own = f"u[1][{slot[k]}]" + ("[0]" if union.role == "law" and law_params(member.params) == "p[0][0]" else "")
             call = f"return _{union.role}_{k}_{field}({own}, {args})"
             lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
+    if union.role == "surface":  # the height and the slope at one x, chosen once (rules.tip_at asks for both)
+        lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
+        lines += ["def k_surface_at(u, x):", "    kind = u[0]"]
+        for k in range(len(union.members)):
+            own = f"u[1][{slot[k]}]"
+            call = f"return _surface_{k}_height({own}, x), _surface_{k}_slope({own}, x)"
+            lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
     return "\n".join(lines) + "\n"
+
+
+#: the height and the slope at one x, where the surface is one kernel or called through its buffer
+SURFACE_AT = """
+
+@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+def k_surface_at(u, x):
+    return k_height(u, x), k_slope(u, x)
+"""
 
 
 class EffectSlot(NamedTuple):
@@ -405,6 +422,8 @@ def engine_steps(
             calls += union_code(kernel)
         else:
             imported += [(name, _function(kernel, field), field) for field, name, _ in fields]
+        if role == "surface" and not isinstance(kernel, KernelUnion):
+            calls += SURFACE_AT
     rules_text = (_TEMPLATES / "rules.py").read_text()
     steps_text = (_TEMPLATES / "steps.py").read_text()
     law_access = "p[0]" if isinstance(law_kernel, KernelUnion | Through) else law_params(law_kernel.params)

@@ -1,8 +1,8 @@
 """What the compiled engine keeps on disk, and clearing it (``fibrillar cache``).
 
 The compiled engine leaves a pair of bound copies of the rules (:mod:`fibrillar.engine.compiled.build`) in
-``cache_dir()/engines`` per fibre model and scheme, and per bundled analytic surface (no effects) or one shared by
-every other part and every set of effects (:func:`fibrillar.engine.compiled.thunks.bind`),
+``cache_dir()/engines`` per fibre model and scheme: one for the bundled laws on the bundled analytic surfaces (no
+effects), one shared by every other part and every set of effects (:func:`fibrillar.engine.compiled.thunks.bind`),
 and numba's machine code of them beside them (``__pycache__``, about 5 MB a copy); and each law's and surface's
 thunks (:mod:`fibrillar.engine.compiled.thunks`), a small module and its machine code per part, in
 ``cache_dir()/thunks``. Where ``$NUMBA_CACHE_DIR`` is set, numba keeps that machine code there instead, in a

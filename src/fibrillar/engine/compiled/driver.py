@@ -7,8 +7,8 @@ path), and locates a kernel's fault to a step and a fibre. Python runs once per 
 each step's events to the observers and to report progress; nothing runs in Python per event or per
 fibre, unless a part does not compile and the rules run as Python (``[numerics] engine = "python"``).
 
-The first run of a copy of the rules compiles it (about 40 s of CPU, said on stderr: one per bundled analytic
-surface, one shared by every other scene, docs/model.md 10); numba keeps the machine code on disk
+The first run of a copy of the rules compiles it (about 40 s of CPU, said on stderr: one for the bundled laws on
+the bundled analytic surfaces, one shared by every other scene, docs/model.md 10); numba keeps the machine code on disk
 (:mod:`fibrillar.engine.compiled.build`), so later runs, in any process, start at once.
 """
 

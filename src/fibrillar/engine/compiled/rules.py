@@ -40,6 +40,7 @@ from fibrillar.engine.compiled.unbound import (  # BIND
     k_shear_limits,
     k_slide_floor,
     k_slope,
+    k_surface_at,
     k_tip_state,
 )
 from fibrillar.physics.kernels import K_A, K_T, REST_ANGLE, REST_LENGTH, ROOT_X, ROOT_Y
@@ -329,8 +330,9 @@ def tip_at(FP, SP, S, C, seg, i, u, s):
         m = S[i, MEMO_X : MEMO_X + 9]
         return m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]
     if S[i, SURFACE_U] != u:  # the surface at u: computed once while the tip is held there
-        angle = math.atan(k_slope(SP, u))
-        S[i, SURFACE_U], S[i, SURFACE_H], S[i, SURFACE_ANGLE] = u, k_height(SP, u), angle
+        h, slope = k_surface_at(SP, u)
+        angle = math.atan(slope)
+        S[i, SURFACE_U], S[i, SURFACE_H], S[i, SURFACE_ANGLE] = u, h, angle
         S[i, SURFACE_COS], S[i, SURFACE_SIN] = math.cos(angle), math.sin(angle)
     ox, oy = offset(seg, s)
     x, y = ox + u, oy + S[i, SURFACE_H]  # the tip, pinned to the surface at u

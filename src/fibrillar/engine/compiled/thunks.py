@@ -171,7 +171,7 @@ class Bound(NamedTuple):
 
 def bind(law_kernel: Any, surface_kernel: Any, python: bool, effects: bool = False) -> Bound:
     """The scene's law and surface as the rules take them. Compiled: a bundled law on a bundled analytic surface
-    inlined into that surface's copy of the rules, the law chosen by its kind code (fibrillar.engine.compiled.union:
+    inlined into the bundled parts' copy of the rules, each chosen by its kind code (fibrillar.engine.compiled.union:
     the fastest runs); every other scene through the parts' buffers, on the one copy of the rules that serves every
     law and surface (a new part costs its thunks' compilation, not the rules'). Where the rules run as Python
     (``python``, or everything under NUMBA_DISABLE_JIT), each part's own functions. A scene with ``effects`` runs
@@ -187,9 +187,9 @@ def bind(law_kernel: Any, surface_kernel: Any, python: bool, effects: bool = Fal
     found = None if effects else unions()
     if found is not None:
         law_union, surface_union = found
-        kind = law_union.kind_of(law_kernel, lp)
-        if kind is not None and surface_union.kind_of(surface_kernel, sp) is not None:
-            return Bound(law_union, surface_kernel, law_union.params(kind, lp), sp)
+        kind, surface_kind = law_union.kind_of(law_kernel, lp), surface_union.kind_of(surface_kernel, sp)
+        if kind is not None and surface_kind is not None:
+            return Bound(law_union, surface_union, law_union.params(kind, lp), surface_union.params(surface_kind, sp))
     return Bound(indirect.Through("law"), indirect.Through("surface"), buffer(law_kernel, "law"),
                  buffer(surface_kernel, "surface"))  # fmt: skip
 

@@ -47,6 +47,12 @@ def k_slope(p, x):
 
 
 @numba.njit(cache=True)
+def k_surface_at(p, x):
+    raise RuntimeError("unbound surface kernel: run the engine through fibrillar.engine.compiled.build")
+    return 0.0, 0.0
+
+
+@numba.njit(cache=True)
 def k_bounds(p, a, b):
     raise RuntimeError("unbound surface kernel: run the engine through fibrillar.engine.compiled.build")
     return 0.0, 0.0, 0.0

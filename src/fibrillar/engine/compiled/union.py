@@ -1,13 +1,14 @@
-"""The bundled tip laws inlined into one engine per bundled analytic surface, chosen at run time by a kind code.
+"""The bundled tip laws and analytic surfaces inlined into one engine, each chosen at run time by a kind code.
 
 Every part can reach the compiled rules through function pointers (:mod:`fibrillar.engine.compiled.indirect`:
 one compilation of the rules for every law and surface), but a call through a pointer cannot be inlined, and
 on the cheapest surfaces that costs a run 11-13 % (docs/performance.md, "One compilation of the rules for every
 law and surface"). So the common case keeps its inlined engine: a bundled law (JKR, Kendall) on a bundled
-analytic surface (sphere, sinusoid, flat) runs on a copy of the rules bound to that surface, the law's roles
-(hold margin, slide floor, shear limits) bound to generated *union* kernels that call member ``k`` of the union
-for the kind code ``k`` the law's params carry (``build.union_code``); a scene's law is a member if its kernel
-has the same functions and params of the same numba type. Every other scene (a sampled profile, a plugin's law
+analytic surface (sphere, sinusoid, flat) runs on one copy of the rules whose law roles (hold margin, slide floor,
+shear limits) and surface roles (height, slope, bounds, and both of the first at one x) are generated *union*
+kernels that call member ``k`` of the union for the kind code ``k`` the part's params carry
+(``build.union_code``); a scene's law or surface is a member if its kernel has the same functions and params of
+the same numba type. Six combinations, one compilation. Every other scene (a sampled profile, a plugin's law
 or surface) runs on the one engine of function pointers (:func:`fibrillar.engine.compiled.thunks.bind` decides).
 
 The union is built from the members' kernel objects (``kernel()``), whatever their params type: a record
@@ -111,7 +112,7 @@ def bundled_surfaces() -> tuple[Any, ...]:
     defaults. A sampled profile (measured, self-affine, the paper's scheme's grid) is no member: its kernels
     search for the segment under x, and LLVM inlines that search at every call of the surface in the rules,
     member by member, which made the one engine's first compilation four times a lone combination's
-    (docs/performance.md, "Compilation"); such a profile keeps an engine of its own, shared by the laws."""
+    (docs/performance.md, "Compilation"); such a profile runs on the engine of pointers."""
     from fibrillar.physics.surface import Flat, FlatParams, Sinusoid, SinusoidParams, Sphere, SphereParams
 
     parts = (Sphere(SphereParams()), Sinusoid(SinusoidParams()), Flat(FlatParams()))
