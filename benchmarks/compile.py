@@ -10,7 +10,7 @@ Each run is a new Python process that imports fibrillar and simulates three fibr
 with ``FIBRILLAR_CACHE_DIR`` (the bound engines) and ``NUMBA_CACHE_DIR`` (numba's cache of every
 other compiled function: the kernels, the shared parts of the engine) in a new temporary directory,
 shared by the runs: the first compiles everything, each later one what it does not find on disk (the
-bundled laws share a copy of the rules per analytic surface; every other part one copy that calls it through
+bundled laws on the analytic surfaces share one copy of the rules; every other part one copy that calls it through
 function pointers, where a new part compiles only its thunks: engine/compiled/thunks.py), the last finds
 everything on disk. Prints wall and CPU
 time (user + system of the child process), in seconds.
