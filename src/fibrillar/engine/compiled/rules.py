@@ -125,9 +125,10 @@ STATE_COLUMNS = (
     "clear_ya",
     "clear_xb",
     "clear_yb",
-    # 1: a sliding tip that has slid through the corner of its region at the slide floor and slides on below it,
-    # along the region's boundary (docs/model.md 9.6, "A slide through the corner of a region continuous at its
-    # floor"); 0 otherwise
+    # 1 (ON_THE_CURVE): a sliding tip that has slid through the corner of its region at the slide floor and slides on
+    # below it, along the region's boundary (docs/model.md 9.6, "A slide through the corner of a region continuous at
+    # its floor"); 2 (AT_THE_FLOOR): a held tip, sliding off, that walks along its slide floor at the jump of its region
+    # (9.6, "A held tip at the floor with more shear than its law holds below it"); 0 otherwise
     "walking",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
@@ -136,6 +137,8 @@ SURFACE_U, SURFACE_H, SURFACE_ANGLE, SURFACE_COS, SURFACE_SIN = 24, 25, 26, 27, 
 LAW_SCALE = 29
 CLEAR_LOW, CLEAR_XA, CLEAR_YA, CLEAR_XB, CLEAR_YB = 30, 31, 32, 33, 34
 WALKING = 35
+#: S[WALKING]'s values: a walk along the law's boundary below the floor, and one along the floor at a jump of the region
+ON_THE_CURVE, AT_THE_FLOOR = 1.0, 2.0
 #: the least law scale: a scale an effect wears below it is held there, so that no law call divides by a
 #: scale that has underflowed to 0 ((1 - f)^k after some thousands of detachments). A tip at it has no
 #: adhesion the engine can resolve: its forces are 1e-12 of the law's, below the force tolerance (docs/model.md 9.19)
@@ -838,6 +841,8 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     # the state just past the crossing: its force differs from the last held one by < the force tolerance
     remember(S, seg, i, u, hi, tip_b)
     x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u, hi)
+    # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
+    through = 1.0 if not (tip_a[4] < k_slide_floor(LP, tip_a[6])) else 0.0
     if C[SLIDING_ON] != 0.0 and not (n < k_slide_floor(LP, peel)):
         lower, upper = k_shear_limits(LP, n, peel)
         law_dir = 1.0 if tt > 0.5 * (lower + upper) else -1.0
@@ -848,11 +853,15 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         # past its peel curve against its lean where its fibre would press it back: it walks along the curve, as a tip
         # slid through that corner does (slide, S[WALKING])
         S[i, SDIR] = -C[LEAN]
-        S[i, WALKING] = 1.0
+        S[i, WALKING] = ON_THE_CURVE
+        transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
+    elif walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, hi, through):
+        # sliding off, through its floor at the jump of its region, where its release would leave it pressed back with a
+        # shear its law holds: it walks along the floor, its contact moving as its peels and re-adhesions would move it
+        S[i, SDIR] = floor_walk_direction(FP, LP, SP, S, C, seg, i, u, hi)
+        S[i, WALKING] = AT_THE_FLOOR
         transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
     else:
-        # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
-        through = 1.0 if not (tip_a[4] < k_slide_floor(LP, tip_a[6])) else 0.0
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, through)
     return True, hi
 
@@ -871,6 +880,10 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     - floor) (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
+    if S[i, WALKING] == AT_THE_FLOOR:  # the effect's margin, negated: at the jump, F_n - floor (9.6, at the floor)
+        n_rest, t_rest = rest_force(FP, S, C, i, theta)
+        on = max(n - floor, n_rest - floor)  # pressed_back's normal force, as on the curve
+        return -effect_margin(LP, C, n, t, peel), min(on, floor_release(LP, C, n, t, peel, n_rest, t_rest))
     if S[i, WALKING] != 0.0:  # the margin above the floor too, so that the excess is continuous across it
         return -k_hold_margin(LP, n, t, peel), max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
     lower, upper = k_shear_limits(LP, n, peel)
@@ -929,6 +942,67 @@ def pressed_back(FP, S, C, i, theta):
     x, y = FP[i, ROOT_X] - length * math.cos(theta), FP[i, ROOT_Y] - length * math.sin(theta)
     fx, fy, _, _ = k_tip_state(FP, i, x, y)
     return fx * S[i, SURFACE_SIN] - fy * S[i, SURFACE_COS]  # law_frame's normal component
+
+
+@_inline
+def rest_force(FP, S, C, i, theta):
+    """(normal, tangential) in the law's frame (law_frame) of fibre i at its rest length along its angle theta, where
+    its swing-back starts (9.6), at the surface under the last tip evaluated (tip_at): what its release leaves on a tip
+    it puts back on the surface at once (pressed_back's force, its shear too)."""
+    length = FP[i, REST_LENGTH]
+    x, y = FP[i, ROOT_X] - length * math.cos(theta), FP[i, ROOT_Y] - length * math.sin(theta)
+    fx, fy, _, _ = k_tip_state(FP, i, x, y)
+    c, sn = S[i, SURFACE_COS], S[i, SURFACE_SIN]
+    t = fx * c + fy * sn
+    return fx * sn - fy * c, (t if C[LEAN] > 0 else -t)
+
+
+@_once
+def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
+    """True for a held tip at u at s, just past its slide floor, with sliding off, that walks along its floor rather
+    than detaching (docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it"): it left
+    through the floor (``through``: on its slide side just before) at a jump of its region, where the effect's margin
+    is F_n - floor, not the law's, and its shear is one its law does not hold just below the floor, where the region
+    goes on (the law's margins at F_n = floor - force_tol, as in peels_again_at_the_floor); and its fibre at its rest
+    length along its current angle would press it back onto the surface with a shear its law holds there (rest_force;
+    a release that keeps the shear is 9.6's re-engagement rule's), with re-attachment on."""
+    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0 or through == 0.0:
+        return False
+    _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    floor = k_slide_floor(LP, peel)
+    if not (n < floor and k_hold_margin(LP, n, t, peel) < n - floor):
+        return False
+    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
+    if not (k_hold_margin(LP, below, t, peel) < -tol and k_hold_margin(LP, below, 0.0, peel) > tol):
+        return False
+    n_rest, t_rest = rest_force(FP, S, C, i, theta)
+    if not (n_rest > floor and k_hold_margin(LP, below, t_rest, peel) >= -tol):
+        return False
+    return floor_release(LP, C, n, t, peel, n_rest, t_rest) >= 0.0
+
+
+@_inline
+def floor_release(LP, C, n, t, peel, n_rest, t_rest):
+    """How far the force a release of a tip at the floor would remove, its force (n, t) less its fibre's at its rest
+    length (n_rest, t_rest), is below twice what its law holds at no shear just below the floor (2 F(pi) with
+    Kendall's defaults, about F(pi/2)): >= 0 where a walk along the floor stands for its peels and re-adhesions, < 0
+    where the release is the ordinary stick-peel the model resolves (docs/model.md 9.6, "A held tip at the floor")."""
+    below = k_slide_floor(LP, peel) - C[FORCE_TOL]
+    return 2.0 * k_hold_margin(LP, below, 0.0, peel) - math.hypot(n - n_rest, t - t_rest)
+
+
+#: the step along u over which a floor walk's direction is judged, m (floor_walk_direction)
+FLOOR_WALK_PROBE = 1e-12
+
+
+@_once
+def floor_walk_direction(FP, LP, SP, S, C, seg, i, u, s):
+    """The direction along u (+-1) in which a tip at u at s, just past its floor at the jump (walks_along_the_floor), is
+    back at the floor soonest: that in which its normal force rises, judged FLOOR_WALK_PROBE either side (the side its
+    peels' landings lie on, 9.6)."""
+    n_plus = tip_at(FP, SP, S, C, seg, i, u + FLOOR_WALK_PROBE, s)[4]
+    n_minus = tip_at(FP, SP, S, C, seg, i, u - FLOOR_WALK_PROBE, s)[4]
+    return 1.0 if n_plus >= n_minus else -1.0
 
 
 @_inline
@@ -1012,6 +1086,24 @@ def slide_end(FP, LP, SP, S, C, seg, i, u0, s):
 
 
 @_once
+def follows_its_branch(FP, LP, SP, S, C, seg, i, t0, target, u0, u_end):
+    """True where the slide of a tip walking along its floor (walks_along_the_floor) from u0 at t0 to u_end at target
+    ends where the same slide taken in two halves does (to the stick tolerance in force, both found): from u0 to the
+    round's middle, and from there to target. A slide that stays on the walk's branch u*(s) does; one whose growing
+    steps (9.5) went past the branch to another root does not (docs/model.md 9.6, "A held tip at the floor")."""
+    middle = 0.5 * (t0 + target)
+    u_mid, _, found_mid = slide_end(FP, LP, SP, S, C, seg, i, u0, middle)
+    if not found_mid:
+        return False
+    u_two, _, found_two = slide_end(FP, LP, SP, S, C, seg, i, u_mid, target)
+    if not found_two:
+        return False
+    fx_one, fy_one = tip_at(FP, SP, S, C, seg, i, u_end, target)[2:4]
+    fx_two, fy_two = tip_at(FP, SP, S, C, seg, i, u_two, target)[2:4]
+    return math.hypot(fx_two - fx_one, fy_two - fy_one) <= C[STICK_TOL]
+
+
+@_once
 def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 2: the tip is kept on the envelope boundary until it detaches or its force is back inside
     (to the step's end if the held tip would pass its limit at the middle and at
@@ -1047,6 +1139,15 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         target = 0.5 * (t0 + target)
         past_end = False
         u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
+    while S[i, WALKING] == AT_THE_FLOOR and found and target - t0 > C[S_TOL]:
+        if follows_its_branch(FP, LP, SP, S, C, seg, i, t0, target, u0, u_end):
+            break
+        # a walk along the floor whose round's slide ends elsewhere than the same slide taken in two halves has jumped
+        # to another branch (its growing steps went past a window a few nanometres wide where the tip is back at the
+        # floor): the round is halved until the two agree (docs/model.md 9.6, "A held tip at the floor")
+        target = 0.5 * (t0 + target)
+        past_end = False
+        u_end, v_end, found = slide_end(FP, LP, SP, S, C, seg, i, u0, target)
     if not found and S[i, WALKING] != 0.0:
         # a tip sliding below its floor along its region's boundary (slides_through_the_corner) whose boundary is no
         # longer within reach along u at the round's end: that branch has ended (folded) within the round, and the
@@ -1073,13 +1174,13 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0, 0.0)
         return True, t
     if not (v_end < 0):
-        if S[i, WALKING] != 0.0 and C[SLIDING_ON] == 0.0:
+        if S[i, WALKING] == ON_THE_CURVE and C[SLIDING_ON] == 0.0:
             _, _, _, _, n_end, _, peel_end = held(FP, SP, S, C, seg, i, u_end, target)
             if not n_end < k_slide_floor(LP, peel_end):  # back above the floor, where friction holds it
                 return held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
-        if S[i, WALKING] != 0.0:
+        if S[i, WALKING] == ON_THE_CURVE:
             _, _, _, _, n_end, _, peel_end = held(FP, SP, S, C, seg, i, u_end, target)
             if not n_end < k_slide_floor(LP, peel_end):
                 S[i, WALKING] = 0.0  # back above the floor: a slide on its shear limit again
@@ -1108,7 +1209,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             # on its limit at the floor, where the region goes on below it: it slides on, along its boundary
             buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
             S[i, U] = u_hi
-            S[i, WALKING] = 1.0
+            S[i, WALKING] = ON_THE_CURVE
             return True, hi
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
@@ -1271,7 +1372,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     return m + 1
 
 
-@_once
+@_inline
 def peels_again_at_the_floor(LP, C, n, t, peel):
     """True for a tip on the slide side of its floor (F_n >= floor) whose shear t the law does not hold just below
     the floor, where the region goes on below its floor (it holds no shear there by more than twice the force
