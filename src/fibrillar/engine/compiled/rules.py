@@ -883,7 +883,7 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
     if S[i, WALKING] == AT_THE_FLOOR:  # the effect's margin, negated: at the jump, F_n - floor (9.6, at the floor)
         n_rest, t_rest = rest_force(FP, S, C, i, theta)
         on = max(n - floor, n_rest - floor)  # pressed_back's normal force, as on the curve
-        return -effect_margin(LP, C, n, t, peel), min(on, floor_release(LP, C, n, t, peel, n_rest, t_rest))
+        return -effect_margin(LP, C, n, t, peel), min(on, floor_release(LP, C, n, t, n_rest, t_rest))
     if S[i, WALKING] != 0.0:  # the margin above the floor too, so that the excess is continuous across it
         return -k_hold_margin(LP, n, t, peel), max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
     lower, upper = k_shear_limits(LP, n, peel)
@@ -911,11 +911,23 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     (F_t < 0), where the lower limit meets that boundary at the floor and the region goes on below it (walks_on), and
     its fibre at its rest length would press it back onto the surface (pressed_back above the floor), where it would
     re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds."""
-    _, _, _, _, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
         return False
-    return slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, -1.0)  # the same tip again: tip_at's memo
+    if slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, -1.0):  # the same tip again: tip_at's memo
+        return True
+    # with sliding off the compressive limits play no part (above the floor every shear holds, 9.11): what is asked of
+    # the region is that it goes on below the floor, and of the release that it removes no more than F(pi/2), the
+    # largest force of this part of the peel curve with the defaults (floor_release) (docs/model.md 9.6, "A held tip
+    # at the reverse corner")
+    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0:
+        return False
+    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
+    if not k_hold_margin(LP, below, 0.0, peel) > tol:
+        return False
+    n_rest, t_rest = rest_force(FP, S, C, i, theta)
+    return n_rest > floor and floor_release(LP, C, n, t, n_rest, t_rest) >= 0.0
 
 
 @_inline
@@ -978,17 +990,36 @@ def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
     if not (n_rest > floor and k_hold_margin(LP, below, t_rest, peel) >= -tol):
         return False
-    return floor_release(LP, C, n, t, peel, n_rest, t_rest) >= 0.0
+    return floor_release(LP, C, n, t, n_rest, t_rest) >= 0.0
+
+
+#: the peel angle at which normal_pull asks the law: a pull normal to the surface
+RIGHT_ANGLE = 0.5 * math.pi
 
 
 @_inline
-def floor_release(LP, C, n, t, peel, n_rest, t_rest):
-    """How far the force a release of a tip at the floor would remove, its force (n, t) less its fibre's at its rest
-    length (n_rest, t_rest), is below twice what its law holds at no shear just below the floor (2 F(pi) with
-    Kendall's defaults, about F(pi/2)): >= 0 where a walk along the floor stands for its peels and re-adhesions, < 0
-    where the release is the ordinary stick-peel the model resolves (docs/model.md 9.6, "A held tip at the floor")."""
-    below = k_slide_floor(LP, peel) - C[FORCE_TOL]
-    return 2.0 * k_hold_margin(LP, below, 0.0, peel) - math.hypot(n - n_rest, t - t_rest)
+def normal_pull(LP, C):
+    """The largest pull normal to the surface, with no shear, that the law holds below its floor at a peel angle of
+    pi/2: F(pi/2) for Kendall, whatever its compressive options. Along F_t = 0 below the floor the law's margin is
+    F(pi/2) - |F_n| where the peel curve binds, and no more than a compressive limit where that binds (F(pi) with the
+    defaults), so a few steps x <- x + margin(floor - x) from the floor reach it (two with Kendall's options)."""
+    floor = k_slide_floor(LP, RIGHT_ANGLE)
+    x = C[FORCE_TOL]
+    for _ in range(8):
+        m = k_hold_margin(LP, floor - x, 0.0, RIGHT_ANGLE)
+        if not m > C[FORCE_TOL]:
+            break
+        x = x + m
+    return x
+
+
+@_inline
+def floor_release(LP, C, n, t, n_rest, t_rest):
+    """How far the force a release of a held tip would remove, its force (n, t) less its fibre's at its rest length
+    (n_rest, t_rest), is below the law's pull normal to the surface (normal_pull: F(pi/2), about 2 F(pi)): >= 0 where
+    a walk stands for its peels and re-adhesions, < 0 where the release is the ordinary stick-peel the model resolves
+    (docs/model.md 9.6, "A held tip at the floor")."""
+    return normal_pull(LP, C) - math.hypot(n - n_rest, t - t_rest)
 
 
 #: the step along u over which a floor walk's direction is judged, m (floor_walk_direction)
