@@ -166,28 +166,49 @@ CHATTER = {
         "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
         "numerics": {"step": 8e-08},
     },
+    "held at the floor, compression_shear max": {
+        # found by a fresh 1000 (hypothesis seed 11 of 2026-12-21): the scene held at the reverse corner with
+        # compression_shear = "max"; fibre 0, held at the floor with more shear than F(pi), peels there and is put back
+        # 58 pm along 80 pm of path later, 470 times in step 98, then from 7.8335 um at the floor with 1 to 275 nN of
+        # shear every 80 pm to 22 nm of path: past the event budget in step 99 (now it walks along the floor)
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "compression_shear": "max"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.034e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.114e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+    "held at the reverse corner, compression_shear max": {
+        # found by a fresh 1000 (hypothesis seed 12 of 2026-12-21, with the floor's rule): all 8 fibres, sliding off,
+        # stick-peel on the peel curve next to the corner every 80 pm of path (535 peels in step 89: the walk from the
+        # corner left "max" out), then at the floor (now they walk along the curve, then along the floor)
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "compression_shear": "max"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1e-06, "phase_deg": 0.0},
+        "path": {"indentation": 8.232e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
 }  # fmt: skip
 
-OPEN = "held at the reverse corner, sliding off"
+OPEN = "held at the reverse corner, sliding off"  # the scene of the held tip's rules (no longer open)
 
 
-@pytest.mark.parametrize(
-    "case",
-    [
-        pytest.param(case, marks=[pytest.mark.xfail(strict=True, reason="open: module docstring")])
-        if case == OPEN
-        else case
-        for case in CHATTER
-    ],
-)
+@pytest.mark.parametrize("case", list(CHATTER))
 def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
     """Each scene of CHATTER ran out of events in a step before docs/model.md 9.6's rules: "at the jump of the
     envelope" before the rule on re-engagements that would peel at once (two budget hits, fibres 1 and 3 at step
     1999, 3050 re-engagements in all), "at the reverse edge" before the rule on a slide through the corner of a
     region continuous at its floor (fibre 7 at step 102, 1000 events in that step); "held at the reverse corner,
-    sliding off" is still open after the rule on a held tip at the reverse corner: its stick-peel at the floor with
-    more shear than F(pi) (the module docstring); "held at the reverse corner, sliding on" before that rule (fibre 0,
-    500 peels in step 91)."""
+    sliding off" before the rules on a held tip at the reverse corner and at the floor (its stick-peel at the floor
+    with more shear than F(pi), fibre 0 in step 93); "held at the reverse corner, sliding on" before the first of those
+    (fibre 0, 500 peels in step 91); "held at the floor, compression_shear max" before the second (fibre 0 in step
+    99); "held at the reverse corner, compression_shear max" before the first took in sliding off's "max" (8 budget
+    hits, all fibres in step 89)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
 
 
@@ -283,7 +304,7 @@ def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
     cycles' peel there (F_n = -0.0363256 nN) to 1e-13 N, and where its walk comes
     back to the floor friction holds it again (2 -> 1, ``limit_holds``), at 7.34507 um, within 1 nm of path of where
     the cycles' last peel on the curve was. What follows (the tip at the floor holding more shear than F(pi)) is the
-    open class of the module docstring."""
+    next test's."""
     from fibrillar.plugins.hookspecs import hookimpl
 
     scene = scene_from_dict(CHATTER[OPEN])
@@ -301,6 +322,7 @@ def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
                 seen.append((path_position, n, t, float(parts.law.hold_margin(n, t, 0.0))))
 
     result = simulate(scene, observers=[Watch()])
+    seen = [row for row in seen if row[0] < 7.345e-6]  # the walk along the floor that follows is the next test's
     assert len(seen) >= 2, seen
     assert all(abs(m) <= 1e-12 and n < 0 for _, n, _, m in seen), seen
     at = [n for s, n, _, _ in seen if abs(s - 7.28e-6) < 1e-12]
@@ -320,3 +342,86 @@ def test_without_re_attachment_a_spatula_held_to_its_reverse_corner_detaches_the
     events = events[events["fibre"] == 0]
     assert list(events.cause_names) == ["tip_touched", "adhesion_limit", "swung_back"], events
     assert abs(events["path_position"][1] - 7.188666e-6) < 1e-12, events
+
+
+def test_a_spatula_held_to_its_floor_with_more_shear_than_it_holds_below_walks_along_the_floor():
+    """docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it": fibre 0 of the scene
+    held at the reverse corner (sliding off), held again at 7.3450700 um where its walk along the peel curve came back
+    to the corner, is brought back to the floor at once with F_t = -1.0007 nN, past F(pi) = 1.0 nN. Before the rule
+    it peeled there, was put back 57 pm along with its bending force alone and peeled again 71 pm of path later, 750
+    times (with the event budget raised; at 500 it ran out in step 93), its peels at F_n = 0 with a shear growing
+    to -55 nN. Now it walks along its floor (1 -> 2, ``peeling``): at 7.36 um its force is on the floor (F_n within
+    1e-12 N of 0) and its shear that of the cycles' peels either side (-1.16051 and -1.16155 nN, 38 and 44 pm of path
+    away) to 2e-12 N; where the force its release would remove reaches F(pi/2) = 2.0 nN it peels (``adhesion_limit``, 2 -> 3),
+    at 7.3982824 um, within 0.1 nm of path of the cycles' first peel past 2 nN (7.3982389 um), and its stick-peel goes
+    on from there as before, to its release for good by 7.47 um."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER[OPEN])
+    parts = assemble(scene)
+    seen = {}
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[0]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen[round(path_position * 1e9, 3)] = (n, t)
+
+    result = simulate(scene, observers=[Watch()])
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    floor = [s for s in seen if s > 7345.07]  # after the walk along the curve, which ends there (the test above)
+    assert floor == [7360.0], seen
+    n, t = seen[7360.0]
+    cycles = -1.16051e-9 + (7.36e-6 - 7.3599619e-6) / (7.3600441e-6 - 7.3599619e-6) * (-1.16155e-9 + 1.16051e-9)
+    assert abs(n) <= 1e-12 and abs(t - cycles) <= 2e-12, (n, t, cycles)
+    events = result.events[result.events["fibre"] == 0]
+    assert list(events.cause_names[:6]) == ["tip_touched", "peeling", "limit_holds", "peeling", "adhesion_limit",
+                                            "reengaged"], events[:6]  # fmt: skip
+    assert abs(events["path_position"][3] - events["path_position"][2]) < 1e-12, events[:4]
+    assert abs(events["path_position"][4] - 7.3982824e-6) < 1e-12, events[:6]
+    assert abs(events["path_position"][4] - 7.3982389e-6) < 1e-10, events[:6]
+    assert events.cause_names[-1] == "swung_back" and events["path_position"][-1] < 7.47e-6, events[-3:]
+    assert len(events) < 400, len(events)  # 1503 before the rule, with the budget raised
+
+
+
+def test_a_spatula_held_to_its_reverse_corner_with_compression_shear_max_walks_along_the_curve_then_the_floor():
+    """docs/model.md 9.6, "A held tip at the reverse corner" with sliding off: the compressive limits play no part, so
+    with ``compression_shear = "max"`` too fibre 0 of that scene walks along its peel curve from where it first reaches
+    it (7.0772521 um, F = (-0.111, -0.997) nN). Before the rule it stick-peeled there every 80 pm of path: 689 peels on
+    the curve to 7.1322454 um, then at the floor from 7.1323252 um (with the event budget raised; at 500 it ran out in
+    step 89, all 8 fibres). Now at 7.12 um its force is on the curve (the law's margin within 1e-12 N of zero) and its
+    normal force that of the cycles' peel 37 pm of path later (-0.0284357 nN) to 2e-13 N; it is held again at the floor
+    at 7.1326566 um, within 0.5 nm of path of where the cycles went from the curve to the floor, walks along the floor
+    at once (``peeling``) and peels where its release would remove F(pi/2), at 7.1528425 um, within 0.1 nm of path of
+    the cycles' first peel at the floor past 2 nN (7.1528827 um)."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER["held at the reverse corner, compression_shear max"])
+    parts = assemble(scene)
+    seen = {}
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[0]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen[round(path_position * 1e9, 3)] = (n, t, float(parts.law.hold_margin(n, t, 0.0)))
+
+    result = simulate(scene, observers=[Watch()])
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    n, t, margin = seen[7120.0]
+    assert abs(margin) <= 1e-12 and abs(n - -2.84357e-11) <= 2e-13, seen
+    events = result.events[result.events["fibre"] == 0]
+    assert list(events.cause_names[:5]) == ["tip_touched", "peeling", "limit_holds", "peeling", "adhesion_limit"]
+    s = events["path_position"]
+    assert abs(s[1] - 7.0772521e-6) < 1e-12 and abs(s[2] - 7.1326566e-6) < 1e-12, events[:5]
+    assert 7.1322454e-6 - 5e-10 < s[2] < 7.1323252e-6 + 5e-10 and abs(s[3] - s[2]) < 1e-12, events[:5]
+    assert abs(s[4] - 7.1528425e-6) < 1e-12 and abs(s[4] - 7.1528827e-6) < 1e-10, events[:5]
