@@ -14,7 +14,7 @@ vertical too, and the spreads; they run on the compiled engine. Every run must
 
 The default suite runs a fixed (derandomized) sample; ``pytest -m slow`` runs 1000 fresh ones, and
 ``python tests/count_random_scenes.py 1000`` counts the outcomes of a fixed 1000 without stopping at the first
-(all scenes, the open class below included).
+(all scenes).
 
 **Fixed: a spatula that peels and re-engages at once, at the jump of its hold region.** Where a Kendall tip's
 region holds more shear just above its slide floor than just below it (``compression_shear = "max"``,
@@ -38,14 +38,23 @@ was put back by its own fibre 60 pm along and peeled again 71 pm of path later, 
 with the event budget raised). Such a tip now walks along its peel curve as a slid one does (docs/model.md 9.6, "A
 held tip at the reverse corner").
 
-**Open: a held spatula at the floor with more shear than its law holds below it, sliding off.** The same fibre, held
-again where its walk comes back to the corner, is pressed into compression, where with sliding off it holds any shear,
-and brought back to the floor with more shear than F(pi): it peels through the floor, lands with its shear released
-and re-engages, and the path brings it back with its shear 73 pm to 3.6 nm later, 751 times (docs/model.md 9.6,
-"Open: a held tip at the floor"), so seed 4's scene is a strict expected failure below. Fresh 1000s under ``pytest -m
-slow`` still find bound hits of held spatulas with sliding off (hypothesis seeds 4, 11 and 12 of the session of
-2026-12-21: seed 11's at the floor, as above; seeds 4's and 12's with ``peel_angle = "shaft"``, peeling with their
-lean on their half-circle, docs/model.md 9.6, "Open too"), so that test is a non-strict expected failure.
+**Fixed: a held spatula at the floor with more shear than its law holds below it, sliding off.** The same fibre,
+held again where its walk comes back to the corner, is taken by the path to the floor with more shear than F(pi)
+(with sliding off a compressed tip holds any shear, below the floor at most F(pi)): it peeled through the floor, its
+release took its axial load (nearly all its shear) with it, its fibre put it back 57 pm along with a shear its law
+holds, and the path brought it back to the floor 71 pm of path later, 750 times (seed 4's scene below, with the
+event budget raised). Such a tip now walks along its floor while the force its release would remove is at most
+F(pi/2), and peels there, into its ordinary stick-peel, beyond it (docs/model.md 9.6, "A held tip at the floor").
+With sliding off the walk from the reverse corner takes in ``compression_shear = "max"`` too, whose held spatulas
+stick-peeled there (fresh seeds 11 and 12 of the session of 2026-12-21; their scenes below).
+
+**Not a bound of the model: the stick-peel of a held spatula on the half-circle of ``peel_angle = "shaft"``, with its
+lean.** Fresh 1000s under ``pytest -m slow`` (hypothesis seeds 4 and 12 of that session) find spatulas with the
+shaft's peel angle, sliding off, that peel on their half-circle with their lean every 0.16-3.8 nm of path, each
+release removing their whole force (2.6-5.1 nN, more than F(pi/2)): a dragged spatula's ordinary stick-peel, which
+the model resolves (the same 850 peels at steps of 5 to 40 nm, with no bound), but 500 of them fall in one step of
+80 nm, past the event budget of a step (docs/model.md 9.6, "A held spatula on the half-circle"). So the 1000 fresh
+scenes stay a non-strict expected failure.
 """
 
 from __future__ import annotations
@@ -107,7 +116,7 @@ def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open: bound hits of held spatulas, sliding off (module docstring)")
+@pytest.mark.xfail(strict=False, reason="the shaft half-circle's stick-peel at 80 nm steps (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
 @given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
@@ -144,7 +153,7 @@ CHATTER = {
     "held at the reverse corner, sliding off": {
         # found by a fresh 1000 (hypothesis seed 4): fibre 0, held, sliding off, stick-peeled at the reverse corner
         # every 71 pm of path (now it walks along its peel curve), then at the floor with more shear than F(pi), past
-        # the event budget (still open)
+        # the event budget in step 93 (now it walks along its floor)
         "seed": 0,
         "array": {"count": 8, "angle_deg": 25.0},
         "tip": {"law": "kendall", "work_of_adhesion": 0.01},
@@ -195,7 +204,7 @@ CHATTER = {
     },
 }  # fmt: skip
 
-OPEN = "held at the reverse corner, sliding off"  # the scene of the held tip's rules (no longer open)
+HELD = "held at the reverse corner, sliding off"  # the scene of the held tip's rules
 
 
 @pytest.mark.parametrize("case", list(CHATTER))
@@ -307,7 +316,7 @@ def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
     next test's."""
     from fibrillar.plugins.hookspecs import hookimpl
 
-    scene = scene_from_dict(CHATTER[OPEN])
+    scene = scene_from_dict(CHATTER[HELD])
     parts = assemble(scene)
     seen = []
 
@@ -337,7 +346,7 @@ def test_without_re_attachment_a_spatula_held_to_its_reverse_corner_detaches_the
     """The held tip's rule asks for re-attachment too (docs/model.md 9.6): without it fibre 0 of the scene held at the
     reverse corner peels where its force first reaches the peel curve (7.188666 um, as before the rule) and swings
     back to rest, never to adhere again."""
-    scene = scene_from_dict({**CHATTER[OPEN], "effects": {**CHATTER[OPEN]["effects"], "reattachment": False}})
+    scene = scene_from_dict({**CHATTER[HELD], "effects": {**CHATTER[HELD]["effects"], "reattachment": False}})
     events = simulate(scene).events
     events = events[events["fibre"] == 0]
     assert list(events.cause_names) == ["tip_touched", "adhesion_limit", "swung_back"], events
@@ -357,7 +366,7 @@ def test_a_spatula_held_to_its_floor_with_more_shear_than_it_holds_below_walks_a
     on from there as before, to its release for good by 7.47 um."""
     from fibrillar.plugins.hookspecs import hookimpl
 
-    scene = scene_from_dict(CHATTER[OPEN])
+    scene = scene_from_dict(CHATTER[HELD])
     parts = assemble(scene)
     seen = {}
 
@@ -386,7 +395,6 @@ def test_a_spatula_held_to_its_floor_with_more_shear_than_it_holds_below_walks_a
     assert abs(events["path_position"][4] - 7.3982389e-6) < 1e-10, events[:6]
     assert events.cause_names[-1] == "swung_back" and events["path_position"][-1] < 7.47e-6, events[-3:]
     assert len(events) < 400, len(events)  # 1503 before the rule, with the budget raised
-
 
 
 def test_a_spatula_held_to_its_reverse_corner_with_compression_shear_max_walks_along_the_curve_then_the_floor():
@@ -425,3 +433,68 @@ def test_a_spatula_held_to_its_reverse_corner_with_compression_shear_max_walks_a
     assert abs(s[1] - 7.0772521e-6) < 1e-12 and abs(s[2] - 7.1326566e-6) < 1e-12, events[:5]
     assert 7.1322454e-6 - 5e-10 < s[2] < 7.1323252e-6 + 5e-10 and abs(s[3] - s[2]) < 1e-12, events[:5]
     assert abs(s[4] - 7.1528425e-6) < 1e-12 and abs(s[4] - 7.1528827e-6) < 1e-10, events[:5]
+    assert len(events) < 400, len(events)  # 1959 before the rule, with the budget raised
+
+
+SHAFT = {
+    "on the half-circle with the lean, sliding off": {
+        # found by a fresh 1000 (hypothesis seed 4 of 2026-12-21): fibre 2, held on a flank falling at 28-52 deg under
+        # its tip, peels on its half-circle with its lean (F = 5.1 to 2.6 nN, the whole force), lands 0.37-0.56 nm along
+        # and peels again 3.8 to 0.16 nm of path later: 850 peels from 7.3499 to 8.0873 um, 500 in step 101
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "peel_angle": "shaft"},
+        "surface": {"kind": "sinusoid", "amplitude": 6.56e-07, "wavelength": 1.306e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.57e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "with_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+    "on the half-circle with the lean, pulled off": {
+        # found by a fresh 1000 (hypothesis seed 12 of 2026-12-21): every fibre stick-peels on its half-circle with its
+        # lean as the array is dragged and pulled off (2059-3083 events a fibre); fibre 2 at |F| = 2.1-3.3 nN every
+        # 0.13-0.23 nm of path, 500 peels in step 110
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 62.44, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "peel_angle": "shaft"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.272e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 6.1e-07,
+                 "unload_distance": 6e-06, "direction": "with_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+}  # fmt: skip
+#: fibre 2's events in each SHAFT scene at 80 nm steps with the event budget raised to 20 000
+SHAFT_EVENTS = {
+    "on the half-circle with the lean, sliding off": 1701,
+    "on the half-circle with the lean, pulled off": 2361,
+}
+
+
+@pytest.mark.parametrize("step", [4e-8, 1e-8])
+@pytest.mark.parametrize("case", list(SHAFT))
+def test_the_stick_peel_on_the_shaft_half_circle_is_resolved_at_finer_steps(case, step):
+    """docs/model.md 9.6, "A held spatula on the half-circle of peel_angle = "shaft"": its cycles are the ordinary
+    stick-peel, which the model resolves: at steps of 40 and 10 nm each scene hits no bound, and fibre 2 has the events
+    it has at 80 nm steps with the event budget raised to 20 000 (SHAFT_EVENTS); in the first scene its 850 peels run
+    from 7.3499044 to 8.0872628 um at every step, and the array's largest adhesion is the same to 3e-6 of itself
+    (229.17993 uN at 80 nm)."""
+    result = simulate(scene_from_dict({**SHAFT[case], "numerics": {"step": step}}))
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    events = result.events[result.events["fibre"] == 2]
+    assert len(events) == SHAFT_EVENTS[case], len(events)
+    if case == "on the half-circle with the lean, sliding off":
+        peels = events[events.cause_names == "adhesion_limit"]
+        assert len(peels) == 850, len(peels)
+        assert abs(peels["path_position"][0] - 7.3499044e-6) < 1e-12, peels[:1]
+        assert abs(peels["path_position"][-1] - 8.0872628e-6) < 1e-12, peels[-1:]
+        assert abs(result.summary["max_adhesion"] / 2.2917993e-4 - 1) < 3e-6, result.summary["max_adhesion"]
+
+
+@pytest.mark.xfail(strict=True, reason="the event budget of an 80 nm step (docs/model.md 9.6, the shaft's half-circle)")
+@pytest.mark.parametrize("case", list(SHAFT))
+def test_the_stick_peel_on_the_shaft_half_circle_at_80_nm_steps_hits_no_bound(case):
+    """At the scenes' own 80 nm steps 500 of fibre 2's peels fall in one step, and the event budget of a step stops it
+    (docs/model.md 9.6): the cycles are the model's answer, and a step of 40 nm or less gives it."""
+    result = simulate(scene_from_dict(SHAFT[case]))
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0

@@ -28,7 +28,8 @@ class Cause(IntEnum):
     SWUNG_BACK = 7  #: a detaching fibre swung back to theta0 without touching anything
     #: a held tip's force reached its peel limit against its lean, below the slide floor, with its fibre pressing it
     #: back onto the surface: its contact walks on along the peel curve (docs/model.md 9.6, "A held tip at the
-    #: reverse corner")
+    #: reverse corner"); or, sliding off, it reached its floor with more shear than its law holds below it: its
+    #: contact walks on along the floor (9.6, "A held tip at the floor")
     PEELING = 8
     # the markers (MARKERS) last: a code below BUCKLING_ONSET is a transition's (the compiled step profile's test)
     BUCKLING_ONSET = 9  #: the axial compression reached the Euler load
