@@ -53,8 +53,14 @@ lean.** Fresh 1000s under ``pytest -m slow`` (hypothesis seeds 4 and 12 of that 
 shaft's peel angle, sliding off, that peel on their half-circle with their lean every 0.16-3.8 nm of path, each
 release removing their whole force (2.6-5.1 nN, more than F(pi/2)): a dragged spatula's ordinary stick-peel, which
 the model resolves (the same 850 peels at steps of 5 to 40 nm, with no bound), but 500 of them fall in one step of
-80 nm, past the event budget of a step (docs/model.md 9.6, "A held spatula on the half-circle"). So the 1000 fresh
-scenes stay a non-strict expected failure.
+80 nm, past the event budget of a step (docs/model.md 9.6, "A held spatula on the half-circle").
+
+**Open: a held spatula at its corners with ``compression_shear = "max"`` and sliding on.** A fresh 1000 after those
+rules (hypothesis seed 11, a clean database) finds the scene "held at the floor, compression_shear max" with sliding on
+stick-peeling at its reverse corner every 80 pm of path, then at the floor (``OPEN_SLIDING_ON`` below, a strict
+expected failure): the walks are sliding off's where the lower limit at the floor, -F_max, does not meet the peel
+curve (docs/model.md 9.6, "Open: the same corners with sliding on"). So the 1000 fresh scenes stay a non-strict
+expected failure.
 """
 
 from __future__ import annotations
@@ -498,3 +504,20 @@ def test_the_stick_peel_on_the_shaft_half_circle_at_80_nm_steps_hits_no_bound(ca
     (docs/model.md 9.6): the cycles are the model's answer, and a step of 40 nm or less gives it."""
     result = simulate(scene_from_dict(SHAFT[case]))
     assert result.summary["diagnostics"]["event_budget_hits"] == 0
+
+
+#: found by a fresh 1000 after the rules (hypothesis seed 11, a clean database) and left open: the scene "held at the
+#: floor, compression_shear max" with sliding on. Fibre 0 stick-peels on its peel curve next to the corner every 80 pm
+#: of path, F = (-0.082, -0.998) nN (468 peels from 7.79572 to 7.83303 um, 543 in step 98), then at the floor, up to
+#: 89 nN of shear (214 peels to 9.85 um): the walks of docs/model.md 9.6 are sliding off's where the lower limit at
+#: the floor, -F_max with "max", does not meet the peel curve
+OPEN_SLIDING_ON = {
+    **CHATTER["held at the floor, compression_shear max"],
+    "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
+}
+
+
+@pytest.mark.xfail(strict=True, reason="open: a held spatula at its corners with compression_shear max, sliding on")
+def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on_hits_no_bound():
+    """The open scene above (module docstring): before a rule for it, fibre 0 runs out of events in step 98."""
+    assert simulate(scene_from_dict(OPEN_SLIDING_ON)).summary["diagnostics"]["event_budget_hits"] == 0

@@ -910,7 +910,9 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     slide floor (there the effect's margin is the law's: not through the floor, 9.6's jump), against the lean
     (F_t < 0), where the lower limit meets that boundary at the floor and the region goes on below it (walks_on), and
     its fibre at its rest length would press it back onto the surface (pressed_back above the floor), where it would
-    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds."""
+    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. With sliding
+    off, where the compressive limits play no part, the lower limit need not meet that boundary: the region goes on
+    below the floor and the release removes at most F(pi/2) (floor_release)."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
@@ -1403,7 +1405,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     return m + 1
 
 
-@_inline
+@_once
 def peels_again_at_the_floor(LP, C, n, t, peel):
     """True for a tip on the slide side of its floor (F_n >= floor) whose shear t the law does not hold just below
     the floor, where the region goes on below its floor (it holds no shear there by more than twice the force
