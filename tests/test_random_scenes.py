@@ -14,7 +14,7 @@ vertical too, and the spreads; they run on the compiled engine. Every run must
 
 The default suite runs a fixed (derandomized) sample; ``pytest -m slow`` runs 1000 fresh ones, and
 ``python tests/count_random_scenes.py 1000`` counts the outcomes of a fixed 1000 without stopping at the first
-(all scenes, the open class below included).
+(all scenes).
 
 **Fixed: a spatula that peels and re-engages at once, at the jump of its hold region.** Where a Kendall tip's
 region holds more shear just above its slide floor than just below it (``compression_shear = "max"``,
@@ -38,14 +38,29 @@ was put back by its own fibre 60 pm along and peeled again 71 pm of path later, 
 with the event budget raised). Such a tip now walks along its peel curve as a slid one does (docs/model.md 9.6, "A
 held tip at the reverse corner").
 
-**Open: a held spatula at the floor with more shear than its law holds below it, sliding off.** The same fibre, held
-again where its walk comes back to the corner, is pressed into compression, where with sliding off it holds any shear,
-and brought back to the floor with more shear than F(pi): it peels through the floor, lands with its shear released
-and re-engages, and the path brings it back with its shear 73 pm to 3.6 nm later, 751 times (docs/model.md 9.6,
-"Open: a held tip at the floor"), so seed 4's scene is a strict expected failure below. Fresh 1000s under ``pytest -m
-slow`` still find bound hits of held spatulas with sliding off (hypothesis seeds 4, 11 and 12 of the session of
-2026-12-21: seed 11's at the floor, as above; seeds 4's and 12's with ``peel_angle = "shaft"``, peeling with their
-lean on their half-circle, docs/model.md 9.6, "Open too"), so that test is a non-strict expected failure.
+**Fixed: a held spatula at the floor with more shear than its law holds below it, sliding off.** The same fibre,
+held again where its walk comes back to the corner, is taken by the path to the floor with more shear than F(pi)
+(with sliding off a compressed tip holds any shear, below the floor at most F(pi)): it peeled through the floor, its
+release took its axial load (nearly all its shear) with it, its fibre put it back 57 pm along with a shear its law
+holds, and the path brought it back to the floor 71 pm of path later, 750 times (seed 4's scene below, with the
+event budget raised). Such a tip now walks along its floor while the force its release would remove is at most
+F(pi/2), and peels there, into its ordinary stick-peel, beyond it (docs/model.md 9.6, "A held tip at the floor").
+With sliding off the walk from the reverse corner takes in ``compression_shear = "max"`` too, whose held spatulas
+stick-peeled there (fresh seeds 11 and 12 of the session of 2026-12-21; their scenes below).
+
+**Not a bound of the model: the stick-peel of a held spatula on the half-circle of ``peel_angle = "shaft"``, with its
+lean.** Fresh 1000s under ``pytest -m slow`` (hypothesis seeds 4 and 12 of that session) find spatulas with the
+shaft's peel angle, sliding off, that peel on their half-circle with their lean every 0.16-3.8 nm of path, each
+release removing their whole force (2.6-5.1 nN, more than F(pi/2)): a dragged spatula's ordinary stick-peel, which
+the model resolves (the same 850 peels at steps of 5 to 40 nm, with no bound), but 500 of them fall in one step of
+80 nm, past the event budget of a step (docs/model.md 9.6, "A held spatula on the half-circle").
+
+**Open: a held spatula at its corners with ``compression_shear = "max"`` and sliding on.** A fresh 1000 after those
+rules (hypothesis seed 11, a clean database) finds the scene "held at the floor, compression_shear max" with sliding on
+stick-peeling at its reverse corner every 80 pm of path, then at the floor (``OPEN_SLIDING_ON`` below, a strict
+expected failure): the walks are sliding off's where the lower limit at the floor, -F_max, does not meet the peel
+curve (docs/model.md 9.6, "Open: the same corners with sliding on"). So the 1000 fresh scenes stay a non-strict
+expected failure.
 """
 
 from __future__ import annotations
@@ -107,7 +122,7 @@ def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open: bound hits of held spatulas, sliding off (module docstring)")
+@pytest.mark.xfail(strict=False, reason="the shaft half-circle's stick-peel at 80 nm steps (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
 @given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
@@ -144,7 +159,7 @@ CHATTER = {
     "held at the reverse corner, sliding off": {
         # found by a fresh 1000 (hypothesis seed 4): fibre 0, held, sliding off, stick-peeled at the reverse corner
         # every 71 pm of path (now it walks along its peel curve), then at the floor with more shear than F(pi), past
-        # the event budget (still open)
+        # the event budget in step 93 (now it walks along its floor)
         "seed": 0,
         "array": {"count": 8, "angle_deg": 25.0},
         "tip": {"law": "kendall", "work_of_adhesion": 0.01},
@@ -166,28 +181,49 @@ CHATTER = {
         "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
         "numerics": {"step": 8e-08},
     },
+    "held at the floor, compression_shear max": {
+        # found by a fresh 1000 (hypothesis seed 11 of 2026-12-21): the scene held at the reverse corner with
+        # compression_shear = "max"; fibre 0, held at the floor with more shear than F(pi), peels there and is put back
+        # 58 pm along 80 pm of path later, 470 times in step 98, then from 7.8335 um at the floor with 1 to 275 nN of
+        # shear every 80 pm to 22 nm of path: past the event budget in step 99 (now it walks along the floor)
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "compression_shear": "max"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.034e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.114e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+    "held at the reverse corner, compression_shear max": {
+        # found by a fresh 1000 (hypothesis seed 12 of 2026-12-21, with the floor's rule): all 8 fibres, sliding off,
+        # stick-peel on the peel curve next to the corner every 80 pm of path (535 peels in step 89: the walk from the
+        # corner left "max" out), then at the floor (now they walk along the curve, then along the floor)
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "compression_shear": "max"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1e-06, "phase_deg": 0.0},
+        "path": {"indentation": 8.232e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
 }  # fmt: skip
 
-OPEN = "held at the reverse corner, sliding off"
+HELD = "held at the reverse corner, sliding off"  # the scene of the held tip's rules
 
 
-@pytest.mark.parametrize(
-    "case",
-    [
-        pytest.param(case, marks=[pytest.mark.xfail(strict=True, reason="open: module docstring")])
-        if case == OPEN
-        else case
-        for case in CHATTER
-    ],
-)
+@pytest.mark.parametrize("case", list(CHATTER))
 def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
     """Each scene of CHATTER ran out of events in a step before docs/model.md 9.6's rules: "at the jump of the
     envelope" before the rule on re-engagements that would peel at once (two budget hits, fibres 1 and 3 at step
     1999, 3050 re-engagements in all), "at the reverse edge" before the rule on a slide through the corner of a
     region continuous at its floor (fibre 7 at step 102, 1000 events in that step); "held at the reverse corner,
-    sliding off" is still open after the rule on a held tip at the reverse corner: its stick-peel at the floor with
-    more shear than F(pi) (the module docstring); "held at the reverse corner, sliding on" before that rule (fibre 0,
-    500 peels in step 91)."""
+    sliding off" before the rules on a held tip at the reverse corner and at the floor (its stick-peel at the floor
+    with more shear than F(pi), fibre 0 in step 93); "held at the reverse corner, sliding on" before the first of those
+    (fibre 0, 500 peels in step 91); "held at the floor, compression_shear max" before the second (fibre 0 in step
+    99); "held at the reverse corner, compression_shear max" before the first took in sliding off's "max" (8 budget
+    hits, all fibres in step 89)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
 
 
@@ -283,10 +319,10 @@ def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
     cycles' peel there (F_n = -0.0363256 nN) to 1e-13 N, and where its walk comes
     back to the floor friction holds it again (2 -> 1, ``limit_holds``), at 7.34507 um, within 1 nm of path of where
     the cycles' last peel on the curve was. What follows (the tip at the floor holding more shear than F(pi)) is the
-    open class of the module docstring."""
+    next test's."""
     from fibrillar.plugins.hookspecs import hookimpl
 
-    scene = scene_from_dict(CHATTER[OPEN])
+    scene = scene_from_dict(CHATTER[HELD])
     parts = assemble(scene)
     seen = []
 
@@ -301,6 +337,7 @@ def test_a_spatula_held_to_its_reverse_corner_walks_along_its_peel_curve():
                 seen.append((path_position, n, t, float(parts.law.hold_margin(n, t, 0.0))))
 
     result = simulate(scene, observers=[Watch()])
+    seen = [row for row in seen if row[0] < 7.345e-6]  # the walk along the floor that follows is the next test's
     assert len(seen) >= 2, seen
     assert all(abs(m) <= 1e-12 and n < 0 for _, n, _, m in seen), seen
     at = [n for s, n, _, _ in seen if abs(s - 7.28e-6) < 1e-12]
@@ -315,8 +352,172 @@ def test_without_re_attachment_a_spatula_held_to_its_reverse_corner_detaches_the
     """The held tip's rule asks for re-attachment too (docs/model.md 9.6): without it fibre 0 of the scene held at the
     reverse corner peels where its force first reaches the peel curve (7.188666 um, as before the rule) and swings
     back to rest, never to adhere again."""
-    scene = scene_from_dict({**CHATTER[OPEN], "effects": {**CHATTER[OPEN]["effects"], "reattachment": False}})
+    scene = scene_from_dict({**CHATTER[HELD], "effects": {**CHATTER[HELD]["effects"], "reattachment": False}})
     events = simulate(scene).events
     events = events[events["fibre"] == 0]
     assert list(events.cause_names) == ["tip_touched", "adhesion_limit", "swung_back"], events
     assert abs(events["path_position"][1] - 7.188666e-6) < 1e-12, events
+
+
+def test_a_spatula_held_to_its_floor_with_more_shear_than_it_holds_below_walks_along_the_floor():
+    """docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it": fibre 0 of the scene
+    held at the reverse corner (sliding off), held again at 7.3450700 um where its walk along the peel curve came back
+    to the corner, is brought back to the floor at once with F_t = -1.0007 nN, past F(pi) = 1.0 nN. Before the rule
+    it peeled there, was put back 57 pm along with its bending force alone and peeled again 71 pm of path later, 750
+    times (with the event budget raised; at 500 it ran out in step 93), its peels at F_n = 0 with a shear growing
+    to -55 nN. Now it walks along its floor (1 -> 2, ``peeling``): at 7.36 um its force is on the floor (F_n within
+    1e-12 N of 0) and its shear that of the cycles' peels either side (-1.16051 and -1.16155 nN, 38 and 44 pm of path
+    away) to 2e-12 N; where the force its release would remove reaches F(pi/2) = 2.0 nN it peels (``adhesion_limit``, 2 -> 3),
+    at 7.3982824 um, within 0.1 nm of path of the cycles' first peel past 2 nN (7.3982389 um), and its stick-peel goes
+    on from there as before, to its release for good by 7.47 um."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER[HELD])
+    parts = assemble(scene)
+    seen = {}
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[0]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen[round(path_position * 1e9, 3)] = (n, t)
+
+    result = simulate(scene, observers=[Watch()])
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    floor = [s for s in seen if s > 7345.07]  # after the walk along the curve, which ends there (the test above)
+    assert floor == [7360.0], seen
+    n, t = seen[7360.0]
+    cycles = -1.16051e-9 + (7.36e-6 - 7.3599619e-6) / (7.3600441e-6 - 7.3599619e-6) * (-1.16155e-9 + 1.16051e-9)
+    assert abs(n) <= 1e-12 and abs(t - cycles) <= 2e-12, (n, t, cycles)
+    events = result.events[result.events["fibre"] == 0]
+    assert list(events.cause_names[:6]) == ["tip_touched", "peeling", "limit_holds", "peeling", "adhesion_limit",
+                                            "reengaged"], events[:6]  # fmt: skip
+    assert abs(events["path_position"][3] - events["path_position"][2]) < 1e-12, events[:4]
+    assert abs(events["path_position"][4] - 7.3982824e-6) < 1e-12, events[:6]
+    assert abs(events["path_position"][4] - 7.3982389e-6) < 1e-10, events[:6]
+    assert events.cause_names[-1] == "swung_back" and events["path_position"][-1] < 7.47e-6, events[-3:]
+    assert len(events) < 400, len(events)  # 1503 before the rule, with the budget raised
+
+
+def test_a_spatula_held_to_its_reverse_corner_with_compression_shear_max_walks_along_the_curve_then_the_floor():
+    """docs/model.md 9.6, "A held tip at the reverse corner" with sliding off: the compressive limits play no part, so
+    with ``compression_shear = "max"`` too fibre 0 of that scene walks along its peel curve from where it first reaches
+    it (7.0772521 um, F = (-0.111, -0.997) nN). Before the rule it stick-peeled there every 80 pm of path: 689 peels on
+    the curve to 7.1322454 um, then at the floor from 7.1323252 um (with the event budget raised; at 500 it ran out in
+    step 89, all 8 fibres). Now at 7.12 um its force is on the curve (the law's margin within 1e-12 N of zero) and its
+    normal force that of the cycles' peel 37 pm of path later (-0.0284357 nN) to 2e-13 N; it is held again at the floor
+    at 7.1326566 um, within 0.5 nm of path of where the cycles went from the curve to the floor, walks along the floor
+    at once (``peeling``) and peels where its release would remove F(pi/2), at 7.1528425 um, within 0.1 nm of path of
+    the cycles' first peel at the floor past 2 nN (7.1528827 um)."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    scene = scene_from_dict(CHATTER["held at the reverse corner, compression_shear max"])
+    parts = assemble(scene)
+    seen = {}
+
+    class Watch:
+        @hookimpl
+        def fibrillar_array(self, step, path_position, array):
+            row = array[0]
+            if row["mode"] == 2:
+                angle = float(parts.surface_angle(row["tip_x"], path_position))
+                n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                seen[round(path_position * 1e9, 3)] = (n, t, float(parts.law.hold_margin(n, t, 0.0)))
+
+    result = simulate(scene, observers=[Watch()])
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    n, t, margin = seen[7120.0]
+    assert abs(margin) <= 1e-12 and abs(n - -2.84357e-11) <= 2e-13, seen
+    events = result.events[result.events["fibre"] == 0]
+    assert list(events.cause_names[:5]) == ["tip_touched", "peeling", "limit_holds", "peeling", "adhesion_limit"]
+    s = events["path_position"]
+    assert abs(s[1] - 7.0772521e-6) < 1e-12 and abs(s[2] - 7.1326566e-6) < 1e-12, events[:5]
+    assert 7.1322454e-6 - 5e-10 < s[2] < 7.1323252e-6 + 5e-10 and abs(s[3] - s[2]) < 1e-12, events[:5]
+    assert abs(s[4] - 7.1528425e-6) < 1e-12 and abs(s[4] - 7.1528827e-6) < 1e-10, events[:5]
+    assert len(events) < 400, len(events)  # 1959 before the rule, with the budget raised
+
+
+SHAFT = {
+    "on the half-circle with the lean, sliding off": {
+        # found by a fresh 1000 (hypothesis seed 4 of 2026-12-21): fibre 2, held on a flank falling at 28-52 deg under
+        # its tip, peels on its half-circle with its lean (F = 5.1 to 2.6 nN, the whole force), lands 0.37-0.56 nm along
+        # and peels again 3.8 to 0.16 nm of path later: 850 peels from 7.3499 to 8.0873 um, 500 in step 101
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "peel_angle": "shaft"},
+        "surface": {"kind": "sinusoid", "amplitude": 6.56e-07, "wavelength": 1.306e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.57e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "with_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+    "on the half-circle with the lean, pulled off": {
+        # found by a fresh 1000 (hypothesis seed 12 of 2026-12-21): every fibre stick-peels on its half-circle with its
+        # lean as the array is dragged and pulled off (2059-3083 events a fibre); fibre 2 at |F| = 2.1-3.3 nN every
+        # 0.13-0.23 nm of path, 500 peels in step 110
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 62.44, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "peel_angle": "shaft"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.272e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 6.1e-07,
+                 "unload_distance": 6e-06, "direction": "with_grain"},
+        "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
+}  # fmt: skip
+#: fibre 2's events in each SHAFT scene at 80 nm steps with the event budget raised to 20 000
+SHAFT_EVENTS = {
+    "on the half-circle with the lean, sliding off": 1701,
+    "on the half-circle with the lean, pulled off": 2361,
+}
+
+
+@pytest.mark.parametrize("step", [4e-8, 1e-8])
+@pytest.mark.parametrize("case", list(SHAFT))
+def test_the_stick_peel_on_the_shaft_half_circle_is_resolved_at_finer_steps(case, step):
+    """docs/model.md 9.6, "A held spatula on the half-circle of peel_angle = "shaft"": its cycles are the ordinary
+    stick-peel, which the model resolves: at steps of 40 and 10 nm each scene hits no bound, and fibre 2 has the events
+    it has at 80 nm steps with the event budget raised to 20 000 (SHAFT_EVENTS); in the first scene its 850 peels run
+    from 7.3499044 to 8.0872628 um at every step, and the array's largest adhesion is the same to 3e-6 of itself
+    (229.17993 uN at 80 nm)."""
+    result = simulate(scene_from_dict({**SHAFT[case], "numerics": {"step": step}}))
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    events = result.events[result.events["fibre"] == 2]
+    assert len(events) == SHAFT_EVENTS[case], len(events)
+    if case == "on the half-circle with the lean, sliding off":
+        peels = events[events.cause_names == "adhesion_limit"]
+        assert len(peels) == 850, len(peels)
+        assert abs(peels["path_position"][0] - 7.3499044e-6) < 1e-12, peels[:1]
+        assert abs(peels["path_position"][-1] - 8.0872628e-6) < 1e-12, peels[-1:]
+        assert abs(result.summary["max_adhesion"] / 2.2917993e-4 - 1) < 3e-6, result.summary["max_adhesion"]
+
+
+@pytest.mark.xfail(strict=True, reason="the event budget of an 80 nm step (docs/model.md 9.6, the shaft's half-circle)")
+@pytest.mark.parametrize("case", list(SHAFT))
+def test_the_stick_peel_on_the_shaft_half_circle_at_80_nm_steps_hits_no_bound(case):
+    """At the scenes' own 80 nm steps 500 of fibre 2's peels fall in one step, and the event budget of a step stops it
+    (docs/model.md 9.6): the cycles are the model's answer, and a step of 40 nm or less gives it."""
+    result = simulate(scene_from_dict(SHAFT[case]))
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+
+
+#: found by a fresh 1000 after the rules (hypothesis seed 11, a clean database) and left open: the scene "held at the
+#: floor, compression_shear max" with sliding on. Fibre 0 stick-peels on its peel curve next to the corner every 80 pm
+#: of path, F = (-0.082, -0.998) nN (468 peels from 7.79572 to 7.83303 um, 543 in step 98), then at the floor, up to
+#: 89 nN of shear (214 peels to 9.85 um): the walks of docs/model.md 9.6 are sliding off's where the lower limit at
+#: the floor, -F_max with "max", does not meet the peel curve
+OPEN_SLIDING_ON = {
+    **CHATTER["held at the floor, compression_shear max"],
+    "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
+}
+
+
+@pytest.mark.xfail(strict=True, reason="open: a held spatula at its corners with compression_shear max, sliding on")
+def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on_hits_no_bound():
+    """The open scene above (module docstring): before a rule for it, fibre 0 runs out of events in step 98."""
+    assert simulate(scene_from_dict(OPEN_SLIDING_ON)).summary["diagnostics"]["event_budget_hits"] == 0
