@@ -167,24 +167,23 @@ def union_code(union) -> str:
     imported as ``_<role>_<k>_<field>``, with its own params, for the kind code k its params ``u`` carry
     (``u = (k, slots)``; KernelUnion.params). A member's params are read as the bound copy of that member alone
     reads them (a law's record from its array of one)."""
+    slot, role = union.slot, union.role
+    owns = [f"u[1][{slot[k]}]" + ("[0]" if role == "law" and law_params(m.params) == "p[0][0]" else "")
+            for k, m in enumerate(union.members)]  # fmt: skip
+
+    def chosen(signature: str, returned) -> list[str]:  # a kernel that returns member k's ``returned(k)`` for kind k
+        lines = ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
+        lines += [f"def {signature}:", "    kind = u[0]"]
+        for k in range(len(owns) - 1):
+            lines += [f"    if kind == {k}:", f"        return {returned(k)}"]
+        return [*lines, f"    return {returned(len(owns) - 1)}"]
+
     lines = []
-    last = len(union.members) - 1
-    slot = union.slot
-    for field, name, args in ROLE_CALLS[union.role]:
-        lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
-        lines.append(f"def {name}(u, {args}):")
-        lines.append("    kind = u[0]")
-        for k, member in enumerate(union.members):
-            own = f"u[1][{slot[k]}]" + ("[0]" if union.role == "law" and law_params(member.params) == "p[0][0]" else "")
-            call = f"return _{union.role}_{k}_{field}({own}, {args})"
-            lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
-    if union.role == "surface":  # the height and the slope at one x, chosen once (rules.tip_at asks for both)
-        lines += ["", "", '@numba.njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)']
-        lines += ["def k_surface_at(u, x):", "    kind = u[0]"]
-        for k in range(len(union.members)):
-            own = f"u[1][{slot[k]}]"
-            call = f"return _surface_{k}_height({own}, x), _surface_{k}_slope({own}, x)"
-            lines += [f"    {call}"] if k == last else [f"    if kind == {k}:", f"        {call}"]
+    for field, name, args in ROLE_CALLS[role]:
+        lines += chosen(f"{name}(u, {args})", lambda k, f=field, a=args: f"_{role}_{k}_{f}({owns[k]}, {a})")
+    if role == "surface":  # the height and the slope at one x, chosen once (rules.tip_at asks for both)
+        both = lambda k: f"_surface_{k}_height({owns[k]}, x), _surface_{k}_slope({owns[k]}, x)"  # noqa: E731
+        lines += chosen("k_surface_at(u, x)", both)
     return "\n".join(lines) + "\n"
 
 

@@ -925,10 +925,7 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     # the region is that it goes on below the floor, and of the release that it removes no more than F(pi/2), the
     # largest force of this part of the peel curve with the defaults (floor_release) (docs/model.md 9.6, "A held tip
     # at the reverse corner")
-    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0:
-        return False
-    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
-    if not k_hold_margin(LP, below, 0.0, peel) > tol:
+    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0 or not goes_on_below(LP, C, floor, peel):
         return False
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
     return n_rest > floor and floor_release(LP, C, n, t, n_rest, t_rest) >= 0.0
@@ -942,11 +939,31 @@ def walks_on(LP, C, peel, law_dir):
     region is continuous at that corner, as Kendall's default envelope is at F_t = -F(pi) and F_t = F_max
     (docs/model.md 9.6, "A slide through the corner of a region continuous at its floor")."""
     floor = k_slide_floor(LP, peel)
-    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
-    if not k_hold_margin(LP, below, 0.0, peel) > tol:
+    if not goes_on_below(LP, C, floor, peel):
         return False
     lower, upper = k_shear_limits(LP, floor, peel)
-    return abs(k_hold_margin(LP, below, upper if law_dir > 0 else lower, peel)) <= tol
+    return abs(margin_below_floor(LP, C, floor, upper if law_dir > 0 else lower, peel)) <= 2.0 * C[FORCE_TOL]
+
+
+@_inline
+def margin_below_floor(LP, C, floor, t, peel):
+    """The law's margin at shear t just below its slide floor, at F_n = floor - force_tol: where the rules ask what
+    the region is below the floor (docs/model.md 9.6; sliding off changes nothing there)."""
+    return k_hold_margin(LP, floor - C[FORCE_TOL], t, peel)
+
+
+@_inline
+def goes_on_below(LP, C, floor, peel):
+    """True where the region goes on below the floor: it holds no shear just below it by more than twice the force
+    tolerance (not JKR, whose region ends at its floor)."""
+    return margin_below_floor(LP, C, floor, 0.0, peel) > 2.0 * C[FORCE_TOL]
+
+
+@_inline
+def not_held_below(LP, C, floor, t, peel):
+    """True where the region goes on below the floor but not at shear t (outside by more than twice the force
+    tolerance there): a tip with that shear leaves its region as soon as its normal force falls past the floor."""
+    return margin_below_floor(LP, C, floor, t, peel) < -2.0 * C[FORCE_TOL] and goes_on_below(LP, C, floor, peel)
 
 
 @_inline
@@ -954,10 +971,7 @@ def pressed_back(FP, S, C, i, theta):
     """The normal force on the surface of fibre i at its rest length along its angle theta, where its swing-back
     starts (9.6), resolved at the surface under the last tip evaluated (tip_at): > 0 where the fibre, its axial load
     released, pushes its tip into the surface, so that its swing-back meets the surface at once."""
-    length = FP[i, REST_LENGTH]
-    x, y = FP[i, ROOT_X] - length * math.cos(theta), FP[i, ROOT_Y] - length * math.sin(theta)
-    fx, fy, _, _ = k_tip_state(FP, i, x, y)
-    return fx * S[i, SURFACE_SIN] - fy * S[i, SURFACE_COS]  # law_frame's normal component
+    return rest_force(FP, S, C, i, theta)[0]
 
 
 @_inline
@@ -988,11 +1002,10 @@ def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
     floor = k_slide_floor(LP, peel)
     if not (n < floor and k_hold_margin(LP, n, t, peel) < n - floor):
         return False
-    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
-    if not (k_hold_margin(LP, below, t, peel) < -tol and k_hold_margin(LP, below, 0.0, peel) > tol):
+    if not not_held_below(LP, C, floor, t, peel):
         return False
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
-    if not (n_rest > floor and k_hold_margin(LP, below, t_rest, peel) >= -tol):
+    if not (n_rest > floor and margin_below_floor(LP, C, floor, t_rest, peel) >= -2.0 * C[FORCE_TOL]):
         return False
     return floor_release(LP, C, n, t, n_rest, t_rest) >= 0.0
 
@@ -1417,8 +1430,7 @@ def peels_again_at_the_floor(LP, C, n, t, peel):
     floor = k_slide_floor(LP, peel)
     if n < floor:
         return False
-    below, tol = floor - C[FORCE_TOL], 2.0 * C[FORCE_TOL]
-    return k_hold_margin(LP, below, t, peel) < -tol and k_hold_margin(LP, below, 0.0, peel) > tol
+    return not_held_below(LP, C, floor, t, peel)
 
 
 @_jit
