@@ -27,6 +27,7 @@ RUN = textwrap.dedent(
                                       "unload_distance": 4e-6}, "numerics": {"step": 5e-8}})
     steps = Simulator(assemble(scene)).steps  # the engine the scene runs on
     print("cached before:", is_cached(steps))
+    print("steps module:", steps.__name__)
     summary = simulate(scene).summary
     print("engine:", summary["engine"])
     print("transitions:", sorted(summary["transitions"].items()))
@@ -42,18 +43,34 @@ RUN = textwrap.dedent(
 )
 
 
+def _run(env=None):
+    return subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, check=True)
+
+
 def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
-    env = {**os.environ, "FIBRILLAR_CACHE_DIR": str(tmp_path)}
-    first = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, check=True)
-    assert "cached before: False" in first.stdout and "engine: compiled" in first.stdout
-    assert "compiling the engine" in first.stderr
-    assert "compiled more than once: []" in first.stdout
-    second = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, check=True)
+    """In the suite's own engine cache (the workers' warm-up, conftest.WARM, compiled this engine already, unless this
+    test came first): whatever the first process found, the next one loads the engine from disk and compiles nothing.
+    Then `fibrillar cache` on a copy of that engine's files (as numba laid them out) lists it with its kernels, and
+    --clear removes it and nothing else. The engine compiled in an empty cache: the slow test below."""
+    first = _run()
+    assert "engine: compiled" in first.stdout
+    second = _run()
     assert "cached before: True" in second.stdout and "engine: compiled" in second.stdout
     assert "compiling" not in second.stderr
-    assert len(list((tmp_path / "engines").glob("fibrillar_steps_*.py"))) == 1
-    # fibrillar cache shows that engine, with its kernels, and --clear removes it and nothing else
-    (tmp_path / "engines" / "notes.txt").write_text("mine")
+    assert first.stdout.splitlines()[1:4] == second.stdout.splitlines()[1:4]  # the same module, the same transitions
+    from fibrillar.engine.compiled import cache
+
+    [module] = [line.split()[-1] for line in second.stdout.splitlines() if line.startswith("steps module:")]
+    [engine] = [e for e in cache.cached_engines() if e.key == module.rsplit("_", 1)[-1]]
+    source, target = build.cache_dir() / "engines", tmp_path / "engines"
+    places = dict(zip(cache.machine_code_folders(source), cache.machine_code_folders(target), strict=True))
+    places[source] = target
+    for path in engine.files:  # each file to its place in the copy: beside the modules, or where numba keeps code
+        folder = places[path.parent]
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / path.name).write_bytes(path.read_bytes())
+    env = {**os.environ, "FIBRILLAR_CACHE_DIR": str(tmp_path)}
+    (target / "notes.txt").write_text("mine")
     cli = [sys.executable, "-m", "fibrillar.cli", "cache"]
     shown = subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
     [line] = [line for line in shown.splitlines() if "MB  compiled" in line]
@@ -62,6 +79,22 @@ def test_a_new_process_finds_the_compiled_engine_on_disk(tmp_path):
     assert cleared.startswith("removed 1 compiled module(s)")
     assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == ["notes.txt"]
     assert "0 engine(s), 0 part(s)" in subprocess.run(cli, env=env, capture_output=True, text=True, check=True).stdout
+    assert engine.files[0].exists(), "--clear on the copy removed the suite's own cache"
+
+
+@pytest.mark.slow
+def test_an_empty_cache_compiles_the_engine_once_and_each_rule_once(tmp_path):
+    """The bundled engine compiled from nothing (about 40 s of CPU, so a slow test: the suite's warm-up compiles the
+    same engine into the suite's cache): the first process compiles it, each rule once, and the next loads it."""
+    env = {**os.environ, "FIBRILLAR_CACHE_DIR": str(tmp_path)}
+    first = _run(env)
+    assert "cached before: False" in first.stdout and "engine: compiled" in first.stdout
+    assert "compiling the engine" in first.stderr
+    assert "compiled more than once: []" in first.stdout
+    second = _run(env)
+    assert "cached before: True" in second.stdout and "engine: compiled" in second.stdout
+    assert "compiling" not in second.stderr
+    assert len(list((tmp_path / "engines").glob("fibrillar_steps_*.py"))) == 1
 
 
 def test_the_cache_listing_finds_the_machine_code_where_numba_cache_dir_puts_it(tmp_path, monkeypatch):
