@@ -466,21 +466,22 @@ def _continuous_along(law: Law, scale: float, peel: float, p: NDArray[np.float64
     s = np.linspace(0.0, 1.0, 1001)
     m = law.hold_margin(p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]), peel)
     jump_line = jumps_at_zero_normal(law, peel)
-    for k in np.argsort(-np.abs(np.diff(m)))[:3]:
-        a, b = s[k], s[k + 1]
-        for _ in range(45):
-            c = 0.5 * (a + b)
-            ma, mc, mb = law.hold_margin(
-                p[0] + np.array([a, c, b]) * (q[0] - p[0]), p[1] + np.array([a, c, b]) * (q[1] - p[1]), peel
-            )
-            a, b = (a, c) if abs(mc - ma) >= abs(mb - mc) else (c, b)
-        na, nb = p[0] + a * (q[0] - p[0]), p[0] + b * (q[0] - p[0])
-        ma, mb = law.hold_margin(np.array([na, nb]), p[1] + np.array([a, b]) * (q[1] - p[1]), peel)
+    k = np.argsort(-np.abs(np.diff(m)))[:3]
+    a, b = s[k], s[k + 1]
+    for _ in range(45):  # the three largest jumps bisected side by side: each keeps the half with the larger change
+        c = 0.5 * (a + b)
+        at = np.stack([a, c, b])
+        ma, mc, mb = law.hold_margin(p[0] + at * (q[0] - p[0]), p[1] + at * (q[1] - p[1]), peel)
+        left = np.abs(mc - ma) >= np.abs(mb - mc)
+        a, b = np.where(left, a, c), np.where(left, c, b)
+    for sa, sb in zip(a.tolist(), b.tolist(), strict=True):
+        na, nb = p[0] + sa * (q[0] - p[0]), p[0] + sb * (q[0] - p[0])
+        ma, mb = law.hold_margin(np.array([na, nb]), p[1] + np.array([sa, sb]) * (q[1] - p[1]), peel)
         if abs(mb - ma) <= 1e-6 * scale:
             continue
         if jump_line and (na <= 0 <= nb or nb <= 0 <= na or min(abs(na), abs(nb)) <= 1e-9 * scale):
             continue  # the envelope's own jump at F_n = 0 (and where it meets the origin)
-        ta = p[1] + a * (q[1] - p[1])
+        ta = p[1] + sa * (q[1] - p[1])
         raise AssertionError(
             f"hold_margin jumps by {mb - ma:.3g} N at ({na:.9g}, {ta:.9g}) N (peel {peel}): it is not continuous"
         )

@@ -330,19 +330,16 @@ def broadcast(
     kinds = kinds or "f" * len(args)
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in args))
     shape = arrays[0].shape
-    flat = [np.ascontiguousarray(a).ravel() for a in arrays]
-    outs = [np.empty(flat[0].size) for _ in range(nout)]
+    flat = [a.ravel() for a in arrays]  # a copy where a is broadcast (strided), contiguous either way
     if compiled is not None and flat[0].size > SMALL:
+        outs = [np.empty(flat[0].size) for _ in range(nout)]
         _loop(kinds, nout)(compiled, record, *flat, *outs)
     else:  # the compiled function called from Python, element by element, or the Python function itself
         fn, c = (py, constants) if compiled is None else (compiled, record)
-        convert = [int if kind == "i" else float for kind in kinds]
-        for k in range(flat[0].size):
-            value = fn(c, *(f(a[k]) for f, a in zip(convert, flat, strict=True)))
-            if nout == 1:
-                outs[0][k] = value
-            else:
-                for out, v in zip(outs, value, strict=True):
-                    out[k] = v
+        # the columns as Python numbers (an "i" argument as int), one call per row: indexing numpy arrays element by
+        # element was a third of check_law's time (cProfile)
+        columns = [a.astype(np.int64).tolist() if k == "i" else a.tolist() for a, k in zip(flat, kinds, strict=True)]
+        values = [fn(c, *row) for row in zip(*columns, strict=True)]
+        outs = list(np.array(values, dtype=np.float64).reshape(len(values), nout).T.copy())
     shaped = tuple(o.reshape(shape) for o in outs)
     return shaped[0] if nout == 1 else shaped
