@@ -362,7 +362,7 @@ def test_a_spike_wall_is_refused_and_its_steepest_admitted_version_runs():
     assert simulate(scene).summary["diagnostics"]["event_budget_hits"] == 0
 
 
-def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
+def _rough_h03_scene():
     """Found by the roughness study (docs/validation.md, "Rough surfaces"): 250 JKR fibres, rms height 1 um,
     H = 0.3, cut-offs 0.5 and 50 um, seed 1 (every seed of the study's five hit the budget 6 to 10 times).
 
@@ -373,7 +373,7 @@ def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
     (3->1, side_to_tip) with the force it first slid with. A shaft that rests on its tip is now held there only
     where its law would keep it (docs/model.md 9.7, "A shaft that rests on its tip"): there it would slide to
     the floor at once, so the shaft rests on its tip in side contact, and no fibre runs out of events."""
-    scene = scene_from_dict(
+    return scene_from_dict(
         {
             "seed": 1,
             "tip": {"law": "jkr"},
@@ -388,7 +388,29 @@ def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
             "output": {"events": "none"},
         }
     )
-    assert simulate(scene).summary["diagnostics"]["event_budget_hits"] == 0
+
+
+#: the four fibres of _rough_h03_scene that ran out of events
+ROUGH_H03_FIBRES = (56, 58, 132, 133)
+
+
+def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget():
+    """The four fibres that ran out of events in the scene of :func:`_rough_h03_scene`, alone (exactly as in the whole
+    array: :func:`_alone_in`), at a sixtieth of the whole run's time: none runs out now."""
+    from fibrillar.engine.observers import default_observers
+
+    scene = _rough_h03_scene()
+    scene = scene.model_copy(update={"output": scene.output.model_copy(update={"events": "all"})})
+    result = _alone_in(scene, ROUGH_H03_FIBRES, observers=default_observers(scene))
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    # each of them meets the flank with its shaft (side contact, mode 4) where its slide ran out of events before
+    assert set(result.events["fibre"][result.events["after"] == 4].tolist()) == set(ROUGH_H03_FIBRES)
+
+
+@pytest.mark.slow
+def test_jkr_on_a_rough_h03_profile_stays_within_the_event_budget_with_all_its_fibres():
+    """The whole scene of :func:`_rough_h03_scene`, all 250 fibres (about 15 s)."""
+    assert simulate(_rough_h03_scene()).summary["diagnostics"]["event_budget_hits"] == 0
 
 
 def _alone_in(scene, fibres, observers=()):
