@@ -38,3 +38,17 @@ def test_the_room_a_fibre_needs_follows_the_event_budget():
         rooms.append(steps.room(C))
         assert rooms[-1] >= r.EVENTS_PER_ROUND * budget + r.EVENTS_AFTER_ROUNDS
     assert rooms == sorted(rooms) and rooms[0] < rooms[-1]
+
+
+def test_the_event_budget_is_one_of_the_path():
+    """docs/model.md 9.6, "The event budget": 500 rounds per 10 nm of path, at least 500 in any step, and that is what
+    a run's rules are given (C[BUDGET])."""
+    from fibrillar import Simulator
+    from fibrillar.engine.numerics import event_budget
+    from fibrillar.scene.assembly import assemble
+    from fibrillar.scene.files import scene_from_dict
+
+    assert [event_budget(s) for s in (1e-9, 5e-9, 1e-8, 2e-8, 8e-8)] == [500, 500, 500, 1000, 4000]
+    for step, budget in ((5e-9, 500), (8e-8, 4000)):
+        scene = scene_from_dict({"array": {"count": 2}, "numerics": {"step": step}})
+        assert Simulator(assemble(scene)).constants[r.BUDGET] == budget

@@ -52,15 +52,17 @@ stick-peeled there (fresh seeds 11 and 12 of the session of 2026-12-21; their sc
 lean.** Fresh 1000s under ``pytest -m slow`` (hypothesis seeds 4 and 12 of that session) find spatulas with the
 shaft's peel angle, sliding off, that peel on their half-circle with their lean every 0.16-3.8 nm of path, each
 release removing their whole force (2.6-5.1 nN, more than F(pi/2)): a dragged spatula's ordinary stick-peel, which
-the model resolves (the same 850 peels at steps of 5 to 40 nm, with no bound), but 500 of them fall in one step of
-80 nm, past the event budget of a step (docs/model.md 9.6, "A held spatula on the half-circle").
+the model resolves (the same 850 peels at steps of 5 to 40 nm, with no bound). 500 of them fall in one step of 80 nm,
+which spent the event budget of 500 rule rounds a step: the budget is now one of the path, 500 rounds per 10 nm
+(numerics.event_budget; docs/model.md 9.6, "A held spatula on the half-circle"), and the scenes give the same events
+at 80 nm as at 40 and 10 nm (``SHAFT`` below).
 
 **Open: a held spatula at its corners with ``compression_shear = "max"`` and sliding on.** A fresh 1000 after those
 rules (hypothesis seed 11, a clean database) finds the scene "held at the floor, compression_shear max" with sliding on
 stick-peeling at its reverse corner every 80 pm of path, then at the floor (``OPEN_SLIDING_ON`` below, a strict
 expected failure): the walks are sliding off's where the lower limit at the floor, -F_max, does not meet the peel
-curve (docs/model.md 9.6, "Open: the same corners with sliding on"). So the 1000 fresh scenes stay a non-strict
-expected failure.
+curve (docs/model.md 9.6, "Open: the same corners with sliding on"). Within the budget of the path its 1366 events
+no longer stop it, but a walk would leave a few hundred.
 """
 
 from __future__ import annotations
@@ -122,7 +124,6 @@ def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite(scene
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="the shaft half-circle's stick-peel at 80 nm steps (module docstring)")
 @settings(max_examples=1000, **SETTINGS)
 @given(scenes(engine="compiled"))
 def test_random_scenes_hit_no_bound_keep_the_tension_bound_and_stay_finite_1000(scene):
@@ -477,14 +478,16 @@ SHAFT_EVENTS = {
 }
 
 
-@pytest.mark.parametrize("step", [4e-8, 1e-8])
+@pytest.mark.parametrize("step", [8e-8, 4e-8, 1e-8])
 @pytest.mark.parametrize("case", list(SHAFT))
-def test_the_stick_peel_on_the_shaft_half_circle_is_resolved_at_finer_steps(case, step):
+def test_the_stick_peel_on_the_shaft_half_circle_is_resolved_at_every_step(case, step):
     """docs/model.md 9.6, "A held spatula on the half-circle of peel_angle = "shaft"": its cycles are the ordinary
-    stick-peel, which the model resolves: at steps of 40 and 10 nm each scene hits no bound, and fibre 2 has the events
-    it has at 80 nm steps with the event budget raised to 20 000 (SHAFT_EVENTS); in the first scene its 850 peels run
-    from 7.3499044 to 8.0872628 um at every step, and the array's largest adhesion is the same to 3e-6 of itself
-    (229.17993 uN at 80 nm)."""
+    stick-peel, which the model resolves: at steps of 80, 40 and 10 nm each scene hits no bound, and fibre 2 has the
+    events it has at 80 nm steps with the event budget raised to 20 000 (SHAFT_EVENTS); in the first scene its 850
+    peels run from 7.3499044 to 8.0872628 um at every step, and the array's largest adhesion is the same to 3e-6 of
+    itself (229.17993 uN at 80 nm). At 80 nm, 500 of those peels fall in one step: the event budget of a step
+    (numerics.event_budget) is one of the path, 500 rule rounds per 10 nm, so it holds them (a budget of 500 rounds
+    in any step stopped them there, and only there)."""
     result = simulate(scene_from_dict({**SHAFT[case], "numerics": {"step": step}}))
     assert result.summary["diagnostics"]["event_budget_hits"] == 0
     events = result.events[result.events["fibre"] == 2]
@@ -495,15 +498,6 @@ def test_the_stick_peel_on_the_shaft_half_circle_is_resolved_at_finer_steps(case
         assert abs(peels["path_position"][0] - 7.3499044e-6) < 1e-12, peels[:1]
         assert abs(peels["path_position"][-1] - 8.0872628e-6) < 1e-12, peels[-1:]
         assert abs(result.summary["max_adhesion"] / 2.2917993e-4 - 1) < 3e-6, result.summary["max_adhesion"]
-
-
-@pytest.mark.xfail(strict=True, reason="the event budget of an 80 nm step (docs/model.md 9.6, the shaft's half-circle)")
-@pytest.mark.parametrize("case", list(SHAFT))
-def test_the_stick_peel_on_the_shaft_half_circle_at_80_nm_steps_hits_no_bound(case):
-    """At the scenes' own 80 nm steps 500 of fibre 2's peels fall in one step, and the event budget of a step stops it
-    (docs/model.md 9.6): the cycles are the model's answer, and a step of 40 nm or less gives it."""
-    result = simulate(scene_from_dict(SHAFT[case]))
-    assert result.summary["diagnostics"]["event_budget_hits"] == 0
 
 
 #: found by a fresh 1000 after the rules (hypothesis seed 11, a clean database) and left open: the scene "held at the
@@ -518,6 +512,10 @@ OPEN_SLIDING_ON = {
 
 
 @pytest.mark.xfail(strict=True, reason="open: a held spatula at its corners with compression_shear max, sliding on")
-def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on_hits_no_bound():
-    """The open scene above (module docstring): before a rule for it, fibre 0 runs out of events in step 98."""
-    assert simulate(scene_from_dict(OPEN_SLIDING_ON)).summary["diagnostics"]["event_budget_hits"] == 0
+def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on_walks():
+    """The open scene above (module docstring): without a rule for it, fibre 0 stick-peels every 80 pm of path, 1366
+    events (within the event budget of its 80 nm steps, 4000 rounds: it ran out of a fixed 500 in step 98); a walk would
+    leave it a few hundred, as the CHATTER scenes' walks do."""
+    result = simulate(scene_from_dict(OPEN_SLIDING_ON))
+    assert result.summary["diagnostics"]["event_budget_hits"] == 0
+    assert np.count_nonzero(result.events["fibre"] == 0) < 400

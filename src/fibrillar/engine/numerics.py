@@ -3,6 +3,7 @@ stops with. Each tolerance is stated, with its reason, in ``docs/model.md`` sect
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -10,8 +11,12 @@ import numpy as np
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-#: events one fibre may have in one step before it is stopped there (and a STEP_LIMIT event raised)
+#: rule rounds one fibre may take per BUDGET_PATH of path before it is stopped for the rest of its step (and a
+#: STEP_LIMIT event raised), and at least this many in any step: a budget of the path, not of the step, because the
+#: step only samples the path (docs/model.md 9.2) and resolved cycles come at their own spacing (9.6, event_budget)
 EVENT_BUDGET = 500
+#: the path the budget is given for, m (the default step)
+BUDGET_PATH = 10e-9
 #: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
 SWEEP_SPACING = 20e-9
 #: path-position tolerance of located events, in steps
@@ -40,6 +45,14 @@ SLIDE_SCAN = 4096
 #: them is marked ``hit_bound`` in a study and never averaged in. ``pressed_at_start`` is not one: it
 #: counts tips the path did not bring into contact, which the run then handles exactly (9.3).
 BOUND_DIAGNOSTICS = ("event_budget_hits", "slid_off", "paper_oscillations")
+
+
+def event_budget(step: float) -> int:
+    """The rule rounds one fibre may take in a step of ``step`` metres (docs/model.md 9.6): EVENT_BUDGET per BUDGET_PATH
+    of path, at least EVENT_BUDGET. A dragged spatula's resolved stick-peel can peel every 0.16 nm of path (9.6, "A
+    held spatula on the half-circle"), 500 cycles in one 80 nm step: a fixed budget per step stopped at 80 nm steps
+    what it lets through at 40 nm, so the answer depended on the sampling interval."""
+    return max(EVENT_BUDGET, math.ceil(EVENT_BUDGET * step / BUDGET_PATH - 1e-9))
 
 
 def hit_bound(diagnostics: dict[str, Any]) -> bool:

@@ -322,7 +322,7 @@ class Simulator:
             "side_contact": float(effects.side_contact),
             "reattachment": float(effects.reattachment),
             "concave": float(surface.concave),
-            "event_budget": float(numerics.EVENT_BUDGET),
+            "event_budget": float(numerics.event_budget(self.step)),
             "force_tol": numerics.FORCE_TOL,
             "gap_tol": numerics.GAP_TOL,
             "stick_tol": numerics.STICK_TOL,
