@@ -233,8 +233,10 @@ class TestCompressionRules:
 def test_the_peel_curve_near_its_reverse_corner_is_the_expansion_of_model_md_9_6(work, modulus, thickness):
     """docs/model.md 9.6, "A slide through the corner": with beta = pi - alpha and eps^2 = 2W/(dE),
     F(alpha) = F(pi)(1 + beta^2 / (2 sqrt(4 + eps^2))) + O(beta^4), so the curve (F_n, F_t) = F(alpha)(-sin alpha,
-    cos alpha) is F_t = -F(pi) + (1 - 1/sqrt(4 + eps^2)) F_n^2 / (2 F(pi)) + O(F_n^4): both remainders fall as the
-    fourth power (by 16 at half the angle), and the curve meets the reverse limit F_t = -F(pi) with no kink."""
+    cos alpha) is F_t = -F(pi) + (1 - 1/sqrt(4 + eps^2)) F_n^2 / (2 F(pi)) + O(F_n^4): both remainders have no
+    beta^2 term, and the curve meets the reverse limit F_t = -F(pi) with no kink. Each remainder at beta = 0.08, 0.04
+    and 0.02, fitted exactly by P beta^2 + A beta^4 + C beta^6: P is nil to round-off, where a wrong coefficient of
+    beta^2 leaves it (a ratio of two remainders is no test: where A crosses zero, the sixth order sets it)."""
     eps2 = 2 * work / (thickness * modulus)
     f_pi = float(kendall_peel_force(math.pi, work, B, thickness, modulus))
 
@@ -245,6 +247,9 @@ def test_the_peel_curve_near_its_reverse_corner_is_the_expansion_of_model_md_9_6
         of_curve = tangential - (-f_pi + (1 - 1 / math.sqrt(4 + eps2)) * normal**2 / (2 * f_pi))
         return of_force / f_pi, of_curve / f_pi
 
-    (a, b), (c, d) = remainders(0.08), remainders(0.04)
-    assert 12 < a / c < 20 and 12 < b / d < 20  # fourth order: 16, to the next order's share at these angles
-    assert abs(a) < 0.08**2 * 1e-2  # far below the beta^2 term (2e-4 and more here)
+    betas = np.array([0.08, 0.04, 0.02])
+    powers = np.stack([betas**2, betas**4, betas**6], axis=1)
+    for remainder in np.array([remainders(beta) for beta in betas]).T:
+        p2, _, _ = np.linalg.solve(powers, remainder)
+        assert abs(p2) < 1e-6, (p2, remainder)  # the beta^2 term's coefficient is 1 / (2 sqrt(4 + eps^2)) > 0.02
+        assert abs(remainder[0]) < 0.08**2 * 1e-2  # far below the beta^2 term (1.6e-4 and more here)
