@@ -470,8 +470,8 @@ def _continuous_along(law: Law, scale: float, peel: float, p: NDArray[np.float64
     a, b = s[k], s[k + 1]
     for _ in range(45):  # the three largest jumps bisected side by side: each keeps the half with the larger change
         c = 0.5 * (a + b)
-        at = np.stack([a, c, b])
-        ma, mc, mb = law.hold_margin(p[0] + at * (q[0] - p[0]), p[1] + at * (q[1] - p[1]), peel)
+        at = np.concatenate([a, c, b])  # one flat call of 9 points, as a law's methods are asked everywhere else
+        ma, mc, mb = np.reshape(law.hold_margin(p[0] + at * (q[0] - p[0]), p[1] + at * (q[1] - p[1]), peel), (3, -1))
         left = np.abs(mc - ma) >= np.abs(mb - mc)
         a, b = np.where(left, a, c), np.where(left, c, b)
     for sa, sb in zip(a.tolist(), b.tolist(), strict=True):
