@@ -37,10 +37,11 @@ def test_every_registered_law_keeps_the_contract_at_its_defaults(name, laws):
 
 
 def test_the_example_plugin_keeps_the_contract(monkeypatch):
+    """From its source folder, 20 examples: tests/test_example_plugin.py runs the whole contract on it as installed."""
     monkeypatch.syspath_prepend(str(FLATPUNCH))
     imported = "fibrillar_flatpunch" not in sys.modules
     try:
-        check_law(importlib.import_module("fibrillar_flatpunch").FlatPunch)
+        check_law(importlib.import_module("fibrillar_flatpunch").FlatPunch, max_examples=20)
     finally:
         if imported:  # leave no copy behind for test_example_plugin, which installs its own
             del sys.modules["fibrillar_flatpunch"]
