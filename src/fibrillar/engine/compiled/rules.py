@@ -912,20 +912,22 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     slide floor (there the effect's margin is the law's: not through the floor, 9.6's jump), against the lean
     (F_t < 0), where the lower limit meets that boundary at the floor and the region goes on below it (walks_on), and
     its fibre at its rest length would press it back onto the surface (pressed_back above the floor), where it would
-    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. With sliding
-    off, where the compressive limits play no part, the lower limit need not meet that boundary: the region goes on
-    below the floor and the release removes at most F(pi/2) (floor_release)."""
+    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. Where its
+    walk, back at the floor, is one friction holds there (held_at_the_corner: sliding off, or a region that jumps
+    outward at that corner, as with compression_shear = "max"), the lower limit need not meet that boundary: the region
+    goes on below the floor and the release removes at most F(pi/2) (floor_release)."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
         return False
     if slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, -1.0):  # the same tip again: tip_at's memo
         return True
-    # with sliding off the compressive limits play no part (above the floor every shear holds, 9.11): what is asked of
-    # the region is that it goes on below the floor, and of the release that it removes no more than F(pi/2), the
-    # largest force of this part of the peel curve with the defaults (floor_release) (docs/model.md 9.6, "A held tip
-    # at the reverse corner")
-    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0 or not goes_on_below(LP, C, floor, peel):
+    # where friction holds the tip at the corner above the floor (sliding off: every shear holds there, 9.11; sliding
+    # on: the lower limit at the floor lies beyond the region just below it), the compressive limits play no part in
+    # the walk: what is asked of the region is that it goes on below the floor, and of the release that it removes no
+    # more than F(pi/2), the largest force of this part of the peel curve with the defaults (floor_release)
+    # (docs/model.md 9.6, "A held tip at the reverse corner", and "The same corners with sliding on")
+    if C[REATTACH_ON] == 0.0 or not goes_on_below(LP, C, floor, peel) or not held_at_the_corner(LP, C, floor, peel):
         return False
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
     return n_rest > floor and floor_release(LP, C, n, t, n_rest, t_rest) >= 0.0
@@ -943,6 +945,20 @@ def walks_on(LP, C, peel, law_dir):
         return False
     lower, upper = k_shear_limits(LP, floor, peel)
     return abs(margin_below_floor(LP, C, floor, upper if law_dir > 0 else lower, peel)) <= 2.0 * C[FORCE_TOL]
+
+
+@_inline
+def held_at_the_corner(LP, C, floor, peel):
+    """True where friction holds, just above the slide floor, a tip that its walk along the boundary below the floor
+    brings back to the floor against its lean: with sliding off (every shear holds above the floor, 9.11), or where
+    the lower limit at the floor lies outside the region just below it (not_held_below), so that the region jumps
+    outward at that corner and the shear at which the boundary below arrives is inside the limits above
+    (compression_shear = "max": -F_max above, -F(pi) below). Not where the lower limit meets that boundary (walks_on:
+    the defaults), where the walk slides on along it (docs/model.md 9.6, "The same corners with sliding on")."""
+    if C[SLIDING_ON] == 0.0:
+        return True
+    lower, _ = k_shear_limits(LP, floor, peel)
+    return not_held_below(LP, C, floor, lower, peel)
 
 
 @_inline
@@ -996,7 +1012,7 @@ def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
     goes on (the law's margins at F_n = floor - force_tol, as in peels_again_at_the_floor); and its fibre at its rest
     length along its current angle would press it back onto the surface with a shear its law holds there (rest_force;
     a release that keeps the shear is 9.6's re-engagement rule's), with re-attachment on."""
-    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0 or through == 0.0:
+    if C[REATTACH_ON] == 0.0 or through == 0.0:
         return False
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
@@ -1222,9 +1238,11 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0, 0.0)
         return True, t
     if not (v_end < 0):
-        if S[i, WALKING] == ON_THE_CURVE and C[SLIDING_ON] == 0.0:
+        if S[i, WALKING] == ON_THE_CURVE:
             _, _, _, _, n_end, _, peel_end = held(FP, SP, S, C, seg, i, u_end, target)
-            if not n_end < k_slide_floor(LP, peel_end):  # back above the floor, where friction holds it
+            floor_end = k_slide_floor(LP, peel_end)
+            if not n_end < floor_end and held_at_the_corner(LP, C, floor_end, peel_end):
+                # back above the floor, where friction holds it
                 return held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
