@@ -1020,6 +1020,10 @@ def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
         return False
     if not not_held_below(LP, C, floor, t, peel):
         return False
+    # with sliding on the jump is the law's own: taken at the reverse corner only, where the region jumps outward
+    # against the lean (held_at_the_corner; docs/model.md 9.6, "The same corners with sliding on")
+    if C[SLIDING_ON] != 0.0 and not (t < 0.0 and held_at_the_corner(LP, C, floor, peel)):
+        return False
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
     if not (n_rest > floor and margin_below_floor(LP, C, floor, t_rest, peel) >= -2.0 * C[FORCE_TOL]):
         return False
