@@ -55,12 +55,15 @@ release removing their whole force (2.6-5.1 nN, more than F(pi/2)): a dragged sp
 the model resolves (the same 850 peels at steps of 5 to 40 nm, with no bound), but 500 of them fall in one step of
 80 nm, past the event budget of a step (docs/model.md 9.6, "A held spatula on the half-circle").
 
-**Open: a held spatula at its corners with ``compression_shear = "max"`` and sliding on.** A fresh 1000 after those
-rules (hypothesis seed 11, a clean database) finds the scene "held at the floor, compression_shear max" with sliding on
-stick-peeling at its reverse corner every 80 pm of path, then at the floor (``OPEN_SLIDING_ON`` below, a strict
-expected failure): the walks are sliding off's where the lower limit at the floor, -F_max, does not meet the peel
-curve (docs/model.md 9.6, "Open: the same corners with sliding on"). So the 1000 fresh scenes stay a non-strict
-expected failure.
+**Fixed: a held spatula at its corners with ``compression_shear = "max"`` and sliding on.** A fresh 1000 after those
+rules (hypothesis seed 11, a clean database) found the scene "held at the floor, compression_shear max" with sliding on
+stick-peeling at its reverse corner every 80 pm of path, then at the floor (``CHATTER``'s "held at the corners,
+compression_shear max, sliding on"): the walks were sliding off's only. Where the region jumps outward at that corner
+(its lower limit at the floor, -F_max with "max", beyond the peel curve's -F(pi) just below it), friction holds the tip
+at the floor above it with sliding on too, so both walks now take that case in: the tip walks along its curve, is held
+where the walk comes back to the floor, and walks along the floor (docs/model.md 9.6, "The same corners with sliding
+on, where the region jumps outward"). The 1000 fresh scenes stay a non-strict expected failure for the shaft's
+half-circle above.
 """
 
 from __future__ import annotations
@@ -195,6 +198,20 @@ CHATTER = {
         "effects": {"sliding": False, "buckling": False, "side_contact": False, "reattachment": True},
         "numerics": {"step": 8e-08},
     },
+    "held at the corners, compression_shear max, sliding on": {
+        # found by a fresh 1000 (hypothesis seed 11 of 2026-12-21, after the floor's rule): the scene held at the floor
+        # with compression_shear = "max", sliding on; fibre 0 stick-peels on its peel curve next to the corner every
+        # 80 pm of path (473 peels from 7.79572 to 7.83343 um, 543 events in step 98), then at the floor with 1 to 27 nN
+        # of shear (now it walks along the curve, is held at the floor, then walks along it)
+        "seed": 0,
+        "array": {"count": 8, "angle_deg": 25.0, "length_spread": 0.0, "angle_spread_deg": 0.0},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.01, "compression_shear": "max"},
+        "surface": {"kind": "sinusoid", "amplitude": 2e-07, "wavelength": 1.034e-06, "phase_deg": 0.0},
+        "path": {"indentation": 2.114e-07, "load_distance": 8e-06, "approach_angle_deg": 60.0, "drag_distance": 0.0,
+                 "unload_distance": 6e-06, "direction": "against_grain"},
+        "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
+        "numerics": {"step": 8e-08},
+    },
     "held at the reverse corner, compression_shear max": {
         # found by a fresh 1000 (hypothesis seed 12 of 2026-12-21, with the floor's rule): all 8 fibres, sliding off,
         # stick-peel on the peel curve next to the corner every 80 pm of path (535 peels in step 89: the walk from the
@@ -223,7 +240,8 @@ def test_a_spatula_that_peels_and_re_engages_at_once_hits_no_bound(case):
     with more shear than F(pi), fibre 0 in step 93); "held at the reverse corner, sliding on" before the first of those
     (fibre 0, 500 peels in step 91); "held at the floor, compression_shear max" before the second (fibre 0 in step
     99); "held at the reverse corner, compression_shear max" before the first took in sliding off's "max" (8 budget
-    hits, all fibres in step 89)."""
+    hits, all fibres in step 89); "held at the corners, compression_shear max, sliding on" before both took in sliding on
+    where the region jumps outward at that corner (fibre 0 in step 98)."""
     assert simulate(scene_from_dict(CHATTER[case])).summary["diagnostics"]["event_budget_hits"] == 0
 
 
@@ -506,18 +524,62 @@ def test_the_stick_peel_on_the_shaft_half_circle_at_80_nm_steps_hits_no_bound(ca
     assert result.summary["diagnostics"]["event_budget_hits"] == 0
 
 
-#: found by a fresh 1000 after the rules (hypothesis seed 11, a clean database) and left open: the scene "held at the
-#: floor, compression_shear max" with sliding on. Fibre 0 stick-peels on its peel curve next to the corner every 80 pm
-#: of path, F = (-0.082, -0.998) nN (468 peels from 7.79572 to 7.83303 um, 543 in step 98), then at the floor, up to
-#: 89 nN of shear (214 peels to 9.85 um): the walks of docs/model.md 9.6 are sliding off's where the lower limit at
-#: the floor, -F_max with "max", does not meet the peel curve
-OPEN_SLIDING_ON = {
-    **CHATTER["held at the floor, compression_shear max"],
-    "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
-}
+SLIDING_ON = "held at the corners, compression_shear max, sliding on"
 
 
-@pytest.mark.xfail(strict=True, reason="open: a held spatula at its corners with compression_shear max, sliding on")
-def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on_hits_no_bound():
-    """The open scene above (module docstring): before a rule for it, fibre 0 runs out of events in step 98."""
-    assert simulate(scene_from_dict(OPEN_SLIDING_ON)).summary["diagnostics"]["event_budget_hits"] == 0
+def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on_walks_along_the_curve_then_the_floor():
+    """docs/model.md 9.6, "The same corners with sliding on, where the region jumps outward": fibre 0 of the scene held at
+    the floor with ``compression_shear = "max"``, sliding on, is held against its lean with almost no normal force and
+    reaches its peel curve next to the corner at 7.7957154 um, F = (-0.082, -0.998) nN. Before the rule it stick-peeled
+    there every 80 pm of path, 473 peels tracing the curve up to the floor (the last at 7.8334322 um), then at the floor
+    from 7.8335121 um with a shear growing from 1.0 to 27 nN, 1366 events (with the event budget raised; at 500 it ran
+    out in step 98). Now it walks along the curve from where the cycles' first peel was (``peeling``): at 10 nm steps its
+    force at each step's end on the walk is on the curve (the law's margin within 1e-12 N) and its normal force that of
+    the cycles' peels either side to 2e-14 N. Friction holds it where the walk comes back to the floor (``limit_holds``:
+    above the floor "max" holds 89 nN against the lean), between the cycles' last peel on the curve and their first at
+    the floor; at the corner itself it peels once, as the cycles did, and then walks along the floor (``peeling``): at
+    7.84 um its force is on the floor and its shear that of the cycles' peels either side to 1e-12 N; it peels where its
+    release would remove F(pi/2), between the cycles' peels at 7.8478537 and 7.8480144 um (-1.995 and -2.011 nN). Its
+    stick-peel goes on from there as before, until the held tip reaches its lower limit -F_max in compression, slides
+    on it and peels at the floor at 9.8500077 um, as before the rule. 165 events at 80 nm steps (and at 10 nm)."""
+    from fibrillar.plugins.hookspecs import hookimpl
+
+    def run(step):
+        """Fibre 0's events, and its force (normal, tangential, the law's margin) at each step's end in mode 2."""
+        scene = scene_from_dict({**CHATTER[SLIDING_ON], "numerics": {"step": step}})
+        parts = assemble(scene)
+        seen = {}
+
+        class Watch:
+            @hookimpl
+            def fibrillar_array(self, step, path_position, array):
+                row = array[0]
+                if row["mode"] == 2:
+                    angle = float(parts.surface_angle(row["tip_x"], path_position))
+                    n = row["force_x"] * np.sin(angle) - row["force_y"] * np.cos(angle)
+                    t = row["force_x"] * np.cos(angle) + row["force_y"] * np.sin(angle)
+                    seen[round(path_position * 1e9, 3)] = (n, t, float(parts.law.hold_margin(n, t, 0.0)))
+
+        result = simulate(scene, observers=[Watch()])
+        assert result.summary["diagnostics"]["event_budget_hits"] == 0
+        return result.events[result.events["fibre"] == 0], seen
+
+    events, seen = run(8e-8)
+    assert list(events.cause_names[:7]) == ["tip_touched", "peeling", "limit_holds", "adhesion_limit", "reengaged",
+                                            "peeling", "adhesion_limit"], events[:7]  # fmt: skip
+    s = events["path_position"]
+    assert abs(s[1] - 7.7957154e-6) < 1e-12, events[:2]  # the cycles' first peel
+    assert 7.8334322e-6 < s[2] < 7.8335121e-6 and s[3] - s[2] < 1e-12, events[:4]
+    assert 7.8478537e-6 < s[6] < 7.8480144e-6, events[:7]
+    n, t, _ = seen[7840.0]  # the walk along the floor; the cycles' peels at 7.8399051 and 7.8400135 um, interpolated
+    assert abs(n) <= 1e-13 and abs(t - -1.3561246e-9) <= 1e-12, seen
+    assert list(events.cause_names[-3:]) == ["friction_limit", "adhesion_limit", "swung_back"], events[-3:]
+    assert abs(s[-2] - 9.8500077e-6) < 1e-12, events[-3:]
+    assert len(events) < 200, len(events)  # 1366 before the rule, with the budget raised
+    events, seen = run(1e-8)  # the walk along the curve has no step's end at 80 nm steps
+    assert len(events) < 200, len(events)
+    # the normal force of the cycles' peels either side (at 80 nm steps), interpolated to the step's end
+    cycles = {7800.0: -7.353443e-11, 7810.0: -5.287570e-11, 7820.0: -3.113197e-11, 7830.0: -8.266621e-12}
+    for at, n_cycles in cycles.items():
+        n, t, margin = seen[at]
+        assert abs(margin) <= 1e-12 and abs(n - n_cycles) <= 2e-14, (at, seen[at])
