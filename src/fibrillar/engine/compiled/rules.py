@@ -128,8 +128,9 @@ STATE_COLUMNS = (
     "clear_yb",
     # 1 (ON_THE_CURVE): a sliding tip that has slid through the corner of its region at the slide floor and slides on
     # below it, along the region's boundary (docs/model.md 9.6, "A slide through the corner of a region continuous at
-    # its floor"); 2 (AT_THE_FLOOR): a held tip, sliding off, that walks along its slide floor at the jump of its region
-    # (9.6, "A held tip at the floor with more shear than its law holds below it"); 0 otherwise
+    # its floor"); 2 (AT_THE_FLOOR): a held tip that walks along its slide floor at the jump of its region (sliding off,
+    # or sliding on at a reverse corner where the region jumps outward) (9.6, "A held tip at the floor with more shear
+    # than its law holds below it", "The same corners with sliding on"); 0 otherwise
     "walking",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
@@ -858,8 +859,8 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         S[i, WALKING] = ON_THE_CURVE
         transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
     elif walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, hi, through):
-        # sliding off, through its floor at the jump of its region, where its release would leave it pressed back with a
-        # shear its law holds: it walks along the floor, its contact moving as its peels and re-adhesions would move it
+        # through its floor at the jump of its region, where its release would leave it pressed back with a shear its
+        # law holds: it walks along the floor, its contact moving as its peels and re-adhesions would move it
         S[i, SDIR] = floor_walk_direction(FP, LP, SP, S, C, seg, i, u, hi)
         S[i, WALKING] = AT_THE_FLOOR
         transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
@@ -1005,11 +1006,13 @@ def rest_force(FP, S, C, i, theta):
 
 @_once
 def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
-    """True for a held tip at u at s, just past its slide floor, with sliding off, that walks along its floor rather
-    than detaching (docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it"): it left
-    through the floor (``through``: on its slide side just before) at a jump of its region, where the effect's margin
-    is F_n - floor, not the law's, and its shear is one its law does not hold just below the floor, where the region
-    goes on (the law's margins at F_n = floor - force_tol, as in peels_again_at_the_floor); and its fibre at its rest
+    """True for a held tip at u at s, just past its slide floor, that walks along its floor rather than detaching
+    (docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it"): it left through the
+    floor (``through``: on its slide side just before) at a jump of its region, where the law's margin is below
+    F_n - floor (with sliding off: the effect's margin is F_n - floor, not the law's), and its shear is one its law does
+    not hold just below the floor, where the region goes on (the law's margins at F_n = floor - force_tol, as in
+    peels_again_at_the_floor); with sliding on, where the jump is the law's own, only against the lean at a corner where
+    the region jumps outward (held_at_the_corner; 9.6, "The same corners with sliding on"); and its fibre at its rest
     length along its current angle would press it back onto the surface with a shear its law holds there (rest_force;
     a release that keeps the shear is 9.6's re-engagement rule's), with re-attachment on."""
     if C[REATTACH_ON] == 0.0 or through == 0.0:
@@ -1290,11 +1293,12 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 @_once
 def held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end):
-    """A tip walking below its floor with sliding off (walks_from_the_corner) whose round from (u0, t0) ends above the
-    floor, at u_end at target: its walk came back to the floor within the round, and there friction holds it, so it is
-    held (mode 1) where it got there, the first path position at which its slide from u0 ends on or above the floor
-    (bisection to the path tolerance of 9.2), not slid on along its compressive limit (docs/model.md 9.6, "A held tip
-    at the reverse corner"). Returns advance's (again, t)."""
+    """A tip walking below its floor (walks_from_the_corner) whose round from (u0, t0) ends above the floor, at u_end at
+    target, where friction holds it there (held_at_the_corner: sliding off, or a region that jumps outward at that
+    corner): its walk came back to the floor within the round, so it is held (mode 1) where it got there, the first
+    path position at which its slide from u0 ends on or above the floor (bisection to the path tolerance of 9.2), not
+    slid on along its compressive limit (docs/model.md 9.6, "A held tip at the reverse corner", "The same corners with
+    sliding on"). Returns advance's (again, t)."""
     lo, hi, u_hi = t0, target, u_end
     while hi - lo > C[S_TOL]:
         s = 0.5 * (lo + hi)
