@@ -531,11 +531,12 @@ def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on
     force at each step's end on the walk is on the curve (the law's margin within 1e-12 N) and its normal force that of
     the cycles' peels either side to 2e-14 N. Friction holds it where the walk comes back to the floor (``limit_holds``:
     above the floor "max" holds 89 nN against the lean), between the cycles' last peel on the curve and their first at
-    the floor; at the corner itself it peels once, as the cycles did, and then walks along the floor (``peeling``): at
-    7.84 um its force is on the floor and its shear that of the cycles' peels either side to 1e-12 N; it peels where its
+    the floor, where the curve's root along u (the walk's branch, followed across the floor) reaches it, and walks
+    along the floor at once (``peeling``; at 10 nm steps it first peels once at the corner, as the cycles did): at
+    7.84 um its force is on the floor and its shear that of the cycles' peels either side to 2e-12 N; it peels where its
     release would remove F(pi/2), between the cycles' peels at 7.8478537 and 7.8480144 um (-1.995 and -2.011 nN). Its
     stick-peel goes on from there as before, until the held tip reaches its lower limit -F_max in compression, slides
-    on it and peels at the floor at 9.8500077 um, as before the rule. 165 events at 80 nm steps (and at 10 nm)."""
+    on it and peels at the floor at 9.8500077 um, as before the rule. 163 events at 80 nm steps, 165 at 10 nm."""
     from fibrillar.plugins.hookspecs import hookimpl
 
     def run(step):
@@ -559,14 +560,15 @@ def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on
         return result.events[result.events["fibre"] == 0], seen
 
     events, seen = run(8e-8)
-    assert list(events.cause_names[:7]) == ["tip_touched", "peeling", "limit_holds", "adhesion_limit", "reengaged",
-                                            "peeling", "adhesion_limit"], events[:7]  # fmt: skip
+    assert list(events.cause_names[:5]) == ["tip_touched", "peeling", "limit_holds", "peeling", "adhesion_limit"], (
+        events[:5]
+    )
     s = events["path_position"]
     assert abs(s[1] - 7.7957154e-6) < 1e-12, events[:2]  # the cycles' first peel
     assert 7.8334322e-6 < s[2] < 7.8335121e-6 and s[3] - s[2] < 1e-12, events[:4]
-    assert 7.8478537e-6 < s[6] < 7.8480144e-6, events[:7]
+    assert 7.8478537e-6 < s[4] < 7.8480144e-6, events[:5]
     n, t, _ = seen[7840.0]  # the walk along the floor; the cycles' peels at 7.8399051 and 7.8400135 um, interpolated
-    assert abs(n) <= 1e-13 and abs(t - -1.3561246e-9) <= 1e-12, seen
+    assert abs(n) <= 1e-13 and abs(t - -1.3561246e-9) <= 2e-12, seen  # the walk starts 63 pm before the cycles
     assert list(events.cause_names[-3:]) == ["friction_limit", "adhesion_limit", "swung_back"], events[-3:]
     assert abs(s[-2] - 9.8500077e-6) < 1e-12, events[-3:]
     assert len(events) < 200, len(events)  # 1366 before the rule, with the budget raised
@@ -577,3 +579,67 @@ def test_a_held_spatula_at_its_corners_with_compression_shear_max_and_sliding_on
     for at, n_cycles in cycles.items():
         n, t, margin = seen[at]
         assert abs(margin) <= 1e-12 and abs(n - n_cycles) <= 2e-14, (at, seen[at])
+
+
+#: found by a fresh 1000 (hypothesis seed 42 of 2026-12-21) with the sliding-on corner rule as first written: Kendall
+#: spatulas with compression_shear = "max", sliding on, dragged with the grain over sinusoids of ~5 um amplitude and 1 um
+#: wavelength (flanks at up to 88 degrees, crests of 5 nm radius). Their held tips reach their peel curve against the
+#: lean below the floor and walk along it (docs/model.md 9.6, "The same corners with sliding on"); without the rule they
+#: stick-peel there (29 160 and 79 521 events, no bound, largest tension 1.7225013 and 0.9471044 uN)
+STEEP = {
+    "5 nm steps, buckling on": {
+        "seed": 950,
+        "array": {"count": 8, "pitch": 3e-06, "length": 1.85e-05, "length_spread": 2.6e-07, "angle_deg": 47.1,
+                  "angle_spread_deg": 4.168},
+        "fibre": {"youngs_modulus": 1e9, "radius": 3e-07, "radius_factor": 0.82, "buckling_factor": 0.69},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.06688, "width": 2e-07, "thickness": 1e-08,
+                "youngs_modulus": 1e9, "peel_angle": "force", "compression_shear": "max",
+                "compression_friction_coefficient": 0.0},
+        "surface": {"kind": "sinusoid", "amplitude": 5e-06, "wavelength": 1e-06, "phase_deg": 42.84},
+        "path": {"indentation": 4.698e-07, "approach_angle_deg": 60.0, "unload_angle_deg": 45.0, "load_distance": 8e-06,
+                 "drag_distance": 3.1e-07, "unload_distance": 6e-06, "direction": "with_grain"},
+        "numerics": {"step": 5e-09, "surface_spacing": 5e-09},
+        "effects": {"sliding": True, "buckling": True, "side_contact": False, "reattachment": True},
+    },
+    "25.7 nm steps": {
+        "seed": 19,
+        "array": {"count": 8, "pitch": 3e-06, "length": 1.85e-05, "length_spread": 1.24e-07, "angle_deg": 47.1,
+                  "angle_spread_deg": 4.144},
+        "fibre": {"youngs_modulus": 1e9, "radius": 3e-07, "radius_factor": 0.82, "buckling_factor": 0.69},
+        "tip": {"law": "kendall", "work_of_adhesion": 0.02062, "width": 2e-07, "thickness": 1e-08,
+                "youngs_modulus": 1e9, "peel_angle": "force", "compression_shear": "max",
+                "compression_friction_coefficient": 0.0},
+        "surface": {"kind": "sinusoid", "amplitude": 4.822e-06, "wavelength": 1e-06, "phase_deg": 1.44},
+        "path": {"indentation": 2e-07, "approach_angle_deg": 60.0, "unload_angle_deg": 45.0, "load_distance": 8e-06,
+                 "drag_distance": 0.0, "unload_distance": 6e-06, "direction": "with_grain"},
+        "numerics": {"step": 2.57e-08, "surface_spacing": 5e-09},
+        "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
+    },
+}  # fmt: skip
+#: the largest tension of each scene without the rule (the cycles), N
+STEEP_TENSION = {"5 nm steps, buckling on": 1.7225013e-06, "25.7 nm steps": 9.471044e-07}
+
+
+@pytest.mark.parametrize("case", list(STEEP))
+def test_held_spatulas_walking_on_steep_sinusoids_with_sliding_on_are_held_only_inside_their_region(case):
+    """docs/model.md 9.6, "The same corners with sliding on", on the STEEP scenes: no bound hit and the N-tip tension
+    bound kept (``check``). As first written the rule held a walking tip where its round's slide came back above the
+    floor, whatever it came back to: in the 25.7 nm scene fibre 0's slide found a root 2.6 um down the flank and was held
+    there with 33 uN of shear (limit_holds, F_max = 128 nN), fibre 1 one over a crest in compression, whose slide later
+    detached with 12.7 uN of tension, so the array carried 17.8 uN, 17 times its bound; and in the 5 nm scene a walk
+    whose branch touched the floor at the corner was held there and walked again every 5 pm of path (4 event budget
+    hits). Now every tip an event leaves held is inside its region to the stick tolerance, and the largest tension is
+    that of the cycles to 0.5 %."""
+    scene = scene_from_dict(STEEP[case])
+    check(scene)
+    parts = assemble(scene)
+    result = simulate(scene)
+    events = result.events[result.events["after"] == 1]
+    angle = np.array(
+        [float(parts.surface_angle(x, s)) for x, s in zip(events["tip_x"], events["path_position"], strict=True)]
+    )
+    fx, fy = events["force_x"], events["force_y"]
+    n, t = fx * np.sin(angle) - fy * np.cos(angle), fx * np.cos(angle) + fy * np.sin(angle)
+    margin = np.array([float(parts.law.hold_margin(a, b, 0.0)) for a, b in zip(n, t, strict=True)])
+    assert margin.min() >= -1e-11, events[np.argmin(margin)]
+    assert abs(result.summary["max_adhesion"] / STEEP_TENSION[case] - 1) < 5e-3, result.summary["max_adhesion"]

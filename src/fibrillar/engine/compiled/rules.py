@@ -888,7 +888,14 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
         on = max(n - floor, n_rest - floor)  # pressed_back's normal force, as on the curve
         return -effect_margin(LP, C, n, t, peel), min(on, floor_release(LP, C, n, t, n_rest, t_rest))
     if S[i, WALKING] != 0.0:  # the margin above the floor too, so that the excess is continuous across it
-        return -k_hold_margin(LP, n, t, peel), max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
+        if C[SLIDING_ON] != 0.0 and n > floor - C[FORCE_TOL] and held_at_the_corner(LP, C, floor, peel):
+            # where the region jumps outward at the corner the law's margin is not continuous there: the curve's, just
+            # below the floor, continued above it, so that the walk's slide stops on its branch and not at the floor's
+            # jump (docs/model.md 9.6, "The same corners with sliding on")
+            margin = margin_below_floor(LP, C, floor, t, peel)
+        else:
+            margin = k_hold_margin(LP, n, t, peel)
+        return -margin, max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
     lower, upper = k_shear_limits(LP, n, peel)
     return (t - upper if law_dir > 0 else lower - t), n - floor
 
@@ -960,6 +967,23 @@ def held_at_the_corner(LP, C, floor, peel):
         return True
     lower, _ = k_shear_limits(LP, floor, peel)
     return not_held_below(LP, C, floor, lower, peel)
+
+
+@_once
+def back_at_the_corner(FP, LP, SP, S, C, seg, i, u, s):
+    """True for a walking tip whose slide ends at u at s on or above its floor where held_at_the_corner's derivation
+    has it: at the corner, its normal force at the floor (within the stick tolerance: the walk's branch reaches the
+    floor continuously, located to the path tolerance), its shear against the lean where the peel curve just below
+    ends (the law's margin there within the stick tolerance) and inside its region above (docs/model.md 9.6, "The same
+    corners with sliding on")."""
+    _, _, _, _, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    floor = k_slide_floor(LP, peel)
+    return (
+        n - floor <= C[STICK_TOL]
+        and t < 0.0
+        and abs(margin_below_floor(LP, C, floor, t, peel)) <= C[STICK_TOL]
+        and k_hold_margin(LP, n, t, peel) >= -C[STICK_TOL]
+    )
 
 
 @_inline
@@ -1250,7 +1274,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             floor_end = k_slide_floor(LP, peel_end)
             if not n_end < floor_end and held_at_the_corner(LP, C, floor_end, peel_end):
                 # back above the floor, where friction holds it
-                return held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
+                return held_again_at_the_floor(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, target, u0, u_end)
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
         if S[i, WALKING] == ON_THE_CURVE:
@@ -1292,7 +1316,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_once
-def held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end):
+def held_again_at_the_floor(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, target, u0, u_end):
     """A tip walking below its floor (walks_from_the_corner) whose round from (u0, t0) ends above the floor, at u_end at
     target, where friction holds it there (held_at_the_corner: sliding off, or a region that jumps outward at that
     corner): its walk came back to the floor within the round, so it is held (mode 1) where it got there, the first
@@ -1308,6 +1332,31 @@ def held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u
             hi, u_hi = s, u_s
         else:
             lo = s
+    if C[SLIDING_ON] != 0.0 and not back_at_the_corner(FP, LP, SP, S, C, seg, i, u_hi, hi):
+        # with sliding on, a round whose slide ends above the floor but not at the corner has left its branch (on a
+        # steep crest it found a root a micron along, in compression or with tens of uN of shear): the branch ended
+        # within the round, and the tip peels where its slide last followed it below the floor (held there, and where
+        # the same slide in two halves ends, as follows_its_branch asks of the floor's walk), as at a fold
+        # (docs/model.md 9.6, "The same corners with sliding on": where the walk does not come back to the corner)
+        lo, u_lo = t0, u0
+        while hi - lo > C[S_TOL]:
+            s = 0.5 * (lo + hi)
+            u_s, v_s, found_s = slide_end(FP, LP, SP, S, C, seg, i, u0, s)
+            _, _, _, _, n_s, _, peel_s = held(FP, SP, S, C, seg, i, u_s, s)
+            if (
+                found_s
+                and v_s >= 0.0
+                and n_s < k_slide_floor(LP, peel_s)
+                and follows_its_branch(FP, LP, SP, S, C, seg, i, t0, s, u0, u_s)
+            ):
+                lo, u_lo = s, u_s
+            else:
+                hi = s
+        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_lo, lo)
+        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u0, u_lo)
+        S[i, U] = u_lo
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, lo, x, y, fx, fy, 1.0)
+        return True, lo
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
