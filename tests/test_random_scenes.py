@@ -64,7 +64,11 @@ compression_shear max, sliding on"): the walks were sliding off's only. Where th
 (its lower limit at the floor, -F_max with "max", beyond the peel curve's -F(pi) just below it), friction holds the tip
 at the floor above it with sliding on too, so both walks now take that case in: the tip walks along its curve, is held
 where the walk comes back to the floor, and walks along the floor (docs/model.md 9.6, "The same corners with sliding
-on, where the region jumps outward"). With the event budget one of the path (above) the 1000 fresh scenes are no longer an expected
+on, where the region jumps outward"). A fresh 1000 after that (hypothesis seed 42) found it holding walking tips
+wherever their round's slide came back above the floor, on steep sinusoids a micron away with 33 uN of shear (17.8 uN
+of tension in an array bounded at 1.03 uN) and, at a floor the walk only touched, every 5 pm of path (``STEEP``): a
+walk is now held only back at the corner, follows its curve across the floor, and peels where it last followed its
+branch otherwise. With the event budget one of the path (above) the 1000 fresh scenes are no longer an expected
 failure.
 """
 

@@ -1321,8 +1321,9 @@ def held_again_at_the_floor(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, target,
     target, where friction holds it there (held_at_the_corner: sliding off, or a region that jumps outward at that
     corner): its walk came back to the floor within the round, so it is held (mode 1) where it got there, the first
     path position at which its slide from u0 ends on or above the floor (bisection to the path tolerance of 9.2), not
-    slid on along its compressive limit (docs/model.md 9.6, "A held tip at the reverse corner", "The same corners with
-    sliding on"). Returns advance's (again, t)."""
+    slid on along its compressive limit; with sliding on, only where it is back at the corner there
+    (back_at_the_corner), else it peels where its slide last followed its branch (docs/model.md 9.6, "A held tip at the
+    reverse corner", "The same corners with sliding on", conditions 3). Returns advance's (again, t)."""
     lo, hi, u_hi = t0, target, u_end
     while hi - lo > C[S_TOL]:
         s = 0.5 * (lo + hi)
