@@ -128,8 +128,9 @@ STATE_COLUMNS = (
     "clear_yb",
     # 1 (ON_THE_CURVE): a sliding tip that has slid through the corner of its region at the slide floor and slides on
     # below it, along the region's boundary (docs/model.md 9.6, "A slide through the corner of a region continuous at
-    # its floor"); 2 (AT_THE_FLOOR): a held tip, sliding off, that walks along its slide floor at the jump of its region
-    # (9.6, "A held tip at the floor with more shear than its law holds below it"); 0 otherwise
+    # its floor"); 2 (AT_THE_FLOOR): a held tip that walks along its slide floor at the jump of its region (sliding off,
+    # or sliding on at a reverse corner where the region jumps outward) (9.6, "A held tip at the floor with more shear
+    # than its law holds below it", "The same corners with sliding on"); 0 otherwise
     "walking",
 )
 U, THETA, RC, AWAY, SDIR, MODE, BUCKLED, STUCK, EMBED, PASSIVE, REST_X, REST_Y = range(12)
@@ -858,8 +859,8 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         S[i, WALKING] = ON_THE_CURVE
         transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
     elif walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, hi, through):
-        # sliding off, through its floor at the jump of its region, where its release would leave it pressed back with a
-        # shear its law holds: it walks along the floor, its contact moving as its peels and re-adhesions would move it
+        # through its floor at the jump of its region, where its release would leave it pressed back with a shear its
+        # law holds: it walks along the floor, its contact moving as its peels and re-adhesions would move it
         S[i, SDIR] = floor_walk_direction(FP, LP, SP, S, C, seg, i, u, hi)
         S[i, WALKING] = AT_THE_FLOOR
         transition(S, C, ev, cnt, i, hi, SLIDING, PEELING, x, y, fx, fy, fx, fy)
@@ -887,7 +888,14 @@ def slide_state(FP, LP, SP, S, C, seg, i, u, s, law_dir):
         on = max(n - floor, n_rest - floor)  # pressed_back's normal force, as on the curve
         return -effect_margin(LP, C, n, t, peel), min(on, floor_release(LP, C, n, t, n_rest, t_rest))
     if S[i, WALKING] != 0.0:  # the margin above the floor too, so that the excess is continuous across it
-        return -k_hold_margin(LP, n, t, peel), max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
+        if C[SLIDING_ON] != 0.0 and n > floor - C[FORCE_TOL] and held_at_the_corner(LP, C, floor, peel):
+            # where the region jumps outward at the corner the law's margin is not continuous there: the curve's, just
+            # below the floor, continued above it, so that the walk's slide stops on its branch and not at the floor's
+            # jump (docs/model.md 9.6, "The same corners with sliding on")
+            margin = margin_below_floor(LP, C, floor, t, peel)
+        else:
+            margin = k_hold_margin(LP, n, t, peel)
+        return -margin, max(n - floor, pressed_back(FP, S, C, i, theta) - floor)
     lower, upper = k_shear_limits(LP, n, peel)
     return (t - upper if law_dir > 0 else lower - t), n - floor
 
@@ -912,20 +920,22 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     slide floor (there the effect's margin is the law's: not through the floor, 9.6's jump), against the lean
     (F_t < 0), where the lower limit meets that boundary at the floor and the region goes on below it (walks_on), and
     its fibre at its rest length would press it back onto the surface (pressed_back above the floor), where it would
-    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. With sliding
-    off, where the compressive limits play no part, the lower limit need not meet that boundary: the region goes on
-    below the floor and the release removes at most F(pi/2) (floor_release)."""
+    re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. Where its
+    walk, back at the floor, is one friction holds there (held_at_the_corner: sliding off, or a region that jumps
+    outward at that corner, as with compression_shear = "max"), the lower limit need not meet that boundary: the region
+    goes on below the floor and the release removes at most F(pi/2) (floor_release)."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
         return False
     if slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, -1.0):  # the same tip again: tip_at's memo
         return True
-    # with sliding off the compressive limits play no part (above the floor every shear holds, 9.11): what is asked of
-    # the region is that it goes on below the floor, and of the release that it removes no more than F(pi/2), the
-    # largest force of this part of the peel curve with the defaults (floor_release) (docs/model.md 9.6, "A held tip
-    # at the reverse corner")
-    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0 or not goes_on_below(LP, C, floor, peel):
+    # where friction holds the tip at the corner above the floor (sliding off: every shear holds there, 9.11; sliding
+    # on: the lower limit at the floor lies beyond the region just below it), the compressive limits play no part in
+    # the walk: what is asked of the region is that it goes on below the floor, and of the release that it removes no
+    # more than F(pi/2), the largest force of this part of the peel curve with the defaults (floor_release)
+    # (docs/model.md 9.6, "A held tip at the reverse corner", and "The same corners with sliding on")
+    if C[REATTACH_ON] == 0.0 or not goes_on_below(LP, C, floor, peel) or not held_at_the_corner(LP, C, floor, peel):
         return False
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
     return n_rest > floor and floor_release(LP, C, n, t, n_rest, t_rest) >= 0.0
@@ -943,6 +953,37 @@ def walks_on(LP, C, peel, law_dir):
         return False
     lower, upper = k_shear_limits(LP, floor, peel)
     return abs(margin_below_floor(LP, C, floor, upper if law_dir > 0 else lower, peel)) <= 2.0 * C[FORCE_TOL]
+
+
+@_inline
+def held_at_the_corner(LP, C, floor, peel):
+    """True where friction holds, just above the slide floor, a tip that its walk along the boundary below the floor
+    brings back to the floor against its lean: with sliding off (every shear holds above the floor, 9.11), or where
+    the lower limit at the floor lies outside the region just below it (not_held_below), so that the region jumps
+    outward at that corner and the shear at which the boundary below arrives is inside the limits above
+    (compression_shear = "max": -F_max above, -F(pi) below). Not where the lower limit meets that boundary (walks_on:
+    the defaults), where the walk slides on along it (docs/model.md 9.6, "The same corners with sliding on")."""
+    if C[SLIDING_ON] == 0.0:
+        return True
+    lower, _ = k_shear_limits(LP, floor, peel)
+    return not_held_below(LP, C, floor, lower, peel)
+
+
+@_once
+def back_at_the_corner(FP, LP, SP, S, C, seg, i, u, s):
+    """True for a walking tip whose slide ends at u at s on or above its floor where held_at_the_corner's derivation
+    has it: at the corner, its normal force at the floor (within the stick tolerance: the walk's branch reaches the
+    floor continuously, located to the path tolerance), its shear against the lean where the peel curve just below
+    ends (the law's margin there within the stick tolerance) and inside its region above (docs/model.md 9.6, "The same
+    corners with sliding on")."""
+    _, _, _, _, n, t, peel, _, _ = tip_at(FP, SP, S, C, seg, i, u, s)
+    floor = k_slide_floor(LP, peel)
+    return (
+        n - floor <= C[STICK_TOL]
+        and t < 0.0
+        and abs(margin_below_floor(LP, C, floor, t, peel)) <= C[STICK_TOL]
+        and k_hold_margin(LP, n, t, peel) >= -C[STICK_TOL]
+    )
 
 
 @_inline
@@ -989,20 +1030,26 @@ def rest_force(FP, S, C, i, theta):
 
 @_once
 def walks_along_the_floor(FP, LP, SP, S, C, seg, i, u, s, through):
-    """True for a held tip at u at s, just past its slide floor, with sliding off, that walks along its floor rather
-    than detaching (docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it"): it left
-    through the floor (``through``: on its slide side just before) at a jump of its region, where the effect's margin
-    is F_n - floor, not the law's, and its shear is one its law does not hold just below the floor, where the region
-    goes on (the law's margins at F_n = floor - force_tol, as in peels_again_at_the_floor); and its fibre at its rest
+    """True for a held tip at u at s, just past its slide floor, that walks along its floor rather than detaching
+    (docs/model.md 9.6, "A held tip at the floor with more shear than its law holds below it"): it left through the
+    floor (``through``: on its slide side just before) at a jump of its region, where the law's margin is below
+    F_n - floor (with sliding off: the effect's margin is F_n - floor, not the law's), and its shear is one its law does
+    not hold just below the floor, where the region goes on (the law's margins at F_n = floor - force_tol, as in
+    peels_again_at_the_floor); with sliding on, where the jump is the law's own, only against the lean at a corner where
+    the region jumps outward (held_at_the_corner; 9.6, "The same corners with sliding on"); and its fibre at its rest
     length along its current angle would press it back onto the surface with a shear its law holds there (rest_force;
     a release that keeps the shear is 9.6's re-engagement rule's), with re-attachment on."""
-    if C[SLIDING_ON] != 0.0 or C[REATTACH_ON] == 0.0 or through == 0.0:
+    if C[REATTACH_ON] == 0.0 or through == 0.0:
         return False
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and k_hold_margin(LP, n, t, peel) < n - floor):
         return False
     if not not_held_below(LP, C, floor, t, peel):
+        return False
+    # with sliding on the jump is the law's own: taken at the reverse corner only, where the region jumps outward
+    # against the lean (held_at_the_corner; docs/model.md 9.6, "The same corners with sliding on")
+    if C[SLIDING_ON] != 0.0 and not (t < 0.0 and held_at_the_corner(LP, C, floor, peel)):
         return False
     n_rest, t_rest = rest_force(FP, S, C, i, theta)
     if not (n_rest > floor and margin_below_floor(LP, C, floor, t_rest, peel) >= -2.0 * C[FORCE_TOL]):
@@ -1222,10 +1269,12 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, x0, y0, fx0, fy0, 0.0)
         return True, t
     if not (v_end < 0):
-        if S[i, WALKING] == ON_THE_CURVE and C[SLIDING_ON] == 0.0:
+        if S[i, WALKING] == ON_THE_CURVE:
             _, _, _, _, n_end, _, peel_end = held(FP, SP, S, C, seg, i, u_end, target)
-            if not n_end < k_slide_floor(LP, peel_end):  # back above the floor, where friction holds it
-                return held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
+            floor_end = k_slide_floor(LP, peel_end)
+            if not n_end < floor_end and held_at_the_corner(LP, C, floor_end, peel_end):
+                # back above the floor, where friction holds it
+                return held_again_at_the_floor(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, target, u0, u_end)
         buckling(FP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end)
         S[i, U] = u_end
         if S[i, WALKING] == ON_THE_CURVE:
@@ -1267,12 +1316,14 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 
 
 @_once
-def held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u_end):
-    """A tip walking below its floor with sliding off (walks_from_the_corner) whose round from (u0, t0) ends above the
-    floor, at u_end at target: its walk came back to the floor within the round, and there friction holds it, so it is
-    held (mode 1) where it got there, the first path position at which its slide from u0 ends on or above the floor
-    (bisection to the path tolerance of 9.2), not slid on along its compressive limit (docs/model.md 9.6, "A held tip
-    at the reverse corner"). Returns advance's (again, t)."""
+def held_again_at_the_floor(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, target, u0, u_end):
+    """A tip walking below its floor (walks_from_the_corner) whose round from (u0, t0) ends above the floor, at u_end at
+    target, where friction holds it there (held_at_the_corner: sliding off, or a region that jumps outward at that
+    corner): its walk came back to the floor within the round, so it is held (mode 1) where it got there, the first
+    path position at which its slide from u0 ends on or above the floor (bisection to the path tolerance of 9.2), not
+    slid on along its compressive limit; with sliding on, only where it is back at the corner there
+    (back_at_the_corner), else it peels where its slide last followed its branch (docs/model.md 9.6, "A held tip at the
+    reverse corner", "The same corners with sliding on", conditions 3). Returns advance's (again, t)."""
     lo, hi, u_hi = t0, target, u_end
     while hi - lo > C[S_TOL]:
         s = 0.5 * (lo + hi)
@@ -1282,6 +1333,31 @@ def held_again_at_the_floor(FP, LP, SP, S, C, seg, ev, cnt, i, t0, target, u0, u
             hi, u_hi = s, u_s
         else:
             lo = s
+    if C[SLIDING_ON] != 0.0 and not back_at_the_corner(FP, LP, SP, S, C, seg, i, u_hi, hi):
+        # with sliding on, a round whose slide ends above the floor but not at the corner has left its branch (on a
+        # steep crest it found a root a micron along, in compression or with tens of uN of shear): the branch ended
+        # within the round, and the tip peels where its slide last followed it below the floor (held there, and where
+        # the same slide in two halves ends, as follows_its_branch asks of the floor's walk), as at a fold
+        # (docs/model.md 9.6, "The same corners with sliding on": where the walk does not come back to the corner)
+        lo, u_lo = t0, u0
+        while hi - lo > C[S_TOL]:
+            s = 0.5 * (lo + hi)
+            u_s, v_s, found_s = slide_end(FP, LP, SP, S, C, seg, i, u0, s)
+            _, _, _, _, n_s, _, peel_s = held(FP, SP, S, C, seg, i, u_s, s)
+            if (
+                found_s
+                and v_s >= 0.0
+                and n_s < k_slide_floor(LP, peel_s)
+                and follows_its_branch(FP, LP, SP, S, C, seg, i, t0, s, u0, u_s)
+            ):
+                lo, u_lo = s, u_s
+            else:
+                hi = s
+        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_lo, lo)
+        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u0, u_lo)
+        S[i, U] = u_lo
+        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, lo, x, y, fx, fy, 1.0)
+        return True, lo
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
