@@ -96,11 +96,11 @@ def tension_bound(scene) -> float | None:
     return None if bound is None else scene.array.count * (bound * (1 + 1e-9) + 1e-12)
 
 
-def outcome(scene) -> dict:
-    """What the property checks, of one run on the compiled engine: the bounds hit, the largest tension and its
-    bound (None where none applies), and whether every value was finite."""
+def outcome(scene, result=None) -> dict:
+    """What the property checks, of one run on the compiled engine (``result``: that run, if made already): the bounds
+    hit, the largest tension and its bound (None where none applies), and whether every value was finite."""
     try:
-        result = simulate(scene)
+        result = simulate(scene) if result is None else result
     except SimulationError as exc:
         return {"bounds": {}, "tension": None, "limit": None, "finite": False, "error": str(exc)}
     assert result.summary["engine"] == "compiled"
@@ -114,8 +114,8 @@ def outcome(scene) -> dict:
     return {"bounds": bounds, "tension": tension, "limit": tension_bound(scene), "finite": finite, "error": None}
 
 
-def check(scene) -> None:
-    out = outcome(scene)
+def check(scene, result=None) -> None:
+    out = outcome(scene, result)
     assert out["finite"], out["error"] or "a non-finite value in the trace or the summary"
     assert not out["bounds"], f"bounds hit: {out['bounds']}"
     if out["limit"] is not None:
@@ -635,9 +635,9 @@ def test_held_spatulas_walking_on_steep_sinusoids_with_sliding_on_are_held_only_
     hits). Now every tip an event leaves held is inside its region to the stick tolerance, and the largest tension is
     that of the cycles to 0.5 %."""
     scene = scene_from_dict(STEEP[case])
-    check(scene)
-    parts = assemble(scene)
     result = simulate(scene)
+    check(scene, result)
+    parts = assemble(scene)
     events = result.events[result.events["after"] == 1]
     angle = np.array(
         [float(parts.surface_angle(x, s)) for x, s in zip(events["tip_x"], events["path_position"], strict=True)]
