@@ -1256,11 +1256,7 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
                 lo, u_lo = s, u_s
             else:
                 hi = s
-        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_lo, lo)
-        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u0, u_lo)
-        S[i, U] = u_lo
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, lo, x, y, fx, fy, 1.0)
-        return True, lo
+        return peels_after_its_slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, u0, lo, u_lo)
     if not found:
         # neither a hold nor the floor within a fibre length (a steep flank): it slides off,
         # released where the slide began (counted in diagnostics.slid_off)
@@ -1308,11 +1304,18 @@ def slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
             S[i, U] = u_hi
             S[i, WALKING] = ON_THE_CURVE
             return True, hi
-    x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
-    buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
-    S[i, U] = u_hi
-    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, hi, x, y, fx, fy, 1.0)  # a slide that reached the floor
-    return True, hi
+    return peels_after_its_slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, u0, hi, u_hi)  # it reached the floor
+
+
+@_inline
+def peels_after_its_slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, u0, s, u):
+    """A tip slid from u0 at t0 to u at s that peels there (2 -> 3): its buckling along the slide, the tip left at u,
+    its detachment (docs/model.md 9.5, 9.6). Returns advance's (again, t)."""
+    x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u, s)
+    buckling(FP, SP, S, C, seg, ev, cnt, i, t0, s, u0, u)
+    S[i, U] = u
+    detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, x, y, fx, fy, 1.0)
+    return True, s
 
 
 @_once
@@ -1353,11 +1356,7 @@ def held_again_at_the_floor(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, target,
                 lo, u_lo = s, u_s
             else:
                 hi = s
-        x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_lo, lo)
-        buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u0, u_lo)
-        S[i, U] = u_lo
-        detach(FP, LP, SP, S, C, seg, frac, ev, cnt, i, lo, x, y, fx, fy, 1.0)
-        return True, lo
+        return peels_after_its_slide(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t0, u0, lo, u_lo)
     x, y, fx, fy, _, _, _ = held(FP, SP, S, C, seg, i, u_hi, hi)
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, hi, u0, u_hi)
     S[i, U] = u_hi
