@@ -62,22 +62,30 @@ def main() -> None:
     scene = scene_from_dict(tomllib.loads(Path(args.scene).read_text()))
     simulate(scene)  # the engine, compiled or loaded from its cache
     steps = list(build._BOUND.values())[-1]
-    (cres,) = steps.run_steps.overloads.values()
-    cache = Path(steps.__file__).parent / "__pycache__"
-    (nbc,) = cache.glob(f"{Path(steps.__file__).stem}.run_steps-*.nbc")
-    obj = Path(f"/tmp/fibrillar-perfmap-{os.getpid()}.o")
-    obj.write_bytes(object_code(nbc))
-    wrapper = cres.fndesc.llvm_cpython_wrapper_name
-    offset = next(off for off, _, name in symbols(obj, demangle=False) if name == wrapper)
-    base = cres.library.get_pointer_to_function(wrapper) - offset
     with open(f"/tmp/perf-{os.getpid()}.map", "w") as fh:
-        for off, size, name in symbols(obj, demangle=True):
-            fh.write(f"{base + off:x} {size:x} {name.split('[abi')[0]}\n")
-    obj.unlink()
+        # every compiled function of the step loop's and the rules' copies: each is its own code library (the
+        # step loop calls the fibres' loop through its address, so no one library holds every rule)
+        for module in (steps, steps.r):
+            cache = Path(module.__file__).parent / "__pycache__"
+            for name, f in vars(module).items():
+                if not getattr(f, "overloads", None) or getattr(f, "__module__", None) != module.__name__:
+                    continue
+                for cres in f.overloads.values():
+                    for nbc in cache.glob(f"{Path(module.__file__).stem}.{name}-*.nbc"):
+                        obj = Path(f"/tmp/fibrillar-perfmap-{os.getpid()}.o")
+                        obj.write_bytes(object_code(nbc))
+                        wrapper = cres.fndesc.llvm_cpython_wrapper_name
+                        found = [off for off, _, sym in symbols(obj, demangle=False) if sym == wrapper]
+                        if found:
+                            base = cres.library.get_pointer_to_function(wrapper) - found[0]
+                            for off, size, sym in symbols(obj, demangle=True):
+                                fh.write(f"{base + off:x} {size:x} {sym.split('[abi')[0]}\n")
+                        obj.unlink()
     started = time.process_time()
     for _ in range(args.repeat):
         simulate(scene)
-    print(f"{args.repeat} runs, {(time.process_time() - started) / args.repeat:.3f} s of CPU each", file=sys.stderr)
+    each = (time.process_time() - started) / max(args.repeat, 1)
+    print(f"{args.repeat} runs, {each:.3f} s of CPU each", file=sys.stderr)
 
 
 if __name__ == "__main__":

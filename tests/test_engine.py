@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from fibrillar import simulate
+from fibrillar.engine.compiled.scratch import memo
 from fibrillar.scene.files import scene_from_dict
 from fibrillar.scene.models import Scene
 
@@ -134,7 +135,7 @@ def test_a_shaft_the_surface_bounds_call_clear_is_clear(tables):
     for shaft in shafts:
         if rules.surely_clear(FP, SP, C, *shaft):
             sure += 1
-            assert rules.clearance(FP, SP, C, *shaft)[0] > 0
+            assert rules.clearance(FP, SP, C, *shaft, memo())[0] > 0
     assert 200 < sure < 3800  # both answers are tested
 
 
@@ -158,7 +159,7 @@ def test_the_local_bounds_of_a_rough_profile_call_clear_only_what_is_clear():
     for shaft in shafts:
         if rules.surely_clear(FP, SP, C, *shaft):
             sure += 1
-            assert rules.clearance(FP, SP, C, *shaft)[0] > 0
+            assert rules.clearance(FP, SP, C, *shaft, memo())[0] > 0
         if rules.surely_clear(FP, flat, C, *shaft):
             sure_globally += 1
             assert rules.surely_clear(FP, SP, C, *shaft)  # the local bounds are never looser
@@ -215,7 +216,7 @@ def test_the_clearance_bound_is_below_every_sample(name):
             assert not bound > gaps.min(), (kind, bound, gaps.min())
             if bound > margin:
                 proven[kind] += 1
-                assert rules.clearance(FP, SP, C, *shaft)[0] > 0
+                assert rules.clearance(FP, SP, C, *shaft, memo())[0] > 0
     assert proven["near"] > 100 and proven["held"] > 50, proven  # both kinds are proven clear, some of them
 
 
@@ -229,7 +230,7 @@ def test_a_proof_carried_over_calls_clear_only_what_is_clear():
     carried = 0
     for seg, frac, i, theta, length, s, _ in shafts:
         first = (seg, frac, i, theta, length, s, rules.SHAFT_ONLY)
-        gap = rules.clearance(FP, SP, C, *first)[0]
+        gap = rules.clearance(FP, SP, C, *first, memo())[0]
         S[i] = 0.0
         rules.keep_clear(FP, S, seg, frac, i, theta, length, s, gap)
         assert (S[i, rules.CLEAR_LOW] > 0) == (gap > 0)
@@ -238,7 +239,7 @@ def test_a_proof_carried_over_calls_clear_only_what_is_clear():
         turned = (theta + rng.normal(0, 1e-3), length * (1 + rng.normal(0, 1e-3)), s)
         if rules.kept_clear(FP, S, C, *moved, *turned):
             carried += 1
-            assert rules.clearance(FP, SP, C, *moved, *turned, rules.SHAFT_ONLY)[0] > 0
+            assert rules.clearance(FP, SP, C, *moved, *turned, rules.SHAFT_ONLY, memo())[0] > 0
     assert carried > 300, carried
 
 
@@ -259,16 +260,60 @@ def test_skipping_the_samples_that_cannot_be_lowest_changes_no_clearance(tables,
     assert np.isfinite(C[template.SLOPE_MAX])
     touching = 0
     for shaft in shafts:
-        skipped = rules.clearance(FP, SP, C, *shaft)
-        scanned = rules.clearance(FP, SP, full, *shaft)
+        skipped = rules.clearance(FP, SP, C, *shaft, memo())
+        scanned = rules.clearance(FP, SP, full, *shaft, memo())
         assert np.array(skipped).tobytes() == np.array(scanned).tobytes()
         touching += skipped[0] <= 0
     assert 200 < touching < 3800  # shafts in contact and clear both tested
 
 
+@pytest.mark.parametrize(
+    ("tables", "name"),
+    [(STEEP_JKR_SINUSOID, "sinusoid-kendall.toml"), ({}, "sinusoid-kendall.toml"), ({}, "self-affine-jkr.toml")],
+    ids=["steep-jkr-sinusoid", "kendall-sinusoid", "jkr-self-affine"],
+)
+def test_samples_carried_from_angle_to_angle_change_no_clearance(tables, name):
+    """rules.clearance with a memo carried from the same shaft at earlier angles (docs/model.md 9.7, "Samples
+    carried from angle to angle"), as solve_angle carries it through its walk and its bracket, returns what a
+    fresh scan returns, bit for bit; and the memo spares most of the samples the fresh scan evaluates (so this tests it)."""
+    rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=13, n=600, name=name)
+    full = C.copy()
+    full[rules.SLOPE_MAX] = np.inf  # every sample evaluated: the memo then holds every sample's clearance
+    rng = np.random.default_rng(14)
+    evaluated_carried = evaluated_fresh = 0
+    for seg, frac, i, theta, length, s, tip in shafts:
+        M = memo()
+        top = frac.size - 1 if tip else frac.size - 2
+        # the angles a clearing-angle search visits: a start, turns doubling from 1e-3 rad, then a bracket
+        # closing on a root (here a random point), and now and then a jump back to a far angle
+        angles = [theta, theta + 1e-3, theta + 3e-3, theta + 7e-3]
+        root = theta + rng.uniform(0.0, 7e-3)
+        lo, hi = theta, theta + 7e-3
+        for _ in range(12):
+            mid = lo + rng.uniform(0.2, 0.8) * (hi - lo)
+            lo, hi = (mid, hi) if mid < root else (lo, mid)
+            angles.append(mid)
+        angles.insert(8, theta + rng.uniform(-0.5, 0.5))
+        for angle in angles:
+            carried = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, tip, M)
+            F = memo()
+            alone = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, tip, F)
+            assert np.array(carried).tobytes() == np.array(alone).tobytes(), (i, angle)
+            E = memo()
+            rules.clearance(FP, SP, full, seg, frac, i, angle, length, s, tip, E)
+            exact = E[1 : top + 2]
+            if np.isfinite(exact).all():
+                evaluated_carried += int(np.sum(M[1 : top + 2] == exact))  # a skipped sample holds a bound
+                evaluated_fresh += int(np.sum(F[1 : top + 2] == exact))
+    # measured: 0.40 (steep JKR sinusoid), 0.51 (Kendall sinusoid), 0.43 (self-affine) of the fresh scans' samples
+    assert evaluated_carried < 0.6 * evaluated_fresh, (evaluated_carried, evaluated_fresh)
+
+
 def test_the_surface_bounds_change_no_event(monkeypatch):
     """The compiled engine gives the same events, bit for bit, with the surface's bounds as without them
-    (they only let it skip sampling shafts that provably clear): a steep JKR sinusoid with side contact."""
+    (they only let it skip sampling shafts that provably clear, samples that cannot be the lowest, and samples
+    the memo of a clearing-angle search proves higher: docs/model.md 9.3, 9.7): a steep JKR sinusoid with side
+    contact."""
     from fibrillar import Sinusoid
 
     scene = example("sinusoid-kendall.toml", count=10, numerics={"step": 2e-8}, **STEEP_JKR_SINUSOID)

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from fibrillar import Cause
+from fibrillar.engine.compiled.scratch import memo
 from fibrillar.engine.select import simulate
 from fibrillar.scene.assembly import assemble
 from fibrillar.scene.files import SceneError, scene_from_dict
@@ -85,7 +86,7 @@ def crest_and_ridge():
     FP = sim.fibre_kernel.params
 
     def clearance(theta):
-        return r.clearance(FP, surface, C, seg, sim.frac, 0, theta, length, 0.0, r.WITH_TIP)
+        return r.clearance(FP, surface, C, seg, sim.frac, 0, theta, length, 0.0, r.WITH_TIP, memo())
 
     def solve_angle(theta_from):
         return r.solve_angle(FP, surface, C, seg, sim.frac, 0, theta_from, -1.0, 0.0)
@@ -277,7 +278,7 @@ def test_a_shaft_clear_of_a_crest_rests_on_it_not_on_a_tip_above_the_surface():
     (FP, _, SP), C = compiled.rule_params, compiled.constants  # the params as the engine passes them
     theta, r_c, free = r.solve_angle(FP, SP, C, seg, compiled.frac, i, theta0, away, sb)
     tip_gap = r._swing_tip_gap(FP, SP, seg, i, theta, sb)
-    gap_at, r_at = r.clearance(FP, SP, C, seg, compiled.frac, i, theta, length, sb, r.WITH_TIP)
+    gap_at, r_at = r.clearance(FP, SP, C, seg, compiled.frac, i, theta, length, sb, r.WITH_TIP, memo())
     assert not free
     assert math.degrees(theta0 - theta) == pytest.approx(0.0443, abs=0.001)  # turned 0.77 mrad flatter
     assert r_c == pytest.approx(0.899 * length, rel=2e-3)  # side contact, not tip contact

@@ -32,6 +32,7 @@ import numba
 import numpy as np
 
 from fibrillar.engine.compiled import illinois as il
+from fibrillar.engine.compiled.scratch import MEMO_LOWEST, memo
 from fibrillar.engine.compiled.unbound import (  # BIND
     k_bounds,
     k_effects_transition,
@@ -404,7 +405,7 @@ def _shaft_gap(FP, SP, seg, i, c, sn, r, s):
 
 
 @_jit
-def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip):
+def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     """(min clearance, r at the minimum) of a straight shaft sampled at ``frac`` of its length;
     the tip (r = L) only if ``tip`` (WITH_TIP or SHAFT_ONLY). SideContact.clearance: the lowest sample (numpy's argmin,
     NaN first), refined by the parabola through it and its neighbours. With the tip, the shaft's lowest sample,
@@ -415,7 +416,11 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip):
     9.3, "Samples that cannot be the lowest"): the clearance changes along the shaft by at most
     ``|sin theta| + S |cos theta|`` per unit of r, so a sample whose distance from an evaluated one proves it
     higher than a sample already known (the tip's end) is skipped; S is the tighter of the global bound and the
-    surface's over the shaft's stretch (9.3, "Local bounds"). The result is the same, bit for bit."""
+    surface's over the shaft's stretch (9.3, "Local bounds"). ``M`` is a memo (scratch.memo): where M[0] is an
+    angle (not NaN), it holds for the same shaft (fibre, length, s, tip) at that angle a lower bound on each
+    sample's clearance (M[1 + j]) and its lowest sample; a sample those bounds, carried to this angle, prove higher
+    is skipped too (docs/model.md 9.7, "Samples carried from angle to angle"). M is then brought to this angle.
+    The result is the same, bit for bit, whatever M holds; ``fresh(M)`` carries nothing."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
@@ -435,26 +440,64 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip):
     # at most an eighth of a neighbour's difference, rate dr (docs/model.md 9.3)
     if tip != 0.0:
         slack += 0.125 * rate * dr
+    # the memo's bounds carried to this angle: a sample at r has moved by at most r |theta - M[0]| across and
+    # up or down, so its clearance has fallen by at most that times 1 + S (S the global slope bound: the
+    # sample's path may leave the shaft's stretch); inf where there is no memo or nothing to carry
+    carry = np.inf
+    # and the sample lowest at the memo's angle, evaluated first: the lowest sample is no higher than it, so it
+    # bounds what may be skipped as min(g_0, g_top) does, and far better near that angle
+    k_ref, g_ref = -1, np.inf
+    if M[0] == M[0] and rate < np.inf:
+        carry = abs(theta - M[0]) * (1.0 + C[SLOPE_MAX])
+        k_ref = int(M[MEMO_LOWEST])
+        if 0 < k_ref < top:
+            g_ref = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[k_ref], s)
+    M[0] = theta if rate < np.inf else np.nan  # bounds are kept only where they can be carried
+    M[1] = best
+    M[1 + top] = g_top
     k = 0
     j = 1
-    g = best
+    g, e = best, 0  # the last sample evaluated, and its index
     shaft_best, shaft_k = best, 0  # the lowest of the shaft's samples (the tip's excluded)
     while j <= top:
         if best != best:  # NaN: argmin stops at the first
             break
-        if rate < np.inf and j < top:
-            # samples j .. j + n - 1 lie within n dr of the last one evaluated (j - 1, clearance g), so theirs
+        if rate < np.inf and j < top and e == j - 1:
+            # samples e + 1 .. e + n lie within n dr of the last one evaluated (e, clearance g), so theirs
             # exceeds g - n dr rate; while that is above min(best, g_top), which the lowest sample cannot
-            # exceed, none of them can be the lowest
-            room = (g - min(best, g_top) - slack) / (rate * dr)
+            # exceed, none of them can be the lowest (after a sample skipped by the memo, e, g and best are
+            # those of the jump already taken: nothing to do)
+            room = (g - min(best, g_top, g_ref) - slack) / (rate * dr)
             if room > 1.0:
-                j = min(j + int(room * (1.0 - 1e-9)), top)
-        g = g_top if j == top else _shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s)
+                jump = min(e + 1 + int(room * (1.0 - 1e-9)), top)
+                for m in range(j, jump):  # what the bounds say of them, to be carried
+                    low = g - (m - e) * rate * dr
+                    if carry < np.inf:
+                        low = max(low, M[1 + m] - length * frac[m] * carry)
+                    M[1 + m] = low
+                j = max(j, jump)
+        if j < top and carry < np.inf:
+            low = M[1 + j] - length * frac[j] * carry
+            if low > min(best, g_top, g_ref) + slack:  # proven higher than a sample known: not the lowest
+                M[1 + j] = low
+                j += 1
+                continue
+        if j == top:
+            g = g_top
+        elif j == k_ref:
+            g = g_ref
+        else:
+            g = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s)
+        e = j
+        M[1 + j] = g
         if g < best or g != g:
             best, k = g, j
             if j < top:
                 shaft_best, shaft_k = g, j
         j += 1
+    M[MEMO_LOWEST] = k
+    if best != best:
+        M[0] = np.nan  # the scan stopped at a NaN: the samples after it hold nothing
     if k == top and tip != 0.0 and 0 < shaft_k < top - 1:
         # the tip is the lowest sample; the shaft's lowest, refined, may still lie below it where it is a
         # minimum between its neighbours (next to the tip it is not: the tip is lower; nor where the scan
@@ -485,6 +528,13 @@ def _refined(FP, SP, seg, i, c, sn, length, frac, s, top, k, g0):
     if k == top:
         return best, length * frac[top]
     return best, length * frac[k] + shift * (length * frac[1] - length * frac[0])
+
+
+@_inline
+def fresh(M):
+    """The memo M (scratch.memo) carrying nothing to clearance's next scan (its angle NaN)."""
+    M[0] = np.nan
+    return M
 
 
 #: the margin by which surely_clear's bound must exceed zero, in shaft lengths: it covers the rounding
@@ -644,6 +694,15 @@ def side_force(FP, SP, S, seg, i, s):
     return f * math.sin(a), -f * math.cos(a)
 
 
+@_inline
+def touches_at(FP, SP, seg, frac, i, theta, length, s, r):
+    """True if the sample of the shaft at theta nearest r lies below the surface: then clearance (tip or not)
+    is < 0 or NaN, never >= 0, since the lowest sample refined is no higher than the lowest sample (9.7)."""
+    j = int(round((r / length - frac[0]) / (frac[1] - frac[0])))
+    j = min(max(j, 0), frac.size - 1)
+    return _shaft_gap(FP, SP, seg, i, math.cos(theta), math.sin(theta), length * frac[j], s) < 0
+
+
 @_jit
 def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
     """The angle nearest theta_from at which the L0 shaft, tip included, just clears the surface.
@@ -651,17 +710,25 @@ def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
     Returns (theta, r_contact, free); see SideContact.solve_angle.
     """
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    at_rest, _ = clearance(FP, SP, C, seg, frac, i, theta0, length, s, WITH_TIP)
-    if at_rest >= 0:
-        return theta0, length, True
-    # phi = (theta - theta0) * away >= 0, the turn away from theta0. The clearance need not grow
-    # with phi (a crest under the shaft), so the root wanted is the one nearest phi_from: walk from
-    # phi_from in steps doubling from 1e-3 rad, outwards while the shaft touches there, else inwards,
-    # to the first point on the other side, and bracket between the last two points
+    # what each clearance learns of the shaft's samples, carried to the next angle (docs/model.md 9.7)
+    M = memo()
+    M[0] = np.nan
+    # phi = (theta - theta0) * away >= 0, the turn away from theta0
     phi_from = max((theta_from - theta0) * away, 0.0)
-    g_from = at_rest
     if phi_from > 0:
-        g_from = clearance(FP, SP, C, seg, frac, i, theta0 + away * phi_from, length, s, WITH_TIP)[0]
+        g_from, r_from = clearance(FP, SP, C, seg, frac, i, theta0 + away * phi_from, length, s, WITH_TIP, M)
+        if not touches_at(FP, SP, seg, frac, i, theta0, length, s, r_from):
+            at_rest = clearance(FP, SP, C, seg, frac, i, theta0, length, s, WITH_TIP, fresh(memo()))[0]
+            if at_rest >= 0:
+                return theta0, length, True
+    else:
+        at_rest = clearance(FP, SP, C, seg, frac, i, theta0, length, s, WITH_TIP, M)[0]
+        if at_rest >= 0:
+            return theta0, length, True
+        g_from = at_rest
+    # The clearance need not grow with phi (a crest under the shaft), so the root wanted is the one nearest
+    # phi_from: walk from phi_from in steps doubling from 1e-3 rad, outwards while the shaft touches there,
+    # else inwards, to the first point on the other side, and bracket between the last two points
     outward = g_from < 0
     phi_max = max(1.4, phi_from)  # a shaft turned by up to ~80 deg
     prev, g_prev = phi_from, g_from
@@ -671,7 +738,7 @@ def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
     while walking:
         p = phi_from + step if outward else phi_from - step
         p = min(max(p, 0.0), phi_max)
-        g = clearance(FP, SP, C, seg, frac, i, theta0 + away * p, length, s, WITH_TIP)[0]
+        g = clearance(FP, SP, C, seg, frac, i, theta0 + away * p, length, s, WITH_TIP, M)[0]
         prev, g_prev = nxt, g_nxt
         nxt, g_nxt = p, g
         crossed = g >= 0 if outward else g <= 0
@@ -686,11 +753,11 @@ def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
         st = il.start(a, b, fa, fb)
         while not il.done(st, 1e-12, 0.0):
             x = il.trial(st)
-            st = il.update(st, x, clearance(FP, SP, C, seg, frac, i, theta0 + away * x, length, s, WITH_TIP)[0], 0.0,
+            st = il.update(st, x, clearance(FP, SP, C, seg, frac, i, theta0 + away * x, length, s, WITH_TIP, M)[0], 0.0,
                            False)  # fmt: skip
         phi = st[1]
     theta = theta0 + away * phi
-    r_c = clearance(FP, SP, C, seg, frac, i, theta, length, s, WITH_TIP)[1]
+    r_c = clearance(FP, SP, C, seg, frac, i, theta, length, s, WITH_TIP, M)[1]
     return theta, r_c, False
 
 
@@ -776,6 +843,7 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 @_inline
 def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     """Path position where the rest shaft of free fibre i first touches the surface (inf: not this step)."""
+    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     if C[SIDE_ON] == 0.0:
         return np.inf
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
@@ -785,17 +853,19 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
         return np.inf
     if shaft_clear(FP, SP, S, C, seg, frac, i, theta0, length, sb):
         return np.inf
-    gap_end = clearance(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY)[0]
+    gap_end = clearance(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY, fresh(M))[0]
     if not gap_end <= 0:
         keep_clear(FP, S, seg, frac, i, theta0, length, sb, gap_end)  # no sample is lower (9.3)
         return np.inf
-    g0 = clearance(FP, SP, C, seg, frac, i, theta0, length, t, SHAFT_ONLY)[0]
+    g0 = clearance(FP, SP, C, seg, frac, i, theta0, length, t, SHAFT_ONLY, fresh(M))[0]
     if g0 <= 0:
         return t
     st = il.start(t, sb, max(g0, TINY), gap_end)
     while not il.done(st, C[S_TOL], 0.0):
         s = il.trial(st)
-        st = il.update(st, s, clearance(FP, SP, C, seg, frac, i, theta0, length, s, SHAFT_ONLY)[0], 0.0, False)
+        st = il.update(
+            st, s, clearance(FP, SP, C, seg, frac, i, theta0, length, s, SHAFT_ONLY, fresh(M))[0], 0.0, False
+        )
     return st[1]
 
 
@@ -1465,6 +1535,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     sweep is checked at angles a sixteenth of the surface's feature length of tip travel
     apart, at most 32 (only a touch before the
     tip's decides, so those from k_tip on are not checked)."""
+    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     if C[SIDE_ON] == 0.0 or C[CONCAVE] != 0.0:
         return m + 1
     length = FP[i, REST_LENGTH]
@@ -1490,7 +1561,7 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
         theta = theta_c + (theta0 - theta_c) * fr
         if surely_clear(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY):
             continue
-        if clearance(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY)[0] < 0:
+        if clearance(FP, SP, C, seg, frac, i, theta, length, s, SHAFT_ONLY, fresh(M))[0] < 0:
             return k
     return m + 1
 
@@ -1624,6 +1695,7 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 @_once
 def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     """A held or sliding tip whose shaft touches the surface by sb goes into side contact (at the step's end)."""
+    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     if C[SIDE_ON] == 0.0:
         return
     x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
@@ -1631,7 +1703,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
         return
     if shaft_clear(FP, SP, S, C, seg, frac, i, theta, length, sb):
         return
-    gap = clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY)[0]
+    gap = clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY, fresh(M))[0]
     if not gap < 0:
         keep_clear(FP, S, seg, frac, i, theta, length, sb, gap)  # no sample is lower (9.3)
         return

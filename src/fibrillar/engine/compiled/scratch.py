@@ -1,0 +1,62 @@
+"""Scratch space on the stack for a compiled rule: the rules run without numba's runtime (NRT), so they cannot
+allocate an array, but a rule may keep a small one in its own stack frame.
+
+:func:`memo` returns a float64 array of :data:`MEMO_SIZE` entries, undefined until written. In compiled code it
+lives in the calling function's stack frame (an intrinsic, lowered into its caller: an ``alloca`` in the entry
+block), so it is valid until that function returns and must not be returned or kept (numba refuses to return an
+array made without its runtime anyway); called from Python (the rules run as Python, ``[numerics] engine =
+"python"``) it is a fresh numpy array. Its one user is
+side contact's clearing angle (``rules.solve_angle``), which carries what it learnt of a shaft's samples from one
+angle to the next in it (docs/model.md 9.7, "Samples carried from angle to angle").
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from llvmlite import ir  # type: ignore[import-untyped]
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+#: the most samples a shaft takes (the driver's cap, docs/model.md 9.3) ...
+SHAFT_SAMPLES_MAX = 2048
+#: ... and the memo's entries: its angle, one per fraction sampled (SHAFT_SAMPLES_MAX + 1 of them), and the
+#: index of the lowest sample at its angle, last (MEMO_LOWEST)
+MEMO_SIZE = SHAFT_SAMPLES_MAX + 3
+MEMO_LOWEST = MEMO_SIZE - 1
+
+
+@intrinsic
+def memo(typingctx: Any) -> Any:
+    array = types.Array(types.float64, 1, "C")
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        # in the function's entry block: an alloca in a loop's body would take fresh stack at every pass
+        data = cgutils.alloca_once(builder, ir.DoubleType(), size=MEMO_SIZE)
+        out = context.make_array(array)(context, builder)
+        intp = context.get_value_type(types.intp)
+        itemsize = context.get_abi_sizeof(ir.DoubleType())
+        context.populate_array(
+            out,
+            data=data,
+            shape=cgutils.pack_array(builder, [ir.Constant(intp, MEMO_SIZE)]),
+            strides=cgutils.pack_array(builder, [ir.Constant(intp, itemsize)]),
+            itemsize=ir.Constant(intp, itemsize),
+            meminfo=None,
+        )
+        return out._getvalue()
+
+    return array(), codegen
+
+
+class _AlsoPython(type(memo)):  # type: ignore[misc]
+    """numba's intrinsic, callable from Python too: an intrinsic is lowered into its caller, but cannot run as
+    Python, and the rules do (``[numerics] engine = "python"``)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> np.ndarray:
+        return np.full(MEMO_SIZE, np.nan)
+
+
+memo.__class__ = _AlsoPython
