@@ -305,7 +305,7 @@ def test_samples_carried_from_angle_to_angle_change_no_clearance(tables, name):
             if np.isfinite(exact).all():
                 evaluated_carried += int(np.sum(M[1 : top + 2] == exact))  # a skipped sample holds a bound
                 evaluated_fresh += int(np.sum(F[1 : top + 2] == exact))
-    # measured: 0.40 (steep JKR sinusoid), 0.51 (Kendall sinusoid), 0.43 (self-affine) of the fresh scans' samples
+    # measured: 0.39 (steep JKR sinusoid), 0.51 (Kendall sinusoid), 0.44 (self-affine) of the fresh scans' samples
     assert evaluated_carried < 0.6 * evaluated_fresh, (evaluated_carried, evaluated_fresh)
 
 

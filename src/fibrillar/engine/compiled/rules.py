@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from fibrillar.engine.compiled import illinois as il
-from fibrillar.engine.compiled.scratch import MEMO_LOWEST, memo
+from fibrillar.engine.compiled.scratch import MEMO_ANGLES, MEMO_BLOCK, MEMO_LOWEST, MEMO_LOWS, memo
 from fibrillar.engine.compiled.unbound import (  # BIND
     k_bounds,
     k_effects_transition,
@@ -440,46 +440,71 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     # at most an eighth of a neighbour's difference, rate dr (docs/model.md 9.3)
     if tip != 0.0:
         slack += 0.125 * rate * dr
-    # the memo's bounds carried to this angle: a sample at r has moved by at most r |theta - M[0]| across and
-    # up or down, so its clearance has fallen by at most that times 1 + S (S the global slope bound: the
-    # sample's path may leave the shaft's stretch); inf where there is no memo or nothing to carry
-    carry = np.inf
-    # and the sample lowest at the memo's angle, evaluated first: the lowest sample is no higher than it, so it
-    # bounds what may be skipped as min(g_0, g_top) does, and far better near that angle
+    # The memo's bounds, carried to this angle: a sample at r has moved by at most r |theta - theta_b| across and
+    # up or down since the angle theta_b of its block's bounds, so its clearance has fallen by at most that times
+    # 1 + S (S the global slope bound: the sample's path may leave the shaft's stretch). A block whose lowest
+    # bound, so carried from its last (farthest) sample, is proven higher is skipped whole and keeps its angle
+    valid = M[0] == M[0] and rate < np.inf
+    grow = 1.0 + C[SLOPE_MAX]
+    # and the sample lowest at the memo's last angle, evaluated first: the lowest sample is no higher than it,
+    # so it bounds what may be skipped as min(g_0, g_top) does, and far better near that angle
     k_ref, g_ref = -1, np.inf
-    if M[0] == M[0] and rate < np.inf:
-        carry = abs(theta - M[0]) * (1.0 + C[SLOPE_MAX])
+    if valid:
         k_ref = int(M[MEMO_LOWEST])
         if 0 < k_ref < top:
             g_ref = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[k_ref], s)
     M[0] = theta if rate < np.inf else np.nan  # bounds are kept only where they can be carried
     M[1] = best
     M[1 + top] = g_top
+    last_block = top // MEMO_BLOCK  # holds the top sample: never skipped whole
+    cb, cb_low = 0, best  # the block being written at this angle (-1: none), and its lowest entry
+    carry = abs(theta - M[MEMO_ANGLES]) * grow if valid else np.inf
     k = 0
     j = 1
+    jump = 0  # samples below it are proven higher by the rate bound from sample e
     g, e = best, 0  # the last sample evaluated, and its index
     shaft_best, shaft_k = best, 0  # the lowest of the shaft's samples (the tip's excluded)
     while j <= top:
         if best != best:  # NaN: argmin stops at the first
             break
+        b = j // MEMO_BLOCK
+        if b != cb:  # j is the first sample of block b: the block before is written whole
+            if cb >= 0:
+                M[MEMO_ANGLES + cb], M[MEMO_LOWS + cb] = theta, cb_low
+            carry = abs(theta - M[MEMO_ANGLES + b]) * grow if valid else np.inf
+            end = (b + 1) * MEMO_BLOCK - 1
+            if b < last_block:
+                low = -np.inf if carry == np.inf else M[MEMO_LOWS + b] - length * frac[end] * carry
+                if end < jump or low > min(best, g_top, g_ref) + slack:  # none of it can be the lowest
+                    if not carry < np.inf:
+                        M[MEMO_ANGLES + b] = np.nan  # it holds nothing to carry
+                    cb = -1
+                    j = end + 1
+                    continue
+            cb, cb_low = b, np.inf
         if rate < np.inf and j < top and e == j - 1:
             # samples e + 1 .. e + n lie within n dr of the last one evaluated (e, clearance g), so theirs
-            # exceeds g - n dr rate; while that is above min(best, g_top), which the lowest sample cannot
-            # exceed, none of them can be the lowest (after a sample skipped by the memo, e, g and best are
+            # exceeds g - n dr rate; while that is above min(best, g_top, g_ref), which the lowest sample cannot
+            # exceed, none of them can be the lowest (after samples skipped by the memo, e, g and best are
             # those of the jump already taken: nothing to do)
             room = (g - min(best, g_top, g_ref) - slack) / (rate * dr)
             if room > 1.0:
                 jump = min(e + 1 + int(room * (1.0 - 1e-9)), top)
-                for m in range(j, jump):  # what the bounds say of them, to be carried
-                    low = g - (m - e) * rate * dr
-                    if carry < np.inf:
-                        low = max(low, M[1 + m] - length * frac[m] * carry)
-                    M[1 + m] = low
-                j = max(j, jump)
+        if j < jump:  # what the rate bound and the memo's say of them, kept to be carried, to the block's end
+            stop = min(jump, (b + 1) * MEMO_BLOCK)
+            for m in range(j, stop):
+                low = g - (m - e) * rate * dr
+                if carry < np.inf:
+                    low = max(low, M[1 + m] - length * frac[m] * carry)
+                M[1 + m] = low
+                cb_low = min(cb_low, low)
+            j = stop
+            continue
         if j < top and carry < np.inf:
             low = M[1 + j] - length * frac[j] * carry
             if low > min(best, g_top, g_ref) + slack:  # proven higher than a sample known: not the lowest
                 M[1 + j] = low
+                cb_low = min(cb_low, low)
                 j += 1
                 continue
         if j == top:
@@ -490,11 +515,14 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
             g = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[j], s)
         e = j
         M[1 + j] = g
+        cb_low = min(cb_low, g)
         if g < best or g != g:
             best, k = g, j
             if j < top:
                 shaft_best, shaft_k = g, j
         j += 1
+    if cb >= 0:
+        M[MEMO_ANGLES + cb], M[MEMO_LOWS + cb] = theta, cb_low
     M[MEMO_LOWEST] = k
     if best != best:
         M[0] = np.nan  # the scan stopped at a NaN: the samples after it hold nothing

@@ -22,10 +22,15 @@ from numba.extending import intrinsic
 
 #: the most samples a shaft takes (the driver's cap, docs/model.md 9.3) ...
 SHAFT_SAMPLES_MAX = 2048
-#: ... and the memo's entries: its angle, one per fraction sampled (SHAFT_SAMPLES_MAX + 1 of them), and the
-#: index of the lowest sample at its angle, last (MEMO_LOWEST)
-MEMO_SIZE = SHAFT_SAMPLES_MAX + 3
-MEMO_LOWEST = MEMO_SIZE - 1
+#: ... and the memo's entries: whether it holds anything (entry 0: NaN if not), one per fraction sampled
+#: (SHAFT_SAMPLES_MAX + 1 of them), then for each block of MEMO_BLOCK samples the angle its entries are bounds at
+#: (MEMO_ANGLES) and the lowest of them (MEMO_LOWS), and last the index of the lowest sample at the last angle
+MEMO_BLOCK = 16
+_BLOCKS = (SHAFT_SAMPLES_MAX + 1 + MEMO_BLOCK - 1) // MEMO_BLOCK
+MEMO_ANGLES = SHAFT_SAMPLES_MAX + 2
+MEMO_LOWS = MEMO_ANGLES + _BLOCKS
+MEMO_LOWEST = MEMO_LOWS + _BLOCKS
+MEMO_SIZE = MEMO_LOWEST + 1
 
 
 @intrinsic
