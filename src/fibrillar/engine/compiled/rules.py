@@ -416,11 +416,13 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     9.3, "Samples that cannot be the lowest"): the clearance changes along the shaft by at most
     ``|sin theta| + S |cos theta|`` per unit of r, so a sample whose distance from an evaluated one proves it
     higher than a sample already known (the tip's end) is skipped; S is the tighter of the global bound and the
-    surface's over the shaft's stretch (9.3, "Local bounds"). ``M`` is a memo (scratch.memo): where M[0] is an
-    angle (not NaN), it holds for the same shaft (fibre, length, s, tip) at that angle a lower bound on each
-    sample's clearance (M[1 + j]) and its lowest sample; a sample those bounds, carried to this angle, prove higher
-    is skipped too (docs/model.md 9.7, "Samples carried from angle to angle"). M is then brought to this angle.
-    The result is the same, bit for bit, whatever M holds; ``fresh(M)`` carries nothing."""
+    surface's over the shaft's stretch (9.3, "Local bounds"). ``M`` is a memo (scratch.memo). Where M[0] is not
+    NaN, it holds what earlier scans of the same shaft (fibre, length, s, tip) at other angles learnt: a lower bound
+    on each sample's clearance (M[1 + j]), by blocks of MEMO_BLOCK samples, each block's at its own angle
+    (MEMO_ANGLES) with its lowest (MEMO_LOWS), and the lowest sample at the last angle (MEMO_LOWEST). A sample or a
+    block those bounds, carried to this angle, prove higher is skipped too (docs/model.md 9.7, "Samples carried from
+    angle to angle"), and M is brought up to date. The result is the same, bit for bit, as a scan that carries
+    nothing (``fresh(M)``)."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)

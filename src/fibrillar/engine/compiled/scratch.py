@@ -5,9 +5,9 @@ allocate an array, but a rule may keep a small one in its own stack frame.
 lives in the calling function's stack frame (an intrinsic, lowered into its caller: an ``alloca`` in the entry
 block), so it is valid until that function returns and must not be returned or kept (numba refuses to return an
 array made without its runtime anyway); called from Python (the rules run as Python, ``[numerics] engine =
-"python"``) it is a fresh numpy array. Its one user is
-side contact's clearing angle (``rules.solve_angle``), which carries what it learnt of a shaft's samples from one
-angle to the next in it (docs/model.md 9.7, "Samples carried from angle to angle").
+"python"``) it is a fresh numpy array. It is the memo of ``rules.clearance``'s scans: side contact's clearing
+angle (``rules.solve_angle``) carries in it what it learnt of a shaft's samples from one angle to the next
+(docs/model.md 9.7, "Samples carried from angle to angle"); every other scan starts it afresh (``rules.fresh``).
 """
 
 from __future__ import annotations
