@@ -290,15 +290,23 @@ def cache_dir() -> Path:
 
 
 def _fingerprint(dispatcher) -> bytes:
-    """What identifies a kernel's compiled code: its bytecode and constants, and its module file's state."""
+    """What identifies a kernel's compiled code: its bytecode and constants, and its module file's contents (as
+    numba 0.68's own cache index does: not the file's path or time, so that an engine compiled in one
+    install is found by another with the same sources)."""
     func = getattr(dispatcher, "py_func", dispatcher)  # a plain function under NUMBA_DISABLE_JIT
     parts = [func.__module__.encode(), func.__qualname__.encode(), marshal.dumps(func.__code__)]
     module = sys.modules.get(func.__module__)
     path = getattr(module, "__file__", None)
     if path and os.path.exists(path):
         st = os.stat(path)
-        parts.append(f"{path}:{st.st_mtime_ns}:{st.st_size}".encode())
+        parts.append(_file_digest(path, st.st_mtime_ns, st.st_size))
     return b"\0".join(parts)
+
+
+@functools.lru_cache(maxsize=None)
+def _file_digest(path: str, mtime_ns: int, size: int) -> bytes:
+    """The sha256 of a file's contents, read once per state of the file (its time and size are the cache's key)."""
+    return hashlib.sha256(Path(path).read_bytes()).digest()
 
 
 #: an import statement at the start of a line: ``from M import a, b`` (or a parenthesised list, over lines) and
