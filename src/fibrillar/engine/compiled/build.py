@@ -35,7 +35,7 @@ import re
 import sys
 import tempfile
 from pathlib import Path
-from types import ModuleType
+from types import CodeType, ModuleType
 from typing import Any, NamedTuple
 
 import numba
@@ -294,7 +294,7 @@ def _fingerprint(dispatcher) -> bytes:
     numba 0.68's own cache index does: not the file's path or time, so that an engine compiled in one
     install is found by another with the same sources)."""
     func = getattr(dispatcher, "py_func", dispatcher)  # a plain function under NUMBA_DISABLE_JIT
-    parts = [func.__module__.encode(), func.__qualname__.encode(), marshal.dumps(func.__code__)]
+    parts = [func.__module__.encode(), func.__qualname__.encode(), marshal.dumps(_pathless(func.__code__))]
     module = sys.modules.get(func.__module__)
     path = getattr(module, "__file__", None)
     if path and os.path.exists(path):
@@ -303,7 +303,13 @@ def _fingerprint(dispatcher) -> bytes:
     return b"\0".join(parts)
 
 
-@functools.lru_cache(maxsize=None)
+def _pathless(code: CodeType) -> CodeType:
+    """``code`` and the code objects it holds without the file name (an install's path) they were compiled from."""
+    consts = tuple(_pathless(c) if isinstance(c, CodeType) else c for c in code.co_consts)
+    return code.replace(co_filename="", co_consts=consts)
+
+
+@functools.cache
 def _file_digest(path: str, mtime_ns: int, size: int) -> bytes:
     """The sha256 of a file's contents, read once per state of the file (its time and size are the cache's key)."""
     return hashlib.sha256(Path(path).read_bytes()).digest()
