@@ -307,3 +307,40 @@ def test_the_import_scan_finds_what_ast_finds():
     text = "".join((build._TEMPLATES / name).read_text() for name in ("rules.py", "steps.py"))
     fibrillar_only = {n for n in _ast_imports(text) if n.startswith("fibrillar.")}
     assert fibrillar_only == {n for n in build.imported_names(text) if n.startswith("fibrillar.")}
+
+
+def test_a_kernels_fingerprint_is_of_its_source_not_of_where_it_is_installed(tmp_path):
+    """The bound engines' cache key (build._fingerprint) is the same for the same kernel module installed at two
+    paths and at any time (so an engine compiled in one install serves another: docs/performance.md, "A portable
+    cache"), and changes with the module's contents."""
+    import importlib.util
+
+    source = "import numba\n\n\n@numba.njit\ndef k(x):\n    return (lambda y: 2.0 * y)(x)\n"
+
+    def fingerprint(folder, text):
+        folder.mkdir()
+        path = folder / "fibrillar_fingerprint_probe.py"
+        path.write_text(text)
+        spec = importlib.util.spec_from_file_location("fibrillar_fingerprint_probe", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        try:
+            spec.loader.exec_module(module)
+            return build._fingerprint(module.k)
+        finally:
+            del sys.modules[spec.name]
+
+    here = fingerprint(tmp_path / "one", source)
+    there = fingerprint(tmp_path / "two", source)  # another path (and the nested lambda's code: its file name too)
+    assert here == there
+    path = tmp_path / "one" / "fibrillar_fingerprint_probe.py"
+    os.utime(path, ns=(0, 0))  # another time: as the same file read again
+    spec = importlib.util.spec_from_file_location("fibrillar_fingerprint_probe", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    try:
+        spec.loader.exec_module(module)
+        assert build._fingerprint(module.k) == here
+    finally:
+        del sys.modules[spec.name]
+    assert fingerprint(tmp_path / "four", source.replace("2.0", "3.0")) != here
