@@ -142,6 +142,37 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget(engine):
     assert repeats.max(initial=0) <= 2
 
 
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_the_clearing_angles_memo_changes_no_event_on_the_steepest_grid_sinusoid(engine, monkeypatch):
+    """Two spatulas on the paper grid's steepest sinusoid (A = 5 um, lambda = 1 um: side contact taken and
+    re-solved at every step of a 1 um drag) give the same events and trace, bit for bit, with the surface's bounds (which let a
+    clearing-angle search carry its samples from angle to angle, docs/model.md 9.7) as without them (nothing
+    carried, every sample evaluated): compiled, where the memo is on the rule's stack, and run as Python, where it
+    is a numpy array."""
+    from fibrillar import Sinusoid
+
+    scene = scene_from_dict(
+        {
+            "seed": 1,
+            "array": {"count": 2, "angle_deg": 60.0},
+            "tip": {"law": "kendall"},
+            "surface": {"kind": "sinusoid", "amplitude": 5e-6, "wavelength": 1e-6},
+            "path": {"indentation": 2e-6, "drag_distance": 1e-6, "unload_distance": 0.5e-6},
+            "numerics": {"engine": engine},
+        }
+    )
+    bounded = simulate(scene)
+    kernel = Sinusoid.kernel
+    monkeypatch.setattr(
+        Sinusoid, "kernel", lambda self: kernel(self)._replace(height_min=-np.inf, height_max=np.inf, slope_max=np.inf)
+    )
+    unbounded = simulate(scene)
+    assert bounded.summary["engine"] == engine and bounded.summary["diagnostics"] == CLEAN
+    assert np.count_nonzero(bounded.events["after"] == 4) > 0  # side contact was taken
+    assert bounded.events.tobytes() == unbounded.events.tobytes()
+    assert np.array_equal(bounded.trace.normal_force, unbounded.trace.normal_force)
+
+
 @pytest.mark.parametrize("engine", ["compiled"])
 def test_a_tip_sliding_just_above_the_floor_does_not_stick_and_slip_in_place(engine):
     """Regression: a hemispherical tip sliding at the friction limit 0.3 nN above the slide floor
