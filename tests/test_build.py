@@ -317,10 +317,13 @@ def test_a_kernels_fingerprint_is_of_its_source_not_of_where_it_is_installed(tmp
 
     source = "import numba\n\n\n@numba.njit\ndef k(x):\n    return (lambda y: 2.0 * y)(x)\n"
 
-    def fingerprint(folder, text):
+    def written(folder, text):
         folder.mkdir()
         path = folder / "fibrillar_fingerprint_probe.py"
         path.write_text(text)
+        return path
+
+    def fingerprint(path):
         spec = importlib.util.spec_from_file_location("fibrillar_fingerprint_probe", path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = module
@@ -330,17 +333,9 @@ def test_a_kernels_fingerprint_is_of_its_source_not_of_where_it_is_installed(tmp
         finally:
             del sys.modules[spec.name]
 
-    here = fingerprint(tmp_path / "one", source)
-    there = fingerprint(tmp_path / "two", source)  # another path (and the nested lambda's code: its file name too)
-    assert here == there
-    path = tmp_path / "one" / "fibrillar_fingerprint_probe.py"
-    os.utime(path, ns=(0, 0))  # another time: as the same file read again
-    spec = importlib.util.spec_from_file_location("fibrillar_fingerprint_probe", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    try:
-        spec.loader.exec_module(module)
-        assert build._fingerprint(module.k) == here
-    finally:
-        del sys.modules[spec.name]
-    assert fingerprint(tmp_path / "four", source.replace("2.0", "3.0")) != here
+    one = written(tmp_path / "one", source)
+    here = fingerprint(one)
+    assert fingerprint(written(tmp_path / "two", source)) == here  # another path (the nested lambda's code too)
+    os.utime(one, ns=(0, 0))
+    assert fingerprint(one) == here  # another time: the same file read again
+    assert fingerprint(written(tmp_path / "three", source.replace("2.0", "3.0"))) != here

@@ -17,6 +17,8 @@ if TYPE_CHECKING:
 EVENT_BUDGET = 500
 #: the path the budget is given for, m (the default step)
 BUDGET_PATH = 10e-9
+#: the most samples side contact takes along a shaft (16 per feature length, docs/model.md 9.3, up to this)
+SHAFT_SAMPLES_MAX = 2048
 #: spacing of the tip's path sampled during swing-back, m (finer on rough surfaces)
 SWEEP_SPACING = 20e-9
 #: path-position tolerance of located events, in steps

@@ -35,7 +35,6 @@ from fibrillar.engine.compiled import indirect, native
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
-from fibrillar.engine.compiled.scratch import SHAFT_SAMPLES_MAX
 from fibrillar.engine.compiled.thunks import bind, effects_address, effects_thunk
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, with_event_log
@@ -305,7 +304,8 @@ class Simulator:
         rest_length = np.asarray(self.fibres.rest_length, dtype=float)
         # side contact samples the shaft at these fractions of its length (docs/model.md 9.7)
         longest = float(rest_length.max())
-        samples = 16 if feature is None else int(np.clip(math.ceil(16 * longest / feature), 16, SHAFT_SAMPLES_MAX))
+        most = numerics.SHAFT_SAMPLES_MAX
+        samples = 16 if feature is None else int(np.clip(math.ceil(16 * longest / feature), 16, most))
         self.frac = np.linspace(0.02, 1.0, samples + 1)
         spacing = numerics.SWEEP_SPACING
         constants = {

@@ -460,7 +460,7 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     M[1 + top] = g_top
     last_block = top // MEMO_BLOCK  # holds the top sample: never skipped whole
     cb, cb_low = 0, best  # the block being written at this angle (-1: none), and its lowest entry
-    carry = abs(theta - M[MEMO_ANGLES]) * grow if valid else np.inf
+    carry = _carry(M[MEMO_ANGLES], theta, grow, valid)
     k = 0
     j = 1
     jump = 0  # samples below it are proven higher by the rate bound from sample e
@@ -473,10 +473,10 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
         if b != cb:  # j is the first sample of block b: the block before is written whole
             if cb >= 0:
                 M[MEMO_ANGLES + cb], M[MEMO_LOWS + cb] = theta, cb_low
-            carry = abs(theta - M[MEMO_ANGLES + b]) * grow if valid else np.inf
+            carry = _carry(M[MEMO_ANGLES + b], theta, grow, valid)
             end = (b + 1) * MEMO_BLOCK - 1
             if b < last_block:
-                low = -np.inf if carry == np.inf else M[MEMO_LOWS + b] - length * frac[end] * carry
+                low = M[MEMO_LOWS + b] - length * frac[end] * carry if carry < np.inf else -np.inf
                 if end < jump or low > min(best, g_top, g_ref) + slack:  # none of it can be the lowest
                     if not carry < np.inf:
                         M[MEMO_ANGLES + b] = np.nan  # it holds nothing to carry
@@ -540,6 +540,14 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
                 return g_shaft, r_shaft
         return g_top, length * frac[top]
     return _refined(FP, SP, seg, i, c, sn, length, frac, s, top, k, best)
+
+
+@_inline
+def _carry(angle, theta, grow, valid):
+    """How far, per unit of r, the clearance of a sample of a block of clearance's memo may have fallen since the
+    block's ``angle``, at theta (grow: 1 + the slope bound); inf where the block holds nothing to carry (its angle
+    NaN, or the memo not valid)."""
+    return abs(theta - angle) * grow if valid and angle == angle else np.inf
 
 
 @_inline

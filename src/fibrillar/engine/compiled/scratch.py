@@ -20,9 +20,9 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-#: the most samples a shaft takes (the driver's cap, docs/model.md 9.3) ...
-SHAFT_SAMPLES_MAX = 2048
-#: ... and the memo's entries: whether it holds anything (entry 0: NaN if not), one per fraction sampled
+from fibrillar.engine.numerics import SHAFT_SAMPLES_MAX
+
+#: the memo's entries: whether it holds anything (entry 0: NaN if not), one per fraction sampled
 #: (SHAFT_SAMPLES_MAX + 1 of them), then for each block of MEMO_BLOCK samples the angle its entries are bounds at
 #: (MEMO_ANGLES) and the lowest of them (MEMO_LOWS), and last the index of the lowest sample at the last angle
 MEMO_BLOCK = 16
