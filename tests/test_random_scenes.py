@@ -69,7 +69,8 @@ wherever their round's slide came back above the floor, on steep sinusoids a mic
 of tension in an array bounded at 1.03 uN) and, at a floor the walk only touched, every 5 pm of path (``STEEP``): a
 walk is now held only back at the corner, follows its curve across the floor, and peels where it last followed its
 branch otherwise. With the event budget one of the path (above) the 1000 fresh scenes are no longer an expected
-failure.
+failure. A fresh 1000 later that evening found one more scene of that rule, against the grain at 5 nm steps, that
+spends its event budget (``OPEN_AGAINST_THE_GRAIN``, a strict expected failure until it is analysed).
 """
 
 from __future__ import annotations
@@ -647,3 +648,31 @@ def test_held_spatulas_walking_on_steep_sinusoids_with_sliding_on_are_held_only_
     margin = np.array([float(parts.law.hold_margin(a, b, 0.0)) for a, b in zip(n, t, strict=True)])
     assert margin.min() >= -1e-11, events[np.argmin(margin)]
     assert abs(result.summary["max_adhesion"] / STEEP_TENSION[case] - 1) < 5e-3, result.summary["max_adhesion"]
+
+
+#: found by a fresh slow 1000 on 2026-12-21 (23:00 UTC, a random draw, shrunk by hypothesis): spatulas with
+#: compression_shear = "max", sliding on, 5 nm steps, against the grain over a shallow sinusoid (A = 0.35 um,
+#: lambda = 1.03 um). Fibre 7 spends its event budget sliding (2 -> 2) at step 2028, 10.136 um along the path. The same
+#: at e062238; at 008018c, before "The same corners with sliding on" (docs/model.md 9.6), the scene hit no bound (2982
+#: events): an open case of that rule, not yet analysed
+OPEN_AGAINST_THE_GRAIN = {
+    "seed": 0,
+    "array": {"count": 8, "pitch": 3e-06, "length": 1.85e-05, "length_spread": 0.0, "angle_deg": 45.15,
+              "angle_spread_deg": 0.0},
+    "fibre": {"youngs_modulus": 1e9, "radius": 3e-07, "radius_factor": 0.82, "buckling_factor": 0.69},
+    "tip": {"law": "kendall", "work_of_adhesion": 0.0532, "width": 2e-07, "thickness": 1e-08, "youngs_modulus": 1e9,
+            "peel_angle": "force", "compression_shear": "max", "compression_friction_coefficient": 0.0},
+    "surface": {"kind": "sinusoid", "amplitude": 3.488e-07, "wavelength": 1.034e-06, "phase_deg": 135.4},
+    "path": {"indentation": 2e-07, "approach_angle_deg": 60.0, "unload_angle_deg": 45.0, "load_distance": 8e-06,
+             "drag_distance": 0.0, "unload_distance": 6e-06, "direction": "against_grain"},
+    "numerics": {"step": 5e-09, "surface_spacing": 5e-09},
+    "effects": {"sliding": True, "buckling": False, "side_contact": False, "reattachment": True},
+}  # fmt: skip
+
+
+@pytest.mark.xfail(strict=True, reason="an open case of 'The same corners with sliding on' (OPEN_AGAINST_THE_GRAIN)")
+def test_spatulas_with_compression_shear_max_sliding_on_against_the_grain_hit_no_bound():
+    """The fresh 1000's scene above: it must hit no bound and keep the tension bound (``check``); today fibre 7 spends
+    its event budget sliding at 10.136 um."""
+    scene = scene_from_dict(OPEN_AGAINST_THE_GRAIN)
+    check(scene)
