@@ -70,7 +70,9 @@ of tension in an array bounded at 1.03 uN) and, at a floor the walk only touched
 walk is now held only back at the corner, follows its curve across the floor, and peels where it last followed its
 branch otherwise. With the event budget one of the path (above) the 1000 fresh scenes are no longer an expected
 failure. A fresh 1000 later that evening found one more scene of that rule, against the grain at 5 nm steps, that
-spends its event budget (``OPEN_AGAINST_THE_GRAIN``, a strict expected failure until it is analysed).
+spent its event budget (``AGAINST_THE_GRAIN``): a walk held back at the corner left through the floor and was taken
+for a tip leaving through its curve, and walked again, every 0.47 pm of path. A tip on its slide side just before it
+left now never walks from the corner (docs/model.md 9.6, "Held at the corner and off through the floor").
 """
 
 from __future__ import annotations
@@ -638,6 +640,9 @@ def test_held_spatulas_walking_on_steep_sinusoids_with_sliding_on_are_held_only_
     scene = scene_from_dict(STEEP[case])
     result = simulate(scene)
     check(scene, result)
+    # held back at the corner, a walk went on walking 1 fs-2 pm of path later, up to 8 times in a row, until the rule
+    # of docs/model.md 9.6, "Held at the corner and off through the floor"
+    assert returns_to_the_corner(result.events) <= 1
     parts = assemble(scene)
     events = result.events[result.events["after"] == 1]
     angle = np.array(
@@ -652,10 +657,10 @@ def test_held_spatulas_walking_on_steep_sinusoids_with_sliding_on_are_held_only_
 
 #: found by a fresh slow 1000 on 2026-12-21 (23:00 UTC, a random draw, shrunk by hypothesis): spatulas with
 #: compression_shear = "max", sliding on, 5 nm steps, against the grain over a shallow sinusoid (A = 0.35 um,
-#: lambda = 1.03 um). Fibre 7 spends its event budget sliding (2 -> 2) at step 2028, 10.136 um along the path. The same
-#: at e062238; at 008018c, before "The same corners with sliding on" (docs/model.md 9.6), the scene hit no bound (2982
-#: events): an open case of that rule, not yet analysed
-OPEN_AGAINST_THE_GRAIN = {
+#: lambda = 1.03 um). Fibre 7 spent its event budget at step 2028, 10.136 um along the path, held back at the corner
+#: and walking again every 0.47 pm (docs/model.md 9.6, "Held at the corner and off through the floor"); at 008018c,
+#: before "The same corners with sliding on", the scene hit no bound (2982 events, fibre 7's cycles 1503)
+AGAINST_THE_GRAIN = {
     "seed": 0,
     "array": {"count": 8, "pitch": 3e-06, "length": 1.85e-05, "length_spread": 0.0, "angle_deg": 45.15,
               "angle_spread_deg": 0.0},
@@ -670,9 +675,33 @@ OPEN_AGAINST_THE_GRAIN = {
 }  # fmt: skip
 
 
-@pytest.mark.xfail(strict=True, reason="an open case of 'The same corners with sliding on' (OPEN_AGAINST_THE_GRAIN)")
-def test_spatulas_with_compression_shear_max_sliding_on_against_the_grain_hit_no_bound():
-    """The fresh 1000's scene above: it must hit no bound and keep the tension bound (``check``); today fibre 7 spends
-    its event budget sliding at 10.136 um."""
-    scene = scene_from_dict(OPEN_AGAINST_THE_GRAIN)
-    check(scene)
+def returns_to_the_corner(events) -> int:
+    """The longest run, over the fibres, of walks held again (2 -> 1) and walking again at once (1 -> 2, peeling)
+    within 1 nm of path of the hold: a walk held back at the corner that its rules take off along its curve again."""
+    longest = 0
+    for fibre in np.unique(events["fibre"]):
+        rows, run = events[events["fibre"] == fibre], 0
+        names = rows.cause_names
+        for k, (a, b) in enumerate(zip(rows[:-1], rows[1:], strict=True)):
+            again = (a["before"], a["after"], b["before"], b["after"]) == (2, 1, 1, 2)
+            if again and names[k + 1] == "peeling" and b["path_position"] - a["path_position"] < 1e-9:
+                run += 1
+                longest = max(longest, run)
+            elif not (a["before"], a["after"]) == (1, 2):
+                run = 0
+    return longest
+
+
+def test_a_walk_held_back_at_the_corner_that_leaves_through_the_floor_peels_and_walks_along_the_floor():
+    """The fresh 1000's scene above hits no bound and keeps the tension bound (``check``). Fibre 7, held back at the
+    corner at 10.1359 um, left through the floor 0.5 pm of path later with 6.3e-14 N more shear than its curve holds,
+    was taken for a tip leaving through its curve (sliding off's test, which the law's jump at the floor defeats),
+    walked, was held again, every 0.47 pm, 500 times in step 2028. A tip on its slide side just before it left did
+    not leave through its curve: fibre 7 now peels twice at the corner, as its cycles did, walks along the floor and
+    its curve, and has 10 events, and no walk anywhere is held and walks again more than once in a row."""
+    scene = scene_from_dict(AGAINST_THE_GRAIN)
+    result = simulate(scene)
+    check(scene, result)
+    fibre_7 = result.events[result.events["fibre"] == 7]
+    assert len(fibre_7) < 20, len(fibre_7)
+    assert returns_to_the_corner(result.events) <= 1

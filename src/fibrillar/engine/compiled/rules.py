@@ -960,7 +960,7 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
         S[i, SDIR] = law_dir * C[LEAN]
         S[i, WALKING] = 0.0
         transition(S, C, ev, cnt, i, hi, SLIDING, FRICTION_LIMIT, x, y, fx, fy, fx, fy)
-    elif walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, hi):
+    elif walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, hi, through):
         # past its peel curve against its lean where its fibre would press it back: it walks along the curve, as a tip
         # slid through that corner does (slide, S[WALKING])
         S[i, SDIR] = -C[LEAN]
@@ -1022,7 +1022,7 @@ def slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, law_dir):
 
 
 @_once
-def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
+def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s, through):
     """True for a held tip at u at s, just past its region's boundary, that walks along that boundary rather than
     detaching (docs/model.md 9.6, "A held tip at the reverse corner"): it left through its law's boundary below the
     slide floor (there the effect's margin is the law's: not through the floor, 9.6's jump), against the lean
@@ -1031,7 +1031,13 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s):
     re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. Where its
     walk, back at the floor, is one friction holds there (held_at_the_corner: sliding off, or a region that jumps
     outward at that corner, as with compression_shear = "max"), the lower limit need not meet that boundary: the region
-    goes on below the floor and the release removes at most F(pi/2) (floor_release)."""
+    goes on below the floor and the release removes at most F(pi/2) (floor_release). With sliding on, a tip on its slide
+    side just before it left (``through``) left through the floor, not through its curve."""
+    # with sliding on the law's margin jumps at the floor, so the test below of the state just past the crossing cannot
+    # tell the floor from the curve within the force tolerance of the corner: a tip on its slide side just before it
+    # left (through) left through the floor (docs/model.md 9.6, "Held at the corner and off through the floor")
+    if C[SLIDING_ON] != 0.0 and through != 0.0:
+        return False
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
