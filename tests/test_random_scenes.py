@@ -71,8 +71,9 @@ walk is now held only back at the corner, follows its curve across the floor, an
 branch otherwise. With the event budget one of the path (above) the 1000 fresh scenes are no longer an expected
 failure. A fresh 1000 later that evening found one more scene of that rule, against the grain at 5 nm steps, that
 spent its event budget (``AGAINST_THE_GRAIN``): a walk held back at the corner left through the floor and was taken
-for a tip leaving through its curve, and walked again, every 0.47 pm of path. A tip on its slide side just before it
-left now never walks from the corner (docs/model.md 9.6, "Held at the corner and off through the floor").
+for a tip leaving through its curve, and walked again, every 0.47 pm of path. A tip on its slide side at the last
+state found inside, with a shear its law does not hold just below the floor, now does not walk from the corner
+(docs/model.md 9.6, "Held at the corner and off through the floor").
 """
 
 from __future__ import annotations
@@ -640,8 +641,8 @@ def test_held_spatulas_walking_on_steep_sinusoids_with_sliding_on_are_held_only_
     scene = scene_from_dict(STEEP[case])
     result = simulate(scene)
     check(scene, result)
-    # held back at the corner, a walk went on walking 1 fs-2 pm of path later, up to 8 times in a row, until the rule
-    # of docs/model.md 9.6, "Held at the corner and off through the floor"
+    # held back at the corner, a walk went on walking 16 fm-2.3 pm of path later, up to 6 times in a row, until the
+    # rule of docs/model.md 9.6, "Held at the corner and off through the floor"
     assert returns_to_the_corner(result.events) <= 1
     parts = assemble(scene)
     events = result.events[result.events["after"] == 1]
@@ -676,8 +677,8 @@ AGAINST_THE_GRAIN = {
 
 
 def returns_to_the_corner(events) -> int:
-    """The longest run, over the fibres, of walks held again (2 -> 1) and walking again at once (1 -> 2, peeling)
-    within 1 nm of path of the hold: a walk held back at the corner that its rules take off along its curve again."""
+    """The longest run, over the fibres, of walks held again (2 -> 1) and walking again at once (1 -> 2, peeling: along
+    its curve or its floor) within 1 nm of path of the hold: a walk held back at the corner and taken off again."""
     longest = 0
     for fibre in np.unique(events["fibre"]):
         rows, run = events[events["fibre"] == fibre], 0
@@ -696,12 +697,28 @@ def test_a_walk_held_back_at_the_corner_that_leaves_through_the_floor_peels_and_
     """The fresh 1000's scene above hits no bound and keeps the tension bound (``check``). Fibre 7, held back at the
     corner at 10.1359 um, left through the floor 0.5 pm of path later with 6.3e-14 N more shear than its curve holds,
     was taken for a tip leaving through its curve (sliding off's test, which the law's jump at the floor defeats),
-    walked, was held again, every 0.47 pm, 500 times in step 2028. A tip on its slide side just before it left did
-    not leave through its curve: fibre 7 now peels twice at the corner, as its cycles did, walks along the floor and
+    walked, was held again, every 0.47 pm, 500 events in step 2028. A tip on its slide side at the last state found
+    inside, with a shear its law does not hold just below the floor, did not leave through its curve: fibre 7 now peels twice at the corner, as its cycles did, walks along the floor and
     its curve, and has 10 events, and no walk anywhere is held and walks again more than once in a row."""
     scene = scene_from_dict(AGAINST_THE_GRAIN)
     result = simulate(scene)
     check(scene, result)
     fibre_7 = result.events[result.events["fibre"] == 7]
     assert len(fibre_7) < 20, len(fibre_7)
-    assert returns_to_the_corner(result.events) <= 1
+    assert returns_to_the_corner(result.events) == 0
+
+
+def test_a_tip_that_leaves_through_its_curve_below_the_floor_walks_whatever_the_last_state_found_inside():
+    """The same scene at 20 nm steps: fibre 7 leaves its region at 10.0756546 um through its curve, below the floor,
+    where its shear is one its law holds just below the floor; the search for that crossing stopped with its inside
+    end 5.65 nm of path back, in compression. Taken by that end alone for a tip off through the floor, it peeled and
+    re-engaged before walking; it walks along its curve there, as before the rule (docs/model.md 9.6, "Held at the
+    corner and off through the floor", its two limits)."""
+    data = {**AGAINST_THE_GRAIN, "numerics": {**AGAINST_THE_GRAIN["numerics"], "step": 2e-08}}
+    scene = scene_from_dict(data)
+    result = simulate(scene)
+    check(scene, result)
+    fibre_7 = result.events[result.events["fibre"] == 7]
+    names = fibre_7.cause_names
+    assert (fibre_7[1]["before"], fibre_7[1]["after"], names[1]) == (1, 2, "peeling"), fibre_7[:3]
+    assert abs(fibre_7[1]["path_position"] - 10.0756546e-6) < 1e-12

@@ -949,10 +949,11 @@ def hold(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     S[i, STUCK] = 0.0
     remember(S, seg, i, u, lo, tip_a)  # what buckling asks for, evaluated already
     buckling(FP, SP, S, C, seg, ev, cnt, i, t0, lo, u, u)
-    # the state just past the crossing: its force differs from the last held one by < the force tolerance
+    # the state just past the crossing: within the force tolerance of the boundary, or the path tolerance of the last
+    # state found inside (il.done), which may lie up to half the step before it (a margin that jumps)
     remember(S, seg, i, u, hi, tip_b)
     x, y, fx, fy, n, tt, peel = held(FP, SP, S, C, seg, i, u, hi)
-    # through the floor: the tip was on its slide side (F_n >= floor) just before it left (reengage)
+    # through the floor: the tip was on its slide side (F_n >= floor) at the last state found inside (reengage)
     through = 1.0 if not (tip_a[4] < k_slide_floor(LP, tip_a[6])) else 0.0
     if C[SLIDING_ON] != 0.0 and not (n < k_slide_floor(LP, peel)):
         lower, upper = k_shear_limits(LP, n, peel)
@@ -1031,17 +1032,20 @@ def walks_from_the_corner(FP, LP, SP, S, C, seg, i, u, s, through):
     re-engage (re-attachment on): slides_through_the_corner's conditions, for a tip that friction holds. Where its
     walk, back at the floor, is one friction holds there (held_at_the_corner: sliding off, or a region that jumps
     outward at that corner, as with compression_shear = "max"), the lower limit need not meet that boundary: the region
-    goes on below the floor and the release removes at most F(pi/2) (floor_release). With sliding on, a tip on its slide
-    side just before it left (``through``) left through the floor, not through its curve."""
-    # with sliding on the law's margin jumps at the floor, so the test below of the state just past the crossing cannot
-    # tell the floor from the curve within the force tolerance of the corner: a tip on its slide side just before it
-    # left (through) left through the floor (docs/model.md 9.6, "Held at the corner and off through the floor")
-    if C[SLIDING_ON] != 0.0 and through != 0.0:
-        return False
+    goes on below the floor and the release removes at most F(pi/2) (floor_release). With sliding on, where the region
+    jumps outward at the corner, a tip on its slide side at the last state found inside (``through``) with a shear its
+    law does not hold just below the floor left through the floor, not through its curve."""
     _, _, _, _, n, t, peel, theta, _ = tip_at(FP, SP, S, C, seg, i, u, s)
     floor = k_slide_floor(LP, peel)
     if not (n < floor and t < 0.0 and k_hold_margin(LP, n, t, peel) >= n - floor):
         return False
+    # with sliding on, where the region jumps outward at the corner (held_at_the_corner), the law's margin jumps at
+    # the floor, so the test above cannot tell the floor from the curve near the corner: a tip on its slide side at
+    # the last state found inside (through) whose shear its law does not hold just below the floor (to twice the
+    # force tolerance) left through the floor (docs/model.md 9.6, "Held at the corner and off through the floor")
+    if C[SLIDING_ON] != 0.0 and through != 0.0 and held_at_the_corner(LP, C, floor, peel):
+        if not margin_below_floor(LP, C, floor, t, peel) > 2.0 * C[FORCE_TOL]:
+            return False
     if slides_through_the_corner(FP, LP, SP, S, C, seg, i, u, s, -1.0):  # the same tip again: tip_at's memo
         return True
     # where friction holds the tip at the corner above the floor (sliding off: every shear holds there, 9.11; sliding
