@@ -698,8 +698,9 @@ def test_a_walk_held_back_at_the_corner_that_leaves_through_the_floor_peels_and_
     corner at 10.1359 um, left through the floor 0.5 pm of path later with 6.3e-14 N more shear than its curve holds,
     was taken for a tip leaving through its curve (sliding off's test, which the law's jump at the floor defeats),
     walked, was held again, every 0.47 pm, 500 events in step 2028. A tip on its slide side at the last state found
-    inside, with a shear its law does not hold just below the floor, did not leave through its curve: fibre 7 now peels twice at the corner, as its cycles did, walks along the floor and
-    its curve, and has 10 events, and no walk anywhere is held and walks again more than once in a row."""
+    inside, with a shear its law does not hold just below the floor, did not leave through its curve: fibre 7 now
+    peels twice at the corner, as its cycles did, walks along the floor and its curve, and has 10 events, and no walk
+    is held and walks again at once."""
     scene = scene_from_dict(AGAINST_THE_GRAIN)
     result = simulate(scene)
     check(scene, result)
