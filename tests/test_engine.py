@@ -275,7 +275,8 @@ def test_skipping_the_samples_that_cannot_be_lowest_changes_no_clearance(tables,
 def test_samples_carried_from_angle_to_angle_change_no_clearance(tables, name):
     """rules.clearance with a memo carried from the same shaft at earlier angles (docs/model.md 9.7, "Samples
     carried from angle to angle"), as solve_angle carries it through its walk and its bracket, returns what a
-    fresh scan returns, bit for bit; and the memo spares most of the samples the fresh scan evaluates (so this tests it)."""
+    fresh scan returns, bit for bit; and the memo spares most of the samples the fresh scan evaluates (so this
+    tests it)."""
     rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=13, n=600, name=name)
     full = C.copy()
     full[rules.SLOPE_MAX] = np.inf  # every sample evaluated: the memo then holds every sample's clearance

@@ -144,11 +144,11 @@ def test_steep_jkr_sinusoid_runs_without_hitting_the_event_budget(engine):
 
 @pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_the_clearing_angles_memo_changes_no_event_on_the_steepest_grid_sinusoid(engine, monkeypatch):
-    """Two spatulas on the paper grid's steepest sinusoid (A = 5 um, lambda = 1 um: side contact taken and
-    re-solved at every step of a 1 um drag) give the same events and trace, bit for bit, with the surface's bounds (which let a
-    clearing-angle search carry its samples from angle to angle, docs/model.md 9.7) as without them (nothing
-    carried, every sample evaluated): compiled, where the memo is on the rule's stack, and run as Python, where it
-    is a numpy array."""
+    """Two spatulas on the paper grid's steepest sinusoid (A = 5 um, lambda = 1 um: side contact taken and re-solved at
+    every step of a 1 um drag) give the same events and trace, bit for bit, with the surface's bounds (which let a
+    clearing-angle search carry its samples from angle to angle, docs/model.md 9.7) as without them (nothing carried,
+    every sample evaluated): compiled, where the memo is on the rule's stack, and run as Python, where it is a numpy
+    array."""
     from fibrillar import Sinusoid
 
     scene = scene_from_dict(

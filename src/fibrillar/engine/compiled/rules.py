@@ -881,7 +881,6 @@ def free(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 @_inline
 def free_side(FP, SP, S, C, seg, frac, i, t, sb):
     """Path position where the rest shaft of free fibre i first touches the surface (inf: not this step)."""
-    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     if C[SIDE_ON] == 0.0:
         return np.inf
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
@@ -891,6 +890,7 @@ def free_side(FP, SP, S, C, seg, frac, i, t, sb):
         return np.inf
     if shaft_clear(FP, SP, S, C, seg, frac, i, theta0, length, sb):
         return np.inf
+    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     gap_end = clearance(FP, SP, C, seg, frac, i, theta0, length, sb, SHAFT_ONLY, fresh(M))[0]
     if not gap_end <= 0:
         keep_clear(FP, S, seg, frac, i, theta0, length, sb, gap_end)  # no sample is lower (9.3)
@@ -1583,9 +1583,9 @@ def sweep_side(FP, SP, C, seg, frac, i, s, theta_c, theta0, m, k_tip):
     sweep is checked at angles a sixteenth of the surface's feature length of tip travel
     apart, at most 32 (only a touch before the
     tip's decides, so those from k_tip on are not checked)."""
-    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     if C[SIDE_ON] == 0.0 or C[CONCAVE] != 0.0:
         return m + 1
+    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     length = FP[i, REST_LENGTH]
     step = 1.0 / m
     travel = abs(theta0 - theta_c) * length
@@ -1743,7 +1743,6 @@ def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
 @_once
 def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
     """A held or sliding tip whose shaft touches the surface by sb goes into side contact (at the step's end)."""
-    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     if C[SIDE_ON] == 0.0:
         return
     x, y, fx, fy, _, _, _, theta, length = tip_at(FP, SP, S, C, seg, i, S[i, U], sb)
@@ -1751,6 +1750,7 @@ def shaft_check(FP, LP, SP, S, C, seg, frac, ev, cnt, i, sb):
         return
     if shaft_clear(FP, SP, S, C, seg, frac, i, theta, length, sb):
         return
+    M = memo()  # scratch for clearance (nothing carried: each call's shaft is another)
     gap = clearance(FP, SP, C, seg, frac, i, theta, length, sb, SHAFT_ONLY, fresh(M))[0]
     if not gap < 0:
         keep_clear(FP, S, seg, frac, i, theta, length, sb, gap)  # no sample is lower (9.3)
