@@ -35,16 +35,26 @@ ROOT = Path(__file__).resolve().parents[1]
 _SCRIPT = """
 import sys
 try:
-    from fibrillar.cli import entry
-except ImportError:  # before the console script ended the process at once (a base checkout)
-    from fibrillar.cli import main
-    entry = lambda: sys.exit(main())
+    from fibrillar.console import entry
+except ImportError:  # before the console module (a base checkout)
+    try:
+        from fibrillar.cli import entry
+    except ImportError:  # before the console script ended the process at once
+        from fibrillar.cli import main
+        entry = lambda: sys.exit(main())
 entry()
 """
 
 #: the steps of fibrillar run (cli._run), timed one by one in a fresh process
 _BREAKDOWN = """
-import json, sys, time
+import gc, json, os, sys, time
+try:  # the process set up as the console script sets it up (fibrillar.console), where it does
+    from fibrillar import console
+    os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", console.BLAS_THREAD_TIMEOUT)
+    gc.disable()
+    console._held = True
+except ImportError:  # a base checkout
+    console = None
 t = [time.process_time()]
 import fibrillar.cli
 t.append(time.process_time())
@@ -58,6 +68,8 @@ scene = load_scene(Path(sys.argv[1]))
 t.append(time.process_time())
 parts = assemble(scene)
 simulator = Simulator(parts, observers=default_observers(scene))
+if console is not None:  # fibrillar run ends its start-up as the run starts
+    console.started()
 t.append(time.process_time())
 result = simulator.run()
 t.append(time.process_time())

@@ -61,3 +61,35 @@ def test_a_run_that_stops_before_its_figure_ends_the_figure_process():
     assert child is not None
     plotter.close()
     assert child.returncode is not None  # reaped, not left running
+
+
+def test_start_hands_the_figure_over_without_waiting_and_finish_waits_for_it(result, tmp_path, monkeypatch):
+    # a child that reads its figure a second late: start() must return while it has not (the payload, a
+    # 6,000-step trace, is larger than a pipe holds, so a write from this thread would wait for it)
+    monkeypatch.setattr(plotting, "_CHILD", "import time; time.sleep(1); from fibrillar.plotting import serve; serve()")
+    with plotting.Plotter() as plotter:
+        plotter.start(result, tmp_path / "ldp.png")
+        child = plotter._child
+        assert child is not None and child.poll() is None and not (tmp_path / "ldp.png").exists()
+        path = plotter.finish()
+    assert child.returncode == 0 and _png_size(path) == (1650, 690)
+
+
+def test_a_run_stopped_while_its_figure_is_drawn_ends_the_figure_process(result, tmp_path, monkeypatch):
+    monkeypatch.setattr(plotting, "_CHILD", "import time; time.sleep(30)")
+    plotter = plotting.Plotter()
+    plotter.start(result, tmp_path / "ldp.png")
+    child, talk = plotter._child, plotter._talk
+    plotter.close()
+    assert child.returncode is not None and not talk.is_alive()
+    assert not (tmp_path / "ldp.png").exists()
+
+
+def test_a_plotter_takes_the_child_started_early(result, tmp_path):
+    plotting.start_early()
+    early = plotting._early
+    assert early is not None
+    with plotting.Plotter() as plotter:
+        assert plotter._child is early and plotting._early is None
+        path = plotter.draw(result, tmp_path / "ldp.png")
+    assert early.returncode == 0 and _png_size(path) == (1650, 690)

@@ -25,10 +25,12 @@ from typing import Any, TextIO
 from pydantic import ValidationError
 
 from fibrillar import __version__
+from fibrillar.console import started
 from fibrillar.engine.numerics import SimulationError
 from fibrillar.engine.select import simulate
 from fibrillar.outdir import OutputError, RunFolder, cleanup_on_signals
 from fibrillar.plotting import Plotter
+from fibrillar.plugins.hookspecs import hookimpl
 from fibrillar.plugins.registry import PluginError, get_registry
 from fibrillar.plugins.registry import logger as plugin_logger
 from fibrillar.scene.files import SceneError, dump_scene, load_scene
@@ -238,12 +240,14 @@ def _run(args: argparse.Namespace) -> int:
         # the folder is checked and claimed before simulating; leaving the block unpublished removes it
         with plotter, RunFolder(args.output, overwrite=args.overwrite, protect=[args.scene]) as folder:
             try:
-                result = simulate(scene, progress=bar and bar(sys.stderr))
+                result = simulate(scene, observers=[_StartUpOver()], progress=bar and bar(sys.stderr))
             except SimulationError as exc:
                 if args.debug:
                     traceback.print_exception(exc)
                 print(f"error: {args.scene}: {exc}", file=sys.stderr)
                 return 1
+            if isinstance(plotter, Plotter):  # the child draws while this process writes the other files
+                plotter.start(result, folder.path / "ldp.png")
             names = result.write_files(
                 folder.path,
                 plot=not (args.no_plot or separate),
@@ -251,7 +255,7 @@ def _run(args: argparse.Namespace) -> int:
             )
             if isinstance(plotter, Plotter):  # in the order write_files gives them: the figure before the manifest
                 manifest = names.pop("manifest")
-                names["plot"] = plotter.draw(result, folder.path / "ldp.png").name
+                names["plot"] = plotter.finish().name
                 names["manifest"] = manifest
             folder.commit()
     except OutputError as exc:
@@ -263,6 +267,14 @@ def _run(args: argparse.Namespace) -> int:
         return 130
     print(format_summary(result.summary, {role: Path(args.output) / name for role, name in names.items()}))
     return 0
+
+
+class _StartUpOver:
+    """Ends the console script's start-up as the run begins, its engine loaded (fibrillar.console.started)."""
+
+    @hookimpl
+    def fibrillar_run_started(self, scene: object, fibres: object) -> None:
+        started()
 
 
 def check_executor(args: argparse.Namespace) -> None:
@@ -833,6 +845,8 @@ def main(argv: list[str] | None = None) -> int:
     if not plugin_logger.handlers:
         plugin_logger.addHandler(logging.NullHandler())
     _problems_reported = False
+    if args.func is not cmd_run:  # fibrillar run ends its start-up as it simulates (_StartUpOver)
+        started()
     try:
         return args.func(args)
     except (SceneError, SweepError) as exc:
