@@ -122,3 +122,30 @@ def test_rows_written_in_the_room_the_log_reserves_are_kept_in_order_across_its_
     assert np.array_equal(log.rows(), _rows(0, start))
     with pytest.raises(ValueError, match="past the room"):
         log.kept(log._rows.size - start + 1)
+
+
+def test_a_runs_event_log_goes_with_its_simulator_and_result_not_with_the_next_cyclic_collection():
+    # pluggy's manager is a reference cycle: the log it held (112 MB in a spatula run) lived on until the
+    # collector ran; the Simulator's end unregisters its observers (engine/hooks.py release_observers)
+    import gc
+    import weakref
+
+    from fibrillar import scene_from_dict
+    from fibrillar.engine.observers import default_observers
+    from fibrillar.engine.select import Simulator
+    from fibrillar.scene.assembly import assemble
+
+    scene = scene_from_dict({"array": {"count": 3}, "tip": {"law": "jkr"}, "surface": {"kind": "flat"}})
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        simulator = Simulator(assemble(scene), observers=default_observers(scene))
+        result = simulator.run()
+        log = weakref.ref(simulator.log)
+        assert result.events.size > 0
+        del simulator
+        assert log() is None  # the result keeps its events (a view of the log's rows), not the log
+        assert result.events.size > 0
+    finally:
+        if was:
+            gc.enable()

@@ -30,6 +30,13 @@ def make_hooks(observers: Iterable[object] = ()) -> pluggy.PluginManager:
     return hooks
 
 
+def release_observers(hooks: pluggy.PluginManager) -> None:
+    """Unregister every plugin of ``hooks``: a plugin manager is a reference cycle, so the observers it holds
+    live on until the cyclic collector runs unless the manager lets them go (the Simulator's end does)."""
+    for plugin in list(hooks.get_plugins()):
+        hooks.unregister(plugin)
+
+
 def with_event_log(scene, observers: Iterable[object]):
     """(observers, log): the run's event log is the first ``EventLog`` among ``observers``, else a new
     one for ``scene`` added to them, so that every engine's ``run()`` returns the events it kept."""

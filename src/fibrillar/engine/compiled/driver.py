@@ -23,6 +23,7 @@ import math
 import os
 import sys
 import time
+import weakref
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING, Any
 
@@ -37,7 +38,7 @@ from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
 from fibrillar.engine.compiled.thunks import bind, effects_address, effects_thunk
 from fibrillar.engine.events import EVENT_DTYPE
-from fibrillar.engine.hooks import make_hooks, with_event_log
+from fibrillar.engine.hooks import make_hooks, release_observers, with_event_log
 from fibrillar.engine.numerics import SimulationError, pressed_at_start
 from fibrillar.engine.observers import EventLog
 from fibrillar.engine.stepping import ArrayForce, array_force
@@ -298,6 +299,10 @@ class Simulator:
         )
         observers, self.log = with_event_log(scene, observers)
         self.hooks = make_hooks(observers)
+        # pluggy's manager is a reference cycle (its hook callers hold its bound methods), so what it holds, the
+        # event log's rows among them (112 MB in a spatula run), would outlive the run and its result until the
+        # cyclic collector next ran (a sweep's next run then took fresh memory beside it): let go with this object
+        weakref.finalize(self, release_observers, self.hooks)
         self.count = self.fibres.count
         self.step = scene.numerics.step
         effects = scene.effects
@@ -387,6 +392,8 @@ class Simulator:
         if sets is None or sets[0].shape[0] != len(ranges):  # the first chunk, or a run with another thread count
             sets = self._thread_events = [np.zeros((len(ranges), 1024, len(r.EVENT_COLUMNS))) for _ in range(2)]
         self._turn = which = 1 - getattr(self, "_turn", 1)
+        if sets[which].shape[1] < sets[1 - which].shape[1]:  # the other set grew (_advanced): this one is made
+            sets[which] = np.empty(sets[1 - which].shape)  # as large at once, not by its threads' doublings
         evs = sets[which]
         counters = np.zeros((len(ranges), r.N_COUNTERS), dtype=np.int64)
         ends = np.zeros((len(ranges), n_steps), dtype=np.int64)
@@ -416,7 +423,7 @@ class Simulator:
         evs = self._thread_events[chunk.which]
         rows = max(ev_t.shape[0] for _, _, _, ev_t in results)
         if rows > evs.shape[1]:  # a thread grew its buffer (advance_range): the set made anew, the events kept
-            grown = np.zeros((evs.shape[0], rows, evs.shape[2]))
+            grown = np.empty((evs.shape[0], rows, evs.shape[2]))
             for t, (_, _, _, ev_t) in enumerate(results):
                 m = int(chunk.ends[t, -1])
                 grown[t, :m] = ev_t[:m]
@@ -431,6 +438,9 @@ class Simulator:
         bit for bit (steps.finish_steps: each step's events merged in the fibres' order, numbered on, recorded)."""
         for c in (r.BUDGET_HITS, r.SLID_OFF, r.PAPER_OSCILLATIONS):
             cnt[c] += chunk.counters[:, c].sum()
+        rows = int(chunk.ends[:, -1].sum())  # the chunk's events
+        if keep and kept.shape[0] < rows:  # room for them made here at once, not by finish_step's doublings (a
+            kept = np.empty((max(rows, 2 * kept.shape[0]), kept.shape[1]))  # spatula run's chunk: 450 k rows)
         ev, kept, n_kept = self.steps.finish_steps(
             chunk.k0, chunk.k1 - chunk.k0, positions, self._thread_events[chunk.which], chunk.ends, ev, cnt, f_prev,
             chunk.f_all, chunk.m_all, sign, counts, keep, kept, out, modes, self.constants[r.PAPER] == 0.0,
