@@ -310,6 +310,61 @@ def test_samples_carried_from_angle_to_angle_change_no_clearance(tables, name):
     assert evaluated_carried < 0.6 * evaluated_fresh, (evaluated_carried, evaluated_fresh)
 
 
+@pytest.mark.parametrize(
+    ("tables", "name"),
+    [(STEEP_JKR_SINUSOID, "sinusoid-kendall.toml"), ({}, "self-affine-jkr.toml")],
+    ids=["steep-jkr-sinusoid", "jkr-self-affine"],
+)
+def test_samples_carried_from_step_to_step_change_no_clearance(tables, name):
+    """rules.carry_memo (docs/model.md 9.7, "... and from step to step"): a fibre's memo of its clearing-angle
+    scans, kept from one step to the next while the surface moves under the root by up to 0.2 um a step and the
+    shaft turns, lets clearance return what a fresh scan returns, bit for bit, and spares it samples (so this
+    tests it); where the surface states no slope bound it carries nothing."""
+    rules, FP, SP, C, shafts = _shafts_near_the_surface(tables, seed=15, n=200, name=name)
+    rng = np.random.default_rng(16)
+    evaluated_carried = evaluated_fresh = 0
+    full = C.copy()
+    full[rules.SLOPE_MAX] = np.inf
+    for seg, frac, i, theta, length, s, _ in shafts:
+        M = memo()  # the fibre's memo, kept from step to step (a row of S in the engine: fresh here)
+        M[0] = np.nan
+        top = frac.size - 1
+        for _ in range(8):  # steps: the surface moved under the root, the shaft turned a little
+            seg = (seg[0], seg[1] + rng.uniform(-2e-7, 2e-7), seg[2] + rng.uniform(-2e-8, 2e-8), 0.0, 0.0)
+            theta += rng.normal(0.0, 2e-3)
+            rules.carry_memo(FP, C, seg, frac, i, s, M)
+            # the step's first scan, from the memo the steps before left, against a fresh one: which samples each
+            # evaluates (an evaluated sample holds its clearance; a skipped one a bound below it)
+            first, F, E = M.copy(), memo(), memo()
+            rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, first)
+            rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, fresh_memo(F))
+            rules.clearance(FP, SP, full, seg, frac, i, theta, length, s, rules.WITH_TIP, fresh_memo(E))
+            exact = E[1 : top + 2]
+            if np.isfinite(exact).all():
+                evaluated_fresh += int(np.sum(F[1 : top + 2] == exact))
+                evaluated_carried += int(np.sum(first[1 : top + 2] == exact))
+            for angle in (theta, theta + 1e-3, theta + 4e-4, theta + 6e-4):  # a walk and a bracket, as solve_angle's
+                carried = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, rules.WITH_TIP, M)
+                F = memo()
+                alone = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, rules.WITH_TIP, fresh_memo(F))
+                assert np.array(carried).tobytes() == np.array(alone).tobytes(), (i, angle)
+    # measured: 0.57 (steep JKR sinusoid) and 0.66 (self-affine) of the fresh first scans' samples
+    assert evaluated_carried < 0.8 * evaluated_fresh, (evaluated_carried, evaluated_fresh)
+    # no slope bound: the memo is emptied, not carried
+    M = memo()
+    seg, frac, i, theta, length, s, _ = shafts[0]
+    rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, fresh_memo(M))
+    rules.carry_memo(FP, C, seg, frac, i, s, M)
+    assert M[0] == M[0]  # the root has not moved: kept
+    rules.carry_memo(FP, full, (seg[0], seg[1] + 1e-9, *seg[2:]), frac, i, s, M)
+    assert M[0] != M[0]
+
+
+def fresh_memo(M):
+    M[0] = np.nan
+    return M
+
+
 def test_the_surface_bounds_change_no_event(monkeypatch):
     """The compiled engine gives the same events, bit for bit, with the surface's bounds as without them
     (they only let it skip sampling shafts that provably clear, samples that cannot be the lowest, and samples

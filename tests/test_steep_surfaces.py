@@ -88,8 +88,8 @@ def crest_and_ridge():
     def clearance(theta):
         return r.clearance(FP, surface, C, seg, sim.frac, 0, theta, length, 0.0, r.WITH_TIP, memo())
 
-    def solve_angle(theta_from):
-        return r.solve_angle(FP, surface, C, seg, sim.frac, 0, theta_from, -1.0, 0.0)
+    def solve_angle(theta_from):  # each from a state whose memo holds nothing (rules.carry_memo)
+        return r.solve_angle(FP, surface, sim._initial_state(), C, seg, sim.frac, 0, theta_from, -1.0, 0.0)
 
     # the clearance's roots, from a fine scan (the test's own reference)
     phis = np.radians(np.linspace(0.0, 25.0, 2501))
@@ -307,7 +307,7 @@ def test_a_shaft_clear_of_a_crest_rests_on_it_not_on_a_tip_above_the_surface():
     seg = compiled.steps.step_segment(np.ascontiguousarray(positions, dtype=float), ox, oy, k)
     r = compiled.steps.r
     (FP, _, SP), C = compiled.rule_params, compiled.constants  # the params as the engine passes them
-    theta, r_c, free = r.solve_angle(FP, SP, C, seg, compiled.frac, i, theta0, away, sb)
+    theta, r_c, free = r.solve_angle(FP, SP, compiled._initial_state(), C, seg, compiled.frac, i, theta0, away, sb)
     tip_gap = r._swing_tip_gap(FP, SP, seg, i, theta, sb)
     gap_at, r_at = r.clearance(FP, SP, C, seg, compiled.frac, i, theta, length, sb, r.WITH_TIP, memo())
     assert not free

@@ -36,6 +36,7 @@ from fibrillar.engine.compiled import indirect, native
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
+from fibrillar.engine.compiled.scratch import MEMO_SIZE
 from fibrillar.engine.compiled.thunks import bind, effects_address, effects_thunk
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, release_observers, with_event_log
@@ -337,6 +338,7 @@ class Simulator:
             "slope_max": float(self.surface_kernel.slope_max),
             "slide_scan": float(numerics.SLIDE_SCAN),
             "paper": float(self.paper),
+            "side_memo": float(self._memo_column() if effects.side_contact else -1),
             "effects": 0.0,  # set below where the effects are called through their thunk
         }
         self.constants = np.array([constants[k] for k in r.CONSTANTS] + self._effect_constants(), dtype=np.float64)
@@ -405,7 +407,7 @@ class Simulator:
                 evs[t], counters[t], ends[t], f_all, m_all, at,
             )  # fmt: skip
 
-        start = S.copy()  # before the threads move it
+        start = S[:, : self._memo_column()].copy()  # before the threads move it (its state, not side contact's memo)
         pool = _pool(threads())
         futures = [pool.submit(part, t) for t in range(len(ranges))]
         return _Chunk(k0, k1, start, futures, which, counters, ends, f_all, m_all)
@@ -472,9 +474,20 @@ class Simulator:
     def _effect_view(self, slot: Any, S: np.ndarray) -> np.ndarray:
         return S[:, slot.state : slot.state + slot.width]
 
+    def _memo_column(self) -> int:
+        """The first of the columns of S, after the state's and the effects' own, in which each fibre keeps side
+        contact's memo of its shaft's clearance from step to step (rules.carry_memo)."""
+        return len(r.STATE_COLUMNS) + sum(slot.width for slot in self.slots)
+
+    def _state_width(self) -> int:
+        """The columns of S: the state's, the effects', and side contact's memo where it is on."""
+        return self._memo_column() + (MEMO_SIZE if self.constants[r.SIDE_MEMO] >= 0 else 0)
+
     def _initial_state(self) -> np.ndarray:
         f = self.fibres
-        S = np.zeros((self.count, len(r.STATE_COLUMNS) + sum(slot.width for slot in self.slots)))
+        S = np.zeros((self.count, self._state_width()))
+        if self.constants[r.SIDE_MEMO] >= 0:
+            S[:, int(self.constants[r.SIDE_MEMO])] = np.nan  # each fibre's memo holds nothing yet
         S[:, r.THETA] = f.rest_angle
         S[:, r.RC] = f.rest_length
         S[:, r.AWAY] = np.where(np.cos(f.rest_angle) >= 0, -1.0, 1.0)  # side contact turns this way
@@ -584,7 +597,7 @@ class Simulator:
                         state = S if ahead is None else ahead.start  # the state at this chunk's end
                         done = self._record(job, positions, f_prev, ev, cnt, counts, keep, kept, out, modes, sign)
                     else:  # a range stopped (an error, a non-finite force): the chunk again on one thread
-                        S[:] = job.start
+                        S[:, : job.start.shape[1]] = job.start  # its memo, valid as it is, kept (rules.carry_memo)
                 try:
                     if done is None:
                         state, start = S, (S.copy(), f_prev.copy())
@@ -698,7 +711,11 @@ class Simulator:
         of the committed state into the scratch buffers (with ``fibres``, on their roots and rest tips)."""
         step, sa, xa, ya = self._committed
         S, cnt, f_prev = self._scratch
-        for scratch, state in zip(self._scratch, self._state, strict=True):
+        # the state's columns, not side contact's memo: a memo is valid wherever it came from (rules.carry_memo),
+        # and it is 2,000 columns of 8 bytes a fibre, which a trial would otherwise copy whole
+        w = self._memo_column()
+        np.copyto(S[:, :w], self._state[0][:, :w])
+        for scratch, state in zip(self._scratch[1:], self._state[1:], strict=True):
             np.copyto(scratch, state)
         FP, LP, SP = self._params
         if fibres is not None:  # the backing turned: its roots, rest angles and the free tips' rest positions

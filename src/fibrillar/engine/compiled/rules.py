@@ -32,7 +32,16 @@ import numba
 import numpy as np
 
 from fibrillar.engine.compiled import illinois as il
-from fibrillar.engine.compiled.scratch import MEMO_ANGLES, MEMO_BLOCK, MEMO_LOWEST, MEMO_LOWS, memo
+from fibrillar.engine.compiled.scratch import (
+    MEMO_ANGLES,
+    MEMO_BLOCK,
+    MEMO_BLOCKS,
+    MEMO_LOWEST,
+    MEMO_LOWS,
+    MEMO_ROOT,
+    MEMO_SIZE,
+    memo,
+)
 from fibrillar.engine.compiled.unbound import (  # BIND
     k_bounds,
     k_effects_transition,
@@ -169,6 +178,9 @@ CONSTANTS = (
     "slope_max",
     "slide_scan",
     "paper",  # 1: the paper's discrete scheme (paper_advance), 0: the continuous one (advance)
+    # the first of the MEMO_SIZE columns of S in which each fibre keeps solve_angle's memo from step to step
+    # (carry_memo; -1: none, side contact off)
+    "side_memo",
     # the address of the effects' thunk, its bits held as a float (thunks.effects_address; 0: none): read only
     # where the effects are called through it (build.EFFECTS_THROUGH), never as a number
     "effects",
@@ -194,6 +206,7 @@ CONSTANTS = (
     SLOPE_MAX,
     SLIDE_SCAN,
     PAPER,
+    SIDE_MEMO,
     EFFECTS,
 ) = range(len(CONSTANTS))
 
@@ -741,16 +754,42 @@ def touches_at(FP, SP, seg, frac, i, theta, length, s, r):
     return _shaft_gap(FP, SP, seg, i, math.cos(theta), math.sin(theta), length * frac[j], s) < 0
 
 
+@_inline
+def carry_memo(FP, C, seg, frac, i, s, M):
+    """M, fibre i's memo of solve_angle's scans (MEMO_SIZE columns of its row of S from C[SIDE_MEMO]), its bounds
+    carried to the step at s (docs/model.md 9.7, "... and from step to step"). Its entries are lower bounds on
+    the clearance of the L0 shaft's samples, with the tip, with the root at (px, py) from the surface's origin
+    (MEMO_ROOT). A sample at a given angle lies at a fixed offset from the root; where the root has moved by
+    (dx, dy) relative to the surface, the sample has too, and its clearance has fallen by at most |dy| + S |dx|
+    (S the surface's slope bound): every entry is lowered by that. Without a slope bound it holds nothing. Which
+    samples it lets clearance skip changes; what clearance returns does not (bit for bit)."""
+    ox, oy = offset(seg, s)
+    px, py = FP[i, ROOT_X] - ox, FP[i, ROOT_Y] - oy
+    if M[0] == M[0] and not (px == M[MEMO_ROOT] and py == M[MEMO_ROOT + 1]):
+        steep = C[SLOPE_MAX]
+        if steep < np.inf:
+            fall = abs(py - M[MEMO_ROOT + 1]) + steep * abs(px - M[MEMO_ROOT])
+            for j in range(1, frac.size + 1):
+                M[j] -= fall
+            for b in range(MEMO_BLOCKS):
+                M[MEMO_LOWS + b] -= fall
+        else:
+            M[0] = np.nan
+    M[MEMO_ROOT], M[MEMO_ROOT + 1] = px, py
+
+
 @_jit
-def solve_angle(FP, SP, C, seg, frac, i, theta_from, away, s):
+def solve_angle(FP, SP, S, C, seg, frac, i, theta_from, away, s):
     """The angle nearest theta_from at which the L0 shaft, tip included, just clears the surface.
 
     Returns (theta, r_contact, free); see SideContact.solve_angle.
     """
     theta0, length = FP[i, REST_ANGLE], FP[i, REST_LENGTH]
-    # what each clearance learns of the shaft's samples, carried to the next angle (docs/model.md 9.7)
-    M = memo()
-    M[0] = np.nan
+    # what each clearance learns of the shaft's samples, carried to the next angle and kept by the fibre for its
+    # next step (docs/model.md 9.7)
+    at = int(C[SIDE_MEMO])
+    M = S[i, at : at + MEMO_SIZE]
+    carry_memo(FP, C, seg, frac, i, s, M)
     # phi = (theta - theta0) * away >= 0, the turn away from theta0
     phi_from = max((theta_from - theta0) * away, 0.0)
     if phi_from > 0:
@@ -1665,7 +1704,7 @@ def enter_side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, s, theta_from, x, y, fx,
     contact if, turned clear, it rests on its tip. (x, y, fx, fy) is the state before; x NaN where
     there is none (a free or swinging shaft: then the contact point, with no force). A flag would be
     a literal argument, and numba would compile the rule once for each value."""
-    theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, theta_from, S[i, AWAY], s)
+    theta, r_c, is_free = solve_angle(FP, SP, S, C, seg, frac, i, theta_from, S[i, AWAY], s)
     S[i, THETA], S[i, RC] = theta, r_c
     if r_c >= FP[i, REST_LENGTH] and not is_free:
         if side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
@@ -1723,7 +1762,7 @@ def side_to_tip(FP, LP, SP, S, C, seg, ev, cnt, i, s):
 @_once
 def side(FP, LP, SP, S, C, seg, frac, ev, cnt, i, t, sb):
     """Mode 4: the shaft rests on the surface until it comes free or its tip touches (at step ends)."""
-    theta, r_c, is_free = solve_angle(FP, SP, C, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
+    theta, r_c, is_free = solve_angle(FP, SP, S, C, seg, frac, i, S[i, THETA], S[i, AWAY], sb)
     fx0, fy0 = side_force(FP, SP, S, seg, i, t)
     if is_free:
         S[i, THETA] = FP[i, REST_ANGLE]

@@ -7,7 +7,9 @@ block), so it is valid until that function returns and must not be returned or k
 array made without its runtime anyway); called from Python (the rules run as Python, ``[numerics] engine =
 "python"``) it is a fresh numpy array. It is the memo of ``rules.clearance``'s scans: side contact's clearing
 angle (``rules.solve_angle``) carries in it what it learnt of a shaft's samples from one angle to the next
-(docs/model.md 9.7, "Samples carried from angle to angle"); every other scan starts it afresh (``rules.fresh``).
+(docs/model.md 9.7, "Samples carried from angle to angle"), in a memo of the same layout that each fibre keeps in
+its row of the state from step to step ("... and from step to step"); every other scan starts it afresh
+(``rules.fresh``).
 """
 
 from __future__ import annotations
@@ -24,13 +26,16 @@ from fibrillar.engine.numerics import SHAFT_SAMPLES_MAX
 
 #: the memo's entries: whether it holds anything (entry 0: NaN if not), one per fraction sampled
 #: (SHAFT_SAMPLES_MAX + 1 of them), then for each block of MEMO_BLOCK samples the angle its entries are bounds at
-#: (MEMO_ANGLES) and the lowest of them (MEMO_LOWS), and last the index of the lowest sample at the last angle
+#: (MEMO_ANGLES) and the lowest of them (MEMO_LOWS), the index of the lowest sample at the last angle, and the
+#: root's position relative to the surface's origin (x, y) at which every entry is a bound (MEMO_ROOT: a memo kept
+#: from step to step, rules.carry_memo)
 MEMO_BLOCK = 16
-_BLOCKS = (SHAFT_SAMPLES_MAX + 1 + MEMO_BLOCK - 1) // MEMO_BLOCK
+MEMO_BLOCKS = (SHAFT_SAMPLES_MAX + 1 + MEMO_BLOCK - 1) // MEMO_BLOCK
 MEMO_ANGLES = SHAFT_SAMPLES_MAX + 2
-MEMO_LOWS = MEMO_ANGLES + _BLOCKS
-MEMO_LOWEST = MEMO_LOWS + _BLOCKS
-MEMO_SIZE = MEMO_LOWEST + 1
+MEMO_LOWS = MEMO_ANGLES + MEMO_BLOCKS
+MEMO_LOWEST = MEMO_LOWS + MEMO_BLOCKS
+MEMO_ROOT = MEMO_LOWEST + 1
+MEMO_SIZE = MEMO_ROOT + 2
 
 
 @intrinsic
