@@ -149,3 +149,21 @@ def test_a_runs_event_log_goes_with_its_simulator_and_result_not_with_the_next_c
     finally:
         if was:
             gc.enable()
+
+
+def test_a_second_run_of_one_simulator_returns_its_own_events_and_leaves_the_firsts():
+    # the log was made once per Simulator and never emptied: a second run returned both runs' events (36 of a
+    # run's 18), beside a summary that counted 18
+    from fibrillar import scene_from_dict
+    from fibrillar.engine.observers import default_observers
+    from fibrillar.engine.select import Simulator
+    from fibrillar.scene.assembly import assemble
+
+    scene = scene_from_dict({"array": {"count": 3}, "tip": {"law": "jkr"}, "surface": {"kind": "flat"}})
+    simulator = Simulator(assemble(scene), observers=default_observers(scene))
+    first = simulator.run()
+    kept = first.events.copy()
+    second = simulator.run()
+    assert len(first.events) == sum(first.summary["transitions"].values()) > 0
+    assert second.events.tobytes() == kept.tobytes()  # the same run again: the same events, and only those
+    assert first.events.tobytes() == kept.tobytes()  # the first result's own, untouched by the second run

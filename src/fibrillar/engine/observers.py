@@ -93,6 +93,12 @@ class EventLog:
             raise ValueError(f"{n} rows written past the room the log reserved")
         self._count += n
 
+    def restart(self) -> None:
+        """Forget the rows kept: a new run of the same Simulator keeps only its own. The buffer is let go, not
+        written over, so a result already returned keeps its events (a view of it)."""
+        self._rows = np.empty(0, dtype=EVENT_DTYPE)
+        self._count = 0
+
     def rows(self) -> np.ndarray:
         """The events kept, in the order they were handed over (a view of the log's buffer)."""
         return self._rows[: self._count]

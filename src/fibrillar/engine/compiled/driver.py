@@ -36,7 +36,7 @@ from fibrillar.engine.compiled import indirect, native
 from fibrillar.engine.compiled import record as rec
 from fibrillar.engine.compiled import rules as r
 from fibrillar.engine.compiled.build import effect_slots, engine_steps, is_cached
-from fibrillar.engine.compiled.scratch import MEMO_SIZE
+from fibrillar.engine.compiled.scratch import memo_layout
 from fibrillar.engine.compiled.thunks import bind, effects_address, effects_thunk
 from fibrillar.engine.events import EVENT_DTYPE
 from fibrillar.engine.hooks import make_hooks, release_observers, with_event_log
@@ -481,7 +481,7 @@ class Simulator:
 
     def _state_width(self) -> int:
         """The columns of S: the state's, the effects', and side contact's memo where it is on."""
-        return self._memo_column() + (MEMO_SIZE if self.constants[r.SIDE_MEMO] >= 0 else 0)
+        return self._memo_column() + (memo_layout(self.frac.size)[4] if self.constants[r.SIDE_MEMO] >= 0 else 0)
 
     def _initial_state(self) -> np.ndarray:
         f = self.fibres
@@ -549,6 +549,7 @@ class Simulator:
         return False
 
     def run(self, progress: Callable[[float], None] | None = None) -> Result:
+        self.log.restart()  # a second run of this Simulator returns its own events, not both runs'
         if getattr(self.path, "controlled", False):
             return self._run_controlled(progress)
         if not is_cached(self.steps):
@@ -680,6 +681,7 @@ class Simulator:
             x0, y0 = (float(v) for v in self.path.offset(s0))
         self._params = self.rule_params
         self.counts = np.zeros(COUNTS_SHAPE, dtype=np.int64)
+        self.log.restart()  # the events of this start's steps only (run() restarts it too)
         S = self._initial_state()
         self._state = (S, np.zeros(r.N_COUNTERS, dtype=np.int64), np.zeros(self.count, complex))
         self._scratch = tuple(a.copy() for a in self._state)

@@ -32,16 +32,7 @@ import numba
 import numpy as np
 
 from fibrillar.engine.compiled import illinois as il
-from fibrillar.engine.compiled.scratch import (
-    MEMO_ANGLES,
-    MEMO_BLOCK,
-    MEMO_BLOCKS,
-    MEMO_LOWEST,
-    MEMO_LOWS,
-    MEMO_ROOT,
-    MEMO_SIZE,
-    memo,
-)
+from fibrillar.engine.compiled.scratch import MEMO_BLOCK, memo, memo_layout
 from fibrillar.engine.compiled.unbound import (  # BIND
     k_bounds,
     k_effects_transition,
@@ -178,7 +169,7 @@ CONSTANTS = (
     "slope_max",
     "slide_scan",
     "paper",  # 1: the paper's discrete scheme (paper_advance), 0: the continuous one (advance)
-    # the first of the MEMO_SIZE columns of S in which each fibre keeps solve_angle's memo from step to step
+    # the first of the columns of S (scratch.memo_layout's size) in which each fibre keeps solve_angle's memo
     # (carry_memo; -1: none, side contact off)
     "side_memo",
     # the address of the effects' thunk, its bits held as a float (thunks.effects_address; 0: none): read only
@@ -431,8 +422,8 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     higher than a sample already known (the tip's end) is skipped; S is the tighter of the global bound and the
     surface's over the shaft's stretch (9.3, "Local bounds"). ``M`` is a memo (scratch.memo). Where M[0] is not
     NaN, it holds what earlier scans of the same shaft (fibre, length, s, tip) at other angles learnt: a lower bound
-    on each sample's clearance (M[1 + j]), by blocks of MEMO_BLOCK samples, each block's at its own angle
-    (MEMO_ANGLES) with its lowest (MEMO_LOWS), and the lowest sample at the last angle (MEMO_LOWEST). A sample or a
+    on each sample's clearance (M[1 + j]), by blocks of MEMO_BLOCK samples, each block's at its own angle with its
+    lowest, and the lowest sample at the last angle (where: scratch.memo_layout). A sample or a
     block those bounds, carried to this angle, prove higher is skipped too (docs/model.md 9.7, "Samples carried from
     angle to angle"), and M is brought up to date. The result is the same, bit for bit, as a scan that carries
     nothing (``fresh(M)``)."""
@@ -460,12 +451,13 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     # 1 + S (S the global slope bound: the sample's path may leave the shaft's stretch). A block whose lowest
     # bound, so carried from its last (farthest) sample, is proven higher is skipped whole and keeps its angle
     valid = M[0] == M[0] and rate < np.inf
+    at_angles, at_lows, at_lowest, _, _ = memo_layout(frac.size)
     grow = 1.0 + C[SLOPE_MAX]
     # and the sample lowest at the memo's last angle, evaluated first: the lowest sample is no higher than it,
     # so it bounds what may be skipped as min(g_0, g_top) does, and far better near that angle
     k_ref, g_ref = -1, np.inf
     if valid:
-        k_ref = int(M[MEMO_LOWEST])
+        k_ref = int(M[at_lowest])
         if 0 < k_ref < top:
             g_ref = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[k_ref], s)
     M[0] = theta if rate < np.inf else np.nan  # bounds are kept only where they can be carried
@@ -473,7 +465,7 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     M[1 + top] = g_top
     last_block = top // MEMO_BLOCK  # holds the top sample: never skipped whole
     cb, cb_low = 0, best  # the block being written at this angle (-1: none), and its lowest entry
-    carry = _carry(M[MEMO_ANGLES], theta, grow, valid)
+    carry = _carry(M[at_angles], theta, grow, valid)
     k = 0
     j = 1
     jump = 0  # samples below it are proven higher by the rate bound from sample e
@@ -485,14 +477,14 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
         b = j // MEMO_BLOCK
         if b != cb:  # j is the first sample of block b: the block before is written whole
             if cb >= 0:
-                M[MEMO_ANGLES + cb], M[MEMO_LOWS + cb] = theta, cb_low
-            carry = _carry(M[MEMO_ANGLES + b], theta, grow, valid)
+                M[at_angles + cb], M[at_lows + cb] = theta, cb_low
+            carry = _carry(M[at_angles + b], theta, grow, valid)
             end = (b + 1) * MEMO_BLOCK - 1
             if b < last_block:
-                low = M[MEMO_LOWS + b] - length * frac[end] * carry if carry < np.inf else -np.inf
+                low = M[at_lows + b] - length * frac[end] * carry if carry < np.inf else -np.inf
                 if end < jump or low > min(best, g_top, g_ref) + slack:  # none of it can be the lowest
                     if not carry < np.inf:
-                        M[MEMO_ANGLES + b] = np.nan  # it holds nothing to carry
+                        M[at_angles + b] = np.nan  # it holds nothing to carry
                     cb = -1
                     j = end + 1
                     continue
@@ -537,8 +529,8 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
                 shaft_best, shaft_k = g, j
         j += 1
     if cb >= 0:
-        M[MEMO_ANGLES + cb], M[MEMO_LOWS + cb] = theta, cb_low
-    M[MEMO_LOWEST] = k
+        M[at_angles + cb], M[at_lows + cb] = theta, cb_low
+    M[at_lowest] = k
     if best != best:
         M[0] = np.nan  # the scan stopped at a NaN: the samples after it hold nothing
     if k == top and tip != 0.0 and 0 < shaft_k < top - 1:
@@ -756,26 +748,27 @@ def touches_at(FP, SP, seg, frac, i, theta, length, s, r):
 
 @_inline
 def carry_memo(FP, C, seg, frac, i, s, M):
-    """M, fibre i's memo of solve_angle's scans (MEMO_SIZE columns of its row of S from C[SIDE_MEMO]), its bounds
+    """M, fibre i's memo of solve_angle's scans (columns of its row of S from C[SIDE_MEMO]), its bounds
     carried to the step at s (docs/model.md 9.7, "... and from step to step"). Its entries are lower bounds on
     the clearance of the L0 shaft's samples, with the tip, with the root at (px, py) from the surface's origin
-    (MEMO_ROOT). A sample at a given angle lies at a fixed offset from the root; where the root has moved by
-    (dx, dy) relative to the surface, the sample has too, and its clearance has fallen by at most |dy| + S |dx|
-    (S the surface's slope bound): every entry is lowered by that. Without a slope bound it holds nothing. Which
-    samples it lets clearance skip changes; what clearance returns does not (bit for bit)."""
+    (scratch.memo_layout's ``root``). A sample at a given angle lies at a fixed offset from the root; where the
+    root has moved by (dx, dy) relative to the surface, the sample has too, and its clearance has fallen by at
+    most |dy| + S |dx| (S the surface's slope bound): every entry is lowered by that. Without a slope bound it
+    holds nothing. Which samples it lets clearance skip changes; what clearance returns does not (bit for bit)."""
+    angles, lows, _, root, _ = memo_layout(frac.size)
     ox, oy = offset(seg, s)
     px, py = FP[i, ROOT_X] - ox, FP[i, ROOT_Y] - oy
-    if M[0] == M[0] and not (px == M[MEMO_ROOT] and py == M[MEMO_ROOT + 1]):
+    if M[0] == M[0] and not (px == M[root] and py == M[root + 1]):
         steep = C[SLOPE_MAX]
         if steep < np.inf:
-            fall = abs(py - M[MEMO_ROOT + 1]) + steep * abs(px - M[MEMO_ROOT])
+            fall = abs(py - M[root + 1]) + steep * abs(px - M[root])
             for j in range(1, frac.size + 1):
                 M[j] -= fall
-            for b in range(MEMO_BLOCKS):
-                M[MEMO_LOWS + b] -= fall
+            for b in range(lows, lows + (lows - angles)):
+                M[b] -= fall
         else:
             M[0] = np.nan
-    M[MEMO_ROOT], M[MEMO_ROOT + 1] = px, py
+    M[root], M[root + 1] = px, py
 
 
 @_jit
@@ -788,7 +781,7 @@ def solve_angle(FP, SP, S, C, seg, frac, i, theta_from, away, s):
     # what each clearance learns of the shaft's samples, carried to the next angle and kept by the fibre for its
     # next step (docs/model.md 9.7)
     at = int(C[SIDE_MEMO])
-    M = S[i, at : at + MEMO_SIZE]
+    M = S[i, at : at + memo_layout(frac.size)[4]]
     carry_memo(FP, C, seg, frac, i, s, M)
     # phi = (theta - theta0) * away >= 0, the turn away from theta0
     phi_from = max((theta_from - theta0) * away, 0.0)

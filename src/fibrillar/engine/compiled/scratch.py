@@ -20,22 +20,32 @@ import numpy as np
 from llvmlite import ir  # type: ignore[import-untyped]
 from numba import types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import intrinsic, register_jitable
 
 from fibrillar.engine.numerics import SHAFT_SAMPLES_MAX
 
-#: the memo's entries: whether it holds anything (entry 0: NaN if not), one per fraction sampled
-#: (SHAFT_SAMPLES_MAX + 1 of them), then for each block of MEMO_BLOCK samples the angle its entries are bounds at
-#: (MEMO_ANGLES) and the lowest of them (MEMO_LOWS), the index of the lowest sample at the last angle, and the
-#: root's position relative to the surface's origin (x, y) at which every entry is a bound (MEMO_ROOT: a memo kept
-#: from step to step, rules.carry_memo)
+#: the samples of a block: the memo keeps an angle and a lowest bound per block
 MEMO_BLOCK = 16
-MEMO_BLOCKS = (SHAFT_SAMPLES_MAX + 1 + MEMO_BLOCK - 1) // MEMO_BLOCK
-MEMO_ANGLES = SHAFT_SAMPLES_MAX + 2
-MEMO_LOWS = MEMO_ANGLES + MEMO_BLOCKS
-MEMO_LOWEST = MEMO_LOWS + MEMO_BLOCKS
-MEMO_ROOT = MEMO_LOWEST + 1
-MEMO_SIZE = MEMO_ROOT + 2
+
+
+@register_jitable
+def memo_layout(n: int) -> tuple[int, int, int, int, int]:
+    """Where the memo of a shaft sampled at ``n`` fractions keeps what: entry 0 whether it holds anything (NaN if
+    not, else the last angle scanned), entries 1 .. n a bound on each sample's clearance, then from ``angles`` for
+    each block of MEMO_BLOCK samples the angle its entries are bounds at, from ``lows`` the lowest of them, at
+    ``lowest`` the index of the lowest sample at the last angle, and at ``root`` (two entries) the root's position
+    relative to the surface's origin at which every entry is a bound (a memo kept from step to step,
+    rules.carry_memo). Returns (angles, lows, lowest, root, size)."""
+    blocks = (n + MEMO_BLOCK - 1) // MEMO_BLOCK
+    angles = n + 1
+    lows = angles + blocks
+    lowest = lows + blocks
+    root = lowest + 1
+    return angles, lows, lowest, root, root + 2
+
+
+#: the stack memo's entries: room for the most samples a shaft is given
+MEMO_SIZE = memo_layout(SHAFT_SAMPLES_MAX + 1)[4]
 
 
 @intrinsic
