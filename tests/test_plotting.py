@@ -93,3 +93,41 @@ def test_a_plotter_takes_the_child_started_early(result, tmp_path):
         assert plotter._child is early and plotting._early is None
         path = plotter.draw(result, tmp_path / "ldp.png")
     assert early.returncode == 0 and _png_size(path) == (1650, 690)
+
+
+def test_a_run_whose_files_fail_ends_the_figure_process_before_its_folder_is_removed(tmp_path, monkeypatch):
+    # the child draws while the run writes its other files: where writing fails (a full disk), it must be ended
+    # before the unpublished folder is removed, or it may write into the folder as it goes (a review found the
+    # folder removed first)
+    import tomllib
+
+    import tomli_w
+
+    from fibrillar import cli, outdir
+    from fibrillar.result import Result
+
+    data = tomllib.loads((ROOT / "examples" / "fig5-jkr.toml").read_text())
+    data["array"]["count"] = 3
+    scene = tmp_path / "three.toml"
+    scene.write_text(tomli_w.dumps(data))
+    order: list[str] = []
+    close, leave = plotting.Plotter.close, outdir.RunFolder.__exit__
+
+    def closed(self):
+        order.append("figure's process ended")
+        close(self)
+
+    def left(self, *exc):
+        order.append("folder left")
+        return leave(self, *exc)
+
+    def full(self, *args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(plotting.Plotter, "close", closed)
+    monkeypatch.setattr(outdir.RunFolder, "__exit__", left)
+    monkeypatch.setattr(Result, "write_files", full)
+    monkeypatch.setattr(cli, "FIGURE_PROCESS", True)
+    assert cli.main(["run", str(scene), "-o", str(tmp_path / "out"), "--quiet"]) == 2
+    assert order[:2] == ["figure's process ended", "folder left"]
+    assert not (tmp_path / "out").exists()

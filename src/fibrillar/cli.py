@@ -248,11 +248,16 @@ def _run(args: argparse.Namespace) -> int:
                 return 1
             if isinstance(plotter, Plotter):  # the child draws while this process writes the other files
                 plotter.start(result, folder.path / "ldp.png")
-            names = result.write_files(
-                folder.path,
-                plot=not (args.no_plot or separate),
-                progress=bar and (lambda name: bar(sys.stderr, f"writing {name} ")),
-            )
+            try:
+                names = result.write_files(
+                    folder.path,
+                    plot=not (args.no_plot or separate),
+                    progress=bar and (lambda name: bar(sys.stderr, f"writing {name} ")),
+                )
+            except BaseException:  # the child ended before the folder is removed: it may be writing into it
+                if isinstance(plotter, Plotter):
+                    plotter.close()
+                raise
             if isinstance(plotter, Plotter):  # in the order write_files gives them: the figure before the manifest
                 manifest = names.pop("manifest")
                 names["plot"] = plotter.finish().name
@@ -270,7 +275,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 class _StartUpOver:
-    """Ends the console script's start-up as the run begins, its engine loaded (fibrillar.console.started)."""
+    """Ends the console script's start-up as the run begins (fibrillar.console.started): the scene assembled and
+    its parts bound; the step loop's machine code is loaded at the first chunk, with the collector on."""
 
     @hookimpl
     def fibrillar_run_started(self, scene: object, fibres: object) -> None:

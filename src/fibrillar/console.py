@@ -13,7 +13,8 @@ may change (so ``fibrillar.cli.main``, called in a test or a script, changes nei
   code makes about a million objects that live as long as the process, and the collector scans them again and
   again as they appear (318 collections, 0.12-0.15 s of a warm ``fibrillar run`` of fig5-jkr). It is off until
   :func:`started`, which moves everything made so far out of its reach (``gc.freeze``) and turns it on again;
-  ``fibrillar run`` calls it as the run starts (the engine loaded), every other command before it begins.
+  ``fibrillar run`` calls it as the run starts (its parts bound; the step loop's machine code is loaded from the
+  cache at the first chunk, with the collector on), every other command before it begins.
 
 And one thing only the console script knows this early: a ``fibrillar run`` that draws its figure starts the
 figure's process now (``fibrillar.plotting.start_early``), so that its import of matplotlib overlaps this

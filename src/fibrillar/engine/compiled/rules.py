@@ -460,7 +460,7 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
         k_ref = int(M[at_lowest])
         if 0 < k_ref < top:
             g_ref = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[k_ref], s)
-    M[0] = theta if rate < np.inf else np.nan  # bounds are kept only where they can be carried
+    M[0] = np.nan  # holding nothing until the scan is done: a scan cut short leaves nothing to carry
     M[1] = best
     M[1 + top] = g_top
     last_block = top // MEMO_BLOCK  # holds the top sample: never skipped whole
@@ -531,8 +531,9 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     if cb >= 0:
         M[at_angles + cb], M[at_lows + cb] = theta, cb_low
     M[at_lowest] = k
-    if best != best:
-        M[0] = np.nan  # the scan stopped at a NaN: the samples after it hold nothing
+    # bounds are kept only where they can be carried, and not where the scan stopped at a NaN (the samples after it
+    # hold nothing)
+    M[0] = theta if rate < np.inf and best == best else np.nan
     if k == top and tip != 0.0 and 0 < shaft_k < top - 1:
         # the tip is the lowest sample; the shaft's lowest, refined, may still lie below it where it is a
         # minimum between its neighbours (next to the tip it is not: the tip is lower; nor where the scan
