@@ -714,7 +714,7 @@ class Simulator:
         step, sa, xa, ya = self._committed
         S, cnt, f_prev = self._scratch
         # the state's columns, not side contact's memo: a memo is valid wherever it came from (rules.carry_memo),
-        # and it is 2,000 columns of 8 bytes a fibre, which a trial would otherwise copy whole
+        # and it is a column per sample of the shaft (367 for a paper fibre), which a trial would copy for nothing
         w = self._memo_column()
         np.copyto(S[:, :w], self._state[0][:, :w])
         for scratch, state in zip(self._scratch[1:], self._state[1:], strict=True):

@@ -421,7 +421,8 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     ``|sin theta| + S |cos theta|`` per unit of r, so a sample whose distance from an evaluated one proves it
     higher than a sample already known (the tip's end) is skipped; S is the tighter of the global bound and the
     surface's over the shaft's stretch (9.3, "Local bounds"). ``M`` is a memo (scratch.memo). Where M[0] is not
-    NaN, it holds what earlier scans of the same shaft (fibre, length, s, tip) at other angles learnt: a lower bound
+    NaN, it holds what earlier scans of the same shaft (fibre, length, tip; at this s, or at an earlier step's,
+    carried to this one by carry_memo) at other angles learnt: a lower bound
     on each sample's clearance (M[1 + j]), by blocks of MEMO_BLOCK samples, each block's at its own angle with its
     lowest, and the lowest sample at the last angle (where: scratch.memo_layout). A sample or a
     block those bounds, carried to this angle, prove higher is skipped too (docs/model.md 9.7, "Samples carried from
