@@ -326,8 +326,7 @@ def test_samples_carried_from_step_to_step_change_no_clearance(tables, name):
     full = C.copy()
     full[rules.SLOPE_MAX] = np.inf
     for seg, frac, i, theta, length, s, _ in shafts:
-        M = memo()  # the fibre's memo, kept from step to step (a row of S in the engine: fresh here)
-        M[0] = np.nan
+        M = rules.fresh(memo())  # the fibre's memo, kept from step to step (a row of S in the engine)
         top = frac.size - 1
         for _ in range(8):  # steps: the surface moved under the root, the shaft turned a little
             seg = (seg[0], seg[1] + rng.uniform(-2e-7, 2e-7), seg[2] + rng.uniform(-2e-8, 2e-8), 0.0, 0.0)
@@ -337,8 +336,8 @@ def test_samples_carried_from_step_to_step_change_no_clearance(tables, name):
             # evaluates (an evaluated sample holds its clearance; a skipped one a bound below it)
             first, F, E = M.copy(), memo(), memo()
             rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, first)
-            rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, fresh_memo(F))
-            rules.clearance(FP, SP, full, seg, frac, i, theta, length, s, rules.WITH_TIP, fresh_memo(E))
+            rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, rules.fresh(F))
+            rules.clearance(FP, SP, full, seg, frac, i, theta, length, s, rules.WITH_TIP, rules.fresh(E))
             exact = E[1 : top + 2]
             if np.isfinite(exact).all():
                 evaluated_fresh += int(np.sum(F[1 : top + 2] == exact))
@@ -346,23 +345,18 @@ def test_samples_carried_from_step_to_step_change_no_clearance(tables, name):
             for angle in (theta, theta + 1e-3, theta + 4e-4, theta + 6e-4):  # a walk and a bracket, as solve_angle's
                 carried = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, rules.WITH_TIP, M)
                 F = memo()
-                alone = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, rules.WITH_TIP, fresh_memo(F))
+                alone = rules.clearance(FP, SP, C, seg, frac, i, angle, length, s, rules.WITH_TIP, rules.fresh(F))
                 assert np.array(carried).tobytes() == np.array(alone).tobytes(), (i, angle)
     # measured: 0.57 (steep JKR sinusoid) and 0.66 (self-affine) of the fresh first scans' samples
     assert evaluated_carried < 0.8 * evaluated_fresh, (evaluated_carried, evaluated_fresh)
     # no slope bound: the memo is emptied, not carried
     M = memo()
     seg, frac, i, theta, length, s, _ = shafts[0]
-    rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, fresh_memo(M))
+    rules.clearance(FP, SP, C, seg, frac, i, theta, length, s, rules.WITH_TIP, rules.fresh(M))
     rules.carry_memo(FP, C, seg, frac, i, s, M)
     assert M[0] == M[0]  # the root has not moved: kept
     rules.carry_memo(FP, full, (seg[0], seg[1] + 1e-9, *seg[2:]), frac, i, s, M)
     assert M[0] != M[0]
-
-
-def fresh_memo(M):
-    M[0] = np.nan
-    return M
 
 
 def test_the_surface_bounds_change_no_event(monkeypatch):

@@ -422,11 +422,10 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     higher than a sample already known (the tip's end) is skipped; S is the tighter of the global bound and the
     surface's over the shaft's stretch (9.3, "Local bounds"). ``M`` is a memo (scratch.memo). Where M[0] is not
     NaN, it holds what earlier scans of the same shaft (fibre, length, tip; at this s, or at an earlier step's,
-    carried to this one by carry_memo) at other angles learnt: a lower bound
-    on each sample's clearance (M[1 + j]), by blocks of MEMO_BLOCK samples, each block's at its own angle with its
-    lowest, and the lowest sample at the last angle (where: scratch.memo_layout). A sample or a
-    block those bounds, carried to this angle, prove higher is skipped too (docs/model.md 9.7, "Samples carried from
-    angle to angle"), and M is brought up to date. The result is the same, bit for bit, as a scan that carries
+    carried to this one by carry_memo) at other angles learnt: a lower bound on each sample's clearance (M[1 + j]),
+    by blocks of MEMO_BLOCK samples, each block's at its own angle with its lowest, and the lowest sample at the last
+    angle (where: scratch.memo_layout). A sample or a block those bounds, carried to this angle, prove higher is
+    skipped too (docs/model.md 9.7, "Samples carried from angle to angle"), and M is brought up to date. The result is the same, bit for bit, as a scan that carries
     nothing (``fresh(M)``)."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
@@ -757,7 +756,7 @@ def carry_memo(FP, C, seg, frac, i, s, M):
     root has moved by (dx, dy) relative to the surface, the sample has too, and its clearance has fallen by at
     most |dy| + S |dx| (S the surface's slope bound): every entry is lowered by that. Without a slope bound it
     holds nothing. Which samples it lets clearance skip changes; what clearance returns does not (bit for bit)."""
-    angles, lows, _, root, _ = memo_layout(frac.size)
+    _, lows, lowest, root, _ = memo_layout(frac.size)
     ox, oy = offset(seg, s)
     px, py = FP[i, ROOT_X] - ox, FP[i, ROOT_Y] - oy
     if M[0] == M[0] and not (px == M[root] and py == M[root + 1]):
@@ -766,7 +765,7 @@ def carry_memo(FP, C, seg, frac, i, s, M):
             fall = abs(py - M[root + 1]) + steep * abs(px - M[root])
             for j in range(1, frac.size + 1):
                 M[j] -= fall
-            for b in range(lows, lows + (lows - angles)):
+            for b in range(lows, lowest):  # each block's lowest bound
                 M[b] -= fall
         else:
             M[0] = np.nan
