@@ -425,8 +425,8 @@ def clearance(FP, SP, C, seg, frac, i, theta, length, s, tip, M):
     carried to this one by carry_memo) at other angles learnt: a lower bound on each sample's clearance (M[1 + j]),
     by blocks of MEMO_BLOCK samples, each block's at its own angle with its lowest, and the lowest sample at the last
     angle (where: scratch.memo_layout). A sample or a block those bounds, carried to this angle, prove higher is
-    skipped too (docs/model.md 9.7, "Samples carried from angle to angle"), and M is brought up to date. The result is the same, bit for bit, as a scan that carries
-    nothing (``fresh(M)``)."""
+    skipped too (docs/model.md 9.7, "Samples carried from angle to angle"), and M is brought up to date. The result
+    is the same, bit for bit, as a scan that carries nothing (``fresh(M)``)."""
     c, sn = math.cos(theta), math.sin(theta)
     top = frac.size - 1 if tip != 0.0 else frac.size - 2
     best = _shaft_gap(FP, SP, seg, i, c, sn, length * frac[0], s)
